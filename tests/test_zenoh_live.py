@@ -130,12 +130,13 @@ def test_listen_record_writes_an_mcap_like_the_runs_own(tmp_path):
 
 
 def test_a_stopped_sidecar_costs_cycles_not_the_run(tmp_path):
-    """The telemetry process itself is SIGSTOPped mid-run: the simulation's queue fills, whole
-    batches are dropped and counted, the run never waits; the log shows the gap in ``cycle``."""
+    """The telemetry process itself is SIGSTOPped mid-run: the simulation's queue fills, the
+    run waits ``stall_s`` for it once, then whole batches are dropped and counted without
+    waiting; the log shows the gap in ``cycle``."""
     mcap = tmp_path / "stopped.mcap"
     n = 40000
     states = [synthetic_state(k) for k in range(n)]
-    with telemetry_observers(glider="stop1", mcap_path=mcap, zenoh=False, queue_batches=4) as obs:
+    with telemetry_observers(glider="stop1", mcap_path=mcap, zenoh=False, queue_batches=4, stall_s=1.0) as obs:
         o = obs[0]
         o.on_start({})
         for t, st in states[:1000]:

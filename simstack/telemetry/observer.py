@@ -6,8 +6,18 @@ cycle it packs ``t_s`` and the documented numeric state fields into float64 byte
 (``x_behavior``) only when they change. Full batches (or any pending cycles
 after ``flush_s`` of wall time, so a real-time run streams live) go on a
 bounded queue that a thread writes into the sidecar's pipe
-(:mod:`simstack.telemetry.sidecar`). When that queue is full -- the sidecar
-cannot keep up or died -- the batch is dropped and counted, the flight goes on.
+(:mod:`simstack.telemetry.sidecar`).
+
+When that queue is full the sidecar is behind. Without an MCAP log (Zenoh
+only: a listener may lose samples) the batch is dropped and counted at once.
+With a log, the log must be complete, so the simulation waits for room --
+but only while the sidecar is alive and making progress: its pipe took a
+frame within the last ``stall_s`` (default 3 wall s). A sidecar that died
+(broken pipe, exited) is never waited for, and one that made no progress for
+``stall_s`` (stopped, hung) holds the flight at most that long once: from
+then on batches are dropped and counted at once until it takes a frame
+again. Zenoh never pushes back here: the sidecar publishes from its own
+thread with congestion control DROP and a queue that drops its oldest.
 
 :func:`telemetry_observers` is the one-call API for scripts::
 
@@ -56,7 +66,11 @@ class TelemetryObserver(NullObserver):
 
     ``batch_cycles``: cycles per hand-off; ``flush_s``: the longest a cycle
     waits in the batch (wall s); ``queue_batches``: batches buffered before
-    dropping (covers the sidecar's ~1 s start-up at full speed).
+    the hand-off waits or drops (covers the sidecar's ~1 s start-up at full
+    speed); ``stall_s``: with an MCAP log, how long (wall s) the sidecar may
+    make no progress before the hand-off stops waiting for it and drops;
+    ``close_timeout_s``: at the end of the run, the longest (wall s) the
+    sidecar gets to finish the log before it is killed.
     """
 
     def __init__(
@@ -67,6 +81,7 @@ class TelemetryObserver(NullObserver):
         flush_s: float = 0.02,
         queue_batches: int = 512,
         close_timeout_s: float = 60.0,
+        stall_s: float = 3.0,
         files: Mapping[str, str] | None = None,
     ):
         S.check_glider_name(config.glider)
@@ -75,6 +90,17 @@ class TelemetryObserver(NullObserver):
         self.batch_cycles = int(batch_cycles)
         self.flush_s = float(flush_s)
         self.close_timeout_s = float(close_timeout_s)
+        if not stall_s >= 0:
+            raise ValueError(f"stall_s {stall_s!r}: must be >= 0 wall seconds")
+        self.stall_s = float(stall_s)
+        #: the log must be complete: a full queue waits for a sidecar that is making progress
+        self._wait_for_room = bool(config.mcap_path)
+        #: wall time (monotonic s) the sender last took an item or finished a write into the pipe
+        self._progress_t = time.monotonic()
+        self._full_since = -math.inf  # monotonic s: the queue was found full, no progress since
+        self.handoff_waits = 0  # times the simulation waited for room (log on, sidecar behind)
+        self.handoff_wait_s = 0.0  # wall s spent waiting
+        self.sidecar_stalls = 0  # times the sidecar made no progress for stall_s while the queue was full
         self._q: queue.Queue = queue.Queue(maxsize=int(queue_batches))
         self._proc: subprocess.Popen | None = None
         self._thread: threading.Thread | None = None
@@ -121,6 +147,9 @@ class TelemetryObserver(NullObserver):
         out = self._proc.stdin
         while True:
             item = self._q.get()
+            # progress = the pipe took the previous frame and this one starts now; a
+            # write blocked for stall_s means the sidecar read nothing for that long
+            self._progress_t = time.monotonic()
             if item is None:
                 break
             if self._pipe_dead:
@@ -129,15 +158,60 @@ class TelemetryObserver(NullObserver):
                 write_frame(out, item)
             except (BrokenPipeError, OSError, ValueError):
                 self._pipe_dead = True
+            self._progress_t = time.monotonic()
         try:
             out.close()
         except OSError:
             pass
 
-    def _offer(self, item: Any, cycles: int = 0) -> None:
+    def _sidecar_progressing(self, since: float = -math.inf) -> bool:
+        """Alive, pipe intact, and it took a frame within ``stall_s`` (counted from
+        ``since`` at the latest, monotonic s): worth waiting for."""
+        proc = self._proc
+        return (not self._pipe_dead and proc is not None and proc.poll() is None
+                and time.monotonic() - max(self._progress_t, since) < self.stall_s)
+
+    def _put(self, item: Any, deadline: float = math.inf) -> bool:
+        """Queue ``item``; when full, wait for room while the sidecar makes progress
+        (an MCAP log is on) and ``deadline`` (monotonic s) is ahead. True if queued.
+
+        In flight (no deadline) a sidecar already stalled gets no wait at all; at
+        the end (a deadline) it gets ``stall_s`` afresh: the run is over, and a
+        sidecar that was stopped and resumed should still finish the log."""
         try:
             self._q.put_nowait(item)
+            return True
         except queue.Full:
+            if not self._wait_for_room:
+                return False
+        t0 = time.monotonic()
+        # the stall clock starts when the queue is first found full after the sidecar's
+        # last progress (an idle sender's last write may be long ago), and once run out
+        # it stays out until the sidecar takes a frame again
+        if self._full_since < self._progress_t:
+            self._full_since = t0
+        since = t0 if deadline < math.inf else self._full_since
+        if not self._sidecar_progressing(since):
+            return False  # dead or already stalled: no wait at all
+        self.handoff_waits += 1
+        try:
+            while True:
+                try:
+                    # short slices: the stall test runs between them
+                    self._q.put(item, timeout=max(0.0, min(0.05, deadline - time.monotonic())))
+                    return True
+                except queue.Full:
+                    if time.monotonic() >= deadline:
+                        return False
+                    if not self._sidecar_progressing(since):
+                        if not self._pipe_dead and self._proc is not None and self._proc.poll() is None:
+                            self.sidecar_stalls += 1
+                        return False
+        finally:
+            self.handoff_wait_s += time.monotonic() - t0
+
+    def _offer(self, item: Any, cycles: int = 0) -> None:
+        if not self._put(item):
             if cycles:
                 self.dropped_cycles += cycles
             else:
@@ -222,10 +296,8 @@ class TelemetryObserver(NullObserver):
         self._parts = []
         self._changes = []
         self._n = 0
-        if block_s > 0:  # the run is over: the last cycles may wait for room
-            try:
-                self._q.put(item, timeout=block_s)
-            except queue.Full:
+        if block_s > 0:  # the run is over: the last cycles may wait for room (same stall rule)
+            if not self._put(item, deadline=time.monotonic() + block_s):
                 self.dropped_cycles += n
         else:
             self._offer(item, n)
@@ -244,13 +316,27 @@ class TelemetryObserver(NullObserver):
             return
         self._ended = True
         deadline = time.monotonic() + self.close_timeout_s
+        self._wait_for_room = True  # the end frame and the sender's stop must get through
         self._flush(block_s=self.close_timeout_s)
-        stats = {"dropped_cycles": self.dropped_cycles, "dropped_events": self.dropped_events}
+        stats = {"dropped_cycles": self.dropped_cycles, "dropped_events": self.dropped_events,
+                 "handoff_waits": self.handoff_waits, "handoff_wait_s": round(self.handoff_wait_s, 3),
+                 "sidecar_stalls": self.sidecar_stalls}
         for item in (("X", S.jsonable(dict(summary or {})), stats), None):
-            try:
-                self._q.put(item, timeout=max(0.1, deadline - time.monotonic()))
-            except queue.Full:
+            if not self._put(item, deadline=deadline):
                 self._pipe_dead = True
+                if item is not None:  # the sender must still stop: a dead pipe discards what it gets
+                    continue
+                try:  # make room for the stop by discarding what a stalled sidecar will never get
+                    while True:
+                        gone = self._q.get_nowait()
+                        if gone is not None and gone[0] == "C":
+                            self.dropped_cycles += len(gone[2]) // (8 * (1 + len(self._numeric)))
+                except queue.Empty:
+                    pass
+                try:
+                    self._q.put_nowait(None)
+                except queue.Full:
+                    pass
         self._wait(deadline)
 
     def _wait(self, deadline: float) -> None:
@@ -276,6 +362,9 @@ class TelemetryObserver(NullObserver):
                 self.report["error"] = lines[-1]
         self.report["dropped_cycles"] = max(self.dropped_cycles, int(self.report.get("dropped_cycles", 0) or 0))
         self.report["dropped_events"] = self.dropped_events
+        self.report["handoff_waits"] = self.handoff_waits
+        self.report["handoff_wait_s"] = round(self.handoff_wait_s, 3)
+        self.report["sidecar_stalls"] = self.sidecar_stalls
         self.report["returncode"] = proc.returncode
 
     def close(self) -> None:

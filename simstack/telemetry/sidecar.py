@@ -65,6 +65,10 @@ class SinkConfig:
     drain_s: float = 2.0
     #: niceness added to this process (0 = none)
     nice: int = 0
+    #: test hook, 0 in real use: wall seconds this process sleeps before each cycle
+    #: batch -- a sidecar slower than the simulation, like one starved of CPU, so
+    #: tests can show that the MCAP log still gets every cycle (the hand-off waits)
+    slow_batch_s: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -334,6 +338,9 @@ class Sink:
     def end(self, summary: Mapping[str, Any], stats: Mapping[str, Any]) -> None:
         self.report["dropped_cycles"] = max(self.report["dropped_cycles"], int(stats.get("dropped_cycles", 0)))
         self.report["dropped_events"] = int(stats.get("dropped_events", 0))
+        for k in ("handoff_waits", "handoff_wait_s", "sidecar_stalls"):  # how often the log made the run wait
+            if k in stats:
+                self.report[k] = stats[k]
         if self.log is not None:
             self.log.add_metadata("summary", dict(summary))
             self.log.add_metadata("telemetry", {k: v for k, v in self.report.items()})
@@ -409,6 +416,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return 1
     t_busy = 0.0
+    slow_s = max(0.0, float(cfg.slow_batch_s))
     t_begin = time.perf_counter()
     cpu_begin = time.process_time()  # after imports and start-up
     try:
@@ -422,6 +430,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             t_in = time.perf_counter()
             try:
                 if tag == "C":
+                    if slow_s:
+                        time.sleep(slow_s)
                     sink.cycles(msg[1], msg[2], msg[3])
                 elif tag == "L":
                     sink.layout(msg[1], msg[2])
