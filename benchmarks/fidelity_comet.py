@@ -162,19 +162,55 @@ def comet_cycle_overrun_s(rec: RealRecord, mission) -> float:
     return max(0.0, float(np.median(cyc[(cyc > 0) & (cyc < 60)])) - u)
 
 
-#: comet's delay from a cycle's sensor reading to its commands reaching the motors (s), as the
-#: flight-software engineer measured it on comet's logs (``simstack run --command-latency``): the pump
-#: has moved only ~23 cc of its 44 cc/s by the end of the 4.47 s cycle that decided an inflection.
-COMET_COMMAND_LATENCY_S = 3.5
+def comet_command_latency_s(files: tuple[str, ...] | list[str]) -> tuple[float, float, float]:
+    """Seconds from the reading that decided an inflection to comet's pump starting: (all, top, bottom) medians.
+
+    Measured on comet's own .dbd files, like the cycle overrun: at each flip of
+    c_ballast_pumped, the pump has already moved ``d`` cc by the first logged
+    cycle of the new command, at the speed ``r`` (cc/s) it keeps over the next
+    cycle, so it started ``d / r`` before that cycle's reading; the latency
+    counts from the previous cycle's reading (the one below c_target_depth or
+    d_target_altitude, where the runner's flight software decides). comet:
+    4.3 s at the top (its inflecting cycles are 4.8 s long), 3.5 s at the
+    bottom (4.5 s cycles): the motors act ~0.5-1 s before the next reading.
+    """
+    dbdreader = _dbdreader()
+    paths = [str(COMET_LOGS / f) if not Path(f).is_absolute() else f for f in files]
+    m = dbdreader.MultiDBD(filenames=paths, cacheDir=str(COMET_CAC))
+    (tc, c), (tm, mb) = m.get("c_ballast_pumped", "m_ballast_pumped")
+    m.close()
+    top, bottom = [], []
+    for j in range(1, len(c)):
+        if c[j] == 0.0 or np.sign(c[j]) == np.sign(c[j - 1]):
+            continue
+        i = int(np.searchsorted(tm, tc[j]))
+        if i < 1 or i + 1 >= len(tm) or tm[i] != tc[j]:
+            continue  # no pump reading in the flip's own cycle
+        moved = abs(mb[i] - mb[i - 1])
+        rate = abs(mb[i + 1] - mb[i]) / (tm[i + 1] - tm[i])
+        if moved <= 0.0 or rate <= 0.0:
+            continue
+        (top if c[j] < 0 else bottom).append(tc[j] - moved / rate - tm[i - 1])
+    if not top or not bottom:
+        raise SystemExit("fidelity_comet: no inflection in comet's logs to measure its command latency on")
+    return float(np.median(top + bottom)), float(np.median(top)), float(np.median(bottom))
+
+
+#: The flight model the table is flown with: inflections are transients, and the dynamic model's
+#: inertia carries the glider through them as comet's does (the steady one turns 0.6 m deeper at
+#: the top and 0.9 m shallower at the bottom); ``--flight-model steady`` for the faster default.
+FLIGHT_MODEL = "dynamic"
 
 
 def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None = None,
-            cycle_overrun_s: float | None = None, command_latency_s: float = 0.0):
+            cycle_overrun_s: float | None = None, command_latency_s: float = 0.0,
+            flight_model: str = FLIGHT_MODEL):
     """Fly nsb3.mi from comet's start in comet's water depth; returns (arrays, summary, wall_s, dbd files).
 
     With ``dbd_dir`` the run is also logged there as .dbd files (a
     :class:`simstack.dinkum.observer.DinkumLogger`), which is what the table reads.
-    ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None / 0: its defaults).
+    ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None / 0: its defaults);
+    ``flight_model``: comet's hull flown with the "dynamic" (default) or "steady" model.
     """
     from drivers.environment import Environment
     from drivers.state import StartState
@@ -198,7 +234,7 @@ def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None
 
         observers.append(DinkumLogger(dbd_dir=dbd_dir, glider="comet_sim"))
     t0 = time.perf_counter()
-    result = fly(mission, vehicle=comet(), environment=env, start=start, max_mission_s=duration, observers=observers,
+    result = fly(mission, vehicle=comet().with_(flight_model=flight_model), environment=env, start=start, max_mission_s=duration, observers=observers,
                  cycle_overrun_s=cycle_overrun_s, command_latency_s=command_latency_s)
     wall = time.perf_counter() - t0
     if result.observer_errors:
@@ -215,9 +251,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cycle-overrun-ms", type=float, default=None,
                     help="the glider computer's overrun per cycle (default: measured on comet's logs; "
                     "-1: the runner's own default)")
-    ap.add_argument("--command-latency", type=float, default=COMET_COMMAND_LATENCY_S, metavar="S",
-                    help=f"seconds from a reading to its commands reaching the motors (default comet's "
-                    f"{COMET_COMMAND_LATENCY_S} s; 0: commands act at once)")
+    ap.add_argument("--command-latency", type=float, default=None, metavar="S",
+                    help="seconds from a reading to its commands reaching the motors (default: measured on "
+                    "comet's logs; 0: commands act at once)")
+    ap.add_argument("--flight-model", choices=("dynamic", "steady"), default=FLIGHT_MODEL,
+                    help=f"comet's flight model (default {FLIGHT_MODEL}: the turns are transients)")
     ap.add_argument("--dbd", type=Path, default=REPO / "logs" / "fidelity_comet_dbd",
                     help="where the simulated run's .dbd files go (the table reads them back with dbdreader)")
     args = ap.parse_args(argv)
@@ -239,13 +277,19 @@ def main(argv: list[str] | None = None) -> int:
         dbd_dir = Path(tempfile.mkdtemp(prefix="fidelity_comet_", dir=args.dbd.parent if args.dbd.parent.is_dir() else None))
         from simstack.control.mission_file import load_mission
 
+        if args.command_latency is None:
+            latency, lat_top, lat_bottom = comet_command_latency_s(rec.files)
+            latency_note = f"{latency:.2f} s (comet's, from its logs: top {lat_top:.2f}, bottom {lat_bottom:.2f})"
+        else:
+            latency = args.command_latency
+            latency_note = f"{latency:g} s"
         if args.cycle_overrun_ms is None:
             overrun = comet_cycle_overrun_s(rec, load_mission(MISSION))
         else:
             overrun = None if args.cycle_overrun_ms < 0 else args.cycle_overrun_ms / 1000.0
         try:
             arrays, summary, wall, files = fly_sim(rec, hours=args.hours, dbd_dir=dbd_dir, cycle_overrun_s=overrun,
-                                                   command_latency_s=args.command_latency)
+                                                   command_latency_s=latency, flight_model=args.flight_model)
         except ImportError as e:
             lines.append(f"simulation not available yet ({e}); printing comet's column only")
         else:
@@ -259,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"({len(files)} .dbd segments in {args.dbd}), {sim.n_dives} dives, {sim.n_climbs} climbs, "
                 f"{sim.n_surfacings} surfacing(s); abort: {summary.get('abort')}; cycle overrun "
                 + ("runner default" if overrun is None else f"{1000 * overrun:.0f} ms (comet's, from its logs)")
-                + f", command latency {args.command_latency:g} s"
+                + f", command latency {latency_note}, {args.flight_model} flight model"
             )
         finally:
             if dbd_dir.exists():

@@ -69,6 +69,7 @@ GPS_STATUS_VALID = 0.0
 GPS_STATUS_NO_FIX = 1.0
 MAX_ADVANCE_S = 3600.0
 _PLAN_DZ = 0.25  #: m: the current plan's depth offset for the gradient
+_SNAP_CALM_STEPS = 3  #: sub-steps in a row with a settled gap before the dynamic glide snaps to the steady one
 
 ACTUATORS = ("c_fin", "c_battpos", "c_de_oil_vol", "c_ballast_pumped", "c_gps_on", "c_air_pump")
 
@@ -205,6 +206,7 @@ class SimDriver:
         self._snap_gap = 5e-3  # m/s: a larger gap is a transient, not a lag
         self._inner_lh = 1.5  # lambda h of RK4's inner steps (accuracy flat below ~1.5)
         self._gap_u = self._gap_w = math.inf
+        self._snap_calm = 0
         self._lag_u = self._lag_w = 0.0
         self.u_dyn = 0.0
         self.w_up = 0.0
@@ -584,10 +586,17 @@ class SimDriver:
         mode, lambda = rho S U (a_w + a_h) / (2 m (1 + k2)) (RK4 is stable to
         2.8; the step study shows no gain below 1.5). The mass matrix is taken
         at each inner step's middle pitch. Returns the step's mean
-        (horizontal, vertical + down) velocity (RK4 weights).
+        (horizontal, vertical + down) velocity (RK4 weights). The same weights
+        give the step's mean flow speed past the fin (``_dyn_fin_speed``, the
+        stall rule of :meth:`_turn_rate` at every stage) and that speed signed
+        by climb / dive (``_dyn_fin_speed_signed``, for the heel's turn): the
+        heading then integrates the turn rate of the changing speed, not of
+        the step's end speed (which put ~1 m of track error into every
+        inflection of a heeled glider at the default sub-step).
         """
         if self.at_surface or self.on_bottom:
             self.u_dyn = self.w_up = 0.0
+            self._dyn_fin_speed = self._dyn_fin_speed_signed = 0.0
             self._publish_dyn(pm)
             return 0.0, 0.0
         mg, k1, k2 = self._mg, self._k1, self._k2
@@ -599,7 +608,9 @@ class SimDriver:
         hh = 0.5 * hi
         const = p0 == pm == p1 and b0 == bm == b1
         u, w = self.u_dyn, self.w_up
-        sx = sz = 0.0
+        sx = sz = ss_ = sg_ = 0.0
+        turning = self._k_turn != 0.0 or self._k_roll != 0.0
+        icg = self._inv_cos_g0
         mc = inverse_mass_matrix(mg, k1, k2, pm) if const else None
         for j in range(n):
             if const:
@@ -624,9 +635,32 @@ class SimDriver:
             du4, dw4 = dynamic_accel(u3, w3, pc, bc, rho, S, mc_, a, cd0, cd1, al, cbs)
             sx += u + 2.0 * u1 + 2.0 * u2 + u3
             sz += w + 2.0 * w1 + 2.0 * w2 + w3
+            w_start = w
+            if turning:
+                s_in = g_in = 0.0
+                for uu, ww, pp, wt in ((u, w, pa, 1.0), (u1, w1, pb, 2.0), (u2, w2, pb, 2.0), (u3, w3, pc, 1.0)):
+                    sp = math.sqrt(uu * uu + ww * ww)
+                    if sp > 0.0:
+                        g = math.atan2(ww, uu)
+                        if abs(g - pp) > al:  # stalled: as _turn_rate
+                            sh = uu * icg
+                            if sh < sp:
+                                sp = sh
+                        s_in += wt * sp
+                        g_in += wt * sp if g > 0.0 else -wt * sp
             u += hi * (du1 + 2.0 * du2 + 2.0 * du3 + du4) / 6.0
             w += hi * (dw1 + 2.0 * dw2 + 2.0 * dw3 + dw4) / 6.0
+            if turning:
+                ss_ += s_in
+                if (w_start > 0.0) != (w > 0.0) and w_start != w:
+                    # climb <-> dive within this inner step: the heel's turn reverses there (a jump
+                    # that the stages would smear by where they fall); split at the linear crossing
+                    f = w_start / (w_start - w)
+                    sg_ += s_in * (f - (1.0 - f)) if w_start > 0.0 else s_in * ((1.0 - f) - f)
+                else:
+                    sg_ += g_in
         self.u_dyn, self.w_up = u, w
+        self._dyn_fin_speed, self._dyn_fin_speed_signed = ss_ / (6.0 * n), sg_ / (6.0 * n)
         self._publish_dyn(p1)
         return sx / (6.0 * n), -sz / (6.0 * n)
 
@@ -907,7 +941,12 @@ class SimDriver:
             zm = self.z + hh * w_step
             self._current_at(self.t + hh, self.t, 0.0 if zm < 0.0 else (wd if zm > wd else zm))
             if tr is None:
-                r = self._turn_rate(fin_mid)
+                if dyn:
+                    r = self._k_turn * fin_mid * self._dyn_fin_speed
+                    if self._k_roll != 0.0:
+                        r += self._k_roll * math.sin(self._roll0 + self._roll_fin * fin_mid) * self._dyn_fin_speed_signed
+                else:
+                    r = self._turn_rate(fin_mid)
                 psi_mid = self.psi + r * hh
                 self.psi = (self.psi + r * h) % TWO_PI
                 # a constant turn rate over the sub-step: the chord of the arc is the midpoint
@@ -943,11 +982,20 @@ class SimDriver:
                 gw = -self.w_up - ss[3]
                 if (abs(gu) + abs(gw) < self._snap_gap and self._snap_tol > 0.0
                         and abs(gu - self._gap_u) + abs(gw - self._gap_w) < self._snap_tol * h):
-                    self.dyn_active = False
-                    self._lag_u, self._lag_w = gu, gw
+                    # calm for _SNAP_CALM_STEPS sub-steps in a row: one calm sub-step may be the turning
+                    # point of a swing of the glide (rate 0, gap not settled), whose instant depends
+                    # on where the sub-steps fall
+                    self._snap_calm += 1
+                    if self._snap_calm >= _SNAP_CALM_STEPS:
+                        self.dyn_active = False
+                        self._lag_u, self._lag_w = gu, gw
+                        self._snap_calm = 0
+                else:
+                    self._snap_calm = 0
                 self._gap_u, self._gap_w = gu, gw
             elif dyn:
                 self._gap_u = self._gap_w = math.inf
+                self._snap_calm = 0
             rem -= h
         self.pitch = self.pitch_end
 

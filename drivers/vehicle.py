@@ -199,12 +199,19 @@ def comet() -> VehicleConfig:
     climbs at its median fin; regressing the heading rate on U fin and the
     heel gives K_fin ~ 0.26 /m and K_roll ~ 0.138 /m.
 
-    Inflections: comet's logs show the glider carrying on 2.3 m past the depth
-    where the turn was triggered at the bottom and 1.9 m at the top; the full
-    simulator gives 1.5 / 1.0 m with the steady flight model and 2.0 / 1.5 m
-    with ``flight_model="dynamic"`` (Merckelbach's added masses). Part of the
-    rest is the flight software: comet's pump starts ~3.4-4.1 s after its
-    c_ballast_pumped changes.
+    Inflections are transients: with ``flight_model="dynamic"``
+    (Merckelbach's added masses k1 = 0.2, k2 = 0.92) the glide's velocity has
+    inertia and carries the glider on through a turn while the pump crosses
+    neutral, as comet's does; the preset keeps the steady model, 2.2x faster
+    (1340 against 600 mission-h/min on nsb3), and ``benchmarks/fidelity_comet.py``
+    flies the dynamic one. comet's logs show its pump starting 4.3 s (top)
+    and 3.5 s (bottom) after the reading that decided a turn -- a flight-software
+    delay, the runner's ``command_latency_s``, measured in that benchmark. With
+    both, the full simulator turns 0.4 m deeper than comet at the top of its
+    climbs (1.2 vs 0.8 m) and 1.3 m shallower at the bottom (38.6 vs 39.9 m);
+    the steady model turns at 1.8 and 37.7 m. What is left at the top: comet
+    climbs faster in its last 3 m (0.149 m/s by its CTD against 0.127-0.137 m/s
+    below, at the same pitch), which no parameter here reproduces.
     """
     return VehicleConfig(
         name="comet",
@@ -272,4 +279,5 @@ def paper_glider() -> VehicleConfig:
         pump=deep_pump(),
         max_depth_m=1000.0,
         cycle_overrun_s=0.0,
+        flight_model="steady",
     )

@@ -67,14 +67,56 @@ def table(bench, comet_record, tmp_path_factory):
 
     overrun = bench.comet_cycle_overrun_s(comet_record, load_mission(bench.MISSION))
     assert 0.4 < overrun < 0.55  # comet's 4.47 s cycles for u_cycle_time 4 s
+    latency, top, bottom = bench.comet_command_latency_s(comet_record.files)
     arrays, summary, _, files = bench.fly_sim(comet_record, dbd_dir=d, cycle_overrun_s=overrun,
-                                              command_latency_s=bench.COMET_COMMAND_LATENCY_S)
+                                              command_latency_s=latency)
     sim = bench.stats_of(*bench.read_profile(files, d / "cache"))
     # reading the .dbd back changes nothing but float32 rounding
     direct = stats_from_arrays(arrays)
     np.testing.assert_allclose(sim.dive_inflection_depth_m, direct.dive_inflection_depth_m, rtol=1e-6)
     real = bench.real_stats(comet_record)
-    return {r.name: r for r in compare_stats(sim, real)}, summary
+    return {r.name: r for r in compare_stats(sim, real)}, summary, arrays
+
+
+def _pump_moved_at_first_cycle(t_cmd, cmd, t_pump, pump, command_row_offset):
+    """Median cc the pump had moved by the first reading after each flip of the command (top, bottom).
+
+    ``command_row_offset``: 1 where the log shows the new command in the
+    deciding cycle's row (the runner), 0 where it shows it one row later (comet).
+    """
+    top, bottom = [], []
+    for j in range(1, len(cmd)):
+        if cmd[j] == 0.0 or np.sign(cmd[j]) == np.sign(cmd[j - 1]):
+            continue
+        i = int(np.searchsorted(t_pump, t_cmd[j])) + command_row_offset
+        if 1 <= i < len(pump):
+            (top if cmd[j] < 0 else bottom).append(abs(pump[i] - pump[i - 1]))
+    return float(np.median(top)), float(np.median(bottom))
+
+
+def test_measured_latency_moves_the_pump_as_far_as_comets(bench, comet_record, table):
+    """With the latency measured on comet's logs, the sim's pump has moved as far as comet's by the next reading.
+
+    comet's side is read straight from its .dbd files (not through the latency
+    function): at its first logged cycle of a new c_ballast_pumped the pump has
+    moved ~24 cc at the top and ~36 cc at the bottom. With no latency the
+    sim's pump would have run a whole cycle (~200 cc) by then; with a latency
+    of a whole cycle, 0 cc.
+    """
+    latency, top, bottom = bench.comet_command_latency_s(comet_record.files)
+    assert 0.0 < bottom < top < 4.8  # within one (inflecting) cycle of comet's
+    d = dbdreader.MultiDBD(filenames=[str(bench.COMET_LOGS / f) for f in comet_record.files],
+                           cacheDir=str(COMET / "cac"))
+    (tc, c), (tm, mb) = d.get("c_ballast_pumped", "m_ballast_pumped")
+    d.close()
+    real_top, real_bottom = _pump_moved_at_first_cycle(tc, c, tm, mb, 0)
+    _, _, arrays = table
+    t = arrays["m_present_time"]
+    sim_top, sim_bottom = _pump_moved_at_first_cycle(t, arrays["c_de_oil_vol"], t, arrays["m_ballast_pumped"], 1)
+    assert 10.0 < real_top < 60.0 and 10.0 < real_bottom < 60.0
+    # one latency serves both turns: each within 25 cc (~0.6 s of pumping) of comet's
+    assert abs(sim_top - real_top) < 25.0 and abs(sim_bottom - real_bottom) < 25.0, (sim_top, real_top,
+                                                                                       sim_bottom, real_bottom)
 
 
 @pytest.mark.parametrize(
@@ -82,16 +124,16 @@ def table(bench, comet_record, tmp_path_factory):
     ["dive_inflection_depth_m", "dive_w_m_s", "climb_w_m_s", "dive_pitch_deg", "climb_pitch_deg", "cycle_s"],
 )
 def test_sim_within_10_percent_of_comet(table, name):
-    rows, summary = table
+    rows, summary, _ = table
     assert summary["abort"] is None
     r = rows[name]
     assert r.n_sim >= 20 and r.n_real >= 20
     assert abs(r.rel_diff) < 0.10, f"{r.label}: sim {r.sim_median:.3f} vs comet {r.real_median:.3f} {r.unit}"
 
 
-@pytest.mark.xfail(reason="comet's climbs turn at ~0.8 m (its c_ballast_pumped flips at a median 1.9 m reading); the "
-                          "sim decides at the first reading shallower than 3 m (median 2.7 m) and turns at ~1.3 m",
+@pytest.mark.xfail(reason="comet climbs faster in its last 3 m (0.149 m/s by its CTD vs 0.127-0.137 below) and "
+                          "turns at a median 0.8 m; the sim climbs at 0.130 m/s to the end and turns at ~1.2 m",
                    strict=False)
 def test_climb_inflection_depth_within_10_percent(table):
-    rows, _ = table
+    rows, _, _ = table
     assert abs(rows["climb_inflection_depth_m"].rel_diff) < 0.10

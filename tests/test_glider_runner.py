@@ -175,6 +175,43 @@ def test_cli_run_json(capsys):
     assert {"lat", "lon", "x_m", "y_m"} <= set(s["end_true"])
 
 
+def _turn_depths(arrays):
+    """Median true depth (m) at the bottom and at the top of each yo: the extremes between pump flips."""
+    z, c = arrays["xs_depth"], arrays["c_de_oil_vol"]
+    flips = np.flatnonzero(np.sign(c[1:]) != np.sign(c[:-1])) + 1
+    bottoms, tops = [], []
+    for a, b in zip(flips[:-1], flips[1:]):
+        seg = z[a:b + 4]  # the turn completes a few cycles after the next flip
+        (tops if c[a] < 0 else bottoms).append(seg.min() if c[a] < 0 else seg.max())
+    return float(np.median(bottoms[1:])), float(np.median(tops[1:]))
+
+
+def test_dynamic_flight_model_carries_the_glider_further_through_turns():
+    """Inertia: the dynamic glide keeps going while the pump crosses neutral, the steady one stops at once.
+
+    Same mission, same commands: the dynamic model's yos turn deeper at the
+    bottom and shallower at the top (comet's logs: 2.3 m and 1.9 m past the
+    deciding reading, more than the steady model's).
+    """
+    mission = load_mission(NSB3)
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(*COMET_START), water_depth_m=45.0)
+    depths = {}
+    for fm in ("steady", "dynamic"):
+        res = fly(mission, vehicle=comet().with_(flight_model=fm), environment=env, max_mission_s=2 * 3600.0)
+        depths[fm] = _turn_depths(res.arrays)
+    (bs, ts), (bd, td) = depths["steady"], depths["dynamic"]
+    assert bd > bs + 0.2 and td < ts - 0.2, depths
+
+
+def test_cli_run_flight_model_reaches_the_vehicle(capsys):
+    ends = {}
+    for fm in ("steady", "dynamic"):
+        assert main(["run", NSB3, "--water-depth", "45", "--max-hours", "1", "--json", "--flight-model", fm,
+                     *_quiet()]) == 0
+        ends[fm] = json.loads(capsys.readouterr().out)["end_true"]
+    assert ends["steady"] != ends["dynamic"]
+
+
 def test_cli_run_text_summary(capsys):
     assert main(["run", NSB3, "--water-depth", "45", "--max-hours", "0.5", "--field", "uniform:0.1,0",
                  *_quiet()]) == 0
@@ -189,6 +226,7 @@ def test_cli_run_text_summary(capsys):
     (["run", NSB3, "--origin", "north"], "--origin"),
     (["run", NSB3, "--max-hours", "-1"], "--max-hours"),
     (["run", NSB3, "--vehicle", "seaglider"], "--vehicle"),
+    (["run", NSB3, "--flight-model", "fast"], "--flight-model"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(capsys, argv, msg):
     assert main([*argv, *_quiet()]) == 2

@@ -220,6 +220,10 @@ def _run(args: argparse.Namespace) -> int:
     field = _field(args.field)
     mission, hints = _mission_from_path(Path(args.mission), args)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
+    if args.flight_model is not None:
+        if args.flight_model not in ("steady", "dynamic"):
+            raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
+        vehicle = vehicle.with_(flight_model=args.flight_model)
     origin = _origin(args.origin) or hints["origin"]
     if origin is None:
         if Path(args.mission).suffix.lower() == ".ma":
@@ -336,6 +340,9 @@ def register(sub) -> None:
                    help="seconds from a cycle's sensor reading to its commands reaching the motors (default 0; "
                         "comet's logs: ~3.5)")
     p.add_argument("--vehicle", default=None, help="comet or paper (default: comet for .mi, paper for lists)")
+    p.add_argument("--flight-model", default=None, metavar="steady|dynamic",
+                   help="the vehicle's flight model (default the preset's, steady: fast); dynamic: the glide has "
+                   "inertia, closer to a real glider through inflections, ~2x the CPU")
     p.add_argument("--current-correction", type=int, choices=(0, 1), default=None,
                    help="override the mission's u_use_current_correction")
     p.add_argument("--climb-to", type=float, default=5.0, metavar="M", help="lists: commanded climb-to depth (5 m)")
