@@ -64,6 +64,9 @@ class VehicleConfig:
 
     ``cycle_overrun_s``: how long the glider's computer runs past u_cycle_time
     each cycle (the runner reads it; comet: median cycle 4.466 s at 4 s).
+    ``command_latency_s``: how long after a cycle's sensor reading its
+    commands reach the motors (the runner reads it; comet: 3.88 s, the median
+    over its logged inflections of when its pump started).
     """
 
     name: str
@@ -101,6 +104,7 @@ class VehicleConfig:
     vacuum_inhg: float = 7.0
     max_depth_m: float = 200.0
     cycle_overrun_s: float = 0.0
+    command_latency_s: float = 0.0
     flight_model: str = "steady"
     added_mass_k1: float = 0.2
     added_mass_k2: float = 0.92
@@ -232,6 +236,7 @@ def comet() -> VehicleConfig:
         pitch_zeta=0.447,
         max_depth_m=200.0,
         cycle_overrun_s=0.466,
+        command_latency_s=3.88,
     )
 
 
@@ -279,5 +284,6 @@ def paper_glider() -> VehicleConfig:
         pump=deep_pump(),
         max_depth_m=1000.0,
         cycle_overrun_s=0.0,
+        command_latency_s=0.0,
         flight_model="steady",
     )

@@ -242,7 +242,10 @@ def test_prepare_to_dive_waits_for_the_first_fix():
               vehicle=comet(), environment=_env(gps_acquire_s=90.0), max_mission_s=600.0)
     t_done = next(e[0] for e in res.events if e[1] == "behavior" and e[2]["name"] == "prepare_to_dive"
                   and e[2]["state"] == "complete")
-    assert 90.0 <= t_done <= 90.0 + 8.0
+    # the GPS is switched on by the first cycle's command (comet's latency later), has its fix
+    # gps_acquire_s after that, and the next cycles see it (comet's cycle: 4.466 s)
+    c = comet()
+    assert 90.0 <= t_done <= 90.0 + c.command_latency_s + 2 * (4.0 + c.cycle_overrun_s)
 
 
 # ---------------------------------------------------------------- goto_list and current correction

@@ -94,6 +94,13 @@ def _pump_moved_at_first_cycle(t_cmd, cmd, t_pump, pump, command_row_offset):
     return float(np.median(top)), float(np.median(bottom))
 
 
+def test_comet_preset_carries_the_latency_its_logs_show(bench, comet_record):
+    from drivers.vehicle import comet
+
+    latency, _, _ = bench.comet_command_latency_s(comet_record.files)
+    assert comet().command_latency_s == pytest.approx(latency, abs=0.01)
+
+
 def test_measured_latency_moves_the_pump_as_far_as_comets(bench, comet_record, table):
     """With the latency measured on comet's logs, the sim's pump has moved as far as comet's by the next reading.
 

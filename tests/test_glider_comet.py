@@ -29,9 +29,9 @@ from simstack.ocean import UniformCurrent
 COMET_START = (54.31612, 7.40984)  # first GPS fix of comet-2019-222-02-152
 PATTERN = "data/comet/from-glider/comet-2019-222-02-15*.dbd"
 OVERRUN_S = 0.465  # comet's median x_cycle_overrun_in_ms
-#: comet's pump starts ~3.5 s after the reading that triggers an inflection (m_ballast_pumped has moved
-#: ~35 cc, about 1 s of pumping, by the end of the 4.47 s cycle in which the command is logged)
-LATENCY_S = 3.5
+#: comet's pump starts ~3.9 s after the reading that triggers an inflection (the preset's value, measured
+#: on these logs by benchmarks/fidelity_comet.py: 4.3 s at the top, 3.5 s at the bottom)
+LATENCY_S = comet().command_latency_s
 
 
 def _stats(t, z, cmd, alt, pitch, battpos, pump, trigger_offset: int) -> dict[str, float]:

@@ -215,7 +215,7 @@ def _run(args: argparse.Namespace) -> int:
     speed = parse_speed(args.speed)
     for name, v in (("--cycle", args.cycle), ("--max-hours", args.max_hours), ("--water-depth", args.water_depth)):
         _positive(name, v)
-    if not (math.isfinite(args.command_latency) and args.command_latency >= 0):
+    if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
         raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
     field = _field(args.field)
     mission, hints = _mission_from_path(Path(args.mission), args)
@@ -336,9 +336,9 @@ def register(sub) -> None:
     p.add_argument("--cycle-overrun-ms", type=float, default=None, metavar="MS",
                    help="how long each cycle runs past u_cycle_time (default: the vehicle preset's; "
                         "comet 466 ms as its logs show, paper glider 0)")
-    p.add_argument("--command-latency", type=float, default=0.0, metavar="S",
-                   help="seconds from a cycle's sensor reading to its commands reaching the motors (default 0; "
-                        "comet's logs: ~3.5)")
+    p.add_argument("--command-latency", type=float, default=None, metavar="S",
+                   help="seconds from a cycle's sensor reading to its commands reaching the motors (default: the "
+                        "vehicle preset's; comet 3.88 s as its logs show, paper glider 0)")
     p.add_argument("--vehicle", default=None, help="comet or paper (default: comet for .mi, paper for lists)")
     p.add_argument("--flight-model", default=None, metavar="steady|dynamic",
                    help="the vehicle's flight model (default the preset's, steady: fast); dynamic: the glide has "

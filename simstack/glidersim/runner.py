@@ -240,7 +240,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         observers: Sequence[Any] = (), speed: float | None = None, max_mission_s: float | None = None,
         cancel: Any = None, record: bool | int = True, settings: Sequence[tuple[str, float, str]] = (),
         driver: Any = None, cycle_overrun_s: float | None = None,
-        command_latency_s: float = 0.0) -> RunResult:
+        command_latency_s: float | None = None) -> RunResult:
     """Fly ``mission`` (a parsed Mission, or a path to a .mi) and return the :class:`RunResult`.
 
     ``vehicle`` / ``environment`` / ``start``: the driver's
@@ -259,7 +259,10 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     ``sensor:`` lines (e.g. ``("u_cycle_time", 2.0, "--cycle")``).
     ``cycle_overrun_s``: how long the glider's computer runs past
     ``u_cycle_time`` each cycle (None: the vehicle's ``cycle_overrun_s`` if it
-    has one, else 0; comet's logs show 0.465 s).
+    has one, else 0; comet's logs show 0.465 s). ``command_latency_s``: how
+    long after the cycle's sensor reading its commands reach the motors (at
+    most one cycle; None: the vehicle's ``command_latency_s`` if it has one,
+    else 0; comet's logs show 3.88 s).
     """
     if speed is not None and not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
         raise RunnerError(f"speed must be None (as fast as possible) or a positive factor, got {speed!r}")
@@ -274,6 +277,8 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     env = getattr(drv, "env", environment)
     if cycle_overrun_s is None:
         cycle_overrun_s = float(getattr(veh, "cycle_overrun_s", 0.0) or 0.0)
+    if command_latency_s is None:
+        command_latency_s = float(getattr(veh, "command_latency_s", 0.0) or 0.0)
     lat = float(command_latency_s)
     if not (math.isfinite(lat) and lat >= 0):
         raise RunnerError(f"command_latency_s must be >= 0, got {command_latency_s!r}")
