@@ -147,3 +147,35 @@ def test_our_chunked_writer_passes_the_library_readers_crc_checks(tmp_path):
     # time-ordered reading by index: the event at k=100 comes right after state 100 (same time, file order)
     i = got.index(("simstack/c/event", 100 * 10**9, b'{"kind":"dive"}'))
     assert got[i - 1][1] == 100 * 10**9
+
+
+def test_batched_messages_make_the_same_file_as_one_by_one(tmp_path):
+    """The sidecar writes a batch at a time (McapLog.add_many); the file must be the very
+    bytes of adding each message alone (chunks closed at the same messages), and read back."""
+    import random
+
+    rnd = random.Random(3)
+    msgs = []
+    for k in range(6000):
+        msgs.append((0, 10**18 + 4 * 10**9 * k, b'{"cycle":%d,"pad":"%s"}' % (k, b"x" * rnd.randint(50, 900))))
+        if k % 5 == 0:
+            msgs += [(2, msgs[-1][1], b'{"fix":"true"}'), (3, msgs[-1][1], b'{"fix":"dr"}')]
+    paths = []
+    for batched in (False, True):
+        path = tmp_path / f"b{int(batched)}.mcap"
+        log = McapLog(path, chunk_size=32 * 1024, flush_interval_s=1e9)
+        cids = [log.channel(t) for t in S.glider_keys("b")]
+        i = 0
+        while i < len(msgs):
+            seg = msgs[i:i + (rnd.randint(1, 400) if batched else 1)]
+            if batched:
+                log.add_many([cids[c] for c, _, _ in seg], [t for _, t, _ in seg], [d for _, _, d in seg])
+            else:
+                log.add(cids[seg[0][0]], seg[0][1], seg[0][2])
+            i += len(seg)
+        log.close()
+        paths.append(path)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
+    with open(paths[1], "rb") as f:
+        got = [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f, validate_crcs=True).iter_messages(log_time_order=False)]
+    assert got == [(S.glider_keys("b")[c], t, d) for c, t, d in msgs]

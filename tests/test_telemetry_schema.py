@@ -114,3 +114,41 @@ def test_docs_list_every_field_and_key():
         assert f"`{key}`" in doc, key
     for kind in S.EVENT_KINDS:
         assert f"`{kind}`" in doc, kind
+
+
+def test_batch_encoder_writes_the_bytes_of_the_row_encoder():
+    """The sidecar's per-batch path (constant fields baked into a batch template) against the
+    row-by-row encoder: held values, NaN/inf, string changes mid-batch, one-row batches."""
+    import numpy as np
+
+    names = list(S.NUMERIC_FIELDS)
+    rng = np.random.default_rng(5)
+    n = 300
+    t = 4.0 * np.arange(n, dtype=float)
+    rows = np.array([_row(synthetic_state(k)[1], names) for k in range(n)])
+    rows[:, names.index("m_pitch")] = np.repeat(rng.normal(size=n // 30), 30)  # runs of held values
+    rows[17, names.index("m_depth")] = math.nan
+    rows[40:60, names.index("m_altitude")] = math.nan  # a held NaN
+    rows[90, names.index("x_wpt_index")] = math.inf
+    rows[:, names.index("m_roll")] = 1e-7  # constant, exponent notation
+    t[123] = math.nan
+    changes = [(0, ("goto_list",)), (50, ("surface",)), (51, ("surface",)), (200, ('yo "100%"',))]
+    ref = S.StateEncoder("b1", names, S.STRING_FIELDS)
+    want = []
+    ch = dict(changes)
+    for k in range(n):
+        if k in ch:
+            ref.set_strings(ch[k])
+        want.append(ref.encode(1000 + k, float(t[k]), rows[k].tolist()))
+    enc = S.StateEncoder("b1", names, S.STRING_FIELDS)
+    got = []
+    for a, b in ((0, 1), (1, 50), (50, 51), (51, 300)):  # batches of 1, 49, 1 and 249 rows
+        sub = [(r - a, v) for r, v in changes if a <= r < b]
+        got += enc.encode_batch(1000 + a, t[a:b], rows[a:b], sub)
+    assert got == want
+    for k in (17, 45, 90, 123):
+        json.loads(got[k])  # strict JSON: the non-finite numbers are null
+    assert json.loads(got[17])["m_depth"] is None and json.loads(got[123])["t_s"] is None
+    assert json.loads(got[250])["x_behavior"] == 'yo "100%"'
+    with pytest.raises(ValueError, match="rows: expected shape"):
+        enc.encode_batch(0, t[:3], rows[:2])

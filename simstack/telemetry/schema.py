@@ -233,6 +233,12 @@ class StateEncoder:
     The string fields (``x_behavior``) change rarely, so they are baked into
     the template whenever they change (:meth:`set_strings`): a cycle then
     costs one ``%`` format of ``(cycle, t_s, *row)``.
+
+    The sidecar encodes whole batches with :meth:`encode_batch` (the same
+    bytes): a number costs ~0.2 us to format, and about half of a glider's
+    fields (ballast, battery position, waypoint, GPS, currents...) hold their
+    value from one cycle to the next, so a batch formats each run of equal
+    values once, column by column.
     """
 
     def __init__(self, glider: str, numeric: Sequence[str], strings: Sequence[str] = ()):
@@ -271,11 +277,29 @@ class StateEncoder:
                 text += f',"{f.name}":null'
                 slow += f',"{f.name}":null'
         self._parts.append((text + "}", slow + "}", None))
+        # encode_batch's columns in payload order: (key text, format, row index) for a
+        # number, (key text, None, string index) for a string field; the text of the
+        # fields the run lacks ("null") goes with the key text of the next column
+        self._cols: list[tuple[str, str | None, int]] = []
+        lit = ""
+        for f in STATE_FIELDS:
+            if f.name in self.numeric:
+                fmt = "%d" if f.json_type == "integer" else (TIME_FMT if f.name == "m_present_time" else NUMBER_FMT)
+                self._cols.append((lit + f',"{f.name}":', fmt, self.numeric.index(f.name)))
+                lit = ""
+            elif f.name in self.strings:
+                self._cols.append((lit + f',"{f.name}":', None, self.strings.index(f.name)))
+                lit = ""
+            else:
+                lit += f',"{f.name}":null'
+        self._tail = lit + "}"
+        self._head = f'{{"glider":{json.dumps(glider)},"cycle":'
         self.set_strings([""] * len(self.strings))
 
     def set_strings(self, values: Sequence[Any]) -> None:
         """Bake the current string-field values (same order as ``strings``) into the template."""
         key = tuple("" if v is None else str(v) for v in values)
+        self._strings_now = key
         hit = self._cache.get(key)
         if hit is None:
             lits = [json.dumps(v).replace("%", "%%") for v in key]
@@ -298,6 +322,83 @@ class StateEncoder:
             return self.encode_slow(cycle, t_s, row)
         args = row if self._identity else [row[i] for i in self._perm]
         return (self._template % (cycle, t_s, *args)).encode()
+
+    def encode_batch(self, first_cycle: int, t_s: Any, rows: Any,
+                     string_changes: Sequence[tuple[int, Sequence[Any]]] = ()) -> list[bytes]:
+        """The payloads of cycles ``first_cycle, first_cycle + 1, ...``: the bytes of
+        :meth:`encode` row by row (``null`` for non-finite numbers).
+
+        ``t_s``: (n,) float array; ``rows``: (n, len(numeric)) float array in
+        ``numeric`` order; ``string_changes``: (row, string values) where the
+        string fields change (before the first, the values last set hold; the
+        last ones stay set afterwards, as :meth:`set_strings` would).
+
+        How: a number costs ~0.2 us to format, and about half of a glider's
+        fields (ballast, battery position, waypoint, GPS, currents...) hold
+        their value through a batch; those are formatted once, into a template
+        for the batch, which then formats only the fields that change."""
+        import numpy as np
+
+        t = np.asarray(t_s, dtype=np.float64)
+        vals = np.asarray(rows, dtype=np.float64)
+        n = int(t.shape[0])
+        if vals.shape != (n, len(self.numeric)):
+            raise ValueError(f"rows: expected shape ({n}, {len(self.numeric)}), got {vals.shape}")
+        # segments of equal string values (changes are rare: a behaviour switch)
+        starts, values = [0], [self._strings_now]
+        for r, v in string_changes:
+            key = tuple("" if x is None else str(x) for x in v)
+            if r <= 0:
+                values[0] = key
+            elif r < n and key != values[-1]:
+                starts.append(int(r))
+                values.append(key)
+        out: list[bytes] = []
+        for a, b, key in zip(starts, starts[1:] + [n], values):
+            if key != self._strings_now:
+                self.set_strings(key)
+            if b > a:
+                out.extend(self._encode_segment(first_cycle + a, t[a:b], vals[a:b]))
+        return out
+
+    def _encode_segment(self, first_cycle: int, t: Any, vals: Any) -> list[bytes]:
+        """:meth:`encode_batch` for rows that share their string values (already set)."""
+        import numpy as np
+
+        n = int(t.shape[0])
+        k = len(self.numeric)
+        if n > 1 and k:
+            const = (vals[1:] == vals[:-1]).all(axis=0).tolist()  # NaN never equals: not constant
+        else:
+            const = [True] * k
+        head = self._head + "%d,\"t_s\":" + TIME_FMT
+        parts = [head]
+        varying: list[int] = []
+        lits = iter([json.dumps(v).replace("%", "%%") for v in self._strings_now])
+        for key_text, fmt, i in self._cols:
+            if fmt is None:
+                parts.append(key_text + next(lits))
+            elif const[i]:
+                x = float(vals[0, i])
+                parts.append(key_text + ((fmt % x).replace("%", "%%") if math.isfinite(x) else "null"))
+            else:
+                parts.append(key_text + fmt)
+                varying.append(i)
+        parts.append(self._tail)
+        template = "".join(parts)
+        m = np.empty((n, 2 + len(varying)))
+        m[:, 0] = np.arange(first_cycle, first_cycle + n)
+        m[:, 1] = t
+        if varying:
+            m[:, 2:] = vals[:, varying]
+        finite = np.isfinite(m)
+        if bool(finite.all()):
+            return [(template % tuple(r)).encode() for r in m.tolist()]
+        ok = finite.all(axis=1).tolist()
+        rows = vals.tolist()
+        tl = t.tolist()
+        return [(template % tuple(r)).encode() if f else self.encode_slow(first_cycle + j, tl[j], rows[j])
+                for j, (r, f) in enumerate(zip(m.tolist(), ok))]
 
     def encode_slow(self, cycle: int, t_s: float, row: Sequence[float]) -> bytes:
         """Same bytes as :meth:`encode` for finite rows; non-finite numbers -> null."""

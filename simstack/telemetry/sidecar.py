@@ -203,20 +203,20 @@ class Sink:
                     cv.wait(0.5)
                 if not q and self._zstop:
                     break
-            pubs = self.pubs
+            puts = [p.put for p in self.pubs]
             k = 0
+            if not puts:
+                q.clear()
             while q:  # deque append/popleft are atomic: the encoder thread appends meanwhile
                 i, payload = pop()
-                if not pubs:
-                    continue
                 try:
-                    pubs[i].put(payload)
-                    self.report["zenoh_puts"] += 1
+                    puts[i](payload)
+                    k += 1
                 except Exception:
                     self.report["zenoh_errors"] += 1
-                k += 1
                 if not k & 255 and time.monotonic() > self._zdeadline:
                     q.clear()  # a stalled subscriber: give up on the backlog at the end
+            self.report["zenoh_puts"] += k
             if self._zstop and time.monotonic() > self._zdeadline:
                 q.clear()
                 break
@@ -280,7 +280,6 @@ class Sink:
         self._next_cycle = first_cycle + n
         t = arr[:, 0]
         vals = arr[:, 1:]
-        finite = np.isfinite(arr).all(axis=1).tolist()
         c = self._col
         pt = vals[:, c["m_present_time"]] if c["m_present_time"] is not None else None
         if self.epoch0 is None:
@@ -289,34 +288,59 @@ class Sink:
             else:
                 self.epoch0 = 0.0
         log_ns = np.round((self.epoch0 + t) * 1e9).astype(np.int64).tolist()
-        # fixes (decimal degrees, altitude = -depth)
-        tracks = []
-        for which, (la, lo, de) in (("true", ("xs_lat", "xs_lon", "xs_depth")), ("dr", ("m_lat", "m_lon", "m_depth"))):
-            if c[la] is not None and c[lo] is not None:
-                lat = _ddmm_to_deg(vals[:, c[la]]).tolist()
-                lon = _ddmm_to_deg(vals[:, c[lo]]).tolist()
-                alt = (-vals[:, c[de]]).tolist() if c[de] is not None else [0.0] * n
-                tracks.append((2 if which == "true" else 3, self._fix[which], lat, lon, alt))
-        rows = vals.tolist()
+        # every state payload of the batch at once (runs of equal values formatted once)
+        payloads = enc.encode_batch(first_cycle, t, vals, changes)
         tl = t.tolist()
-        ch = dict(changes)
-        fix_every = self.cfg.fix_every_s
-        for i in range(n):
-            s = ch.get(i)
-            if s is not None:
-                enc.set_strings(s)
-            payload = enc.encode(first_cycle + i, tl[i], rows[i], finite[i])
-            ns = log_ns[i]
-            self._put(0, payload)
-            self._log(0, ns, payload)
-            if tracks and tl[i] - self._last_fix_t >= fix_every:
-                self._last_fix_t = tl[i]
+        # track points due (decimated in simulation time), in decimal degrees, altitude = -depth
+        fix_at: list[int] = []
+        tracks = []
+        cols = [(ch_i, which, c[la], c[lo], c[de]) for ch_i, which, (la, lo, de) in (
+            (2, "true", ("xs_lat", "xs_lon", "xs_depth")), (3, "dr", ("m_lat", "m_lon", "m_depth")))
+            if c[la] is not None and c[lo] is not None]
+        if cols:
+            every, last = self.cfg.fix_every_s, self._last_fix_t
+            for i, ti in enumerate(tl):
+                if ti - last >= every:
+                    fix_at.append(i)
+                    last = ti
+            self._last_fix_t = last
+        if fix_at:
+            sub = vals[fix_at]
+            for ch_i, which, la, lo, de in cols:
+                alt = (-sub[:, de]).tolist() if de is not None else [0.0] * len(fix_at)
+                tracks.append((ch_i, self._fix[which], _ddmm_to_deg(sub[:, la]).tolist(),
+                               _ddmm_to_deg(sub[:, lo]).tolist(), alt))
+            # the messages in publishing order: each state, then its track points
+            chans: list[int] = []
+            times: list[int] = []
+            datas: list[bytes] = []
+            prev = 0
+            nfix = 0
+            isfinite = math.isfinite
+            for j, i in enumerate(fix_at):
+                chans.extend([0] * (i + 1 - prev))
+                times.extend(log_ns[prev:i + 1])
+                datas.extend(payloads[prev:i + 1])
+                prev = i + 1
+                ns = log_ns[i]
                 for ch_i, fe, lat, lon, alt in tracks:
-                    if math.isfinite(lat[i]) and math.isfinite(lon[i]):
-                        fx = fe.encode(ns, lat[i], lon[i], alt[i] if math.isfinite(alt[i]) else 0.0)
-                        self._put(ch_i, fx)
-                        self._log(ch_i, ns, fx)
-                        self.report["fixes"] += 1
+                    if isfinite(lat[j]) and isfinite(lon[j]):
+                        chans.append(ch_i)
+                        times.append(ns)
+                        datas.append(fe.encode(ns, lat[j], lon[j], alt[j] if isfinite(alt[j]) else 0.0))
+                        nfix += 1
+            chans.extend([0] * (n - prev))
+            times.extend(log_ns[prev:])
+            datas.extend(payloads[prev:])
+            self.report["fixes"] += nfix
+        else:
+            chans, times, datas = [0] * n, log_ns, payloads
+        if self.cfg.zenoh:
+            self._zq.extend(zip(chans, datas))  # full: the oldest go
+            self._zappended += len(datas)
+        if self.log is not None:
+            cids = self._cids
+            self.log.add_many([cids[k] for k in chans], times, datas)
         if pt is not None:
             self._last_present = float(pt[-1])
         self._last_t = tl[-1]
