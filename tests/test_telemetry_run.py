@@ -131,3 +131,34 @@ def test_the_runners_row_view_logs_the_same_bytes_as_a_plain_dict(tmp_path):
     assert payloads[0] == payloads[1] and len(payloads[0]) == len(states)
     d7 = json.loads(payloads[0][7])
     assert d7["m_depth"] is None and d7["x_behavior"] == "goto_list" and json.loads(payloads[0][30])["x_behavior"] == "surface"
+
+
+def test_events_sit_between_the_cycles_they_came_between(tmp_path):
+    """Events ride in the cycle batches now; in the log each must follow the state of the
+    cycle before it, exactly as the runner called the observers (a recorder beside it)."""
+    from simstack.observer import NullObserver
+
+    calls: list[tuple] = []
+
+    class Recorder(NullObserver):
+        cycle = 0
+
+        def on_cycle(self, t_s, state):
+            calls.append(("state", self.cycle))
+            self.cycle += 1
+
+        def on_event(self, t_s, kind, detail):
+            calls.append(("event", kind, t_s))
+
+    mcap = tmp_path / "ev.mcap"
+    with telemetry_observers(glider="ev1", mcap_path=mcap, zenoh=False) as obs:
+        fly(**nsb3_run(), observers=[*obs, Recorder()], max_mission_s=3 * 3600.0, record=False)
+    logged = []
+    for m in read_log(mcap).messages:
+        d = json.loads(m.data)
+        if m.topic.endswith("/state"):
+            logged.append(("state", d["cycle"]))
+        elif m.topic.endswith("/event"):
+            logged.append(("event", d["kind"], d["t_s"]))
+    assert sum(c[0] == "event" for c in calls) > 20  # inflections, behaviours, ...
+    assert logged == calls

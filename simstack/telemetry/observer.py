@@ -113,6 +113,7 @@ class TelemetryObserver(NullObserver):
         self._n = 0  # cycles in the batch
         self._first = 0  # cycle number of the batch's first row
         self._changes: list[tuple[int, tuple]] = []
+        self._events: list[tuple[int, float, str, Any]] = []  # (row, t_s, kind, detail) in this batch
         self._last_s: tuple | None = None
         self._t_flush = 0.0
         self._cycle = 0
@@ -210,12 +211,10 @@ class TelemetryObserver(NullObserver):
         finally:
             self.handoff_wait_s += time.monotonic() - t0
 
-    def _offer(self, item: Any, cycles: int = 0) -> None:
+    def _offer(self, item: Any, cycles: int = 0, events: int = 0) -> None:
         if not self._put(item):
-            if cycles:
-                self.dropped_cycles += cycles
-            else:
-                self.dropped_events += 1
+            self.dropped_cycles += cycles
+            self.dropped_events += events
 
     # -- RunObserver -----------------------------------------------------------
     def on_start(self, meta: Mapping[str, Any]) -> None:
@@ -290,25 +289,34 @@ class TelemetryObserver(NullObserver):
         self._t_flush = time.monotonic()
         if not self._n:
             return
-        item = ("C", self._first, b"".join(self._parts), self._changes)
-        n = self._n
+        # the batch's events ride in its frame, each at the row it came before: a glider's
+        # frequent events (an inflection every few minutes) do not cut the batches short
+        item = ("C", self._first, b"".join(self._parts), self._changes, self._events)
+        n, n_ev = self._n, len(self._events)
         self._first = self._cycle
         self._parts = []
         self._changes = []
+        self._events = []
         self._n = 0
         if block_s > 0:  # the run is over: the last cycles may wait for room (same stall rule)
             if not self._put(item, deadline=time.monotonic() + block_s):
                 self.dropped_cycles += n
+                self.dropped_events += n_ev
         else:
-            self._offer(item, n)
+            self._offer(item, n, n_ev)
         if self.dropped_cycles:  # the next batch must re-announce its strings
             self._last_s = None
 
     def on_event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
         if not self._started:
             self.on_start({})
-        self._flush()  # keep events in order with the cycles around them
-        self._offer(("E", float(t_s), str(kind), S.jsonable(dict(detail or {}))))
+        ev = (float(t_s), str(kind), S.jsonable(dict(detail or {})))
+        if not self._n:  # no cycle waiting: the event goes on its own, now
+            self._offer(("E", *ev), events=1)
+            return
+        self._events.append((self._n, *ev))  # after the cycles so far, in order
+        if time.monotonic() - self._t_flush >= self.flush_s:
+            self._flush()  # a paced run: the event leaves now, not with the next cycle
 
     def on_end(self, summary: Mapping[str, Any]) -> None:
         if self._ended or not self._started:

@@ -63,8 +63,10 @@ class SinkConfig:
     #: at the end, wall seconds the publisher may take to send its backlog (a
     #: stalled subscriber makes each put wait ~1 ms) before the rest is dropped
     drain_s: float = 2.0
-    #: niceness added to this process (0 = none)
-    nice: int = 0
+    #: niceness added to this process (0 = none): telemetry is background work, so
+    #: where cores are scarce the scheduler favours the simulation; the log stays
+    #: complete (the hand-off waits for a sidecar that is behind but progressing)
+    nice: int = 10
     #: test hook, 0 in real use: wall seconds this process sleeps before each cycle
     #: batch -- a sidecar slower than the simulation, like one starved of CPU, so
     #: tests can show that the MCAP log still gets every cycle (the hand-off waits)
@@ -264,8 +266,10 @@ class Sink:
         self._col = {n: idx.get(n) for n in ("m_present_time", "m_lat", "m_lon", "m_depth", "xs_lat", "xs_lon", "xs_depth")}
         self._fix = {w: S.FixEncoder(self.glider, w) for w in ("true", "dr")}
 
-    def cycles(self, first_cycle: int, raw: bytes, changes: Sequence[tuple[int, tuple]]) -> None:
-        """A batch: rows of (t_s, *numeric) float64; ``changes`` = (row, string values) when they changed."""
+    def cycles(self, first_cycle: int, raw: bytes, changes: Sequence[tuple[int, tuple]],
+               events: Sequence[tuple[int, float, str, Mapping[str, Any]]] = ()) -> None:
+        """A batch: rows of (t_s, *numeric) float64; ``changes`` = (row, string values) when they
+        changed; ``events`` = (row, t_s, kind, detail), each raised before that row's cycle."""
         enc = self.encoder
         if enc is None:  # cannot happen with our observer; never crash the log over it
             self.report["unreadable_batches"] = self.report.get("unreadable_batches", 0) + 1
@@ -304,35 +308,47 @@ class Sink:
                     fix_at.append(i)
                     last = ti
             self._last_fix_t = last
+        # what goes after a row's state: its track points, then the events raised before the next cycle
+        inserts: list[tuple[int, int, list[tuple[int, int, bytes]]]] = []
         if fix_at:
             sub = vals[fix_at]
             for ch_i, which, la, lo, de in cols:
                 alt = (-sub[:, de]).tolist() if de is not None else [0.0] * len(fix_at)
                 tracks.append((ch_i, self._fix[which], _ddmm_to_deg(sub[:, la]).tolist(),
                                _ddmm_to_deg(sub[:, lo]).tolist(), alt))
-            # the messages in publishing order: each state, then its track points
+            nfix = 0
+            isfinite = math.isfinite
+            for j, i in enumerate(fix_at):
+                ns = log_ns[i]
+                fx = [(ch_i, ns, fe.encode(ns, lat[j], lon[j], alt[j] if isfinite(alt[j]) else 0.0))
+                      for ch_i, fe, lat, lon, alt in tracks if isfinite(lat[j]) and isfinite(lon[j])]
+                if fx:
+                    inserts.append((i, 0, fx))
+                    nfix += len(fx)
+            self.report["fixes"] += nfix
+        for pos, t_ev, kind, detail in events:
+            inserts.append((min(int(pos), n) - 1, 1, [(1, *self._event_message(t_ev, kind, detail))]))
+        self.report["events"] += len(events)
+        if inserts:
+            inserts.sort(key=lambda x: (x[0], x[1]))  # stable: events keep their order
+            # the messages in publishing order
             chans: list[int] = []
             times: list[int] = []
             datas: list[bytes] = []
             prev = 0
-            nfix = 0
-            isfinite = math.isfinite
-            for j, i in enumerate(fix_at):
-                chans.extend([0] * (i + 1 - prev))
-                times.extend(log_ns[prev:i + 1])
-                datas.extend(payloads[prev:i + 1])
-                prev = i + 1
-                ns = log_ns[i]
-                for ch_i, fe, lat, lon, alt in tracks:
-                    if isfinite(lat[j]) and isfinite(lon[j]):
-                        chans.append(ch_i)
-                        times.append(ns)
-                        datas.append(fe.encode(ns, lat[j], lon[j], alt[j] if isfinite(alt[j]) else 0.0))
-                        nfix += 1
+            for r, _, msgs in inserts:
+                if r + 1 > prev:
+                    chans.extend([0] * (r + 1 - prev))
+                    times.extend(log_ns[prev:r + 1])
+                    datas.extend(payloads[prev:r + 1])
+                    prev = r + 1
+                for ch_i, ns, payload in msgs:
+                    chans.append(ch_i)
+                    times.append(ns)
+                    datas.append(payload)
             chans.extend([0] * (n - prev))
             times.extend(log_ns[prev:])
             datas.extend(payloads[prev:])
-            self.report["fixes"] += nfix
         else:
             chans, times, datas = [0] * n, log_ns, payloads
         if self.cfg.zenoh:
@@ -349,11 +365,14 @@ class Sink:
         if self.log is not None:
             self.log.maybe_flush()
 
-    def event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
+    def _event_message(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> tuple[int, bytes]:
+        """(log time ns, payload) of an event."""
         epoch0 = self.epoch0 if self.epoch0 is not None else 0.0
         present = epoch0 + t_s if self.epoch0 is not None else None
-        payload = S.encode_event(self.glider, t_s, present, kind, detail)
-        ns = int(round((epoch0 + t_s) * 1e9))
+        return int(round((epoch0 + t_s) * 1e9)), S.encode_event(self.glider, t_s, present, kind, detail)
+
+    def event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
+        ns, payload = self._event_message(t_s, kind, detail)
         self._put(1, payload)
         self._log(1, ns, payload)
         self._kick()
@@ -456,7 +475,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if tag == "C":
                     if slow_s:
                         time.sleep(slow_s)
-                    sink.cycles(msg[1], msg[2], msg[3])
+                    sink.cycles(msg[1], msg[2], msg[3], msg[4] if len(msg) > 4 else ())
                 elif tag == "L":
                     sink.layout(msg[1], msg[2])
                 elif tag == "E":
