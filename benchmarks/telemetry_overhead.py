@@ -195,14 +195,16 @@ def main() -> int:
     # fair baseline for what telemetry itself costs is a do-nothing observer
     base = min(r["wall_s"] / r["cycles"] for r in results["null-observer"])
     base_cpu = min(r["sim_cpu_s"] / r["cycles"] for r in results["null-observer"])
+    off = min(r["wall_s"] / r["cycles"] for r in results["off"])  # the issue's "off": nobody watching
     print("wall: the runner's first-to-last-cycle time (includes CPU contention with the sidecar and every other")
     print("process on this machine); sim CPU: this process's CPU per cycle (simulation + sender thread: what a")
     print("run pays when a core is free for the sidecar); sidecar CPU: the sidecar process's CPU per cycle")
     print("after its start-up (imports: ~0.5 s once per run).")
-    print("Percentages against 'null-observer' (the runner builds its per-cycle state for any observer;")
-    print("'off' is the runner's fast path with nobody watching).")
-    print(f"{'configuration':30s} {'cycles/s':>9s} {'wall us':>8s} {'wall +%':>8s} {'simCPU us':>9s} {'CPU +%':>7s}"
-          f" {'sidecar us':>10s} {'close s':>7s}  sidecar report")
+    print("'wall +%' against 'null-observer' (the runner builds its per-cycle state for any observer),")
+    print("'vs off' against 'off' (the runner's fast path with nobody watching: the issue's baseline);")
+    print("'close s': after the last cycle, until the log is complete and the sidecar gone.")
+    print(f"{'configuration':30s} {'cycles/s':>9s} {'wall us':>8s} {'wall +%':>8s} {'vs off':>7s} {'simCPU us':>9s}"
+          f" {'CPU +%':>7s} {'sidecar us':>10s} {'close s':>7s}  sidecar report")
     for kind in kinds:
         best = min(results[kind], key=lambda r: r["wall_s"] / r["cycles"])
         per = best["wall_s"] / best["cycles"]
@@ -211,10 +213,14 @@ def main() -> int:
         rep = best["report"]
         info = "" if not rep else (
             f"cycles {rep.get('cycles')}, mcap msgs {rep.get('mcap_messages')}, puts {rep.get('zenoh_puts')}, "
-            f"dropped cycles {rep.get('dropped_cycles')}"
+            f"dropped cycles {rep.get('dropped_cycles')}, hand-off waits {rep.get('handoff_waits')}"
+            f" ({rep.get('handoff_wait_s')} s)"
             + (f", listener got {best['listener_received']} states" if "listener_received" in best else ""))
-        print(f"{kind:30s} {1 / per:9.0f} {per * 1e6:8.1f} {100 * (per / base - 1):7.1f}% {cpu * 1e6:9.1f}"
-              f" {100 * (cpu / base_cpu - 1):6.1f}% {side * 1e6:10.1f} {best['close_s']:7.2f}  {info}")
+        print(f"{kind:30s} {1 / per:9.0f} {per * 1e6:8.1f} {100 * (per / base - 1):7.1f}% {100 * (per / off - 1):6.1f}%"
+              f" {cpu * 1e6:9.1f} {100 * (cpu / base_cpu - 1):6.1f}% {side * 1e6:10.1f} {best['close_s']:7.2f}  {info}")
+    print("every run, wall us per cycle (close s):")
+    for kind in kinds:
+        print(f"  {kind:30s} " + "  ".join(f"{r['wall_s'] / r['cycles'] * 1e6:6.1f} ({r['close_s']:.2f})" for r in results[kind]))
     print(f"simulation-thread cost of TelemetryObserver.on_cycle alone: {sim_side_cost():.2f} us/cycle")
     print("replay pacing (nsb3, 30 min of mission, listener in another process):")
     for r in replay_accuracy(tmp):

@@ -85,6 +85,7 @@ def listen(
     # polling with a back-off: 0.5 ms after a sample, doubling to 10 ms while nothing
     # comes (the channel holds 131072 samples; a 2 kHz poll alone cost ~5 % of a core)
     idle_s = 0.0005
+    keep = jsonl is not None or log is not None or not quiet  # anything to do with a payload?
     try:
         while count is None or received < count:
             sample = sub.try_recv()
@@ -106,13 +107,15 @@ def listen(
                 continue
             idle_s = 0.0005
             key = str(sample.key_expr)
-            payload = sample.payload.to_bytes()
-            att = sample.attachment
-            replay = att is not None and att.to_bytes() == S.REPLAY_ATTACHMENT
             received += 1
             per_key[key] = per_key.get(key, 0) + 1
             if progress is not None:
                 progress["received"] = received
+            if not keep:  # counting only (--quiet, no --jsonl/--record): nothing more to read
+                continue
+            payload = sample.payload.to_bytes()
+            att = sample.attachment
+            replay = att is not None and att.to_bytes() == S.REPLAY_ATTACHMENT
             if jsonl is not None:
                 jsonl.write(json.dumps({"key": key, "replay": replay, "t_wall": time.time(), "payload": payload.decode(errors="replace")}, separators=(",", ":")) + "\n")
             needs_parse = log is not None or not quiet
