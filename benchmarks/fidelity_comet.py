@@ -30,7 +30,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from simstack.dinkum.profile_stats import ProfileStats, compare_stats, format_table, profile_stats  # noqa: E402
+from simstack.dinkum.profile_stats import (  # noqa: E402
+    ProfileStats, compare_stats, format_table, profile_stats, stats_from_arrays)
 
 COMET_LOGS = REPO / "data" / "comet" / "from-glider"
 COMET_CAC = REPO / "data" / "comet" / "cac"
@@ -162,21 +163,20 @@ def comet_cycle_overrun_s(rec: RealRecord, mission) -> float:
     return max(0.0, float(np.median(cyc[(cyc > 0) & (cyc < 60)])) - u)
 
 
-def comet_command_latency_s(files: tuple[str, ...] | list[str]) -> tuple[float, float, float]:
-    """Seconds from the reading that decided an inflection to comet's pump starting: (all, top, bottom) medians.
+def comet_pump_log_delay_s(files: tuple[str, ...] | list[str]) -> tuple[float, float, float]:
+    """Seconds from the reading that decided an inflection to comet's LOGGED pump moving: (all, top, bottom).
 
-    Measured on comet's own .dbd files, like the cycle overrun: at each flip of
-    c_ballast_pumped, the pump has already moved ``d`` cc by the first logged
-    cycle of the new command, at the speed ``r`` (cc/s) it keeps over the next
-    cycle, so it started ``d / r`` before that cycle's reading; the latency
-    counts from the previous cycle's reading (the one below c_target_depth or
-    d_target_altitude, where the runner's flight software decides). comet:
-    4.3 s at the top (its inflecting cycles are 4.8 s long), 3.5 s at the
-    bottom (4.5 s cycles): the motors act ~0.5-1 s before the next reading.
+    At each flip of c_ballast_pumped the logged pump position has already
+    moved ``d`` cc by the first logged cycle of the new command, at the speed
+    ``r`` (cc/s) it keeps over the next cycle: read at the row's time stamp, it
+    started ``d / r`` before it. Counted from the previous cycle's reading (the
+    one below c_target_depth or d_target_altitude). comet: 4.3 s at the top,
+    3.5 s at the bottom, 3.88 s median. This is a lower bound of the command
+    latency, not the latency: :func:`pump_lag_study` shows the glider's
+    vertical motion answering 4-5 s after this logged pump position.
     """
     dbdreader = _dbdreader()
-    paths = [str(COMET_LOGS / f) if not Path(f).is_absolute() else f for f in files]
-    m = dbdreader.MultiDBD(filenames=paths, cacheDir=str(COMET_CAC))
+    m = dbdreader.MultiDBD(filenames=_paths(files), cacheDir=str(COMET_CAC))
     (tc, c), (tm, mb) = m.get("c_ballast_pumped", "m_ballast_pumped")
     m.close()
     top, bottom = [], []
@@ -192,8 +192,102 @@ def comet_command_latency_s(files: tuple[str, ...] | list[str]) -> tuple[float, 
             continue
         (top if c[j] < 0 else bottom).append(tc[j] - moved / rate - tm[i - 1])
     if not top or not bottom:
-        raise SystemExit("fidelity_comet: no inflection in comet's logs to measure its command latency on")
+        raise SystemExit("fidelity_comet: no inflection in comet's logs to measure its pump delay on")
     return float(np.median(top + bottom)), float(np.median(top)), float(np.median(bottom))
+
+
+def _paths(files) -> list[str]:
+    return [str(COMET_LOGS / f) if not Path(f).is_absolute() else str(f) for f in files]
+
+
+def ctd_clock_lag_s(files, lags_s=np.arange(0.0, 4.01, 0.1)) -> float:
+    """How late comet's CTD time stamps its pressure against the flight computer's m_pressure (s).
+
+    The science computer's clock and sampling lag the flight computer's: the
+    lag that best lines up sci_water_pressure (1 Hz) with m_pressure (rms).
+    comet 2019-222: 1.6 s.
+    """
+    dbdreader = _dbdreader()
+    ebd = [f.replace(".dbd", ".ebd") for f in _paths(files)]
+    m = dbdreader.MultiDBD(filenames=_paths(files) + ebd, cacheDir=str(COMET_CAC))
+    (tq, q), (tp, p) = m.get("sci_water_pressure", "m_pressure")
+    m.close()
+    ok = (tp > tq[0] + 10) & (tp < tq[-1] - 10)
+    tp, p = tp[ok], p[ok]
+    rms = []
+    for lag in lags_s:
+        d = p - np.interp(tp + lag, tq, q)
+        rms.append(np.sqrt(np.mean((d - np.median(d)) ** 2)))
+    return float(lags_s[int(np.argmin(rms))])
+
+
+def pump_lag_study(files, lags_s=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0), turn: str = "bottom", dt_s: float = 0.5):
+    """rms (m/s) of comet's vertical speed through its turns against the dynamic flight model fed its own
+    logged pitch and pump, the pump delayed by each of ``lags_s``: [(lag, rms)].
+
+    An independent look at when comet's buoyancy really changes: the
+    reference implementation of Merckelbach et al.'s dynamic model
+    (``gliderflight.DynamicGliderModel``, comet's hull and its published
+    added masses) integrates the logged m_pitch and m_ballast_pumped, and is
+    compared with dh/dt of the 1 Hz CTD pressure (clock lag corrected,
+    :func:`ctd_clock_lag_s`) from 10 s before to 30 s after each command flip
+    at the bottom (default; the top turns also carry comet's faster last 3 m
+    of climb); ``dt_s``: the model's integration step. comet 2019-222: the
+    rms falls from 0.0222 m/s (lag 0) to 0.0194 m/s at 4 s and rises again
+    (0.0200 at 6 s); away from the turns it is ~0.017 m/s.
+    """
+    import gliderflight
+
+    from drivers.vehicle import comet
+
+    dbdreader = _dbdreader()
+    ebd = [f.replace(".dbd", ".ebd") for f in _paths(files)]
+    m = dbdreader.MultiDBD(filenames=_paths(files) + ebd, cacheDir=str(COMET_CAC))
+    (tq, q), (tb, mb), (tpi, pit), (tc, c) = m.get("sci_water_pressure", "m_ballast_pumped", "m_pitch",
+                                                    "c_ballast_pumped")
+    m.close()
+    tq = tq - ctd_clock_lag_s(files)
+    tq, i = np.unique(tq, return_index=True)
+    q = q[i]
+    flip = np.flatnonzero(np.sign(c[1:]) != np.sign(c[:-1])) + 1
+    flips = tc[flip][(c[flip] > 0) if turn == "bottom" else (c[flip] < 0)]
+    v = comet()
+    out = []
+    for lag in lags_s:
+        ok = (tq > max(tb[0] + lag, tpi[0])) & (tq < min(tb[-1] + lag, tpi[-1]))
+        t, pr = tq[ok], q[ok]
+        dm = gliderflight.DynamicGliderModel(dt=dt_s, k1=v.added_mass_k1, k2=v.added_mass_k2, rho0=1025.0)
+        dm.define(mg=v.mass_kg, Vg=v.volume_m3, eps=v.compressibility_per_pa, Cd0=v.cd0, ah=v.ah)
+        data = dict(time=t, pressure=pr, pitch=np.interp(t, tpi, pit),
+                    buoyancy_change=np.interp(t - lag, tb, mb), density=np.full_like(t, 1025.0))
+        w_model = dm.solve(data).w
+        w_meas = np.convolve(data["dhdt"], np.ones(5) / 5, mode="same")  # 5 s mean: the CTD's 1 cm steps
+        near = np.zeros(len(t), bool)
+        for t0 in flips:
+            near |= (t > t0 - 10.0) & (t < t0 + 30.0)
+        out.append((float(lag), float(np.sqrt(np.mean((w_meas - w_model)[near] ** 2)))))
+    return out
+
+
+def fit_command_latency(rec: RealRecord, overrun_s: float, grid_s=np.arange(3.5, 10.01, 0.25),
+                        flight_model: str = None):
+    """The command latency (s) whose simulated median dive and climb inflection depths are comet's.
+
+    Least squares of the two relative differences over ``grid_s`` (each a
+    full 5.8 h flight); returns (best, [(latency, dive rel, climb rel, time
+    between inflections rel)]). One parameter for two rows; the third row and
+    :func:`pump_lag_study` are the checks.
+    """
+    real = real_stats(rec)
+    rows = []
+    for lat in grid_s:
+        arrays, _, _, _ = fly_sim(rec, cycle_overrun_s=overrun_s, command_latency_s=float(lat),
+                                  flight_model=flight_model or FLIGHT_MODEL)
+        got = {r.name: r.rel_diff for r in compare_stats(stats_from_arrays(arrays), real)}
+        rows.append((float(lat), got["dive_inflection_depth_m"], got["climb_inflection_depth_m"],
+                     got["inflection_interval_s"]))
+    best = min(rows, key=lambda r: r[1] ** 2 + r[2] ** 2)
+    return best[0], rows
 
 
 #: The flight model the table is flown with: inflections are transients, and the dynamic model's
@@ -203,13 +297,13 @@ FLIGHT_MODEL = "dynamic"
 
 
 def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None = None,
-            cycle_overrun_s: float | None = None, command_latency_s: float = 0.0,
+            cycle_overrun_s: float | None = None, command_latency_s: float | None = None,
             flight_model: str = FLIGHT_MODEL):
     """Fly nsb3.mi from comet's start in comet's water depth; returns (arrays, summary, wall_s, dbd files).
 
     With ``dbd_dir`` the run is also logged there as .dbd files (a
     :class:`simstack.dinkum.observer.DinkumLogger`), which is what the table reads.
-    ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None / 0: its defaults);
+    ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None: comet's preset's);
     ``flight_model``: comet's hull flown with the "dynamic" (default) or "steady" model.
     """
     from drivers.environment import Environment
@@ -252,8 +346,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="the glider computer's overrun per cycle (default: measured on comet's logs; "
                     "-1: the runner's own default)")
     ap.add_argument("--command-latency", type=float, default=None, metavar="S",
-                    help="seconds from a reading to its commands reaching the motors (default: measured on "
-                    "comet's logs; 0: commands act at once)")
+                    help="seconds from a reading to its commands reaching the motors (default: comet's preset, "
+                    "fitted with --fit-latency; 0: commands act at once)")
+    ap.add_argument("--fit-latency", action="store_true",
+                    help="fit the command latency on comet's inflection depths (27 flights) and print the scan")
+    ap.add_argument("--pump-lag-study", action="store_true",
+                    help="when does comet's buoyancy change? gliderflight's dynamic model vs its CTD, pump delayed")
     ap.add_argument("--flight-model", choices=("dynamic", "steady"), default=FLIGHT_MODEL,
                     help=f"comet's flight model (default {FLIGHT_MODEL}: the turns are transients)")
     ap.add_argument("--dbd", type=Path, default=REPO / "logs" / "fidelity_comet_dbd",
@@ -277,16 +375,28 @@ def main(argv: list[str] | None = None) -> int:
         dbd_dir = Path(tempfile.mkdtemp(prefix="fidelity_comet_", dir=args.dbd.parent if args.dbd.parent.is_dir() else None))
         from simstack.control.mission_file import load_mission
 
-        if args.command_latency is None:
-            latency, lat_top, lat_bottom = comet_command_latency_s(rec.files)
-            latency_note = f"{latency:.2f} s (comet's, from its logs: top {lat_top:.2f}, bottom {lat_bottom:.2f})"
-        else:
-            latency = args.command_latency
-            latency_note = f"{latency:g} s"
+        from drivers.vehicle import comet
+
+        latency = comet().command_latency_s if args.command_latency is None else args.command_latency
+        log_delay, log_top, log_bottom = comet_pump_log_delay_s(rec.files)
+        latency_note = (f"{latency:g} s ({'comet preset, fitted' if args.command_latency is None else 'given'}; "
+                        f"its logged pump moves {log_delay:.2f} s after the deciding reading: top {log_top:.2f}, "
+                        f"bottom {log_bottom:.2f})")
         if args.cycle_overrun_ms is None:
             overrun = comet_cycle_overrun_s(rec, load_mission(MISSION))
         else:
             overrun = None if args.cycle_overrun_ms < 0 else args.cycle_overrun_ms / 1000.0
+        if args.pump_lag_study:
+            lines.append(f"pump lag study (CTD clock lag {ctd_clock_lag_s(rec.files):.1f} s): rms of dh/dt near the "
+                         "bottom turns vs gliderflight's dynamic model fed comet's pitch and its pump delayed by")
+            lines += [f"  {lag:4.1f} s: {rms:.4f} m/s" for lag, rms in pump_lag_study(rec.files)]
+        if args.fit_latency:
+            best, scan = fit_command_latency(rec, overrun, flight_model=args.flight_model)
+            lines.append("latency fit (rel. diff of dive / climb inflection depth, time between inflections):")
+            lines += [f"  {lat:5.2f} s: {d:+6.1%} {c:+6.1%} {p:+6.1%}" + ("  <- best" if lat == best else "")
+                      for lat, d, c, p in scan]
+            latency = best
+            latency_note = f"{best:g} s (fitted now)"
         try:
             arrays, summary, wall, files = fly_sim(rec, hours=args.hours, dbd_dir=dbd_dir, cycle_overrun_s=overrun,
                                                    command_latency_s=latency, flight_model=args.flight_model)

@@ -65,8 +65,8 @@ class VehicleConfig:
     ``cycle_overrun_s``: how long the glider's computer runs past u_cycle_time
     each cycle (the runner reads it; comet: median cycle 4.466 s at 4 s).
     ``command_latency_s``: how long after a cycle's sensor reading its
-    commands reach the motors (the runner reads it; comet: 3.88 s, the median
-    over its logged inflections of when its pump started).
+    commands act (the runner reads it; may exceed a cycle; comet: 7.5 s, see
+    :func:`comet`).
     """
 
     name: str
@@ -208,14 +208,21 @@ def comet() -> VehicleConfig:
     inertia and carries the glider on through a turn while the pump crosses
     neutral, as comet's does; the preset keeps the steady model, 2.2x faster
     (1340 against 600 mission-h/min on nsb3), and ``benchmarks/fidelity_comet.py``
-    flies the dynamic one. comet's logs show its pump starting 4.3 s (top)
-    and 3.5 s (bottom) after the reading that decided a turn -- a flight-software
-    delay, the runner's ``command_latency_s``, measured in that benchmark. With
-    both, the full simulator turns 0.4 m deeper than comet at the top of its
-    climbs (1.2 vs 0.8 m) and 1.3 m shallower at the bottom (38.6 vs 39.9 m);
-    the steady model turns at 1.8 and 37.7 m. What is left at the top: comet
-    climbs faster in its last 3 m (0.149 m/s by its CTD against 0.127-0.137 m/s
-    below, at the same pitch), which no parameter here reproduces.
+    flies the dynamic one.
+
+    Command latency 7.5 s: from the reading that decides a turn to comet's
+    buoyancy changing, i.e. ~3 s into the next cycle. Fitted on comet's
+    median dive and climb inflection depths (``fidelity_comet.py
+    --fit-latency``: 6.75-8.0 s keep both within 10 %) and checked twice
+    independently: the time between inflections then matches (263.5 vs
+    263.7 s), and gliderflight's dynamic model fed comet's own logged pitch
+    and pump matches its CTD vertical speed through the bottom turns best
+    with the pump 4 s later than logged (``--pump-lag-study``), i.e. 3.45 s
+    (the logged pump's own delay at the bottom) + 4 s = 7.45 s. The logged
+    m_ballast_pumped thus runs ~4 s ahead of the water the glider displaces
+    (read late in the cycle, or stamped early). The steady model with the
+    logged-pump delay alone (3.88 s) turned at 1.8 / 37.7 m (comet 0.8 /
+    39.9 m).
     """
     return VehicleConfig(
         name="comet",
@@ -236,7 +243,7 @@ def comet() -> VehicleConfig:
         pitch_zeta=0.447,
         max_depth_m=200.0,
         cycle_overrun_s=0.466,
-        command_latency_s=3.88,
+        command_latency_s=7.5,
     )
 
 

@@ -102,8 +102,12 @@ def test_heading_list_switches_at_the_listed_times_to_the_cycle():
 
 # ---------------------------------------------------------------- heading hold
 
-@pytest.mark.parametrize("vehicle", [paper_glider, comet], ids=["paper_glider", "comet"])
-def test_heading_hold_rms_below_2_deg_in_steady_flight(vehicle):
+@pytest.mark.parametrize("vehicle, latency_s, limit_deg", [(paper_glider, None, 2.0), (comet, 0.0, 2.0),
+                                                             (comet, None, 4.0)],
+                         ids=["paper_glider", "comet_at_once", "comet_latency"])
+def test_heading_hold_rms_below_2_deg_in_steady_flight(vehicle, latency_s, limit_deg):
+    """The fin autopilot holds the commanded heading: < 2 deg rms when its commands act at once; with
+    comet's 7.5 s command latency in the loop it still settles (< 4 deg rms, no growing swing)."""
     mi = """
 behavior: set_heading
     b_arg: start_when(enum) 0
@@ -112,13 +116,17 @@ behavior: set_heading
     b_arg: stop_when(enum) 5
 """ + _yo(dive=40.0, climb=5.0)
     res = fly(parse_mission_text(mi, {}, name="hold"), vehicle=vehicle(), environment=_env(depth=200.0),
-              max_mission_s=4 * 3600.0)
+              max_mission_s=4 * 3600.0, command_latency_s=latency_s)
     a = res.arrays
     e = np.degrees((a["c_heading"] - a["m_heading"] + np.pi) % (2 * np.pi) - np.pi)
     # steady flight: under water, not inflecting, after the first 20 minutes (the first turn)
     steady = (a["x_dr_state"] == 1) & (a["x_inflecting"] == 0) & (a["t_s"] > 1200.0)
     assert steady.sum() > 1000
-    assert float(np.sqrt(np.mean(e[steady] ** 2))) < 2.0
+    assert float(np.sqrt(np.mean(e[steady] ** 2))) < limit_deg
+    # no growing swing: the last hour holds as well as the second
+    t = a["t_s"]
+    late, early = steady & (t > 3 * 3600.0), steady & (t > 3600.0) & (t < 2 * 3600.0)
+    assert np.sqrt(np.mean(e[late] ** 2)) < 1.5 * np.sqrt(np.mean(e[early] ** 2)) + 0.5
 
 
 # ---------------------------------------------------------------- yo

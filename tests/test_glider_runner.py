@@ -203,6 +203,31 @@ def test_dynamic_flight_model_carries_the_glider_further_through_turns():
     assert bd > bs + 0.2 and td < ts - 0.2, depths
 
 
+@pytest.mark.parametrize("latency_s", [2.0, 6.7, 11.0])
+def test_command_latency_holds_the_pump_that_long_even_past_a_cycle(latency_s):
+    """Commands act ``command_latency_s`` after the deciding reading, in a later cycle if it is longer.
+
+    The pump's logged position (read at each cycle start) stays put until
+    the command is due, then has moved the pump's speed times the time since:
+    comet's shallow pump, 35 cc/s out (buoyant, at the bottom) and 44 cc/s in.
+    """
+    mission = load_mission(NSB3)
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(*COMET_START), water_depth_m=45.0)
+    v = comet()
+    res = fly(mission, vehicle=v, environment=env, max_mission_s=1800.0, command_latency_s=latency_s)
+    a = res.arrays
+    t, c, pumped = a["m_present_time"], a["c_de_oil_vol"], a["m_ballast_pumped"]
+    flips = np.flatnonzero(np.sign(c[1:]) != np.sign(c[:-1])) + 1
+    assert len(flips) >= 4
+    for k in flips[1:]:  # the first one starts the mission's first dive from the surface
+        due = t[k] + latency_s
+        later = np.flatnonzero(t > due)
+        j = later[0]
+        assert np.all(pumped[k:j] == pumped[k])  # nothing before the command is due
+        rate = v.pump.rate if c[k] > 0 else v.pump.rate_minus
+        assert abs(pumped[j] - pumped[k]) == pytest.approx(rate * (t[j] - due), abs=1.0)
+
+
 def test_cli_run_flight_model_reaches_the_vehicle(capsys):
     ends = {}
     for fm in ("steady", "dynamic"):

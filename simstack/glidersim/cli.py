@@ -338,7 +338,7 @@ def register(sub) -> None:
                         "comet 466 ms as its logs show, paper glider 0)")
     p.add_argument("--command-latency", type=float, default=None, metavar="S",
                    help="seconds from a cycle's sensor reading to its commands reaching the motors (default: the "
-                        "vehicle preset's; comet 3.88 s as its logs show, paper glider 0)")
+                        "vehicle preset's; comet 7.5 s, fitted on its logs, paper glider 0)")
     p.add_argument("--vehicle", default=None, help="comet or paper (default: comet for .mi, paper for lists)")
     p.add_argument("--flight-model", default=None, metavar="steady|dynamic",
                    help="the vehicle's flight model (default the preset's, steady: fast); dynamic: the glide has "

@@ -8,7 +8,7 @@ which alone knows the truth). Each cycle::
     sensors = driver.sense()            # what the glider's sensors read now
     commands = fs.cycle(sensors)        # dead reckoning, behaviours, control
     truth   = driver.truth_row()        # simulation only: for the record / observers (same instant)
-    driver.actuate(changed commands)    # only what changed; command_latency_s > 0: later in the cycle
+    driver.actuate(changed commands)    # only what changed; command_latency_s > 0: that much later
     driver.advance(x_cycle_time)        # u_cycle_time (+ the computer's overrun)
 
 Without records or observers the truth is read only every
@@ -260,9 +260,9 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     ``cycle_overrun_s``: how long the glider's computer runs past
     ``u_cycle_time`` each cycle (None: the vehicle's ``cycle_overrun_s`` if it
     has one, else 0; comet's logs show 0.465 s). ``command_latency_s``: how
-    long after the cycle's sensor reading its commands reach the motors (at
-    most one cycle; None: the vehicle's ``command_latency_s`` if it has one,
-    else 0; comet's logs show 3.88 s).
+    long after the cycle's sensor reading its commands reach the motors (s,
+    may be longer than a cycle: they then act in a later one; None: the
+    vehicle's ``command_latency_s`` if it has one, else 0; comet 7.5 s).
     """
     if speed is not None and not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
         raise RunnerError(f"speed must be None (as fast as possible) or a positive factor, got {speed!r}")
@@ -367,21 +367,30 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
                 out[k] = sent[k] = v
         return out
 
+    pending: list[list[Any]] = []  # [seconds until due, commands]: decided, not yet at the motors
+
     def _step(cmds: Mapping[str, float]) -> None:
-        """Commands to the motors (now, or ``command_latency_s`` into the cycle), truth advanced, clock paced."""
+        """Commands to the motors (now, or ``command_latency_s`` later, in a later cycle if the latency is
+        longer than one), truth advanced, clock paced."""
         cmds = _changed(cmds)
-        if not cmds:
+        if lat <= 0.0:
+            if cmds:
+                actuate(cmds)
             advance(step)
-        elif lat <= 0.0:
-            actuate(cmds)
-            advance(step)
-        elif lat >= step:
-            advance(step)
-            actuate(cmds)
         else:
-            advance(lat)
-            actuate(cmds)
-            advance(step - lat)
+            if cmds:
+                pending.append([lat, cmds])
+            done = 0.0
+            while pending and pending[0][0] <= step:
+                due, c = pending.pop(0)
+                if due > done:
+                    advance(due - done)
+                    done = due
+                actuate(c)
+            if step > done:
+                advance(step - done)
+            for p_ in pending:
+                p_[0] -= step
         if speed is not None:
             ahead = (fs.t + step) / speed - (time.perf_counter() - wall0)
             if ahead > 0:
