@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 import random
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -999,13 +999,36 @@ class SimDriver:
             rem -= h
         self.pitch = self.pitch_end
 
-    def advance(self, dt_s: float) -> None:
-        """Advance the truth by ``dt_s`` seconds (0 < dt <= 3600)."""
+    #: :meth:`advance` takes a ``schedule`` of commands to act on the way (the runner's command latency)
+    schedules_commands = True
+
+    def advance(self, dt_s: float, schedule: Sequence[tuple[float, Mapping[str, float]]] = ()) -> None:
+        """Advance the truth by ``dt_s`` seconds (0 < dt <= 3600).
+
+        ``schedule``: (offset s, commands) pairs, offsets ascending within [0, dt_s]: each is
+        :meth:`actuate`-d that far into the step, where a sub-step ends -- the same flight as
+        advancing to each offset and actuating there, without the end-of-step bookkeeping between.
+        """
         dt = float(dt_s)
         if not (dt > 0.0 and dt <= MAX_ADVANCE_S):
             raise ValueError(f"advance(dt_s): dt must be in (0, {MAX_ADVANCE_S:.0f}] s, got {dt_s!r}")
         t_end = self.t + dt
-        self._integrate(dt)
+        if schedule:
+            prev = 0.0
+            for off, _ in schedule:  # checked whole first: a bad schedule moves nothing
+                if not (prev <= off <= dt):
+                    raise ValueError(f"advance: schedule offsets must ascend within [0, {dt:g}] s, got {off!r}")
+                prev = off
+            done = 0.0
+            for off, cmds in schedule:
+                if off > done:
+                    self._integrate(off - done)
+                    done = off
+                self.actuate(cmds)
+            if dt > done:
+                self._integrate(dt - done)
+        else:
+            self._integrate(dt)
         if callable(self.env.water_depth_m):
             self.wd = self.env.water_depth_at(self.x, self.y)
             if self.z > self.wd:  # moved over shoaling ground: pushed up the slope

@@ -124,3 +124,39 @@ def test_bad_input_is_reported():
 def test_presets_build():
     for v in (comet(), paper_glider()):
         assert v.glide_table().min_pitch_rad < math.radians(15)
+
+
+def _yo_driver() -> SimDriver:
+    d = SimDriver(comet(), Environment(UniformCurrent(0.1, 0.05), LocalFrame(54.3, 7.4), water_depth_m=200.0),
+                  StartState(depth_m=30.0, pumped_cc=-233.0, battpos_in=0.405))
+    d.actuate({"c_de_oil_vol": -233.0})
+    return d
+
+
+def test_advance_with_a_schedule_flies_as_advancing_to_each_command():
+    """advance(dt, [(offset, commands)]) = advance(offset); actuate(commands); advance(rest), to a millimetre
+    over half an hour of yos with a fin command every cycle and a pump flip every 60 (the boundary is an
+    ordinary sub-step end instead of a full step's end: sub-millimetre differences, not none)."""
+    a, b = _yo_driver(), _yo_driver()
+    for k in range(400):
+        cmds = {"c_fin": 0.05 * math.sin(k / 7.0)}
+        if k % 60 == 30:
+            cmds["c_de_oil_vol"] = 233.0 if (k // 60) % 2 == 0 else -233.0
+        a.advance(4.466, [(3.03, cmds)])
+        b.advance(3.03)
+        b.actuate(cmds)
+        b.advance(4.466 - 3.03)
+    assert a.t == b.t
+    assert abs(a.z - b.z) < 1e-3 and math.hypot(a.x - b.x, a.y - b.y) < 1e-2
+    assert a.z != b.z or a.x != b.x  # two paths, really (not the same code)
+    assert 20.0 < max(a.z, b.z) < 200.0
+
+
+@pytest.mark.parametrize("schedule", [[(5.0, {"c_fin": 0.1})], [(-1.0, {"c_fin": 0.1})],
+                                      [(3.0, {"c_fin": 0.1}), (1.0, {"c_fin": 0.0})]])
+def test_advance_schedule_outside_the_step_is_refused(schedule):
+    d = _yo_driver()
+    before = (d.t, d.z, d.x, d.y, d.fin.target)
+    with pytest.raises(ValueError, match="schedule offsets"):
+        d.advance(4.0, schedule)
+    assert (d.t, d.z, d.x, d.y, d.fin.target) == before  # nothing moved

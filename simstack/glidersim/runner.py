@@ -339,6 +339,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     end_reason = None
     wall0 = time.perf_counter()
     sense, actuate, advance = drv.sense, drv.actuate, drv.advance
+    scheduled = bool(getattr(drv, "schedules_commands", False))  # optional: advance(dt, schedule)
     truth_row = getattr(drv, "truth_row", None)
     if truth_row is None:  # a driver with only the truth() dict: the same values, the slow way
         def truth_row() -> tuple[float, ...]:
@@ -380,15 +381,22 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         else:
             if cmds:
                 pending.append([lat, cmds])
-            done = 0.0
-            while pending and pending[0][0] <= step:
-                due, c = pending.pop(0)
-                if due > done:
-                    advance(due - done)
-                    done = due
-                actuate(c)
-            if step > done:
-                advance(step - done)
+            if scheduled:
+                # the driver takes the cycle's due commands with the step (sub-steps end there)
+                due_now = []
+                while pending and pending[0][0] <= step:
+                    due_now.append(tuple(pending.pop(0)))
+                advance(step, due_now)
+            else:
+                done = 0.0
+                while pending and pending[0][0] <= step:
+                    due, c = pending.pop(0)
+                    if due > done:
+                        advance(due - done)
+                        done = due
+                    actuate(c)
+                if step > done:
+                    advance(step - done)
             for p_ in pending:
                 p_[0] -= step
         if speed is not None:
