@@ -270,7 +270,7 @@ def pump_lag_study(files, lags_s=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0), turn: str 
 
 
 def fit_command_latency(rec: RealRecord, overrun_s: float, grid_s=np.arange(3.5, 10.01, 0.25),
-                        flight_model: str = None):
+                        flight_model: str | None = None):
     """The command latency (s) whose simulated median dive and climb inflection depths are comet's.
 
     Least squares of the two relative differences over ``grid_s`` (each a

@@ -655,8 +655,8 @@ class SimDriver:
                 if (w_start > 0.0) != (w > 0.0) and w_start != w:
                     # climb <-> dive within this inner step: the heel's turn reverses there (a jump
                     # that the stages would smear by where they fall); split at the linear crossing
-                    f = w_start / (w_start - w)
-                    sg_ += s_in * (f - (1.0 - f)) if w_start > 0.0 else s_in * ((1.0 - f) - f)
+                    f = w_start / (w_start - w)  # fraction of the inner step before the reversal
+                    sg_ += s_in * (2.0 * f - 1.0) if w_start > 0.0 else s_in * (1.0 - 2.0 * f)
                 else:
                     sg_ += g_in
         self.u_dyn, self.w_up = u, w

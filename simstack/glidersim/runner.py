@@ -381,16 +381,16 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         else:
             if cmds:
                 pending.append([lat, cmds])
-            if scheduled:
-                # the driver takes the cycle's due commands with the step (sub-steps end there)
-                due_now = []
-                while pending and pending[0][0] <= step:
-                    due_now.append(tuple(pending.pop(0)))
-                advance(step, due_now)
-            else:
+            due_now = []
+            while pending and pending[0][0] <= step:
+                due_now.append(pending.pop(0))
+            if not due_now:
+                advance(step)
+            elif scheduled:
+                advance(step, due_now)  # the driver acts on them where a sub-step ends
+            else:  # a driver without schedules: advance to each, actuate, go on
                 done = 0.0
-                while pending and pending[0][0] <= step:
-                    due, c = pending.pop(0)
+                for due, c in due_now:
                     if due > done:
                         advance(due - done)
                         done = due
