@@ -175,10 +175,7 @@ def comet_pump_log_delay_s(files: tuple[str, ...] | list[str]) -> tuple[float, f
     latency, not the latency: :func:`pump_lag_study` shows the glider's
     vertical motion answering 4-5 s after this logged pump position.
     """
-    dbdreader = _dbdreader()
-    m = dbdreader.MultiDBD(filenames=_paths(files), cacheDir=str(COMET_CAC))
-    (tc, c), (tm, mb) = m.get("c_ballast_pumped", "m_ballast_pumped")
-    m.close()
+    (tc, c), (tm, mb) = _comet_series(files, "c_ballast_pumped", "m_ballast_pumped")
     top, bottom = [], []
     for j in range(1, len(c)):
         if c[j] == 0.0 or np.sign(c[j]) == np.sign(c[j - 1]):
@@ -200,18 +197,36 @@ def _paths(files) -> list[str]:
     return [str(COMET_LOGS / f) if not Path(f).is_absolute() else str(f) for f in files]
 
 
-def ctd_clock_lag_s(files, lags_s=np.arange(0.0, 4.01, 0.1)) -> float:
+def _comet_series(files, *sensors: str, science: bool = False) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(time, value) of each sensor in comet's .dbd files (and their .ebd science files if ``science``)."""
+    dbdreader = _dbdreader()
+    paths = _paths(files)
+    if science:
+        paths += [f.replace(".dbd", ".ebd") for f in paths]
+    m = dbdreader.MultiDBD(filenames=paths, cacheDir=str(COMET_CAC))
+    try:
+        return list(m.get(*sensors)) if len(sensors) > 1 else [m.get(*sensors)]
+    finally:
+        m.close()
+
+
+#: the CTD clock lags tried (s)
+CTD_LAGS_S = np.arange(0.0, 4.01, 0.1)
+
+
+def ctd_clock_lag_s(files, lags_s=CTD_LAGS_S) -> float:
     """How late comet's CTD time stamps its pressure against the flight computer's m_pressure (s).
 
     The science computer's clock and sampling lag the flight computer's: the
     lag that best lines up sci_water_pressure (1 Hz) with m_pressure (rms).
     comet 2019-222: 1.6 s.
     """
-    dbdreader = _dbdreader()
-    ebd = [f.replace(".dbd", ".ebd") for f in _paths(files)]
-    m = dbdreader.MultiDBD(filenames=_paths(files) + ebd, cacheDir=str(COMET_CAC))
-    (tq, q), (tp, p) = m.get("sci_water_pressure", "m_pressure")
-    m.close()
+    (tq, q), (tp, p) = _comet_series(files, "sci_water_pressure", "m_pressure", science=True)
+    return _best_lag(tq, q, tp, p, lags_s)
+
+
+def _best_lag(tq, q, tp, p, lags_s) -> float:
+    """The lag (s) of the series (tq, q) that lines it up best (rms) with (tp, p)."""
     ok = (tp > tq[0] + 10) & (tp < tq[-1] - 10)
     tp, p = tp[ok], p[ok]
     rms = []
@@ -240,13 +255,9 @@ def pump_lag_study(files, lags_s=(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0), turn: str 
 
     from drivers.vehicle import comet
 
-    dbdreader = _dbdreader()
-    ebd = [f.replace(".dbd", ".ebd") for f in _paths(files)]
-    m = dbdreader.MultiDBD(filenames=_paths(files) + ebd, cacheDir=str(COMET_CAC))
-    (tq, q), (tb, mb), (tpi, pit), (tc, c) = m.get("sci_water_pressure", "m_ballast_pumped", "m_pitch",
-                                                    "c_ballast_pumped")
-    m.close()
-    tq = tq - ctd_clock_lag_s(files)
+    (tq, q), (tb, mb), (tpi, pit), (tc, c), (tp, p) = _comet_series(
+        files, "sci_water_pressure", "m_ballast_pumped", "m_pitch", "c_ballast_pumped", "m_pressure", science=True)
+    tq = tq - _best_lag(tq, q, tp, p, CTD_LAGS_S)  # ctd_clock_lag_s on the series read here
     tq, i = np.unique(tq, return_index=True)
     q = q[i]
     flip = np.flatnonzero(np.sign(c[1:]) != np.sign(c[:-1])) + 1
