@@ -26,8 +26,7 @@ COMMAND_MODULES = (
 )
 
 
-class UserError(Exception):
-    """Bad input a user can fix: printed as one line, exit code 2."""
+from simstack.errors import UserError  # noqa: E402,F401  (re-exported: the CLI prints it)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 
 DEFAULT_SCENARIO = Path("missions") / "table11.toml"
 

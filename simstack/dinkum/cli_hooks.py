@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _user_error(msg: str) -> Exception:
-    from simstack.cli import UserError
+    from simstack.errors import UserError
 
     return UserError(msg)
 

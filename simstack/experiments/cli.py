@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 from simstack.experiments.progress import Progress
 from simstack.experiments.report import write_report
 from simstack.experiments.scenarios import default_missions_dir

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 from simstack.planner.scenario import Scenario, ScenarioError, load_scenario
 
 #: Table IX/X scenario file names, by start point.

@@ -43,7 +43,7 @@ from simstack.guidance.headings import XTOL_RAD
 from simstack.guidance.lists import DRList, DRListFailed, create_dr_list
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, fly_dr_list
 from simstack.path import PlannedPath
-from simstack.cli import UserError
+from simstack.errors import UserError
 from simstack.planner.astar import NoPathError
 from simstack.planner.plan import ScenarioPlan, plan_scenario
 from simstack.tactics import Tactics

@@ -36,7 +36,7 @@ from simstack.guidance.lists import DRList, DRListFailed, create_dr_list
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, fly_dr_list
 from simstack.path import PlannedPath
 from simstack.ocean.base import CurrentField
-from simstack.cli import UserError
+from simstack.errors import UserError
 from simstack.planner.astar import NoPathError
 from simstack.planner.plan import plan_scenario
 

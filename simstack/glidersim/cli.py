@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 
 #: Modules that may contribute observer options to ``simstack run``.
 OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 from simstack.geo import LocalFrame
 from simstack.guidance.common import GuidanceError, math_to_compass_deg
 from simstack.guidance.headings import METHODS, N_SEGMENTS, SIM_MEANS, XTOL_RAD

@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from simstack.cli import UserError
+from simstack.errors import UserError
 
 
 def register(sub) -> None:

@@ -73,7 +73,7 @@ def _mission_files(args: argparse.Namespace) -> dict[str, str]:
 
 def make_observers(args: argparse.Namespace) -> list[RunObserver]:
     """The telemetry observer for ``simstack run`` (none with --no-mcap --no-zenoh)."""
-    from ..cli import UserError
+    from ..errors import UserError
     from .observer import telemetry_observers
 
     fix_every = getattr(args, "fix_every", 20.0)

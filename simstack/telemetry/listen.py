@@ -156,7 +156,7 @@ def listen(
 
 
 def run_cli(args) -> int:
-    from ..cli import UserError
+    from ..errors import UserError
 
     if args.count is not None and args.count < 1:
         raise UserError(f"--count {args.count}: must be at least 1")

@@ -94,7 +94,7 @@ def replay(
 
 
 def run_cli(args) -> int:
-    from ..cli import UserError
+    from ..errors import UserError
 
     try:
         rate = parse_rate(args.rate)

@@ -442,7 +442,7 @@ def cancel(run: str, **kw: Any) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- CLI
 
 def run_cli(args) -> int:
-    from ..cli import UserError
+    from ..errors import UserError
 
     try:
         svc = Service(args.listen or [DEFAULT_LISTEN], args.connect or (), workers=args.workers,

@@ -1,0 +1,15 @@
+"""The errors a user can fix, shared by the library and the command line.
+
+Why here: library modules (planner, guidance, glider simulator, service)
+raise errors a pilot must read, and none of them should import the command
+line to do so. ``simstack.cli`` prints a :class:`UserError` as one line and
+exits 2.
+"""
+
+from __future__ import annotations
+
+__all__ = ["UserError"]
+
+
+class UserError(Exception):
+    """Bad input a user can fix: printed as one line, exit code 2."""

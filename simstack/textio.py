@@ -1,0 +1,62 @@
+"""One line reader for every text format simstack parses (.mi, .ma, CSV, TOML, sensor lists).
+
+Why: ``str.splitlines()`` also breaks at form feed, vertical tab,
+``\\x1c``-``\\x1e``, NEL (``\\x85``, the cp1252 ellipsis seen through latin-1)
+and U+2028/U+2029, so a character inside a comment can turn the rest of the
+comment into a live mission line. Gliders, SFMC and every editor pilots use
+end lines with ``\\n``, ``\\r\\n`` or a bare ``\\r``; nothing else ends a line
+here. A UTF-8 byte-order mark (Notepad) is dropped. Errors name the file and
+the encoding that was expected.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+__all__ = ["split_lines", "read_text", "read_lines", "TextFileError", "BOM"]
+
+BOM = "\ufeff"
+_EOL = re.compile(r"\r\n|\r|\n")
+
+
+class TextFileError(ValueError):
+    """A text file that cannot be read as text (missing, unreadable, wrong encoding)."""
+
+
+def split_lines(text: str) -> list[str]:
+    """Lines of ``text`` split at ``\\n``, ``\\r\\n`` and ``\\r`` only (a leading BOM dropped).
+
+    A final line end does not make an extra empty line (as ``splitlines``).
+    """
+    if text.startswith(BOM):
+        text = text[1:]
+    lines = _EOL.split(text)
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+def read_text(path: str | Path, encoding: str = "utf-8") -> str:
+    """The whole file as text, BOM dropped; a clear one-line error naming the file otherwise."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise TextFileError(f"{p}: no such file") from None
+    except IsADirectoryError:
+        raise TextFileError(f"{p}: is a folder, expected a text file") from None
+    except OSError as e:
+        raise TextFileError(f"{p}: cannot read ({e.strerror or e})") from None
+    try:
+        text = data.decode(encoding)
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise TextFileError(f"{p}:{line}: not {encoding.upper()} text (byte 0x{data[e.start]:02x} at offset "
+                            f"{e.start}); expected a {encoding.upper()} text file") from None
+    return text[1:] if text.startswith(BOM) else text
+
+
+def read_lines(path: str | Path, encoding: str = "utf-8") -> list[str]:
+    """``split_lines(read_text(path))``."""
+    return split_lines(read_text(path, encoding))
