@@ -10,7 +10,7 @@ Layout of an ensemble's output directory::
 A member file is written to a temporary name and renamed, so a kill never
 leaves half a file; on ``--resume`` a member counts as done only if its file
 parses and its inputs are the ones the spec draws now (a changed spec
-recomputes the members it changed).
+recomputes the members it changed; a member that failed is tried again).
 """
 
 from __future__ import annotations
@@ -45,7 +45,9 @@ class MemberStore:
             rec = json.loads(p.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             return None
-        if not isinstance(rec, dict) or rec.get("inputs") != _jsonable(inputs) or "result" not in rec:
+        if not isinstance(rec, dict) or rec.get("inputs") != _jsonable(inputs) or not isinstance(rec.get("result"), dict):
+            return None
+        if rec["result"].get("error") is not None:  # a failure is tried again (its worker may have died)
             return None
         return rec
 
