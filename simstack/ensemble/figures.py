@@ -3,8 +3,10 @@
 * :func:`plot_arrival_map` -- the arrival-probability map: where the members
   really were when their dead reckoning reached the last DR waypoint, as the
   fraction of members per cell, with the goal and the arrival circle;
-* :func:`plot_spread` -- the spread: true and dead-reckoned end positions
-  with the 2-sigma ellipse, and the distribution of the distance to the goal.
+* :func:`plot_spread` -- the spread: true end positions with the 2-sigma
+  ellipse, the distribution of the distance to the goal, and of the DR error
+  (the dead-reckoned ends lie tens of km away -- the DR knows no current --
+  so they get their own panel rather than squeezing the true ones to a dot).
 """
 
 from __future__ import annotations
@@ -49,15 +51,13 @@ def plot_arrival_map(ds, path: str | Path) -> Path:
 
 
 def plot_spread(ds, path: str | Path) -> Path:
-    """PNG: end positions (true, dead-reckoned) with the 2-sigma ellipse; histogram of goal errors."""
+    """PNG: true end positions with the 2-sigma ellipse; histograms of the goal error and the DR error."""
     path = Path(path)
     ok = np.asarray(ds["completed"].values, dtype=bool)
     ex, ey = _km(ds["end_x_m"].values)[ok], _km(ds["end_y_m"].values)[ok]
-    dx, dy = _km(ds["end_dr_x_m"].values)[ok], _km(ds["end_dr_y_m"].values)[ok]
     gx, gy = ds.attrs["goal_x_m"] / 1000, ds.attrs["goal_y_m"] / 1000
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.8))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.8))
     a1.plot(ex, ey, "o", ms=4, alpha=0.7, label="true end (surfacing)")
-    a1.plot(dx, dy, "x", ms=4, alpha=0.7, label="dead-reckoned end")
     a1.plot(gx, gy, "r*", ms=14, label="goal")
     if len(ex) >= 3:
         c = np.cov(np.vstack([ex, ey]))
@@ -78,6 +78,10 @@ def plot_spread(ds, path: str | Path) -> Path:
     a2.set_xlabel("distance from the goal at the surfacing (km)")
     a2.set_ylabel("members")
     a2.legend(fontsize=8)
+    de = _km(ds["dr_error_m"].values)[ok]
+    a3.hist(de[np.isfinite(de)], bins=max(5, min(30, len(de) // 2)), color="tab:orange", alpha=0.8)
+    a3.set_xlabel("DR error at the surfacing: dead-reckoned to true position (km)")
+    a3.set_ylabel("members")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
