@@ -86,7 +86,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     n = int(workers or os.cpu_count() or 1)
     if n < 1:
         raise UserError(f"--workers {workers}: expected a positive number of worker processes")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
