@@ -182,7 +182,7 @@ class Service:
 
     def __init__(self, listen: Sequence[str] = (DEFAULT_LISTEN,), connect: Sequence[str] = (), *,
                  workers: int = 2, max_bytes: int = 1_000_000, max_hours: float = 240.0,
-                 logs_dir: str | os.PathLike = "logs/serve", max_runs_kept: int = 1000):
+                 logs_dir: str | os.PathLike = "logs/serve", max_runs_kept: int = 1000, executor: Any = None):
         from .zsession import check_endpoints
 
         self.listen = check_endpoints(listen, "listen")
@@ -203,6 +203,7 @@ class Service:
         self._stop = threading.Event()
         self.session = None
         self._queryables: list[Any] = []
+        self.executor = executor  # None: a local process per run; else e.g. simstack.ensemble.executor.DaskExecutor
 
     # -- zenoh -----------------------------------------------------------------
     def open(self) -> None:
@@ -319,6 +320,11 @@ class Service:
         pkg_root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = pkg_root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         job = {**run.spec, "glider": run.glider, "mcap_path": run.mcap, "connect": [self.worker_endpoint]}
+        if self.executor is not None:  # a task on the Dask cluster, with Popen's stdin/stdout/wait
+            run.proc = self.executor.start(job)
+            run.state, run.started = "running", time.time()
+            threading.Thread(target=self._watch, args=(run,), daemon=True).start()
+            return
         run.proc = subprocess.Popen([sys.executable, "-m", "simstack.telemetry.serve_worker"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
         run.proc.stdin.write((json.dumps(job) + "\n").encode())
@@ -388,6 +394,8 @@ class Service:
             q.undeclare()
         if self.session is not None:
             self.session.close()
+        if self.executor is not None:
+            self.executor.close()
 
 
 def _local_endpoint(ep: str) -> str:
@@ -444,9 +452,14 @@ def cancel(run: str, **kw: Any) -> dict[str, Any]:
 def run_cli(args) -> int:
     from ..errors import UserError
 
+    executor = None
+    if args.scheduler:  # the runs go to the Dask cluster that also flies ensembles
+        from simstack.ensemble.executor import DaskExecutor
+
+        executor = DaskExecutor(args.scheduler)
     try:
         svc = Service(args.listen or [DEFAULT_LISTEN], args.connect or (), workers=args.workers,
-                      max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs)
+                      max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs, executor=executor)
     except ValueError as e:
         raise UserError(str(e)) from None
 
@@ -477,5 +490,7 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=2, help="runs flying at once (default: %(default)s)")
     p.add_argument("--max-bytes", type=int, default=1_000_000, help="largest submission accepted (default: %(default)s)")
     p.add_argument("--max-hours", type=float, default=240.0, help="longest mission flown, hours (default: %(default)s)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="fly the runs as tasks on this Dask scheduler (tcp://HOST:8786) instead of local processes")
     p.add_argument("--logs", default="logs/serve", help="directory for the runs' MCAP logs (default: %(default)s)")
     p.set_defaults(func=run_cli)
