@@ -113,12 +113,19 @@ def test_local_cluster_records_a_failing_member_and_the_dataset_reads_back(tmp_p
     from simstack.ensemble.runner import dask_client, run_members
     from simstack.ensemble.store import MemberStore
 
+    import logging
+
+    from distributed import LocalCluster
+
     spec = load_spec(DATA / "short_glider.toml")
     shared = prepare(spec)
     inputs = spec.member_inputs(5)
-    with dask_client(workers=2) as client:
+    # an existing cluster reached by its address, as --scheduler does (the CLI test below starts its own)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=logging.ERROR) as cluster, dask_client(scheduler=cluster.scheduler_address) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         run = run_members(client, inputs, shared, MemberStore(tmp_path), progress=False)
+        assert run.scheduler == cluster.scheduler_address and run.workers == 2
     assert run.failed_members == [1, 4]  # pitch_zeta 1.5: the vehicle model refuses an overdamped pitch
     ds = build_dataset(run.records, shared, arrival_radius_m=spec.arrival_radius_m)
     path = write_dataset(ds, tmp_path / "ensemble.nc")
