@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from simstack.ensemble.members import prepare  # noqa: E402
-from simstack.ensemble.runner import WarmUp, dask_client, run_members  # noqa: E402
+from simstack.ensemble.runner import dask_client, run_members, warm_workers  # noqa: E402
 from simstack.ensemble.spec import load_spec  # noqa: E402
 from simstack.ensemble.store import MemberStore  # noqa: E402
 
@@ -64,7 +64,7 @@ def main() -> int:
     for rep in range(args.repeats):
         for w in counts:
             with dask_client(workers=w) as client, tempfile.TemporaryDirectory() as tmp:
-                client.register_plugin(WarmUp(), name=WarmUp.name)  # warm before the clock starts
+                warm_workers(client).result()  # warm before the clock starts
                 run = run_members(client, inputs, shared, MemberStore(tmp), progress=False)
             hours = sum(r["result"]["mission_hours"] for r in run.records if r["result"]["error"] is None)
             g = hours / (run.wall_s / 60.0)

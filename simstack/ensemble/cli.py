@@ -83,10 +83,13 @@ def run(args: argparse.Namespace) -> int:
     (out / "spec.toml").write_text(spec.text, encoding="utf-8")
     study = hashlib.sha1((spec.text + spec.scenario.read_text(encoding="utf-8")).encode()).hexdigest()[:12]
     inputs = [{**m, "study": study} for m in spec.member_inputs(n)]
-    shared = load_or_prepare(spec, store, args.resume, say)
     from .members import run_batch, run_one
+    from .runner import warm_workers
 
     with dask_client(args.scheduler, args.workers) as client:
+        warming = warm_workers(client)  # the workers warm up while this process plans
+        shared = load_or_prepare(spec, store, args.resume, say)
+        warming.result()
         nw = len(client.scheduler_info().get("workers", {}))
         say(f"{n} members ({spec.simulator} simulator{', vectorised' if args.vectorised else ''}) on "
             f"{nw} Dask workers" + (f" at {args.scheduler}" if args.scheduler else " (LocalCluster)"))

@@ -64,6 +64,28 @@ class WarmUp(_WorkerPluginBase):
         worker.simstack_warm = warm_up()
 
 
+def warm_workers(client: Any):
+    """Register :class:`WarmUp` on every worker (present and future) without waiting: returns a future.
+
+    ``.result()`` waits until the present workers are warm. Registering twice is harmless.
+    """
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    if client.run_on_scheduler(_has_warm_up):  # already there: new workers get it as they join
+        done: Future = Future()
+        done.set_result(None)
+        return done
+    pool = ThreadPoolExecutor(max_workers=1)
+    try:
+        return pool.submit(client.register_plugin, WarmUp(), name=WarmUp.name)
+    finally:
+        pool.shutdown(wait=False)
+
+
+def _has_warm_up(dask_scheduler=None) -> bool:
+    return WarmUp.name in getattr(dask_scheduler, "worker_plugins", {})
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: on ``scheduler`` (an address) if given, else on a fresh LocalCluster.
@@ -172,8 +194,7 @@ def run_members(client: Any, inputs: Sequence[dict[str, Any]], shared: SharedPla
         bar.update(failed=res.get("error") is not None)
 
     if todo:
-        with contextlib.suppress(ValueError):  # already registered on this cluster
-            client.register_plugin(WarmUp(), name=WarmUp.name)
+        warm_workers(client).result()
         shared_f = client.scatter(shared, broadcast=True, hash=False)
         tag = f"{shared.name}-{os.getpid()}-{time.time_ns()}"
         chunk = max(1, int(chunk))
