@@ -8,7 +8,10 @@ The plan and the DR list are made once; then, interleaved (1, 2, 1, 2, ...
 workers), a fresh LocalCluster is started, warmed up (the worker plugin: the
 simulators imported and flown two minutes), and the members are timed from
 submission to the last result. Prints per run the aggregate glider-hours per
-wall-minute and members per minute, then min / median / max per worker count
+wall-minute and members per minute (and the CPU the workers got: on a shared
+machine the wall-clock ratio is bounded by the cores the others leave free,
+while glider-hours per worker CPU-minute shows whether a member costs more on
+more workers), then min / median / max per worker count
 and the ratio of the medians (goal on a 2-core machine: >= 1.7x). ``--simple N``
 instead times the Simple Simulator on ``missions/ensemble_table11_simple.toml``
 in this process: N members vectorised (one numpy batch) against 20 members
@@ -61,23 +64,27 @@ def main() -> int:
     inputs = spec.member_inputs(args.members)
     rate: dict[int, list[float]] = {w: [] for w in counts}
     mpm: dict[int, list[float]] = {w: [] for w in counts}
+    per_cpu: dict[int, list[float]] = {w: [] for w in counts}
     for rep in range(args.repeats):
         for w in counts:
             with dask_client(workers=w) as client, tempfile.TemporaryDirectory() as tmp:
                 warm_workers(client).result()  # warm before the clock starts
                 run = run_members(client, inputs, shared, MemberStore(tmp), progress=False)
             hours = sum(r["result"]["mission_hours"] for r in run.records if r["result"]["error"] is None)
+            cpu = sum(r["result"]["cpu_s"] for r in run.records)
+            per_cpu[w].append(hours / (cpu / 60.0))
             g = hours / (run.wall_s / 60.0)
             m = len(run.records) / (run.wall_s / 60.0)
             rate[w].append(g)
             mpm[w].append(m)
             print(f"run {rep + 1}, {w} worker(s): {run.completed}/{len(run.records)} members, {hours:.1f} glider-h "
-                  f"in {run.wall_s:.1f} s -> {g:.0f} glider-h/wall-min, {m:.1f} members/min "
+                  f"in {run.wall_s:.1f} s -> {g:.0f} glider-h/wall-min, {m:.1f} members/min; "
+                  f"{cpu / run.wall_s:.2f} cores busy, {per_cpu[w][-1]:.0f} glider-h per worker CPU-min "
                   f"(load {os.getloadavg()[0]:.2f})")
-    print("\nworkers  glider-h per wall-min (min / median / max)   members per min (median)")
+    print("\nworkers  glider-h per wall-min (min / median / max)   members per min (median)   glider-h per CPU-min")
     for w in counts:
         print(f"{w:7d}  {min(rate[w]):8.0f} / {statistics.median(rate[w]):8.0f} / {max(rate[w]):8.0f}"
-              f"          {statistics.median(mpm[w]):8.1f}")
+              f"          {statistics.median(mpm[w]):8.1f}                  {statistics.median(per_cpu[w]):8.0f}")
     if len(counts) >= 2:
         a, b = counts[0], counts[-1]
         ratio = statistics.median(rate[b]) / statistics.median(rate[a])

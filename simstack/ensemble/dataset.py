@@ -8,7 +8,7 @@ surfacing, scenario frame), ``end_dr_x_m`` / ``end_dr_y_m`` (what the dead
 reckoning believed there), ``dr_error_m``, ``end_t_s``, ``arrival_t_s``
 (the dead reckoning reaching the last DR waypoint), ``arrival_x_m`` /
 ``arrival_y_m`` (the true position then), ``goal_error_m`` /
-``arrival_error_m``, ``surfacings``, ``mission_hours``, ``wall_s``;
+``arrival_error_m``, ``surfacings``, ``mission_hours``, ``wall_s``, ``cpu_s``;
 ``error`` (text, empty if the member flew) and ``completed``. The arrival
 probability map is ``arrival_probability(y, x)``: the fraction of
 completed members whose arrival position falls in each cell. Summary
@@ -30,7 +30,7 @@ from .members import RESULT_FIELDS, SharedPlan
 _UNITS = {"phase_offset_rad": "rad", "amplitude_factor": "1", "delay_s": "s", "start_dx_m": "m", "start_dy_m": "m",
           "end_x_m": "m", "end_y_m": "m", "end_dr_x_m": "m", "end_dr_y_m": "m", "dr_error_m": "m", "end_t_s": "s",
           "arrival_t_s": "s", "arrival_x_m": "m", "arrival_y_m": "m", "goal_error_m": "m", "arrival_error_m": "m",
-          "surfacings": "1", "mission_hours": "h", "wall_s": "s"}
+          "surfacings": "1", "mission_hours": "h", "wall_s": "s", "cpu_s": "s"}
 _LONG = {
     "perturbation_seed": "seed of the member's forecast perturbation (eddy noise)",
     "phase_offset_rad": "jet phase theta of the truth minus the forecast's (eq 14)",
@@ -51,6 +51,7 @@ _LONG = {
     "arrival_error_m": "distance from the goal when the dead reckoning reached the last DR waypoint",
     "surfacings": "surfacings during the mission", "mission_hours": "mission time flown",
     "wall_s": "wall-clock time the member took on its worker",
+    "cpu_s": "CPU time the member took on its worker (process time)",
 }
 
 

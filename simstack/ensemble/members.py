@@ -35,7 +35,7 @@ from .spec import DR_AOA_KEY, EnsembleSpec, ForecastPerturbation
 #: Result fields of a member (all floats; NaN where the member has no value). ``error`` is separate text.
 RESULT_FIELDS = ("end_x_m", "end_y_m", "end_dr_x_m", "end_dr_y_m", "dr_error_m", "end_t_s",
                  "arrival_t_s", "arrival_x_m", "arrival_y_m", "goal_error_m", "arrival_error_m",
-                 "surfacings", "mission_hours", "wall_s")
+                 "surfacings", "mission_hours", "wall_s", "cpu_s")
 
 
 @dataclass(frozen=True)
@@ -159,7 +159,7 @@ def _nan_result() -> dict[str, float]:
 
 def run_member(member: dict[str, Any], shared: SharedPlan) -> dict[str, Any]:
     """Fly one member; returns ``{"member", RESULT_FIELDS..., "error"}`` (``error`` None if it flew)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"member": int(member["member"]), **_nan_result(), "error": None}
     try:
         fly = _fly_glider if shared.simulator == "glider" else _fly_simple
@@ -169,6 +169,7 @@ def run_member(member: dict[str, Any], shared: SharedPlan) -> dict[str, Any]:
         where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
         out["error"] = f"{type(e).__name__}: {e}{where}"
     out["wall_s"] = time.perf_counter() - t0
+    out["cpu_s"] = time.process_time() - c0
     if out["error"] is None:
         g = shared.goal_xy
         out["goal_error_m"] = float(math.hypot(out["end_x_m"] - g[0], out["end_y_m"] - g[1]))
@@ -268,7 +269,7 @@ def run_batch(members: list[dict[str, Any]], shared: SharedPlan) -> list[dict[st
     from .perturb import perturbed_current_batch
     from .simple_batch import fly_dr_lists
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         field = perturbed_current_batch(shared.current, shared.forecast, members)
         xy = np.stack([member_dr_list(m, shared) for m in members])
@@ -277,13 +278,14 @@ def run_batch(members: list[dict[str, Any]], shared: SharedPlan) -> list[dict[st
     except Exception:
         return [run_member(m, shared) for m in members]
     wall = (time.perf_counter() - t0) / max(len(members), 1)
+    cpu = (time.process_time() - c0) / max(len(members), 1)
     out = []
     g = shared.goal_xy
     for i, m in enumerate(members):
         r = {"member": int(m["member"]), **_nan_result(), "error": None}
         r.update(simple_result(b.end_xy[i], shared.xy_dr[-1], float(b.duration_s[i]), len(shared.xy_dr) - 1))
         r["goal_error_m"] = r["arrival_error_m"] = float(math.hypot(r["end_x_m"] - g[0], r["end_y_m"] - g[1]))
-        r["wall_s"] = wall
+        r["wall_s"], r["cpu_s"] = wall, cpu
         out.append(r)
     return out
 
