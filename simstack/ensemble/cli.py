@@ -41,7 +41,7 @@ def register(sub) -> None:
     p.add_argument("--format", choices=("netcdf", "zarr"), default="netcdf", help="Dataset format (default netcdf)")
     p.add_argument("--vectorised", action="store_true",
                    help="Simple Simulator only: fly the members in numpy batches (for thousands of members)")
-    p.add_argument("--batch", type=int, default=256, metavar="M", help="members per vectorised task (default 256)")
+    p.add_argument("--batch", type=int, default=256, metavar="M", help="largest number of members per vectorised task (default 256; fewer so every worker gets one)")
     p.add_argument("--perturbation-scale", type=float, default=1.0, metavar="F",
                    help="multiply the spec's forecast perturbation by F (default 1)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         say(f"{n} members ({spec.simulator} simulator{', vectorised' if args.vectorised else ''}) on "
             f"{nw} Dask workers" + (f" at {args.scheduler}" if args.scheduler else " (LocalCluster)"))
         run = run_members(client, inputs, shared, store, resume=args.resume, progress=True,
-                          chunk=args.batch if args.vectorised else 1, task=run_batch if args.vectorised else run_one)
+                          chunk=min(args.batch, -(-n // max(nw, 1))) if args.vectorised else 1, task=run_batch if args.vectorised else run_one)
     ds = build_dataset(run.records, shared, spec_text=spec.text, arrival_radius_m=spec.arrival_radius_m,
                        attrs={"workers": run.workers, "computed": run.computed, "reused": run.reused,
                               "wall_s": run.wall_s, "vectorised": int(args.vectorised)})
