@@ -107,7 +107,7 @@ def test_spread_of_end_positions_grows_with_the_forecast_perturbation(simple_spe
     assert spreads[2.0] > 2.0 * spreads[0.5] > 0.0, spreads
 
 
-def test_local_cluster_records_a_failing_member_and_the_dataset_reads_back(tmp_path):
+def test_local_cluster_records_a_failing_member_and_the_dataset_reads_back(tmp_path, simple_spec, simple_plan):
     import xarray as xr
 
     from simstack.ensemble.runner import dask_client, run_members
@@ -126,6 +126,12 @@ def test_local_cluster_records_a_failing_member_and_the_dataset_reads_back(tmp_p
         assert len(client.scheduler_info()["workers"]) == 2
         run = run_members(client, inputs, shared, MemberStore(tmp_path), progress=False)
         assert run.scheduler == cluster.scheduler_address and run.workers == 2
+        # the vectorised Simple Simulator in tasks of 3 members: the same end points as one batch here
+        sin = simple_spec.member_inputs(6)
+        vec = run_members(client, sin, simple_plan, MemberStore(tmp_path / "simple"), progress=False, chunk=3,
+                          task=run_batch)
+        here = run_batch(sin, simple_plan)
+        assert [r["result"]["end_x_m"] for r in vec.records] == [r["end_x_m"] for r in here]
     assert run.failed_members == [1, 4]  # pitch_zeta 1.5: the vehicle model refuses an overdamped pitch
     ds = build_dataset(run.records, shared, arrival_radius_m=spec.arrival_radius_m)
     path = write_dataset(ds, tmp_path / "ensemble.nc")
