@@ -56,7 +56,7 @@ _LONG = {
 
 
 def build_dataset(records: Sequence[dict[str, Any]], shared: SharedPlan, *, spec_text: str = "",
-                  arrival_radius_m: float = 5000.0, grid_cells: int = 40, attrs: dict[str, Any] | None = None):
+                  arrival_radius_m: float = 5000.0, grid_cells: int | None = None, attrs: dict[str, Any] | None = None):
     """``records`` ({"inputs", "result"} per member, in member order) -> ``xarray.Dataset``."""
     import xarray as xr
 
@@ -83,6 +83,8 @@ def build_dataset(records: Sequence[dict[str, Any]], shared: SharedPlan, *, spec
     data["completed"] = ("member", ok.astype(np.int8))
 
     summary = summarise(data, ok, shared, arrival_radius_m)
+    if grid_cells is None:  # about 2 sqrt(n) cells a side: a few members per occupied cell, 10 to 40 cells
+        grid_cells = int(np.clip(round(2.0 * math.sqrt(max(int(ok.sum()), 1))), 10, 40))
     xc, yc, prob = arrival_map(num([r.get("arrival_x_m") for r in res])[ok], num([r.get("arrival_y_m") for r in res])[ok],
                                shared.goal_xy, arrival_radius_m, grid_cells)
     ds = xr.Dataset(data, coords={"member": member, "x": ("x", xc), "y": ("y", yc)})
