@@ -330,9 +330,9 @@ def test_goto_list_legs_and_waypoint_events():
 # ---------------------------------------------------------------- what cannot be flown is reported
 
 def test_unflyable_argument_is_reported_with_file_and_line():
-    mi = "behavior: set_heading\n    b_arg: use_heading(enum) 2\n" + _yo()
+    mi = "behavior: set_heading\n    b_arg: start_when(enum) 16\n" + _yo()
     m = parse_mission_text(mi, {}, name="bad")
-    with pytest.raises(MissionConfigError, match=r"bad\.mi:2: behavior set_heading: use_heading 2"):
+    with pytest.raises(MissionConfigError, match=r"bad\.mi:2: behavior set_heading: start_when 16"):
         FlightSoftware.from_mission(m, initial_fix=(36.0, -70.0))
 
 

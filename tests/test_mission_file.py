@@ -276,8 +276,8 @@ def test_value_nan_rejected(tmp_path):
 
 def test_enum_out_of_range(tmp_path):
     mi = _tree(tmp_path)
-    n = _edit(mi, "    b_arg: start_when(enum)          12  # ", "    b_arg: start_when(enum) 15")
-    _raises(mi, n, "start_when", "found 15")
+    n = _edit(mi, "    b_arg: start_when(enum)          12  # ", "    b_arg: start_when(enum) 17")
+    _raises(mi, n, "start_when", "found 17")
 
 
 def test_missing_ma_names_expected_path_and_line(tmp_path):
@@ -358,7 +358,12 @@ def test_num_waypoints_must_match_the_list(tmp_path):
     mi = _tree(tmp_path)
     ma = tmp_path / "mafiles" / "goto_l10.ma"
     _edit(ma, "#639.200 5434.250", "639.200 5434.250")
-    _raises(ma, 8, "num_waypoints", "3 rows", "found 2")
+    # more rows than num_waypoints: the glider reads the first num_waypoints (NOC's files keep spares)
+    m = load_mission(mi)
+    (g,) = m.find("goto_list")
+    assert len(g.blocks["waypoints"]) == 2 and g["num_waypoints"] == 2
+    n = _edit(ma, "\tb_arg: num_waypoints(nodim) 2", "\tb_arg: num_waypoints(nodim) 4")
+    _raises(ma, n, "num_waypoints", "3 rows", "found 4")
 
 
 def test_behavior_name_mismatch(tmp_path):

@@ -48,6 +48,7 @@ START_WHEN: Mapping[int, str] = MappingProxyType({
     12: "BAW_NOCOMM_SECS: when there have been no comms for when_secs",
     13: "BAW_WHEN_UTC_TIME: at a UTC time (when_utc_min/hour/day/month, -1 = any)",
     14: "BAW_HOVER_ACTIVE: while hovering",
+    15: "external control (MIT-LL backseat driver); simstack has no backseat: never",
     16: "BAW_NUM_INFLECTIONS: after a number of inflections",
 })
 
@@ -76,7 +77,9 @@ USE_PITCH: Mapping[int, str] = MappingProxyType({
 #: ``c_use_bpump`` / ``d_use_bpump`` / ``use_bpump``.
 USE_BPUMP: Mapping[int, str] = MappingProxyType({
     0: "leave the pump alone",
+    1: "relative (flown as 2, absolute)",
     2: "absolute, value in cc (clipped to the pump's legal range), > 0 goes up",
+    3: "thruster-assisted (seen in public files; flown as 2, simstack's gliders have no thruster)",
 })
 
 #: ``time_base`` of heading_list (simstack extension).
@@ -93,7 +96,7 @@ TIME_BASE: Mapping[int, str] = MappingProxyType({
 UNIT_FAMILIES: tuple[frozenset[str], ...] = (
     frozenset({"s", "sec", "secs", "seconds"}),
     frozenset({"m", "meters", "metres"}),
-    frozenset({"nodim", "enum", "bool"}),     # plain numbers
+    frozenset({"nodim", "enum", "bool", "int"}),     # plain numbers
     frozenset({"deg", "degrees"}),
     frozenset({"min", "mins"}),
     frozenset({"hour", "hours", "hr"}),
@@ -101,10 +104,12 @@ UNIT_FAMILIES: tuple[frozenset[str], ...] = (
     frozenset({"rad"}),
     frozenset({"%"}),
     frozenset({"cc"}),
-    frozenset({"in"}),
+    frozenset({"in", "inches"}),
+    frozenset({"msec", "ms"}),
+    frozenset({"degc", "celsius", "c"}),
     frozenset({"inhg"}),
     frozenset({"volts", "v"}),
-    frozenset({"bytes"}),
+    frozenset({"bytes", "byte"}),
     frozenset({"day", "days"}),
     frozenset({"month", "months"}),
     frozenset({"year", "years"}),
@@ -127,9 +132,12 @@ def unit_family(unit: str) -> frozenset[str]:
 
 
 def units_compatible(given: str, schema: str) -> bool:
-    """True if a b_arg written as ``(given)`` may stand for an argument in ``schema`` units."""
+    """True if a value written as ``(given)`` may stand for one in ``schema`` units.
+
+    ``schema`` may list alternatives seen on different gliders (``timestamp|sec``).
+    """
     g = given.lower()
-    return g in unit_family(schema)
+    return any(g in unit_family(u) for u in schema.split("|") if u)
 
 
 # ----------------------------------------------------------------------------
@@ -263,7 +271,8 @@ _GOTO_LIST = {
                           integer=True, minimum=-2),
     "initial_wpt": _enum(-2, "first waypoint: 0..N-1, -1 the one after the last achieved, -2 closest",
                          minimum=-2),
-    "list_stop_when": _enum(7, "when a waypoint counts as reached; 7 = within list_when_wpt_dist", _START),
+    "list_stop_when": _enum(7, "when a waypoint counts as reached: 7 within list_when_wpt_dist; 8, 12, 15: "
+                               "within it or past the waypoint along the leg (simstack's reading)", _START),
     "list_when_wpt_dist": _a("m", 10, "radius around a waypoint that counts as reached (m)", minimum=0),
     "end_action": _enum(0, "when the list is done: 0 quit (behaviour ends), 2 resume", frozenset({0, 2})),
 }
@@ -328,6 +337,41 @@ _HEADING_LIST = {
                             "behaviour completes (heading idle); < 0 holds the last heading forever"),
 }
 
+_NOP_CMDS = {
+    **_when(0),
+    "nop_heading": _bool(1, "hold the heading control (no fin motion) so lower behaviours cannot steer"),
+    "nop_pitch": _bool(1, "hold the pitch control"),
+    "nop_bpump": _bool(1, "hold the buoyancy pump"),
+    "nop_threng": _bool(1, "hold the thermal engine / thruster"),
+    "nop_air_pump": _bool(1, "hold the air pump"),
+    "secs_to_run": _a("s", -1, "how long to hold the controls; < 0 forever"),
+}
+
+_GOTO_WPT = {
+    **_when(0),
+    "stop_when": _enum(7, "when the waypoint counts as reached; see START_WHEN (7: within when_wpt_dist)", _START),
+    "wpt_units": _enum(0, "0 LMC metres, 1 UTM (flown as LMC), 2 lat/lon DDMM.mmm", frozenset({0, 1, 2})),
+    "wpt_x": _a("X", 0, "waypoint x (m east of the LMC origin) or longitude DDMM.mmm (wpt_units 2)"),
+    "wpt_y": _a("X", 0, "waypoint y (m north) or latitude DDMM.mmm (wpt_units 2)"),
+    "end_action": _enum(2, "when reached: 0 quit (heading idle), 2 resume (wait again)", frozenset({0, 2})),
+}
+
+_DRIFT_AT_DEPTH = {
+    **_when(2),
+    "target_depth": _a("m", 10, "depth to hold (m)"),
+    "target_deadband": _a("m", 5, "+- band around target_depth within which the pump rests (m)"),
+    "target_altitude": _a("m", -1, "hold this height above the seafloor instead, if > 0 and the altimeter is valid"),
+    "stop_when_hover_for": _a("sec", 600, "done after holding the depth this long; < 0 never"),
+    "bpump_delta_value": _a("cc", 10, "pump step per correction (cc)"),
+    "bpump_deadz_width": _a("cc", 30, "pump changes smaller than this are not made (cc)"),
+    "bpump_delay": _a("s", 90, "seconds between pump corrections (the glider settles in between)"),
+    "end_action": _enum(0, "when done: 0 quit, 2 resume (wait again)", frozenset({0, 2})),
+}
+
+_PINGER_ON = {**_when(0)}
+_COMPASS_CAL = {**_when(0), "num_samples": _a("nodim", 300, "compass samples to take (accepted; no motion modelled)")}
+_OOB_ABORT = {**_when(0)}
+
 #: behaviour name -> {b_arg name -> ArgSpec}. Every behaviour also takes
 #: ``args_from_file``. Order of insertion is the documentation order.
 BEHAVIORS: Mapping[str, Mapping[str, ArgSpec]] = MappingProxyType({
@@ -344,6 +388,12 @@ BEHAVIORS: Mapping[str, Mapping[str, ArgSpec]] = MappingProxyType({
         "sample": _SAMPLE,
         "set_heading": _SET_HEADING,
         "heading_list": _HEADING_LIST,
+        "nop_cmds": _NOP_CMDS,
+        "goto_wpt": _GOTO_WPT,
+        "drift_at_depth": _DRIFT_AT_DEPTH,
+        "pinger_on": _PINGER_ON,
+        "compass_cal": _COMPASS_CAL,
+        "oob_abort": _OOB_ABORT,
     }.items()
 })
 

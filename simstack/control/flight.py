@@ -34,6 +34,7 @@ from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
                                              DeadReckoning)
 from simstack.control.sensors import SENSORS
+from simstack.control.vocabulary import INERT_SETTINGS, SETTABLE_PREFIXES, SIMULATOR_SETTINGS, sensor_vocabulary
 from simstack.geo import metres_per_degree
 
 __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to_ddmm_scalar",
@@ -66,25 +67,40 @@ def deg_to_ddmm_scalar(deg: float) -> float:
     return -v if deg < 0 else v
 
 
-def _settings(overrides: Iterable[tuple[str, float, str]]) -> dict[str, float]:
-    """u_/f_/c_ defaults from the sensor table, then the overrides (name, value, where)."""
+def _settings(overrides: Iterable[tuple[str, float, str]]) -> tuple[dict[str, float], dict[str, float]]:
+    """(modelled, kept): u_/f_/c_ defaults from the sensor table with the overrides (name, value, where)
+    applied, and the settings of sensors a real glider knows but simstack does not model (kept as set).
+
+    Names match case-insensitively, as on the glider. A name no glider knows, or one the glider measures
+    itself (``m_``, ``sci_``), is an error naming where it was set.
+    """
     out = {n: float(s.default) for n, s in SENSORS.items()
            if n[:2] in ("u_", "f_", "c_") and isinstance(s.default, float)}
+    kept: dict[str, float] = {}
     for name, value, where in overrides:
-        s = SENSORS.get(name)
+        low = name.lower()
+        s = SENSORS.get(low)
         if s is None:
-            raise MissionConfigError(f"{where}: sensor {name!r} is not in simstack's sensor table "
-                                     "(simstack.control.sensors.SENSORS)")
-        if name[:2] not in ("u_", "f_", "c_"):
+            voc = sensor_vocabulary()
+            if low not in voc:
+                close = voc.suggest(low)
+                hint = f" (did you mean {close!r}?)" if close else ""
+                raise MissionConfigError(f"{where}: sensor {name!r} is not a sensor any glider knows{hint}")
+        if low[:2] not in SETTABLE_PREFIXES:
             raise MissionConfigError(f"{where}: sensor {name} is measured or computed by the glider; "
-                                     "a mission may set u_, c_ and f_ sensors only")
+                                     f"a mission may set {', '.join(SETTABLE_PREFIXES)} sensors only")
         v = float(value)
         if not math.isfinite(v):
             raise MissionConfigError(f"{where}: sensor {name} must be a finite number, got {value!r}")
-        out[name] = v
+        if low in out:
+            out[low] = v
+            if low in INERT_SETTINGS:
+                kept[low] = v
+        else:
+            kept[low] = v
     if not out["u_cycle_time"] > 0:
         raise MissionConfigError(f"u_cycle_time must be > 0 s, got {out['u_cycle_time']}")
-    return out
+    return out, kept
 
 
 class FlightSoftware:
@@ -104,7 +120,10 @@ class FlightSoftware:
         self.name = name
         self.behaviors = list(behaviors)
         self.cycle_list = [b for b in self.behaviors if not b.passive]
-        self.u = _settings(settings)
+        self.u, self.kept_settings = _settings(settings)
+        #: sensors the mission (or caller) set that simstack keeps but does not model, each once
+        self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
+                                                          if n not in SIMULATOR_SETTINGS))
         u = self.u
         self.u_cycle_time = u["u_cycle_time"]
         self.use_cc = u["u_use_current_correction"] != 0.0
@@ -397,6 +416,9 @@ class FlightSoftware:
             self._hold_for_first_fix()
         elif self._abort_phase:
             self._abort_step()
+        elif not self.cycle_list:
+            # a mission of sensor settings only (ctdon.mi): the glider applies them and the mission is done
+            self.end_mission(None, "no behaviour to fly: the mission's sensor settings are applied, mission done")
         else:
             for b in self.cycle_list:
                 st = b.state

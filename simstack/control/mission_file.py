@@ -52,6 +52,8 @@ from simstack.control.behavior_args import (
     units_compatible,
 )
 from simstack.geo import ddmm_to_deg
+from simstack.control.vocabulary import behavior_args_seen
+from simstack.textio import split_lines
 
 __all__ = [
     "ArgValue",
@@ -226,7 +228,12 @@ def _check_arg(beh: str, name: str, unit: str, value: float, label: str, line: i
     schema = BEHAVIORS[beh]
     spec = schema.get(name)
     if spec is None:
-        raise _err(label, line, f"behavior {beh}: expected {_one_of(name, schema, 'b_arg')}, "
+        seen = behavior_args_seen().get(beh, {})
+        if name in seen:  # a b_arg real missions give this behaviour, which simstack does not fly
+            if not units_compatible(unit, seen[name]):
+                raise _err(label, line, f"b_arg {name} of {beh}: expected unit ({seen[name]}), found ({unit})")
+            return
+        raise _err(label, line, f"behavior {beh}: expected {_one_of(name, [*schema, *seen], 'b_arg')}, "
                                 f"found unknown b_arg {name!r}")
     if not units_compatible(unit, spec.unit):
         accepted = ", ".join(sorted(unit_family(spec.unit)))
@@ -245,6 +252,23 @@ def _check_value(spec: ArgSpec, beh: str, name: str, value: float, label: str, l
         raise _err(label, line, f"b_arg {name} of {beh}: expected >= {spec.minimum:g}, found {value:g}")
 
 
+def _resolve_sensor(known: Collection[str] | None, name: str, label: str, line: int) -> str:
+    """The canonical (lower-case) name of sensor ``name``, matched case-insensitively as the glider does.
+
+    An unknown name is an error with the closest known one ("did you mean").
+    """
+    low = name.lower()
+    if known is None or low in known or name in known:
+        return low if (known is None or low in known) else name
+    lower = {str(k).lower(): k for k in known}
+    if low in lower:
+        return lower[low]
+    suggest = getattr(known, "suggest", None)
+    close = suggest(name) if suggest else next(iter(difflib.get_close_matches(low, list(lower), n=1, cutoff=0.7)), None)
+    hint = f" (did you mean {close!r}?)" if close else ""
+    raise _err(label, line, f"sensor: expected a sensor the glider knows, found unknown sensor {name!r}{hint}")
+
+
 def _sensor_unit(known: Collection[str] | None, name: str) -> str | None:
     """The unit the sensor table gives ``name`` (a str value, or a value's ``.unit``), if any."""
     if not isinstance(known, Mapping):
@@ -261,7 +285,7 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
     notes: list[str] = []
     files: list[str] = [label]
     pending_ma: list[tuple[_Beh, int, int]] = []  # (behaviour, N, line)
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(split_lines(text), start=1):
         s = _strip(raw)
         if not s:
             continue
@@ -270,9 +294,7 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
         body = body.strip()
         if sep and key == "sensor":
             sname, unit, value = _assignment(label, lineno, body, "sensor")
-            if known_sensors is not None and sname not in known_sensors:
-                raise _err(label, lineno, f"sensor: expected a sensor the glider knows, "
-                                          f"found unknown sensor {sname!r}")
+            sname = _resolve_sensor(known_sensors, sname, label, lineno)
             want = _sensor_unit(known_sensors, sname)
             if want is not None and not units_compatible(unit, want):
                 raise _err(label, lineno, f"sensor {sname}: expected unit ({want}), found ({unit})")
@@ -295,6 +317,7 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
                 raise _err(label, lineno, f"expected 'behavior: NAME' before the first b_arg, found {s!r}")
             b = behs[-1]
             aname, unit, value = _assignment(label, lineno, body, "b_arg")
+            aname = aname.lower()
             _check_arg(b.name, aname, unit, value, label, lineno)
             if aname in b.args:
                 raise _err(label, lineno, f"b_arg {aname} of {b.name}: expected each b_arg once per "
@@ -332,6 +355,10 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
                 args[aname] = b.args[aname]
             else:
                 args[aname] = ArgValue(spec.default, spec.unit, None, 0, given=False)
+        # b_args real missions give that simstack does not fly: kept (reported), .ma over .mi as above
+        for aname, v in {**b.args, **b.ma_args}.items():
+            if aname not in args:
+                args[aname] = v
         _check_blocks(b, args)
         out.append(BehaviorSpec(b.name, i, args, dict(b.blocks), b.file, b.line, tuple(b.files)))
     return Mission(path, name, sensors, out, tuple(dict.fromkeys(files)), tuple(notes))
@@ -344,7 +371,7 @@ def _parse_ma(text: str, label: str, b: _Beh) -> None:
     block_start = 0
     block_specs = BLOCKS.get(b.name, {})
     lineno = 0
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(split_lines(text), start=1):
         s = _strip(raw)
         if not s:
             continue
@@ -386,6 +413,7 @@ def _parse_ma(text: str, label: str, b: _Beh) -> None:
             if block != "b_arg":
                 raise _err(label, lineno, f"expected b_arg lines inside <start:b_arg> ... <end:b_arg>, found {s!r}")
             aname, unit, value = _assignment(label, lineno, body.strip(), "b_arg")
+            aname = aname.lower()
             if aname == "args_from_file":
                 raise _err(label, lineno, f"expected b_args of {b.name}, found args_from_file inside a .ma file")
             _check_arg(b.name, aname, unit, value, label, lineno)
@@ -448,7 +476,10 @@ def _check_blocks(b: _Beh, args: dict[str, ArgValue]) -> None:
             raise MissionFileError(f"{where}: behavior {b.name}: expected a <start:{bname}> block with at "
                                    f"least one row (in the .ma its args_from_file loads), found "
                                    f"{'an empty block' if rows is not None else 'none'}")
-        if count.given and int(count.value) != len(rows):
+        if count.given and 0 < int(count.value) < len(rows):
+            # the glider reads the first num_waypoints rows (NOC's generated files keep more)
+            del rows[int(count.value):]
+        elif count.given and int(count.value) != len(rows):
             raise _err(count.file or label, count.line,
                        f"{spec.count_arg} of {b.name}: expected it to equal the {len(rows)} rows of "
                        f"<start:{bname}> (line {b.block_lines[bname]}), found {count.value:g}")
@@ -475,6 +506,30 @@ def _read_text(p: Path) -> str:
         return data.decode("latin-1")  # old DOS-era files: every byte is a character
 
 
+def _mafile_dirs(mi_dir: Path) -> list[Path]:
+    """``mafiles`` folders beside ``missions/`` then inside it, in any case (``Mafiles``, ``MAFILES``)."""
+    out = []
+    for base in (mi_dir.parent, mi_dir):
+        exact = base / "mafiles"
+        out.append(exact)
+        try:
+            out += sorted(d for d in base.iterdir() if d.name.lower() == "mafiles" and d.name != "mafiles"
+                          and d.is_dir())
+        except OSError:
+            pass
+    return out
+
+
+def _named(d: Path, fname: str) -> list[Path]:
+    """``fname`` in folder ``d``: as written, upper case (8.3 from a dockserver), any other case."""
+    out = [d / fname, d / fname.upper()]
+    try:
+        out += sorted(p for p in d.iterdir() if p.name.lower() == fname and p not in out)
+    except OSError:
+        pass
+    return out
+
+
 def load_mission(path: str | Path, known_sensors: Collection[str] | None = None) -> Mission:
     """Parse the .mi at ``path`` and the .ma files it loads.
 
@@ -496,9 +551,8 @@ def load_mission(path: str | Path, known_sensors: Collection[str] | None = None)
 
     def read_ma(fname: str, mi_label: str, lineno: int, beh: str) -> tuple[str, str]:
         tried = []
-        for d in (mi_dir.parent / "mafiles", mi_dir / "mafiles"):
-            for f in (fname, fname.upper()):
-                cand = d / f
+        for d in _mafile_dirs(mi_dir):
+            for cand in _named(d, fname):
                 tried.append(str(cand))
                 if cand.is_file():
                     try:
@@ -506,8 +560,9 @@ def load_mission(path: str | Path, known_sensors: Collection[str] | None = None)
                     except OSError as e:
                         raise _err(mi_label, lineno, f"args_from_file of {beh}: cannot read "
                                                      f"{cand}: {e.strerror or e}") from None
-        raise _err(mi_label, lineno, f"args_from_file of {beh}: expected the file {tried[0]} "
-                                     f"(or {tried[2]}), found no such file")
+        where = mi_dir.parent / "mafiles" / fname
+        raise _err(mi_label, lineno, f"args_from_file of {beh}: expected the file {where} "
+                                     f"(or {fname.upper()}, or in {mi_dir / 'mafiles'}), found no such file")
 
     return _parse_mi(text, label, read_ma, known_sensors, label, p.stem)
 

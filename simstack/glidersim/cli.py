@@ -128,8 +128,8 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
     depths = dict(climb_to_m=args.climb_to, dive_to_m=args.dive_to)
     try:
         if suffix == ".mi":
-            from simstack.control.sensors import SENSORS
-            m = load_mission(path, known_sensors=SENSORS)  # sensor: names and units checked at file:line
+            from simstack.control.vocabulary import sensor_vocabulary
+            m = load_mission(path, known_sensors=sensor_vocabulary())  # names and units checked at file:line
             for b in m.behaviors:  # default start: the first waypoint of the first goto_list
                 if b.name == "goto_list" and b.blocks.get("waypoints"):
                     from simstack.geo import ddmm_to_deg
@@ -271,6 +271,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"    DR:   {_fmt_pos(s['end_dr'])}")
     print(f"  DR error: {s['dr_error_m']:.1f} m;  surfacings: {s['surfacings']};  inflections: {s['inflections']}")
     print(f"  current estimate m_water_vx/vy: {s['m_water_vx']:.3f}, {s['m_water_vy']:.3f} m/s")
+    if s.get("not_modelled"):
+        print(f"  sensors set, kept, not modelled: {', '.join(s['not_modelled'])}")
     return 0
 
 

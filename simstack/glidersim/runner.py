@@ -530,6 +530,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         "m_water_vy": dr.water_vy,
         "current_calls": getattr(drv, "current_calls", None),
         "observer_errors": list(obs_errors),
+        "not_modelled": list(getattr(fs, "not_modelled", ())),  # sensors set, kept, not modelled (issue 11)
     }
     _notify("on_end", summary)
     if interrupted:

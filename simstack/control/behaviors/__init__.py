@@ -15,13 +15,17 @@ from simstack.control.behaviors.abend import Abend
 from simstack.control.behaviors.base import ACTIVE, DONE, WAITING, Behavior, BehaviorConfigError
 from simstack.control.behaviors.goto_list import GotoList
 from simstack.control.behaviors.headings import HeadingList, SetHeading
-from simstack.control.behaviors.passive import Sample, SensorsIn
+from simstack.control.behaviors.drift_at_depth import DriftAtDepth
+from simstack.control.behaviors.goto_wpt import GotoWpt
+from simstack.control.behaviors.nop_cmds import NopCmds
+from simstack.control.behaviors.passive import CompassCal, OobAbort, PingerOn, Sample, SensorsIn
 from simstack.control.behaviors.prepare_to_dive import PrepareToDive
 from simstack.control.behaviors.surface import Surface
 from simstack.control.behaviors.yo import ClimbTo, DiveTo, Yo
 
 BEHAVIOR_CLASSES = MappingProxyType({c.name: c for c in (
     Abend, Surface, GotoList, Yo, DiveTo, ClimbTo, PrepareToDive, SensorsIn, Sample, SetHeading, HeadingList,
+    NopCmds, GotoWpt, DriftAtDepth, PingerOn, CompassCal, OobAbort,
 )})
 
 __all__ = ["BEHAVIOR_CLASSES", "Behavior", "BehaviorConfigError", "WAITING", "ACTIVE", "DONE"]

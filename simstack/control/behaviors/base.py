@@ -120,6 +120,25 @@ class Behavior:
             return self._utc_ready(fs)
         return False
 
+    def stop_condition(self, fs: "FlightSoftware", code: int) -> bool:
+        """A ``stop_when`` code met this cycle (same codes as start_when, timed from this activation).
+
+        0 (complete), 5 (never) and 15 (external control) never stop a hold; 6 and 9 stop
+        ``when_secs`` after the start; 7 within ``when_wpt_dist`` of the waypoint; 8 when a
+        waypoint was hit; 1-4 when the named control was idle in the last cycle.
+        """
+        if code in (6, 9):
+            return fs.t - self.t_started >= self.when_secs
+        if code == 7:
+            return 0.0 <= fs.m_dist_to_wpt < self.when_wpt_dist
+        if code == 8:
+            return fs.x_hit_a_waypoint
+        if 1 <= code <= 4:
+            return self.ready(fs) if code == self.start_when else _idle(self, fs, code)
+        if code == 12:
+            return fs.t - fs.t_last_comms >= self.when_secs
+        return False
+
     def _utc_ready(self, fs: "FlightSoftware") -> bool:
         tm = _time.gmtime(fs.m_present_time)
         ok = True
@@ -157,3 +176,12 @@ class Behavior:
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "index": self.index, "where": self.where}
+
+
+def _idle(b: Behavior, fs: "FlightSoftware", code: int) -> bool:
+    """BAW_STK/PITCH/HEADING/UPDWN_IDLE (1-4) in the previous cycle, ignoring ``b``'s own requests."""
+    if fs.cycle_index == 0:
+        return False
+    if code == 1:
+        return fs.idle(b, fs.prev_hdg_owner) and fs.idle(b, fs.prev_pitch_owner) and fs.idle(b, fs.prev_bpump_owner)
+    return fs.idle(b, (fs.prev_pitch_owner, fs.prev_hdg_owner, fs.prev_bpump_owner)[code - 2])

@@ -35,8 +35,9 @@ class GotoList(Behavior):
             self.config_error("num_waypoints", "needs a <start:waypoints> block with at least one waypoint")
         self.wpt_ddmm = [(float(r[0]), float(r[1])) for r in rows]  # (lon, lat) DDMM.mmm
         self.xy: list[tuple[float, float]] = []
-        if int(self.args.get("list_stop_when", 7)) != 7:
-            self.config_error("list_stop_when", "simstack flies list_stop_when 7 (within list_when_wpt_dist) only")
+        # 7: within list_when_wpt_dist; 8, 12, 15: within it or past the waypoint along the leg
+        self.passing = int(self.args.get("list_stop_when", 7)) in (8, 12, 15)
+        self.leg_from: tuple[float, float] = (0.0, 0.0)
         self.radius = float(self.args.get("list_when_wpt_dist", 10.0))
         self.num_legs = int(self.args.get("num_legs_to_run", -1))
         self.initial = int(self.args.get("initial_wpt", -2))
@@ -61,7 +62,13 @@ class GotoList(Behavior):
         self.legs = 0
         self._announce(fs)
 
+    def _passed(self, dx: float, dy: float) -> bool:
+        """Past the line through the waypoint across the leg (the leg from where the glider was sent)."""
+        wx, wy = self.xy[self.i]
+        return (wx - self.leg_from[0]) * dx + (wy - self.leg_from[1]) * dy < 0.0
+
     def _announce(self, fs) -> None:
+        self.leg_from = (fs.dr.x, fs.dr.y)
         wx, wy = self.xy[self.i]
         lon, lat = self.wpt_ddmm[self.i]
         fs.set_waypoint(self.i, wx, wy, lat, lon)
@@ -73,7 +80,7 @@ class GotoList(Behavior):
         dy = wy - dr.y
         dist = math.sqrt(dx * dx + dy * dy)
         fs.m_dist_to_wpt = dist
-        if dist < self.radius:
+        if dist < self.radius or (self.passing and self._passed(dx, dy)):
             fs.x_hit_a_waypoint = True
             fs.event("waypoint", {"index": self.i, "x_lmc": wx, "y_lmc": wy, "dist_m": dist,
                                   "lat": self.wpt_ddmm[self.i][1], "lon": self.wpt_ddmm[self.i][0]})

@@ -1,8 +1,10 @@
 """set_heading and heading_list: steer without waypoints.
 
-``set_heading`` holds ``heading_value`` (rad, compass; ``use_heading`` 1) or a
-fixed fin (``use_heading`` 3, rad) until its ``stop_when`` (5 never, 6/9
-``when_secs`` after it started, 0 when complete = never for a hold).
+``set_heading`` holds ``heading_value`` (rad, compass; ``use_heading`` 1), turns
+at a heading rate (4, rad/s), or holds a fin (3, rad; 2, roll, flown as the
+fin) until its ``stop_when`` (see :meth:`Behavior.stop_condition`: 5 and 15
+never, 6/9 ``when_secs`` after it started, 0 when complete = never for a
+hold); ``end_action`` 2 waits for the start condition again.
 
 ``heading_list`` (a simstack extension for the paper's sequential-control
 mode, section II) works off a ``headings`` block of (t_s, heading_deg) rows:
@@ -29,24 +31,27 @@ class SetHeading(Behavior):
     def __init__(self, *a, **kw) -> None:
         super().__init__(*a, **kw)
         self.use = int(self.args.get("use_heading", 1))
-        if self.use not in (1, 3):
-            self.config_error("use_heading", f"use_heading {self.use} (roll / heading rate) is not flown by "
-                                             "simstack: use 1 (heading) or 3 (fin)")
         self.value = float(self.args.get("heading_value", 0.0))
         if self.use == 1:
             self.value %= 2.0 * math.pi
         self.stop_when = int(self.args.get("stop_when", 5))
-        if self.stop_when not in (0, 5, 6, 9):
-            self.config_error("stop_when", f"stop_when {self.stop_when} is not supported for set_heading "
-                                           "(0, 5, 6, 9 are)")
+        self.end_action = int(self.args.get("end_action", 0))
+        self.c_heading = 0.0
+
+    def on_activate(self, fs) -> None:
+        self.c_heading = fs.m_heading
 
     def step(self, fs) -> None:
-        if self.stop_when in (6, 9) and fs.t - self.t_started >= self.when_secs:
-            self.complete(fs)
+        if self.stop_condition(fs, self.stop_when):
+            self.complete(fs, cycle=self.end_action == 2)
             return
-        if self.use == 1:
+        u = self.use
+        if u == 1:
             fs.want_heading(self, self.value)
-        else:
+        elif u == 4:  # heading rate (rad/s): the commanded heading turns at that rate
+            self.c_heading = (self.c_heading + self.value * fs.dt) % (2.0 * math.pi)
+            fs.want_heading(self, self.c_heading)
+        else:  # 3 fin (rad); 2 roll (rad) flown as the fin that would roll the glider that far
             fs.want_fin(self, self.value)
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
 
-__all__ = ["SensorsIn", "Sample"]
+__all__ = ["SensorsIn", "Sample", "PingerOn", "CompassCal", "OobAbort"]
 
 
 class SensorsIn(Behavior):
@@ -23,5 +23,29 @@ class SensorsIn(Behavior):
 
 class Sample(Behavior):
     name = "sample"
+    passive = True
+    start_arg = None
+
+
+class PingerOn(Behavior):
+    """The acoustic pinger: no acoustics are simulated."""
+
+    name = "pinger_on"
+    passive = True
+    start_arg = None
+
+
+class CompassCal(Behavior):
+    """Compass calibration (the glider turns circles at the surface): accepted, no motion modelled."""
+
+    name = "compass_cal"
+    passive = True
+    start_arg = None
+
+
+class OobAbort(Behavior):
+    """Out-of-bounds abort: needs an oob polygon file the glider keeps; none is loaded, so it never fires."""
+
+    name = "oob_abort"
     passive = True
     start_arg = None

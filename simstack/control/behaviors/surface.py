@@ -42,8 +42,6 @@ class Surface(Behavior):
         self.use_pitch = int(a.get("c_use_pitch", 1))
         self.pitch = float(a.get("c_pitch_value", 0.4538))
         self.end_wpt_dist = float(a.get("end_wpt_dist", 0.0))
-        if int(a.get("c_use_thruster", 0)) != 0:
-            self.config_error("c_use_thruster", "simstack's gliders have no thruster (c_use_thruster must be 0)")
         self.phase = CLIMB
         self.t_surface = 0.0
         self.t_fix = -1.0
@@ -55,7 +53,7 @@ class Surface(Behavior):
     def step(self, fs) -> None:
         if self.phase == CLIMB:
             if fs.m_depth > fs.u_reqd_depth_at_surface:
-                if self.use_bpump == 2:
+                if self.use_bpump != 0:  # 1, 3 flown as 2 (absolute cc); a thruster is not modelled
                     fs.want_bpump(self, self.bpump)
                 fs.want_pitch(self, self.use_pitch, self.pitch)
                 return

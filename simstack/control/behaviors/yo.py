@@ -38,8 +38,7 @@ class _Legs(Behavior):
                 min(limits) if limits else -1.0)
 
     def _check_thruster(self, p: str) -> None:
-        if int(self.args.get(f"{p}use_thruster", 0)) != 0:
-            self.config_error(f"{p}use_thruster", "simstack's gliders have no thruster (use_thruster must be 0)")
+        """A thruster setting is accepted (hybrid gliders use it); simstack's gliders fly on the pump alone."""
 
     def _start_leg(self, fs, direction: int) -> None:
         self.dir = direction
@@ -51,7 +50,7 @@ class _Legs(Behavior):
 
     def _leg_step(self, fs) -> bool:
         """Requests for the leg; True when the leg's end is reached this cycle."""
-        if self.use_bpump == 2:
+        if self.use_bpump != 0:  # 1 and 3 are flown as 2 (absolute cc)
             fs.want_bpump(self, self.bpump)
         fs.want_pitch(self, self.use_pitch, self.pitch)
         z = fs.m_depth

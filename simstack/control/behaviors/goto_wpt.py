@@ -1,0 +1,65 @@
+"""goto_wpt: steer to one waypoint, from the believed (dead-reckoned) position.
+
+``wpt_units`` 0: ``wpt_x`` / ``wpt_y`` are metres east / north of the LMC
+origin (the mission start; 1, UTM, is flown the same way), 2: longitude /
+latitude DDMM.mmm. ``stop_when`` 7 (default): reached within ``when_wpt_dist``
+m; 8, 12 and 15 count passing the waypoint too. ``end_action`` 0: done
+(heading idle), 2: wait for the start condition again. With
+``u_use_current_correction`` 1 the heading is turned into the estimated
+current as in goto_list.
+"""
+
+from __future__ import annotations
+
+import math
+
+from simstack.control.behaviors.base import Behavior
+from simstack.control.behaviors.goto_list import _crab
+
+__all__ = ["GotoWpt"]
+
+
+class GotoWpt(Behavior):
+    name = "goto_wpt"
+
+    def __init__(self, *a, **kw) -> None:
+        super().__init__(*a, **kw)
+        g = self.args.get
+        self.units = int(g("wpt_units", 0))
+        self.wx_arg, self.wy_arg = float(g("wpt_x", 0.0)), float(g("wpt_y", 0.0))
+        self.stop_when = int(g("stop_when", 7))
+        self.radius = float(g("when_wpt_dist", 10.0))
+        self.end_action = int(g("end_action", 2))
+        self.xy: tuple[float, float] | None = None
+        self.d0 = 0.0
+
+    def on_activate(self, fs) -> None:
+        if self.xy is None:
+            self.xy = (fs.ddmm_to_lmc(self.wy_arg, self.wx_arg) if self.units == 2
+                       else (self.wx_arg, self.wy_arg))
+        wx, wy = self.xy
+        lat, lon = fs.lmc_to_deg(wx, wy)
+        from simstack.control.flight import deg_to_ddmm_scalar
+        fs.set_waypoint(0, wx, wy, deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon))
+        self.start_xy = (fs.dr.x, fs.dr.y)
+
+    def step(self, fs) -> None:
+        wx, wy = self.xy
+        dr = fs.dr
+        dx, dy = wx - dr.x, wy - dr.y
+        dist = math.hypot(dx, dy)
+        fs.m_dist_to_wpt = dist
+        passed = False
+        if self.stop_when in (8, 12, 15):  # past the line through the waypoint across the leg
+            lx, ly = wx - self.start_xy[0], wy - self.start_xy[1]
+            passed = lx * dx + ly * dy < 0.0
+        if self.stop_when in (7, 8, 12, 15) and (dist < self.radius or passed):
+            fs.x_hit_a_waypoint = True
+            fs.event("waypoint", {"index": 0, "x_lmc": wx, "y_lmc": wy, "dist_m": dist})
+            fs.clear_waypoint()
+            self.complete(fs, cycle=self.end_action == 2)
+            return
+        hd = math.atan2(dx, dy)
+        if fs.use_cc and dist > 0.0:
+            hd = _crab(dx / dist, dy / dist, dr.water_vx, dr.water_vy, dr.avg_speed, hd)
+        fs.want_heading(self, hd % (2.0 * math.pi))
