@@ -137,6 +137,8 @@ def units_compatible(given: str, schema: str) -> bool:
     ``schema`` may list alternatives seen on different gliders (``timestamp|sec``).
     """
     g = given.lower()
+    if g == "x":  # "depends on another setting": stands for any of the units X may stand for
+        return any(u.lower() in X_UNITS or unit_family(u) & X_UNITS for u in schema.split("|") if u)
     return any(g in unit_family(u) for u in schema.split("|") if u)
 
 

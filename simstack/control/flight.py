@@ -260,6 +260,18 @@ class FlightSoftware:
     def idle(me: Behavior, owner: Behavior | None) -> bool:
         return owner is None or owner is me
 
+    def starting_on_idle(self, me: Behavior) -> bool:
+        """Another behaviour starts this cycle because a control went idle (start_when 2-4).
+
+        Why: "stack idle" means no behaviour is active. When prepare_to_dive ends, the yo waiting
+        for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take that
+        cycle for an idle stack (it would end missions at their first dive).
+        """
+        for b in self.cycle_list:
+            if b is not me and b.state == WAITING and 2 <= b.start_when <= 4 and b.ready(self):
+                return True
+        return False
+
     def want_heading(self, b: Behavior, heading_rad: float) -> None:
         if self.hdg_owner is None or self.hdg_owner is b:
             self.hdg_owner = b

@@ -471,6 +471,8 @@ def _check_blocks(b: _Beh, args: dict[str, ArgValue]) -> None:
         rows = b.blocks.get(bname)
         count = args[spec.count_arg]
         label = b.files[-1]
+        if not rows and bname == "waypoints" and "wpt_x_0" in args:
+            continue  # waypoints given inline as wpt_x_N / wpt_y_N / wpt_units_N b_args (MIT-LL's form)
         if not rows:
             where = f"{label}:{b.block_lines[bname]}" if bname in b.block_lines else f"{b.file}:{b.line}"
             raise MissionFileError(f"{where}: behavior {b.name}: expected a <start:{bname}> block with at "

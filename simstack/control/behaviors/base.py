@@ -95,9 +95,9 @@ class Behavior:
         if c <= 4:
             if fs.cycle_index == 0:
                 return False
-            if c == 1:
+            if c == 1:  # no behaviour active: nothing commanded last cycle and none is starting on an idle now
                 return fs.idle(self, fs.prev_hdg_owner) and fs.idle(self, fs.prev_pitch_owner) \
-                    and fs.idle(self, fs.prev_bpump_owner)
+                    and fs.idle(self, fs.prev_bpump_owner) and not fs.starting_on_idle(self)
             if c == 2:
                 return fs.idle(self, fs.prev_pitch_owner)
             if c == 3:

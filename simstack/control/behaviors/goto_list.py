@@ -31,6 +31,17 @@ class GotoList(Behavior):
     def __init__(self, *a, **kw) -> None:
         super().__init__(*a, **kw)
         rows = self.blocks.get("waypoints") or []
+        # MIT-LL's inline form: wpt_units_N (0 LMC m, 2 DDMM.mmm), wpt_x_N, wpt_y_N b_args instead of a block
+        self.inline: list[tuple[int, float, float]] = []
+        k = 0
+        while not rows and f"wpt_x_{k}" in self.args:
+            self.inline.append((int(self.args.get(f"wpt_units_{k}", 0)), float(self.args[f"wpt_x_{k}"]),
+                                float(self.args.get(f"wpt_y_{k}", 0.0))))
+            k += 1
+        n_given = int(self.args.get("num_waypoints", 0))
+        if self.inline and 0 < n_given < len(self.inline):
+            del self.inline[n_given:]
+        rows = rows or [(x, y) for _, x, y in self.inline]
         if not rows:
             self.config_error("num_waypoints", "needs a <start:waypoints> block with at least one waypoint")
         self.wpt_ddmm = [(float(r[0]), float(r[1])) for r in rows]  # (lon, lat) DDMM.mmm
@@ -49,6 +60,11 @@ class GotoList(Behavior):
         self.legs = 0
 
     def on_activate(self, fs) -> None:
+        if not self.xy and self.inline:
+            from simstack.control.flight import deg_to_ddmm_scalar
+            self.xy = [fs.ddmm_to_lmc(y, x) if u == 2 else (x, y) for u, x, y in self.inline]
+            self.wpt_ddmm = [(deg_to_ddmm_scalar(lo), deg_to_ddmm_scalar(la))
+                             for la, lo in (fs.lmc_to_deg(x, y) for x, y in self.xy)]
         if not self.xy:
             self.xy = [fs.ddmm_to_lmc(lat, lon) for lon, lat in self.wpt_ddmm]
         n = len(self.xy)

@@ -81,8 +81,8 @@ class Yo(_Legs):
         self.climb = self._leg_args("c_")
         for p in ("d_", "c_"):
             self._check_thruster(p)
-        if self.dive[0] <= self.climb[0]:
-            self.config_error("d_target_depth", f"d_target_depth {self.dive[0]:g} m must be deeper than "
+        if self.dive[0] < self.climb[0] and self.dive[0] < 1e5:  # >= 1e5: set by a backseat driver
+            self.config_error("d_target_depth", f"d_target_depth {self.dive[0]:g} m must not be shallower than "
                                                 f"c_target_depth {self.climb[0]:g} m")
         self.n_half = int(self.args.get("num_half_cycles_to_do", -1))
         self.end_action = int(self.args.get("end_action", 0))
