@@ -37,7 +37,7 @@ SETTABLE_PREFIXES = ("u_", "c_", "f_", "s_", "x_")
 #: The Teledyne shoebox simulator's own settings that the Glider Simulator honours (start position,
 #: bathymetry, current); read by :func:`simstack.control.sim_settings.simulator_settings`.
 SIMULATOR_SETTINGS = frozenset({"s_ini_lat", "s_ini_lon", "s_water_depth_avg", "s_water_depth_delta",
-                                "s_water_speed", "s_water_direction"})
+                                "s_water_depth_wavelength", "s_water_speed", "s_water_direction"})
 
 #: Names simstack's own table lists so that missions may set them, but which change nothing in the
 #: simulation (telemetry and science switches): reported as not modelled like any unknown-to-us sensor.

@@ -217,14 +217,30 @@ def _run(args: argparse.Namespace) -> int:
         _positive(name, v)
     if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
         raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
-    field = _field(args.field)
     mission, hints = _mission_from_path(Path(args.mission), args)
+    if args.autoexec is not None:
+        from simstack.control.autoexec import apply_autoexec, read_autoexec
+        from simstack.control.mission_file import MissionFileError
+        if not Path(args.autoexec).is_file():
+            raise UserError(f"--autoexec {args.autoexec}: no such file")
+        try:
+            mission = apply_autoexec(mission, read_autoexec(args.autoexec))
+        except MissionFileError as e:
+            raise UserError(str(e)) from None
+    from simstack.control.sim_settings import simulator_settings
+    sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; options override them
+    if args.field is None and sim.current_east_north() is not None:
+        from simstack.ocean import UniformCurrent
+        field = UniformCurrent(*sim.current_east_north())
+    else:
+        field = _field(args.field or "none")
+    water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
     if args.flight_model is not None:
         if args.flight_model not in ("steady", "dynamic"):
             raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
         vehicle = vehicle.with_(flight_model=args.flight_model)
-    origin = _origin(args.origin) or hints["origin"]
+    origin = _origin(args.origin) or sim.start or hints["origin"]
     if origin is None:
         if Path(args.mission).suffix.lower() == ".ma":
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
@@ -234,7 +250,7 @@ def _run(args: argparse.Namespace) -> int:
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)
     t0 = args.field_t0 * 86400.0 if args.field_t0 is not None else (hints["field_t0_s"] or 0.0)
     try:
-        env = Environment(field, frame, field_t0_s=t0, water_depth_m=args.water_depth)
+        env = Environment(field, frame, field_t0_s=t0, water_depth_m=water_depth)
         start = StartState(x_m=float(sx), y_m=float(sy))
     except (TypeError, ValueError) as e:
         raise UserError(str(e)) from None
@@ -323,13 +339,15 @@ def register(sub) -> None:
                "  simstack run nsb3.mi --field uniform:0.1,0 --speed 100",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mission", help="mission .mi (mafiles/ beside missions/), DR / heading list .csv, or goto_list .ma")
-    p.add_argument("--field", default="none", help=f"current field: {FIELDS_HELP}")
+    p.add_argument("--field", default=None, help=f"current field: {FIELDS_HELP} (default: the mission's "
+                   "s_water_speed / s_water_direction if set, else none)")
     p.add_argument("--field-t0", type=float, default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
                    help="start position and LMC origin, decimal degrees (default: a list's origin, else the "
-                        "first waypoint of the mission's first goto_list, else 36.0,-70.0)")
-    p.add_argument("--water-depth", type=float, default=1000.0, metavar="M", help="water depth (m, default 1000)")
+                        "mission's s_ini_lat/s_ini_lon, else the first waypoint of the mission's first goto_list, else 36.0,-70.0)")
+    p.add_argument("--water-depth", type=float, default=None, metavar="M",
+                   help="water depth (m; default the mission's s_water_depth_avg (+- s_water_depth_delta), else 1000)")
     p.add_argument("--max-hours", type=float, default=None, metavar="H",
                    help="stop after this much mission time (default: lists twice their planned time + 6 h; "
                         ".mi / .ma missions 24 h -- a mission like nsb3 never ends by itself)")
@@ -354,6 +372,8 @@ def register(sub) -> None:
     p.add_argument("--set", action="append", metavar="SENSOR=VALUE",
                    help="set a u_/c_/f_ sensor after the mission's own sensor: lines (repeatable), "
                         "e.g. u_angle_of_attack=0.09")
+    p.add_argument("--autoexec", default=None, metavar="FILE",
+                   help="the glider's autoexec.mi: its u_/f_ sensor settings apply before the mission's own")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     for h in _hooks():
         h.add_arguments(p)

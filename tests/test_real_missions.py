@@ -1,0 +1,249 @@
+"""Real pilots' missions and the glider's whole vocabulary (issue 11).
+
+Each behaviour's stop/end rule is checked against what the rule itself says
+(hand-derived: a when_secs surfacing starts in the first cycle at or after
+when_secs; drift_at_depth holds its depth +-2 m; goto_wpt ends within
+when_wpt_dist of its point), and nsb3 copied as a glider or SFMC delivers it
+(CRLF, upper-case 8.3 names, MAFILES/) flies bit-identically to the original.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simstack.cli import main as cli_main
+from simstack.control.flight import FlightSoftware, MissionConfigError
+from simstack.control.mission_file import MissionFileError, load_mission, parse_mission_text
+from simstack.control.vocabulary import sensor_vocabulary
+from simstack.glidersim.runner import fly
+
+ROOT = Path(__file__).resolve().parents[1]
+COMET = ROOT / "missions" / "comet"
+DATA = ROOT / "tests" / "data" / "missions"
+VOC = sensor_vocabulary()
+
+PTD = """behavior: prepare_to_dive
+    b_arg: start_when(enum) 0
+    b_arg: wait_time(s) 60
+"""
+
+
+def _yo(start_when: int = 2) -> str:
+    return f"""behavior: yo
+    b_arg: start_when(enum) {start_when}
+    b_arg: num_half_cycles_to_do(nodim) -1
+    b_arg: d_target_depth(m) 30
+    b_arg: c_target_depth(m) 5
+    b_arg: d_use_pitch(enum) 3
+    b_arg: d_pitch_value(X) -0.4363
+    b_arg: c_use_pitch(enum) 3
+    b_arg: c_pitch_value(X) 0.4363
+    b_arg: end_action(enum) 2
+"""
+
+
+def _parse(mi: str, name: str = "t") -> object:
+    return parse_mission_text(mi, {}, name=name, known_sensors=VOC)
+
+
+# ------------------------------------------------------------------ vocabulary
+
+def test_vocabulary_holds_every_public_sensor_and_ignores_case():
+    assert len(VOC) >= 3418  # 3615 names in the lists, 3418 once case is ignored
+    m = _parse("sensor: F_MAX_WORKING_DEPTH(m) 100\nsensor: c_science_on(bool) 1\n" + PTD + _yo())
+    assert set(m.sensors) == {"f_max_working_depth", "c_science_on"}
+
+
+def test_unknown_sensor_is_file_line_with_did_you_mean():
+    with pytest.raises(MissionFileError, match=r"^t\.mi:2: .*unknown sensor 'u_use_curent_correction'.*"
+                                               r"did you mean 'u_use_current_correction'"):
+        _parse("# x\nsensor: u_use_curent_correction(nodim) 1\n" + _yo())
+
+
+def test_wrong_unit_is_file_line():
+    with pytest.raises(MissionFileError, match=r"^t\.mi:1: sensor f_max_working_depth: expected unit \(m\)"):
+        _parse("sensor: f_max_working_depth(sec) 100\n" + _yo())
+
+
+def test_unknown_behaviour_and_b_arg_are_file_line():
+    with pytest.raises(MissionFileError, match=r"^t\.mi:1: expected a known behavior .*found unknown behavior 'yoyo'"):
+        _parse("behavior: yoyo\n")
+    with pytest.raises(MissionFileError, match=r"^t\.mi:3: behavior yo: .*unknown b_arg 'd_target_dpth'"):
+        _parse("behavior: yo\n    b_arg: start_when(enum) 2\n    b_arg: d_target_dpth(m) 3\n")
+
+
+def test_not_modelled_sensors_are_kept_and_listed_once():
+    m = _parse("sensor: c_science_on(bool) 1\nsensor: C_SCIENCE_ON(bool) 0\nsensor: u_cycle_time(sec) 4\n"
+               + PTD + _yo())
+    fs = FlightSoftware.from_mission(m, initial_fix=(36.0, -70.0))
+    assert fs.kept_settings == {"c_science_on": 0.0}
+    r = fly(m, max_mission_s=120.0, record=False)
+    assert r.summary()["not_modelled"] == ["c_science_on"]
+
+
+def test_m_sensor_cannot_be_set():
+    m = _parse("sensor: m_depth(m) 3\n" + _yo())
+    with pytest.raises(MissionConfigError, match=r"t\.mi:1: sensor m_depth is measured"):
+        FlightSoftware.from_mission(m, initial_fix=(36.0, -70.0))
+
+
+# ------------------------------------------------------------------ files as they arrive
+
+def _fly_arrays(mi: Path) -> dict:
+    r = fly(load_mission(mi, known_sensors=VOC), max_mission_s=1800.0, record=True)
+    return r.arrays
+
+
+def test_crlf_and_upper_case_copies_of_nsb3_fly_bit_identically(tmp_path):
+    ref = _fly_arrays(COMET / "missions" / "nsb3.mi")
+    # CRLF, a BOM, tabs; upper-case 8.3 names in a MAFILES folder, as a dockserver may store them
+    (tmp_path / "missions").mkdir()
+    (tmp_path / "MAFILES").mkdir()
+    mi = (COMET / "missions" / "nsb3.mi").read_text()
+    (tmp_path / "missions" / "nsb3.mi").write_bytes(("\ufeff" + mi.replace("\n", "\r\n")).encode())
+    for ma in (COMET / "mafiles").iterdir():
+        (tmp_path / "MAFILES" / ma.name.upper()).write_bytes(ma.read_text().replace("\n", "\r\n").encode())
+    got = _fly_arrays(tmp_path / "missions" / "nsb3.mi")
+    assert set(got) == set(ref)
+    for k in ref:
+        assert np.array_equal(got[k], ref[k], equal_nan=True) if ref[k].dtype.kind == "f" else \
+            (got[k] == ref[k]).all(), k
+
+
+def test_missing_ma_names_the_args_from_file_line(tmp_path):
+    shutil.copytree(COMET / "missions", tmp_path / "missions")
+    (tmp_path / "Mafiles").mkdir()
+    with pytest.raises(MissionFileError, match=r"nsb3\.mi:\d+: args_from_file of surface: expected the file"):
+        load_mission(tmp_path / "missions" / "nsb3.mi", known_sensors=VOC)
+
+
+# ------------------------------------------------------------------ behaviours' stop / end rules
+
+def test_settings_only_mission_completes_at_once():
+    r = fly(_parse("sensor: c_science_on(bool) 1\nsensor: u_use_current_correction(nodim) 0\n"),
+            max_mission_s=3600.0, record=False)
+    s = r.summary()
+    assert s["mission_hours"] * 3600.0 <= 8.0 and "sensor settings" in s["end_reason"]
+
+
+def test_surface_when_secs_fires_within_one_cycle():
+    mi = ("behavior: surface\n    b_arg: start_when(enum) 9\n    b_arg: when_secs(sec) 600\n"
+          "    b_arg: end_action(enum) 0\n    b_arg: gps_wait_time(s) 60\n" + PTD + _yo())
+    r = fly(_parse(mi), max_mission_s=3600.0, record=False)
+    t_act = [e[0] for e in r.events if e[1] == "behavior" and e[2]["name"] == "surface" and e[2]["state"] == "active"]
+    cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
+    assert t_act and 600.0 <= t_act[0] < 600.0 + cycle + 1e-6
+    assert r.summary()["end_reason"] == "surface end_action 0: quit at the surface"
+
+
+def test_drift_at_depth_holds_its_depth_with_the_pump():
+    mi = ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 20\n"
+          "    b_arg: target_deadband(m) 3\n    b_arg: stop_when_hover_for(sec) -1\n")
+    r = fly(_parse(mi), max_mission_s=3 * 3600.0, record=5)
+    t, z = r["t_s"], r["m_depth"]
+    held = z[t > 3600.0]
+    assert held.size > 100 and np.abs(held - 20.0).max() <= 2.0
+
+
+def test_drift_at_depth_ends_after_stop_when_hover_for():
+    mi = ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 15\n"
+          "    b_arg: target_deadband(m) 2\n    b_arg: stop_when_hover_for(sec) 600\n    b_arg: end_action(enum) 0\n")
+    r = fly(_parse(mi), max_mission_s=3 * 3600.0, record=False)
+    ev = [e for e in r.events if e[1] == "behavior" and e[2]["name"] == "drift_at_depth"]
+    t_in = next(e[0] for e in ev if e[2]["state"] == "at_depth")
+    t_done = next(e[0] for e in ev if e[2]["state"] == "complete")
+    cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
+    assert 600.0 <= t_done - t_in < 600.0 + cycle + 1e-6
+    assert "stack idle" in r.summary()["end_reason"]
+
+
+def test_goto_wpt_reaches_its_point():
+    mi = ("behavior: goto_wpt\n    b_arg: start_when(enum) 0\n    b_arg: stop_when(enum) 7\n"
+          "    b_arg: when_wpt_dist(m) 25\n    b_arg: wpt_units(enum) 0\n    b_arg: wpt_x(X) 300\n"
+          "    b_arg: wpt_y(X) 400\n    b_arg: end_action(enum) 0\n" + PTD + _yo(4))
+    r = fly(_parse(mi), max_mission_s=4 * 3600.0, record=True)
+    hits = [e for e in r.events if e[1] == "waypoint"]
+    assert hits, "goto_wpt never reached its waypoint"
+    t_hit = hits[0][0]
+    i = int(np.searchsorted(r["t_s"], t_hit))
+    assert math.hypot(r["m_x_lmc"][i] - 300.0, r["m_y_lmc"][i] - 400.0) < 25.0
+    assert hits[0][2]["dist_m"] < 25.0
+
+
+def test_nop_cmds_holds_the_heading_away_from_the_behaviours_below():
+    mi = ("behavior: nop_cmds\n    b_arg: start_when(enum) 0\n    b_arg: nop_heading(bool) 1\n"
+          "    b_arg: nop_pitch(bool) 0\n    b_arg: nop_bpump(bool) 0\n    b_arg: secs_to_run(s) 600\n"
+          "behavior: set_heading\n    b_arg: start_when(enum) 0\n    b_arg: use_heading(bool) 1\n"
+          "    b_arg: heading_value(X) 1.5708\n" + PTD + _yo(4))
+    r = fly(_parse(mi), max_mission_s=1200.0, record=True)
+    t, fin = r["t_s"], r["c_fin"]
+    assert np.all(fin[t < 590.0] == 0.0) and np.any(fin[t > 620.0] != 0.0)
+
+
+def test_abort_surfaces_and_ends_with_its_reason():
+    mi = "behavior: abend\n    b_arg: overtime(s) 900\n" + PTD + _yo()
+    r = fly(_parse(mi), max_mission_s=3 * 3600.0, record=False)
+    s = r.summary()
+    assert s["abort"] == "MS_ABORT_OVERTIME" and s["end_reason"] == "MS_ABORT_OVERTIME"
+    kinds = [e[1] for e in r.events if e[0] >= 900.0]
+    assert kinds.index("abort") < kinds.index("surfacing") < kinds.index("mission_end")
+
+
+# ------------------------------------------------------------------ the shoebox simulator's settings, autoexec
+
+def _run_json(capsys, *argv: str) -> dict:
+    assert cli_main(["run", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out.strip().split("\n")[-1])
+
+
+def test_s_ini_position_and_water_depth_are_honoured_and_options_override(tmp_path, capsys):
+    mi = tmp_path / "shoebox.mi"
+    mi.write_text("sensor: s_ini_lat(deg) 4130.000\nsensor: s_ini_lon(deg) -7040.000\n"
+                  "sensor: s_water_depth_avg(m) 12\n" + PTD + _yo())
+    s = _run_json(capsys, str(mi), "--max-hours", "0.5")
+    assert abs(s["final_true"]["lat"] - 41.5) < 0.01 and abs(s["final_true"]["lon"] + 70.0 + 2 / 3) < 0.01
+    assert s["not_modelled"] == []
+    s2 = _run_json(capsys, str(mi), "--max-hours", "0.5", "--origin", "54.0,7.0", "--water-depth", "100")
+    assert abs(s2["final_true"]["lat"] - 54.0) < 0.01
+    assert s2["distance_true_m"] != s["distance_true_m"]  # 12 m of water: the yo hits bottom; 100 m: it does not
+
+
+def test_s_water_speed_drifts_the_glider(tmp_path, capsys):
+    mi = tmp_path / "current.mi"
+    mi.write_text("sensor: s_water_speed(m/s) 0.5\nsensor: s_water_direction(rad) 1.5708\n" + PTD
+                  + "behavior: surface\n    b_arg: start_when(enum) 0\n    b_arg: end_action(enum) 1\n"
+                    "    b_arg: keystroke_wait_time(sec) 7200\n")
+    s = _run_json(capsys, str(mi), "--max-hours", "0.5")
+    assert s["final_true"]["x_m"] > 0.5 * 1800 * 0.8 and abs(s["final_true"]["y_m"]) < 50.0
+
+
+def test_autoexec_settings_come_before_the_missions(tmp_path, capsys):
+    auto = tmp_path / "autoexec.mi"
+    auto.write_text("name testglider\ninstalled gps\nsensor: c_science_on(bool) 1\nsensor: u_cycle_time(sec) 2\n")
+    mi = tmp_path / "m.mi"
+    mi.write_text("sensor: u_cycle_time(sec) 4\n" + PTD + _yo())
+    s = _run_json(capsys, str(mi), "--max-hours", "0.1", "--autoexec", str(auto))
+    assert s["not_modelled"] == ["c_science_on"]
+    assert abs(s["mission_hours"] * 3600.0 / s["cycles"] - 4.0) < 1.0  # the mission's 4 s wins over autoexec's 2 s
+    auto.write_text("nmae testglider\n")
+    assert cli_main(["run", str(mi), "--autoexec", str(auto)]) == 2
+    assert "autoexec.mi:1: expected 'name NAME'" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ the public missions
+
+@pytest.mark.parametrize("rel", [
+    "dsor-isr+slocum_glider/slocum_glider_sim_driver/example_gliders/bear/flight/missions/inibox02.mi",
+    "SWFSC+glider-lab/deployment-prep/calanus-202608xx-prep/deployment-files/Glider/Missions/od5.mi",
+    "NOC-MDP+MammaMia/data/waypoints/missions/waypoints.mi",
+])
+def test_public_missions_parse_and_fly(rel):
+    m = load_mission(DATA / rel, known_sensors=VOC)
+    r = fly(m, max_mission_s=1800.0, record=False)
+    assert r.summary()["mission_hours"] > 0.0
