@@ -247,3 +247,21 @@ def test_public_missions_parse_and_fly(rel):
     m = load_mission(DATA / rel, known_sensors=VOC)
     r = fly(m, max_mission_s=1800.0, record=False)
     assert r.summary()["mission_hours"] > 0.0
+
+
+def test_box_of_heading_idle_set_headings_flies_in_the_pilots_order():
+    """MIT-LL's inibox01: four set_heading (W, S, E top to bottom, then N starting at once), each
+    start_when 3 (heading idle), stop_when 6 after 30 s. Its comment says the box goes N->E->S->W:
+    the lowest waiting behaviour takes the idle heading first."""
+    mi = DATA / "dsor-isr+slocum_glider/slocum_glider_sim_driver/example_gliders/bear/flight/missions/inibox01.mi"
+    m = load_mission(mi, known_sensors=VOC)
+    r = fly(m, max_mission_s=600.0, record=False)
+    heads = {b.index: b["heading_value"] for b in m.behaviors if b.name == "set_heading"}
+    ev = [(e[0], e[2]["index"], e[2]["state"]) for e in r.events
+          if e[1] == "behavior" and e[2]["name"] == "set_heading"]
+    starts = [(t, i) for t, i, st in ev if st == "active"]
+    assert [round(heads[i], 2) for _, i in starts] == [0.0, 1.57, 3.14, 4.71]  # N, E, S, W
+    cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
+    for t0, i in starts:
+        t1 = next(t for t, j, st in ev if j == i and st == "complete" and t > t0)
+        assert 30.0 <= t1 - t0 < 30.0 + cycle + 1e-6

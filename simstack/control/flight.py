@@ -272,6 +272,13 @@ class FlightSoftware:
                 return True
         return False
 
+    def lower_starts_on(self, me: Behavior, code: int) -> bool:
+        """A behaviour below ``me`` waiting for the same idle control (start_when ``code``) starts now."""
+        for b in self.cycle_list:
+            if b.index > me.index and b.state == WAITING and b.start_when == code and b.ready(self):
+                return True
+        return False
+
     def want_heading(self, b: Behavior, heading_rad: float) -> None:
         if self.hdg_owner is None or self.hdg_owner is b:
             self.hdg_owner = b

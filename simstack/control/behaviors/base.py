@@ -99,10 +99,14 @@ class Behavior:
                 return fs.idle(self, fs.prev_hdg_owner) and fs.idle(self, fs.prev_pitch_owner) \
                     and fs.idle(self, fs.prev_bpump_owner) and not fs.starting_on_idle(self)
             if c == 2:
-                return fs.idle(self, fs.prev_pitch_owner)
-            if c == 3:
-                return fs.idle(self, fs.prev_hdg_owner)
-            return fs.idle(self, fs.prev_bpump_owner)
+                idle = fs.idle(self, fs.prev_pitch_owner)
+            elif c == 3:
+                idle = fs.idle(self, fs.prev_hdg_owner)
+            else:
+                idle = fs.idle(self, fs.prev_bpump_owner)
+            # the glider evaluates its stack from the bottom up: of the behaviours waiting for the same
+            # idle control, the lowest starts and takes it (a chain of start_when 3 set_headings flies a box)
+            return idle and not fs.lower_starts_on(self, c)
         if c == 6:
             return fs.t - self.t_ended >= self.when_secs
         if c == 7:
