@@ -64,6 +64,10 @@ def test_every_logged_sensor_reads_back(run, which):
     names = sorted(m.parameterNames["eng"])
     assert {"m_depth", "m_lat", "xs_lat", "xs_x_lmc", "x_dr_error_m", "x_dr_state", "m_present_secs_into_mission"} <= set(names)
     for name in names:
+        if name in logger._consts:  # a setting the mission made that the simulation keeps: logged as set
+            t, v = m.get(name, decimalLatLon=False, discardBadLatLon=False)
+            assert np.all(v == stored(name, np.array([logger._consts[name]]))[0]), name
+            continue
         want = a["t_s"] if name == "m_present_secs_into_mission" else a[name]
         t, v = m.get(name, decimalLatLon=False, discardBadLatLon=False)
         ok = np.isfinite(want)
@@ -106,6 +110,9 @@ def test_dba_reads_back(run):
     data = np.concatenate([p.data for p in parts])
     assert data.shape == (len(a["m_present_time"]), len(names))
     for j, s in enumerate(parts[0].sensors):
+        if s.name in inline._consts:  # a mission setting the simulation keeps: every row holds it
+            assert np.all(data[:, j] == inline._consts[s.name]), s.name
+            continue
         want = a["t_s"] if s.name == "m_present_secs_into_mission" else a[s.name]
         got = data[:, j]
         np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=s.name)

@@ -265,3 +265,16 @@ def test_box_of_heading_idle_set_headings_flies_in_the_pilots_order():
     for t0, i in starts:
         t1 = next(t for t, j, st in ev if j == i and st == "complete" and t > t0)
         assert 30.0 <= t1 - t0 < 30.0 + cycle + 1e-6
+
+
+def test_not_modelled_sensors_are_in_the_dinkum_logs(tmp_path):
+    from simstack.dinkum.dba import read_dba
+    from simstack.dinkum.observer import DinkumLogger
+
+    log = DinkumLogger(dba_dir=tmp_path)
+    m = _parse("sensor: c_science_on(bool) 1\nsensor: F_MAX_WORKING_DEPTH(m) 102\n" + PTD + _yo())
+    fly(m, max_mission_s=600.0, record=False, observers=[log])
+    part = read_dba(log.written_dba[0])
+    names = [s.name for s in part.sensors]
+    for name, value in (("c_science_on", 1.0), ("f_max_working_depth", 102.0)):
+        assert np.all(part.data[:, names.index(name)] == value), name

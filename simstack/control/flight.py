@@ -556,6 +556,19 @@ class FlightSoftware:
         self.x_behavior = top.name if top is not None else ("abort" if self._abort_phase else "")
 
     # ------------------------------------------------------------------ reporting
+    def kept_sensors(self) -> dict[str, tuple[float, str, int]]:
+        """Settings of sensors simstack does not model: name -> (value, unit, dbd bytes), for the logs.
+
+        A glider logs every sensor it knows, modelled here or not; the Dinkum logger writes these as
+        sensors that hold their value.
+        """
+        voc = sensor_vocabulary()
+        out = {}
+        for n, v in self.kept_settings.items():
+            k = voc[n] if n in voc else None
+            out[n] = (v, k.units[0] if k and k.units else "nodim", k.nbytes if k and k.nbytes in (1, 2, 4, 8) else 4)
+        return out
+
     def position_deg(self) -> tuple[float, float]:
         """The believed position (lat, lon) in decimal degrees."""
         return self.lmc_to_deg(self.dr.x, self.dr.y)

@@ -124,6 +124,8 @@ class DinkumLogger(NullObserver):
         self._name: DinkumName | None = None
         self._last: dict[str, float] = {}
         self._segment = 0
+        self._settings: dict[str, Any] = {}
+        self._consts: dict[str, float] = {}
 
     # -- RunObserver ---------------------------------------------------------
     def on_start(self, meta: Mapping[str, Any]) -> None:
@@ -135,6 +137,8 @@ class DinkumLogger(NullObserver):
             m = Path(str(mission)).name
             self.mission_name = m if "." in m else m + ".mi"
         self.mission_name = self.mission_name.upper().replace(" ", "_")
+        # sensors the mission set that the simulation does not model: logged holding their value
+        self._settings = {str(k): v for k, v in dict(meta.get("sensor_settings") or {}).items()}
         if self.glider is None:
             g, v = meta.get("glider"), meta.get("vehicle")
             if isinstance(g, str) and g:
@@ -212,11 +216,17 @@ class DinkumLogger(NullObserver):
                 self.unlisted.append(k)
             except ValueError:
                 self.skipped_non_numeric.add(k)
+        self._consts = {}
+        for k, (v, unit, nb) in getattr(self, "_settings", {}).items():
+            if k not in keys:
+                if k not in known:
+                    base.append(DinkumSensor(k, unit, nb))
+                self._consts[k] = float(v)
         self._sensors = tuple(base)
         present = [s.name for s in base if s.name in keys]
         self._names = present
         self._secs_index = present.index("m_present_secs_into_mission") if self._t_s_as_secs else -1
-        self._full = SensorList(self._sensors, present)
+        self._full = SensorList(self._sensors, [*present, *self._consts])
         self._sbd = SensorList(self._sensors, self.sbd_sensors) if self.sbd_sensors else None
         if self._sbd is not None:
             missing = [n for n in self.sbd_sensors if n not in keys]
@@ -247,6 +257,8 @@ class DinkumLogger(NullObserver):
         data = np.concatenate(parts) if parts else np.zeros((0, len(self._names)))
         self._chunks, self._buf, self._nbuf = [], None, 0
         columns = {n: data[:, i] for i, n in enumerate(self._names)}
+        for n, v in self._consts.items():
+            columns[n] = np.full(data.shape[0], v)
         t = columns.get("m_present_time")
         t0 = float(t[0]) if t is not None and np.isfinite(t[0]) else time.time()
         if self._name is None:

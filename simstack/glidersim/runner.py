@@ -308,7 +308,8 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
             "speed": speed, "max_mission_s": max_mission_s,
             "field": repr(getattr(env, "field", None)), "field_t0_s": getattr(env, "field_t0_s", None),
             "water_depth_m": getattr(env, "water_depth_m", None) if not callable(getattr(env, "water_depth_m", None))
-            else "callable", "record_fields": RECORD_FIELDS}
+            else "callable", "record_fields": RECORD_FIELDS,
+            "sensor_settings": fs.kept_sensors() if hasattr(fs, "kept_sensors") else {}}  # issue 11: for the logs
 
     # the per-cycle calls, bound once and rebuilt only when an observer is dropped (no list copy or
     # getattr per cycle); a drop mid-cycle replaces the tuple, so the loop over the old one still
