@@ -278,3 +278,19 @@ def test_not_modelled_sensors_are_in_the_dinkum_logs(tmp_path):
     names = [s.name for s in part.sensors]
     for name, value in (("c_science_on", 1.0), ("f_max_working_depth", 102.0)):
         assert np.all(part.data[:, names.index(name)] == value), name
+
+
+def test_behaviours_use_only_the_declared_flight_interface():
+    import re
+
+    from simstack.control.behaviors.interface import FlightInterface
+
+    declared = set(FlightInterface.__annotations__) | {n for n in vars(FlightInterface) if not n.startswith("_")}
+    used = set()
+    for f in (ROOT / "simstack" / "control" / "behaviors").glob("*.py"):
+        if f.name == "interface.py":
+            continue
+        used |= set(re.findall(r"\bfs\.([A-Za-z_]\w*)", f.read_text()))
+    assert used <= declared, f"behaviours use undeclared flight-software members: {sorted(used - declared)}"
+    fs = FlightSoftware([], initial_fix=(36.0, -70.0))
+    assert isinstance(fs, FlightInterface)

@@ -21,7 +21,7 @@ import time as _time
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 if TYPE_CHECKING:  # pragma: no cover
-    from simstack.control.flight import FlightSoftware
+    from simstack.control.behaviors.interface import FlightInterface as FlightSoftware
 
 __all__ = ["Behavior", "BehaviorConfigError", "WAITING", "ACTIVE", "DONE"]
 
