@@ -65,13 +65,36 @@ def row(path: Path, max_hours: float) -> dict:
     r["rc"] = res["rc"]
     if "summary" in res:
         s = res["summary"]
-        reason = s.get("abort") or s.get("end_reason") or ""
+        reason = s.get("end_reason") or ""
+        if s.get("abort") and s["abort"] != reason:
+            reason = f"abort {s['abort']}, then {reason}"
         r.update(outcome=f"exit 0: {reason}", hours=s.get("mission_hours"), not_modelled=s.get("not_modelled", []))
     else:
         msg = res.get("error", "")
         msg = msg.replace(str(DATA) + "/", "")
         r.update(outcome=f"exit {res['rc']}: {msg}", hours=None, not_modelled=[])
     return r
+
+
+NOTES = """## Reading the outcomes
+
+- **exit 0: max_mission_s reached**: the mission flies on, as on a glider, for the whole survey window
+  (its surfacings, waypoints and yos run their course).
+- **exit 0: MS_ABORT_...**: the mission's own `abend` ends it, as it would on the glider; the glider
+  climbs and the run ends at the surface after a fix. Where the abort is followed by *max_mission_s
+  reached*, the glider is on the seafloor of the default 1000 m of water (missions written for 1000 m
+  gliders, or MIT-LL's backseat yos whose depths are 1e6 m until a backseat driver sets them) and
+  comet's +-233 cc pump cannot lift it from there: a real glider would drop its ballast weight, which
+  the vehicle model has no way to do. `--water-depth` gives such a mission the water it was written for.
+- **no behaviour to fly**: a mission that only sets sensors (MIT-LL's `initbuzz.mi`, `bsdinit.mi`):
+  the glider applies the settings and the mission is done at once.
+- **exit 2: args_from_file ... found no such file**: the repository never held that mafile; the mission
+  cannot run on any glider and is refused at its `args_from_file` line.
+- `autoexec.mi` files are a glider's configuration, not missions: `simstack run MISSION --autoexec FILE`.
+- *Sensors set, not modelled*: names a real glider knows (in `simstack/control/data/sensors_seen.csv`)
+  that simstack keeps, logs in the Dinkum files holding their value, and lists once in the summary
+  (`"not_modelled"` in `--json`).
+"""
 
 
 def markdown(rows: list[dict], max_hours: float) -> str:
@@ -93,7 +116,7 @@ def markdown(rows: list[dict], max_hours: float) -> str:
         nm = ", ".join(r["not_modelled"]) if r["not_modelled"] else ""
         out = r["outcome"].replace("|", "\\|")
         lines.append(f"| `{r['mission']}` | {out} | {h} | {', '.join(r['behaviours'])} | {nm} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n\n" + NOTES
 
 
 def main() -> int:

@@ -294,3 +294,17 @@ def test_behaviours_use_only_the_declared_flight_interface():
     assert used <= declared, f"behaviours use undeclared flight-software members: {sorted(used - declared)}"
     fs = FlightSoftware([], initial_fix=(36.0, -70.0))
     assert isinstance(fs, FlightInterface)
+
+
+@pytest.mark.parametrize("call_s", [0.0, 600.0])
+def test_surface_stay_includes_the_iridium_call(call_s):
+    """end_action 2 (resume): the glider leaves the surface after the fix plus the Iridium session."""
+    mi = (f"sensor: u_iridium_call_secs(sec) {call_s:g}\n"
+          "behavior: surface\n    b_arg: start_when(enum) 9\n    b_arg: when_secs(sec) 900\n"
+          "    b_arg: end_action(enum) 2\n    b_arg: gps_wait_time(s) 120\n" + PTD + _yo())
+    r = fly(_parse(mi), max_mission_s=3600.0, record=False)
+    ev = r.events
+    t_fix = next(e[0] for e in ev if e[1] == "gps_fix" and e[0] > 900.0)
+    t_done = next(e[0] for e in ev if e[1] == "behavior" and e[2]["name"] == "surface" and e[2]["state"] == "waiting")
+    cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
+    assert call_s <= t_done - t_fix < call_s + cycle + 1e-6

@@ -128,6 +128,7 @@ class FlightSoftware:
         self.u_cycle_time = u["u_cycle_time"]
         self.use_cc = u["u_use_current_correction"] != 0.0
         self.u_reqd_depth_at_surface = u["u_reqd_depth_at_surface"]
+        self.u_iridium_call_secs = max(u["u_iridium_call_secs"], 0.0)
         self.u_dive_depth = u["u_dive_depth_underwater"]
         self.pump_max = u["f_ballast_pumped_safety_max"]
         self.batt_lo, self.batt_hi = u["f_battpos_safety_min"], u["f_battpos_safety_max"]

@@ -21,10 +21,19 @@ Rules (what the glider does, and where simstack is stricter on purpose):
 * Everything unknown is an error naming file and line: behaviour, argument,
   block, a unit from another family than the schema's, a value that is not a
   finite number or breaks the argument's range, a ``.ma`` that is missing.
-  ``sensor:`` names are checked only against ``known_sensors`` when given
-  (a mapping name -> unit also checks the unit).
-* ``num_waypoints`` (``num_headings``) must equal the rows of the block; a
-  count that disagrees would make the glider fly a different list.
+  A b_arg simstack does not fly but public missions give that behaviour
+  (:func:`simstack.control.vocabulary.behavior_args_seen`) is accepted with
+  its unit checked, and kept. Names of behaviours, b_args and sensors
+  compare case-insensitively (canonical: lower case). ``sensor:`` names are
+  checked only against ``known_sensors`` when given (a mapping name -> unit
+  also checks the unit; :func:`simstack.control.vocabulary.sensor_vocabulary`
+  is every sensor a real glider knows), with "did you mean" for a near miss.
+* ``num_waypoints`` (``num_headings``) larger than the rows of the block is an
+  error; smaller, the glider reads the first ``num_waypoints`` rows (NOC's
+  generated files keep spare rows). goto_list also takes MIT-LL's inline
+  ``wpt_x_N`` / ``wpt_y_N`` / ``wpt_units_N`` b_args instead of a block.
+* ``.ma`` files are found in ``mafiles/`` beside ``missions/`` (or inside it),
+  the folder and file names in any case (``MAFILES/GOTO_L10.MA``).
 * Files: only the .mi named and the .ma files its ``args_from_file`` lines
   name are opened; ``N`` must be an integer 0..99, so no path can be formed.
 

@@ -125,6 +125,9 @@ _TABLE: tuple[tuple[str, str, float | str, int, str], ...] = (
     ("u_pitch_ap_steady", "rad", 0.0175, 4,
      "pitch servo: adjust only when the pitch changed less than this over the last cycle (the pitch "
      "lags the pump; correcting a swinging pitch overshoots)"),
+    ("u_iridium_call_secs", "sec", 0.0, 4,
+     "simstack: how long the Iridium session after a surfacing's GPS fix keeps the glider at the surface "
+     "before the surface behaviour's end_action (0: no call; a real call takes minutes and depends on the data)"),
     ("u_pitch_surface_battpos", "in", 1.21, 4,
      "battery position at the surface (forward: nose down lifts the antenna); comet's logs show 1.21"),
     # --- factory settings (the vehicle; the runner fills them from the driver's preset) --

@@ -12,8 +12,12 @@ Checked (each only when its argument is > 0):
   with the depth-rate speed below 0.05 m/s that long -> MS_ABORT_STALLED.
 
 Not modelled, so never triggered (documented, not ignored in silence): the
-battery (``remaining_charge_min``, ``battery_min``), vacuum, leak, heap and
-watchdog checks -- the simulator has no energy, leak or computer model.
+battery (``remaining_charge_min``, ``battery_min``, ``undervolts``), vacuum,
+leak, heap (``reqd_spare_heap``, ``reqd_free_heap``), CPU
+(``max_allowable_busy_cpu_cycles``), GPS (``invalid_gps``) and watchdog checks
+-- the simulator has no energy, leak or computer model. Public missions give
+them (``data/behavior_args_seen.csv``); they are accepted with their units
+checked, and :data:`NOT_MODELLED` names them.
 """
 
 from __future__ import annotations
@@ -24,7 +28,9 @@ __all__ = ["Abend", "NOT_MODELLED"]
 
 NOT_MODELLED = ("remaining_charge_min", "battery_min", "battery_sample_time", "vacuum_min", "vacuum_max",
                 "vacuum_sample_time", "leakdetect_sample_time", "reqd_spare_heap", "no_cop_tickle_for",
-                "no_cop_tickle_percent", "chk_sensor_reasonableness")
+                "no_cop_tickle_percent", "chk_sensor_reasonableness", "undervolts", "undervolts_sample_time",
+                "reqd_free_heap", "max_allowable_busy_cpu_cycles", "invalid_gps", "remaining_charge_sample_time",
+                "samedepth_for_surfacing", "use_thruster_for_ascent")
 
 
 class Abend(Behavior):

@@ -5,7 +5,8 @@ Phases: *climb* (pump ``c_bpump_value``, pitch ``c_use_pitch`` /
 *at surface*: pump full up, battery forward (``u_pitch_surface_battpos``:
 nose down lifts the antenna), fin centred, GPS and air pump on. Dead
 reckoning goes awaiting_fix; the first fix estimates the current
-(awaiting_postfix). Then by ``end_action``:
+(awaiting_postfix). An Iridium session of ``u_iridium_call_secs`` follows
+the fix (0 by default: none). Then by ``end_action``:
 
 * 0 quit the mission (after the fix, or after ``gps_wait_time`` without one),
 * 1 / 4 wait ``keystroke_wait_time`` for a ^C that never comes, then resume,
@@ -70,7 +71,9 @@ class Surface(Behavior):
                 self.t_fix = fs.t  # gave up waiting: carry on without a fix
                 fs.event("gps_fix", {"valid": False, "waited_s": self.gps_wait})
         ea = self.end_action
-        waited = fs.t - self.t_fix
+        waited = fs.t - self.t_fix - fs.u_iridium_call_secs  # the Iridium session comes first
+        if waited < 0.0:
+            return
         if ea == 0:
             fs.end_mission(self, "surface end_action 0: quit at the surface")
         elif ea == 2:
