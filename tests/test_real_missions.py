@@ -308,3 +308,38 @@ def test_surface_stay_includes_the_iridium_call(call_s):
     t_done = next(e[0] for e in ev if e[1] == "behavior" and e[2]["name"] == "surface" and e[2]["state"] == "waiting")
     cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
     assert call_s <= t_done - t_fix < call_s + cycle + 1e-6
+
+
+def test_surface_when_utc_fires_within_one_cycle_of_that_time():
+    """start_when 13 at when_utc_hour 0, when_utc_min 30: the default start is 2019-08-08 00:00 UTC."""
+    import calendar
+    import time as _t
+
+    from drivers.state import StartState
+
+    t0 = StartState().time_s
+    assert _t.gmtime(t0)[3:6] == (0, 0, 0)
+    mi = ("behavior: surface\n    b_arg: start_when(enum) 13\n    b_arg: when_utc_hour(hour) 0\n"
+          "    b_arg: when_utc_min(min) 30\n    b_arg: end_action(enum) 0\n" + PTD + _yo())
+    r = fly(_parse(mi), max_mission_s=3600.0, record=False)
+    t_act = next(e[0] for e in r.events if e[1] == "behavior" and e[2]["name"] == "surface"
+                 and e[2]["state"] == "active")
+    cycle = r.meta["u_cycle_time"] + r.meta["cycle_overrun_s"]
+    assert calendar.timegm((2019, 8, 8, 0, 30, 0)) - t0 == 1800.0
+    assert 1800.0 <= t_act < 1800.0 + cycle + 1e-6
+
+
+def test_goto_list_list_stop_when_passing_counts_a_waypoint_overshot():
+    """list_stop_when 12 (NOC's files): a waypoint counts once the glider is past it along the leg, even
+    outside list_when_wpt_dist (here 0 m: never within it); with 7 it never counts."""
+    ma = ("behavior_name=goto_list\n<start:b_arg>\n b_arg: num_legs_to_run(nodim) -2\n b_arg: initial_wpt(enum) 0\n"
+          " b_arg: list_stop_when(enum) {sw}\n b_arg: list_when_wpt_dist(m) 0\n b_arg: end_action(enum) 0\n"
+          "<end:b_arg>\n<start:waypoints>\n-7000.000 3600.500\n<end:waypoints>\n")
+    mi = "behavior: goto_list\n    b_arg: args_from_file(enum) 10\n" + PTD + _yo(4)
+    hits = {}
+    for sw in (7, 12):
+        m = parse_mission_text(mi, {"goto_l10.ma": ma.format(sw=sw)}, name="t", known_sensors=VOC)
+        r = fly(m, max_mission_s=2 * 3600.0, record=False)
+        hits[sw] = [e for e in r.events if e[1] == "waypoint"]
+    assert hits[7] == []
+    assert len(hits[12]) == 1 and hits[12][0][2]["dist_m"] < 50.0  # passed close by, 926 m from the start
