@@ -343,3 +343,15 @@ def test_goto_list_list_stop_when_passing_counts_a_waypoint_overshot():
         hits[sw] = [e for e in r.events if e[1] == "waypoint"]
     assert hits[7] == []
     assert len(hits[12]) == 1 and hits[12][0][2]["dist_m"] < 50.0  # passed close by, 926 m from the start
+
+
+def test_overdepth_is_clipped_to_f_max_working_depth():
+    """abend overdepth 50 m on a glider rated to 20 m (F_MAX_WORKING_DEPTH, set in any case), a yo to
+    30 m: the abort comes at the first overdepth check deeper than 20 m, not 50."""
+    mi = ("sensor: F_Max_Working_Depth(m) 20\nbehavior: abend\n    b_arg: overdepth(m) 50\n"
+          "    b_arg: overdepth_sample_time(s) 10\n" + PTD + _yo())
+    r = fly(_parse(mi), max_mission_s=3600.0, record=False)
+    ab = next(e for e in r.events if e[1] == "abort")
+    assert ab[2]["reason"] == "MS_ABORT_OVERDEPTH" and ab[2]["overdepth_m"] == 20.0
+    assert 20.0 < ab[2]["m_depth"] < 20.0 + 10.0 * 0.5  # one 10 s check at < 0.5 m/s past the limit
+    assert r.summary()["not_modelled"] == []

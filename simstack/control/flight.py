@@ -67,9 +67,11 @@ def deg_to_ddmm_scalar(deg: float) -> float:
     return -v if deg < 0 else v
 
 
-def _settings(overrides: Iterable[tuple[str, float, str]]) -> tuple[dict[str, float], dict[str, float]]:
-    """(modelled, kept): u_/f_/c_ defaults from the sensor table with the overrides (name, value, where)
-    applied, and the settings of sensors a real glider knows but simstack does not model (kept as set).
+def _settings(overrides: Iterable[tuple[str, float, str]]
+              ) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+    """(modelled, kept, given): u_/f_/c_ defaults from the sensor table with the overrides (name, value,
+    where) applied; the settings of sensors a real glider knows but simstack does not model (kept as
+    set); and every setting given, last one winning (for the logs).
 
     Names match case-insensitively, as on the glider. A name no glider knows, or one the glider measures
     itself (``m_``, ``sci_``), is an error naming where it was set.
@@ -77,6 +79,7 @@ def _settings(overrides: Iterable[tuple[str, float, str]]) -> tuple[dict[str, fl
     out = {n: float(s.default) for n, s in SENSORS.items()
            if n[:2] in ("u_", "f_", "c_") and isinstance(s.default, float)}
     kept: dict[str, float] = {}
+    given: dict[str, float] = {}
     for name, value, where in overrides:
         low = name.lower()
         s = SENSORS.get(low)
@@ -92,6 +95,7 @@ def _settings(overrides: Iterable[tuple[str, float, str]]) -> tuple[dict[str, fl
         v = float(value)
         if not math.isfinite(v):
             raise MissionConfigError(f"{where}: sensor {name} must be a finite number, got {value!r}")
+        given[low] = v
         if low in out:
             out[low] = v
             if low in INERT_SETTINGS:
@@ -100,7 +104,7 @@ def _settings(overrides: Iterable[tuple[str, float, str]]) -> tuple[dict[str, fl
             kept[low] = v
     if not out["u_cycle_time"] > 0:
         raise MissionConfigError(f"u_cycle_time must be > 0 s, got {out['u_cycle_time']}")
-    return out, kept
+    return out, kept, given
 
 
 class FlightSoftware:
@@ -120,7 +124,7 @@ class FlightSoftware:
         self.name = name
         self.behaviors = list(behaviors)
         self.cycle_list = [b for b in self.behaviors if not b.passive]
-        self.u, self.kept_settings = _settings(settings)
+        self.u, self.kept_settings, self.given_settings = _settings(settings)
         #: sensors the mission (or caller) set that simstack keeps but does not model, each once
         self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
                                                           if n not in SIMULATOR_SETTINGS))
@@ -129,6 +133,7 @@ class FlightSoftware:
         self.use_cc = u["u_use_current_correction"] != 0.0
         self.u_reqd_depth_at_surface = u["u_reqd_depth_at_surface"]
         self.u_iridium_call_secs = max(u["u_iridium_call_secs"], 0.0)
+        self.f_max_working_depth = u["f_max_working_depth"]
         self.u_dive_depth = u["u_dive_depth_underwater"]
         self.pump_max = u["f_ballast_pumped_safety_max"]
         self.batt_lo, self.batt_hi = u["f_battpos_safety_min"], u["f_battpos_safety_max"]
@@ -558,14 +563,14 @@ class FlightSoftware:
 
     # ------------------------------------------------------------------ reporting
     def kept_sensors(self) -> dict[str, tuple[float, str, int]]:
-        """Settings of sensors simstack does not model: name -> (value, unit, dbd bytes), for the logs.
+        """Every sensor setting made (vehicle, autoexec, mission, caller): name -> (value, unit, dbd bytes).
 
         A glider logs every sensor it knows, modelled here or not; the Dinkum logger writes these as
-        sensors that hold their value.
+        sensors that hold their value (those the per-cycle state carries are logged from it instead).
         """
         voc = sensor_vocabulary()
         out = {}
-        for n, v in self.kept_settings.items():
+        for n, v in self.given_settings.items():
             k = voc[n] if n in voc else None
             out[n] = (v, k.units[0] if k and k.units else "nodim", k.nbytes if k and k.nbytes in (1, 2, 4, 8) else 4)
         return out

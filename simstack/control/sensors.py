@@ -135,6 +135,8 @@ _TABLE: tuple[tuple[str, str, float | str, int, str], ...] = (
     ("f_battpos_safety_max", "in", 1.25, 4, "battery forward limit"),
     ("f_battpos_safety_min", "in", -1.25, 4, "battery aft limit"),
     ("f_ballast_pumped_safety_max", "cc", 233.0, 4, "pump limit either side of neutral (comet: +-233)"),
+    ("f_max_working_depth", "m", -1.0, 4,
+     "the glider's depth rating: abend's overdepth is clipped to it (< 0: none set)"),
     # --- computed ----------------------------------------------------------
     ("x_dr_state", "enum", 0.0, 1, "dead-reckoning state, see DR_STATES"),
     ("x_behavior", "str", "", 0, "name of the behaviour that commands heading/pitch/pump (top of the stack)"),

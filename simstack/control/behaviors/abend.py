@@ -3,7 +3,8 @@
 Checked (each only when its argument is > 0):
 
 * ``overtime`` (s): the mission lasts longer -> MS_ABORT_OVERTIME,
-* ``overdepth`` (m), every ``overdepth_sample_time``: deeper -> MS_ABORT_OVERDEPTH,
+* ``overdepth`` (m, clipped to ``f_max_working_depth`` when that is set), every
+  ``overdepth_sample_time``: deeper -> MS_ABORT_OVERDEPTH,
 * ``samedepth_for`` (s), sampled every ``samedepth_for_sample_time``: under
   water and the depth has not changed by more than 0.5 m for that long (stuck
   on the seafloor, hovering by accident) -> MS_ABORT_SAMEDEPTH,
@@ -54,6 +55,11 @@ class Abend(Behavior):
         self.t_ref = 0.0
         self.t_next_stall = 0.0
         self.t_moving = 0.0
+
+    def on_activate(self, fs) -> None:
+        # as the masterdata says: overdepth (when enabled) is clipped to the glider's F_MAX_WORKING_DEPTH
+        if self.overdepth > 0.0 and fs.f_max_working_depth > 0.0:
+            self.overdepth = min(self.overdepth, fs.f_max_working_depth)
 
     def step(self, fs) -> None:
         t = fs.t

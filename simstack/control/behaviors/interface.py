@@ -29,6 +29,7 @@ class FlightInterface(Protocol):
     gps_fix: bool             #: a valid GPS fix arrived this cycle
     u_reqd_depth_at_surface: float  #: m: shallower counts as at the surface
     u_iridium_call_secs: float  #: s the Iridium session after a surface fix lasts
+    f_max_working_depth: float  #: m, the depth rating (< 0: none)
     use_cc: bool              #: u_use_current_correction
     dr: Any                   #: dead reckoning (x, y LMC m; water_vx/vy, speed, avg_speed m/s; state)
     # --- shared mission state ----------------------------------------------
