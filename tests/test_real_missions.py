@@ -355,3 +355,20 @@ def test_overdepth_is_clipped_to_f_max_working_depth():
     assert ab[2]["reason"] == "MS_ABORT_OVERDEPTH" and ab[2]["overdepth_m"] == 20.0
     assert 20.0 < ab[2]["m_depth"] < 20.0 + 10.0 * 0.5  # one 10 s check at < 0.5 m/s past the limit
     assert r.summary()["not_modelled"] == []
+
+
+def test_surface_when_wpt_dist_starts_on_the_first_cycle_closer_than_it():
+    """start_when 7: surface once m_dist_to_wpt < when_wpt_dist. The goto_list below sets the distance
+    after the surface behaviour has looked, so it starts one cycle after the first record under 300 m."""
+    ma = ("behavior_name=goto_list\n<start:b_arg>\n b_arg: initial_wpt(enum) 0\n b_arg: list_stop_when(enum) 7\n"
+          " b_arg: list_when_wpt_dist(m) 10\n<end:b_arg>\n<start:waypoints>\n-7000.000 3600.500\n<end:waypoints>\n")
+    mi = ("behavior: surface\n    b_arg: start_when(enum) 7\n    b_arg: when_wpt_dist(m) 300\n"
+          "    b_arg: end_action(enum) 0\n    b_arg: gps_wait_time(s) 60\n"
+          "behavior: goto_list\n    b_arg: args_from_file(enum) 10\n" + PTD + _yo(4))
+    m = parse_mission_text(mi, {"goto_l10.ma": ma}, name="t", known_sensors=VOC)
+    r = fly(m, max_mission_s=2 * 3600.0, record=True)
+    t_act = next(e[0] for e in r.events if e[1] == "behavior" and e[2]["name"] == "surface"
+                 and e[2]["state"] == "active")
+    t, d = r["t_s"], r["m_dist_to_wpt"]
+    first = int(np.flatnonzero((d >= 0.0) & (d < 300.0))[0])
+    assert t[first + 1] == t_act
