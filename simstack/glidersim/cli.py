@@ -339,8 +339,8 @@ def register(sub) -> None:
                "  simstack run nsb3.mi --field uniform:0.1,0 --speed 100",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mission", help="mission .mi (mafiles/ beside missions/), DR / heading list .csv, or goto_list .ma")
-    p.add_argument("--field", default=None, help=f"current field: {FIELDS_HELP} (default: the mission's "
-                   "s_water_speed / s_water_direction if set, else none)")
+    p.add_argument("--field", default=None, help=f"current field: {FIELDS_HELP.replace(' (default)', '')} "
+                   "(default: the mission's s_water_speed / s_water_direction if set, else none)")
     p.add_argument("--field-t0", type=float, default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
