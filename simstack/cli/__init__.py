@@ -48,8 +48,18 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from simstack.resources import resolve_args
+
+    resolve_args(args)  # missions/... from any folder: the repository's own copy
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a reader that left shows here, not in the interpreter's exit
+        return rc
+    except BrokenPipeError:  # `simstack run ... | head -2`: the reader left; nothing more to say
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except UserError as e:
         print(f"simstack {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -150,7 +150,8 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
                                                 list_when_wpt_dist_m=args.wpt_dist or _wpt_dist(dr.xy_dr),
                                                 **depths)
                     hints.update(origin=(frame.lat0_deg, frame.lon0_deg), start_xy=tuple(dr.xy_dr[0]),
-                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]))
+                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]),
+                                 list_v_dr_mps=float(dr.v_dr_mps))
                 else:
                     hl = read_heading_list(path)
                     frame = _frame_arg(args) or hl.origin or PAPER_ORIGIN
@@ -220,6 +221,11 @@ def _run(args: argparse.Namespace) -> int:
     field = _field(args.field)
     mission, hints = _mission_from_path(Path(args.mission), args)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
+    if "list_v_dr_mps" in hints:  # a DR list built for another DR speed misses the goal silently
+        from simstack.glidersim.dr_check import dr_speed_warning
+        warn = dr_speed_warning(hints["list_v_dr_mps"], args.vehicle or hints["vehicle"], source=str(args.mission))
+        if warn:
+            print(f"simstack run: {warn}", file=sys.stderr, flush=True)
     if args.flight_model is not None:
         if args.flight_model not in ("steady", "dynamic"):
             raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
@@ -247,6 +253,9 @@ def _run(args: argparse.Namespace) -> int:
     observers = []
     for h in _hooks():
         observers.extend(h.make_observers(args))
+    from simstack.glidersim import summary as pilot
+    pilot_log = pilot.PilotLog(energy=pilot.energy_integrator(vehicle))
+    observers.append(pilot_log)
     overrun = args.cycle_overrun_ms / 1000.0 if args.cycle_overrun_ms is not None else None
     try:
         planned = hints.get("planned_s")
@@ -258,8 +267,9 @@ def _run(args: argparse.Namespace) -> int:
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     s = res.summary()
+    ps = pilot.pilot_summary(pilot_log, env, goal=pilot.goal_latlon(mission), files=pilot.observer_files(observers))
     if args.json:
-        print(json.dumps(s, default=_json_default))
+        print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return 0
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
           f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
@@ -271,6 +281,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"    DR:   {_fmt_pos(s['end_dr'])}")
     print(f"  DR error: {s['dr_error_m']:.1f} m;  surfacings: {s['surfacings']};  inflections: {s['inflections']}")
     print(f"  current estimate m_water_vx/vy: {s['m_water_vx']:.3f}, {s['m_water_vy']:.3f} m/s")
+    print("\n".join(pilot.format_summary(ps)))
     return 0
 
 

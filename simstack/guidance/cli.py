@@ -243,6 +243,14 @@ def _dr_list(args: argparse.Namespace) -> int:
     except PathFileError as e:
         raise UserError(str(e)) from None
     field, tactics, origin = field_tactics_origin(args, path.meta)
+    if args.vehicle:  # tactics measured on that vehicle (simstack tactical); explicit options still win
+        from simstack.glidersim.dr_check import vehicle_tactics
+        try:
+            vs, vd, zc, zd = vehicle_tactics(args.vehicle)
+        except ValueError as e:
+            raise UserError(f"--vehicle: {e}") from None
+        tactics = Tactics(args.v_sim or vs, args.v_dr or vd, args.climb_to if args.climb_to is not None else zc,
+                          args.dive_to if args.dive_to is not None else zd)
     ctl = step_control(args)
     _check_units(args.path, path.meta, field)
     if args.json and "-" in (args.output, args.heading_list, args.ma):
@@ -470,6 +478,8 @@ def register(sub) -> None:
     p.add_argument("--wpt-dist", type=float, metavar="M",
                    help="list_when_wpt_dist of the .ma (default 1%% of the shortest DR leg, 10-500 m)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--vehicle", metavar="NAME", help="build the list with the tactics measured on this Glider "
+                   "Simulator vehicle (comet or paper: its DR and true speed, turn depths; simstack tactical)")
     _add_field_options(p)
     p.set_defaults(func=_dr_list)
 

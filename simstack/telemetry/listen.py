@@ -155,6 +155,14 @@ def listen(
     return {"received": received, "per_key": per_key, "ended_by": ended_by}
 
 
+def _open_error(msg: str, listen_eps) -> str:
+    """One line for a session that could not open: a busy port says who holds it and what to do."""
+    if "Address already in use" in msg or "address in use" in msg.lower():
+        port = next((str(e).rsplit(":", 1)[-1] for e in (listen_eps or ()) if ":" in str(e)), "7447")
+        return f"another listener holds {port}; use --connect"
+    return msg.split(" at /", 1)[0]  # Zenoh appends its Rust source path: not the pilot's business
+
+
 def run_cli(args) -> int:
     from ..errors import UserError
 
@@ -179,8 +187,8 @@ def run_cli(args) -> int:
                 mode=args.mode, count=args.count, timeout_s=args.timeout, interval_s=args.interval,
                 jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-",
             )
-        except ValueError as e:  # bad endpoint or key expression
-            raise UserError(str(e)) from None
+        except ValueError as e:  # bad endpoint or key expression, or the port is taken
+            raise UserError(_open_error(str(e), listen_eps)) from None
         except KeyboardInterrupt:
             print(f"simstack listen: {progress['received']} samples (interrupted)", file=sys.stderr, flush=True)
             raise

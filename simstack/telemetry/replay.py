@@ -93,36 +93,54 @@ def replay(
     return {"messages": len(msgs), "sim_span_s": span, "wall_s": wall, "complete_log": log.complete}
 
 
+def default_connect(connect: Sequence[str] | None, listen: Sequence[str] | None) -> list[str]:
+    """Like ``simstack run``: connect to where ``simstack listen`` listens unless told otherwise."""
+    from .cli_hooks import LOCAL_ENDPOINT
+
+    if connect:
+        return list(connect)
+    return [] if listen else [LOCAL_ENDPOINT]
+
+
 def run_cli(args) -> int:
+    """Replay each named log in turn (a shell glob may name several), connecting like ``simstack run``."""
     from ..errors import UserError
 
     try:
         rate = parse_rate(args.rate)
     except ValueError as e:
         raise UserError(str(e)) from None
-    path = Path(args.file)
-    if not path.is_file():
-        raise UserError(f"{path}: no such file")
-    try:
-        res = replay(
-            path, rate, connect=args.connect or (), listen=args.listen or None, mode=args.mode,
-            wait_subscriber_s=args.wait, drop=args.drop,
+    paths = [Path(f) for f in args.file]
+    for path in paths:
+        if not path.is_file():
+            raise UserError(f"{path}: no such file")
+    connect = default_connect(args.connect, args.listen)
+    for path in paths:
+        try:
+            res = replay(
+                path, rate, connect=connect, listen=args.listen or None, mode=args.mode,
+                wait_subscriber_s=args.wait, drop=args.drop,
+            )
+        except ValueError as e:  # not an MCAP file, bad endpoint
+            raise UserError(f"{path}: {e}") from None
+        note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
+        print(
+            f"simstack replay: {path}: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in "
+            f"{res['wall_s']:.2f} s wall{note}",
+            file=sys.stderr, flush=True,
         )
-    except ValueError as e:  # not an MCAP file, bad endpoint
-        raise UserError(str(e)) from None
-    note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
-    print(
-        f"simstack replay: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in {res['wall_s']:.2f} s wall{note}",
-        file=sys.stderr, flush=True,
-    )
     return 0
 
 
 def register(sub) -> None:
     from .listen import add_zenoh_arguments
 
-    p = sub.add_parser("replay", help="republish a run's MCAP log on Zenoh with its original pacing")
-    p.add_argument("file", metavar="FILE.mcap")
+    p = sub.add_parser(
+        "replay", help="republish runs' MCAP logs on Zenoh with their original pacing",
+        description="Republish MCAP logs on Zenoh, one after the other, paced as they flew. Like simstack run it "
+                    "connects to tcp/127.0.0.1:7447 (where simstack listen listens) unless --connect/--listen say "
+                    "otherwise.")
+    p.add_argument("file", metavar="FILE.mcap", nargs="+", help="one or more logs (e.g. logs/paper-*.mcap)")
     p.add_argument("--rate", default="1", metavar="R", help="R x real time, or 'max' (default: %(default)s)")
     add_zenoh_arguments(p)
     p.add_argument("--wait", type=float, default=2.0, metavar="S",

@@ -230,8 +230,10 @@ class Service:
                 reply = fn(payload)
                 query.reply(query.key_expr, json.dumps(S.jsonable(reply)).encode())
             except SubmissionError as e:
+                _log_line(f"refused {query.key_expr}: {e}")
                 query.reply_err(json.dumps({"ok": False, "error": str(e)}).encode())
             except Exception as e:  # never let a query take the service down
+                _log_line(f"error {query.key_expr}: {type(e).__name__}: {e}")
                 query.reply_err(json.dumps({"ok": False, "error": f"internal error: {type(e).__name__}: {e}"}).encode())
         return handler
 
@@ -249,6 +251,7 @@ class Service:
             run = Run(rid, glider, sub, mcap)
             self.runs[rid] = run
             self._trim()
+        _log_line(f"submit {rid}: {glider} ({len(sub['mafiles'])} mafiles)" + (f" -> {mcap}" if mcap else ""))
         self._schedule()
         return {"ok": True, **run.public()}
 
@@ -347,6 +350,7 @@ class Service:
                 run.summary = result.get("summary")
                 run.error = result.get("error")
             run.ended = time.time()
+            _log_line(f"end {run.run}: {run.glider} {run.state}" + (f": {run.error}" if run.error else ""))
             try:
                 run.proc.stdin.close()
             except OSError:
@@ -388,6 +392,11 @@ class Service:
             q.undeclare()
         if self.session is not None:
             self.session.close()
+
+
+def _log_line(msg: str) -> None:
+    """The service's log: one line per submit, end and error, on stderr (docker logs shows it)."""
+    print(f"simstack serve: {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())} {msg}", file=sys.stderr, flush=True)
 
 
 def _local_endpoint(ep: str) -> str:

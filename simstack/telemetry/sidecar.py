@@ -385,6 +385,7 @@ class Sink:
             if k in stats:
                 self.report[k] = stats[k]
         if self.log is not None:
+            self.report["mcap_messages"] = self.log.messages  # every message is in by now (metadata is not one)
             self.log.add_metadata("summary", dict(summary))
             self.log.add_metadata("telemetry", {k: v for k, v in self.report.items()})
 
