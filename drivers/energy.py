@@ -1,0 +1,247 @@
+"""The glider's battery: what each cycle's motors, hotel load and surface time cost, and what is left.
+
+A Slocum's coulomb counter (``m_coulomb_amphr_total``, Ah drawn since the
+pack was fitted) and its fuel gauge (``m_lithium_battery_relative_charge``,
+%) are what a pilot plans a deployment's length with; ``m_battery`` (V)
+sags under load. This model charges each cycle
+
+    E = P_hotel dt + P_surface dt [at the surface]
+        + cc_out (e_out + rho g z / eta_pump) + cc_in e_in     (buoyancy pump)
+        + |d battpos| e_battpos + |d fin| e_fin               (pitch battery, fin motors)
+
+in joules: the pump pushing oil out against the sea pressure ``rho g z``
+costs more the deeper it pumps (hydraulic work ``p dV`` over the pump's
+efficiency ``eta_pump``); pulling oil in, moving the battery or the fin cost
+a fixed energy per unit of travel. The current drawn is ``E / (V dt)``.
+
+Fitted on comet's real logs (``data/comet``; :func:`fit_energy` with
+``tests/test_energy.py``): on ``comet-2019-222-02-154.dbd`` (7.76 Wh in
+2.83 h), checked on ``comet-2019-222-02-156.dbd`` which it never saw. The
+pack: ``m_lithium_battery_relative_charge = 100 (1 - m_coulomb_amphr_total /
+capacity)`` holds in every comet file with capacity 720 Ah; ``m_battery =
+V_oc - R I`` with ``I`` the current averaged over ``tau_v_s``.
+
+The integrator is fed from the per-cycle state the runner already hands its
+observers (``m_ballast_pumped``, ``m_battpos``, ``m_fin``, ``m_depth``,
+time): it never touches the driver, so flight code cannot tell it from a
+real coulomb counter once its readings are copied into the sensor table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["EnergyParams", "COMET_ENERGY", "EnergyIntegrator", "fit_energy", "cycle_energy_j",
+           "low_battery_reason"]
+
+G = 9.81  # m/s^2
+
+
+@dataclass(frozen=True)
+class EnergyParams:
+    """Battery pack and consumers (SI units unless named otherwise).
+
+    ``hotel_w``: the always-on load (computer, sensors, payload): the
+    mission's configuration sets it, so it is the one figure to measure per
+    deployment (comet on day 218, with more payload on, drew 0.30 A idle
+    against 0.10 A on day 222). ``surface_w``: extra at the surface (GPS,
+    Iridium). ``pump_out_j_per_cc`` / ``pump_in_j_per_cc``: the buoyancy
+    pump per cc moved, besides the hydraulic work ``rho g z`` per m^3 over
+    ``pump_efficiency`` when pushing out. ``battpos_j_per_in``,
+    ``fin_j_per_rad``: motor energy per unit of travel.
+    ``capacity_ah``: the pack; ``v_open_v``, ``r_internal_ohm``: voltage
+    model; ``tau_v_s``: averaging time of the current in ``m_battery``.
+    """
+
+    hotel_w: float
+    surface_w: float
+    pump_out_j_per_cc: float
+    pump_in_j_per_cc: float
+    battpos_j_per_in: float
+    fin_j_per_rad: float
+    capacity_ah: float = 720.0
+    v_open_v: float = 13.925
+    r_internal_ohm: float = 1.02
+    tau_v_s: float = 600.0
+    pump_efficiency: float = 0.5
+    density_kg_m3: float = 1025.0
+    surface_depth_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("hotel_w", "surface_w", "pump_out_j_per_cc", "pump_in_j_per_cc", "battpos_j_per_in",
+                     "fin_j_per_rad", "r_internal_ohm"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"EnergyParams.{name} must be >= 0, got {v!r}")
+        for name in ("capacity_ah", "v_open_v", "tau_v_s", "pump_efficiency"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"EnergyParams.{name} must be > 0, got {v!r}")
+
+    def with_(self, **kw: Any) -> "EnergyParams":
+        return replace(self, **kw)
+
+
+#: comet, fitted by :func:`fit_energy` on comet-2019-222-02-154.dbd (tests/test_energy.py refits and compares).
+COMET_ENERGY = EnergyParams(hotel_w=1.3087, surface_w=0.0, pump_out_j_per_cc=0.1824, pump_in_j_per_cc=0.4205,
+                            battpos_j_per_in=51.35, fin_j_per_rad=123.5)
+
+
+def _features(t_s: np.ndarray, pumped_cc: np.ndarray, battpos_in: np.ndarray, fin_rad: np.ndarray,
+              depth_m: np.ndarray, p: EnergyParams) -> tuple[np.ndarray, np.ndarray]:
+    """Per-interval features (dt, dt at surface, cc out, cc in, |d battpos|, |d fin|) and the fixed
+    hydraulic energy (J) of pumping out at depth."""
+    dt = np.diff(t_s)
+    dv = np.diff(pumped_cc)
+    z = np.clip(depth_m[1:], 0.0, None)
+    out = np.clip(dv, 0.0, None)
+    X = np.column_stack([dt, dt * (z < p.surface_depth_m), out, np.clip(-dv, 0.0, None),
+                         np.abs(np.diff(battpos_in)), np.abs(np.diff(fin_rad))])
+    hydraulic = out * 1e-6 * p.density_kg_m3 * G * z / p.pump_efficiency
+    return X, hydraulic
+
+
+def cycle_energy_j(t_s: Sequence[float], pumped_cc: Sequence[float], battpos_in: Sequence[float],
+                   fin_rad: Sequence[float], depth_m: Sequence[float], p: EnergyParams = COMET_ENERGY) -> np.ndarray:
+    """Energy (J) of each interval between consecutive samples of a series (len - 1 values)."""
+    arrs = [np.asarray(a, dtype=float) for a in (t_s, pumped_cc, battpos_in, fin_rad, depth_m)]
+    X, hyd = _features(*arrs, p)
+    c = np.array([p.hotel_w, p.surface_w, p.pump_out_j_per_cc, p.pump_in_j_per_cc, p.battpos_j_per_in,
+                  p.fin_j_per_rad])
+    return X @ c + hyd
+
+
+def fit_energy(t_s: Sequence[float], pumped_cc: Sequence[float], battpos_in: Sequence[float],
+               fin_rad: Sequence[float], depth_m: Sequence[float], amphr_total: Sequence[float],
+               battery_v: Sequence[float], base: EnergyParams = COMET_ENERGY, bin_cycles: int = 50) -> EnergyParams:
+    """Fit the consumers of :class:`EnergyParams` on a logged series (non-negative least squares).
+
+    The target is the coulomb counter's charge times the battery voltage per
+    ``bin_cycles`` cycles (the counter is read once a cycle; binning averages
+    its quantisation out). The hydraulic term and the pack figures of
+    ``base`` stay as given.
+    """
+    from scipy.optimize import nnls
+
+    arrs = [np.asarray(a, dtype=float) for a in (t_s, pumped_cc, battpos_in, fin_rad, depth_m)]
+    X, hyd = _features(*arrs, base)
+    v = float(np.nanmean(np.asarray(battery_v, dtype=float)))
+    y = np.diff(np.asarray(amphr_total, dtype=float)) * 3600.0 * v - hyd
+    ok = np.all(np.isfinite(X), axis=1) & np.isfinite(y)
+    X, y = X[ok], y[ok]
+    nb = len(y) // bin_cycles
+    if nb < len(X[0]):
+        raise ValueError(f"fit_energy: {len(y)} cycles is too short a series (need {len(X[0]) * bin_cycles})")
+    Xb = X[: nb * bin_cycles].reshape(nb, bin_cycles, -1).sum(axis=1)
+    yb = y[: nb * bin_cycles].reshape(nb, bin_cycles).sum(axis=1)
+    c, _ = nnls(Xb, yb)
+    return base.with_(hotel_w=float(c[0]), surface_w=float(c[1]), pump_out_j_per_cc=float(c[2]),
+                      pump_in_j_per_cc=float(c[3]), battpos_j_per_in=float(c[4]), fin_j_per_rad=float(c[5]))
+
+
+class EnergyIntegrator:
+    """The battery over a run, stepped with each cycle's state (a run observer's ``on_cycle`` view).
+
+    Readings, in the glider's own sensor names and units: ``m_coulomb_amphr_total``
+    (Ah), ``m_coulomb_current`` (A), ``m_battery`` (V),
+    ``m_lithium_battery_relative_charge`` (%). ``amphr_total0``: the counter at the
+    start (a pack already partly used).
+    """
+
+    def __init__(self, params: EnergyParams = COMET_ENERGY, amphr_total0: float = 0.0) -> None:
+        if not (math.isfinite(amphr_total0) and 0.0 <= amphr_total0 < params.capacity_ah):
+            raise ValueError(f"amphr_total0 must be in [0, {params.capacity_ah}) Ah, got {amphr_total0!r}")
+        self.p = params
+        self.amphr0 = float(amphr_total0)
+        self.m_coulomb_amphr_total = float(amphr_total0)
+        self.m_coulomb_current = 0.0
+        self._i_avg = 0.0
+        self.used_j = 0.0
+        self.t0: float | None = None
+        self.t_last: float | None = None
+        self._prev: tuple[float, float, float] | None = None
+
+    @classmethod
+    def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0) -> "EnergyIntegrator":
+        """The vehicle preset's pack (its ``energy`` attribute if it has one; else comet's, fitted on its logs)."""
+        return cls(getattr(vehicle, "energy", None) or COMET_ENERGY, amphr_total0)
+
+    @property
+    def m_battery(self) -> float:
+        return self.p.v_open_v - self.p.r_internal_ohm * self._i_avg
+
+    @property
+    def m_lithium_battery_relative_charge(self) -> float:
+        return 100.0 * (1.0 - self.m_coulomb_amphr_total / self.p.capacity_ah)
+
+    @property
+    def used_wh(self) -> float:
+        return self.used_j / 3600.0
+
+    @property
+    def remaining_wh(self) -> float:
+        """Energy left in the pack at its open-circuit voltage (Wh)."""
+        return max(0.0, self.p.capacity_ah - self.m_coulomb_amphr_total) * self.p.v_open_v
+
+    def mean_power_w(self) -> float:
+        span = (self.t_last or 0.0) - (self.t0 or 0.0)
+        return self.used_j / span if span > 0 else math.nan
+
+    def endurance_days(self) -> float:
+        """Days the pack lasts at this run's mean power."""
+        pw = self.mean_power_w()
+        return self.remaining_wh * 3600.0 / pw / 86400.0 if pw > 0 else math.nan
+
+    def step(self, t_s: float, state: Mapping[str, Any]) -> None:
+        """Charge the interval since the previous cycle (the first cycle only starts the clock)."""
+        cur = (float(state["m_ballast_pumped"]), float(state["m_battpos"]), float(state["m_fin"]))
+        depth = float(state["m_depth"])
+        if self._prev is None or self.t_last is None:
+            self.t0 = self.t_last = float(t_s)
+            self._prev = cur
+            return
+        dt = float(t_s) - self.t_last
+        if dt <= 0:
+            return
+        p = self.p
+        dv = cur[0] - self._prev[0]
+        z = max(depth, 0.0)
+        e = dt * (p.hotel_w + (p.surface_w if z < p.surface_depth_m else 0.0))
+        if dv > 0:
+            e += dv * (p.pump_out_j_per_cc + 1e-6 * p.density_kg_m3 * G * z / p.pump_efficiency)
+        elif dv < 0:
+            e += -dv * p.pump_in_j_per_cc
+        e += abs(cur[1] - self._prev[1]) * p.battpos_j_per_in + abs(cur[2] - self._prev[2]) * p.fin_j_per_rad
+        if not math.isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
+            e = dt * p.hotel_w
+        v = self.m_battery
+        i = e / (v * dt)
+        self.m_coulomb_current = i
+        a = min(1.0, dt / p.tau_v_s)
+        self._i_avg += a * (i - self._i_avg)
+        self.m_coulomb_amphr_total += i * dt / 3600.0
+        self.used_j += e
+        self.t_last = float(t_s)
+        self._prev = cur
+
+    def readings(self) -> dict[str, float]:
+        """The battery sensors as the glider names them, for the sensor table."""
+        return {"m_battery": self.m_battery, "m_coulomb_amphr_total": self.m_coulomb_amphr_total,
+                "m_coulomb_current": self.m_coulomb_current,
+                "m_lithium_battery_relative_charge": self.m_lithium_battery_relative_charge}
+
+
+def low_battery_reason(readings: Mapping[str, float], battery_min_v: float | None = None,
+                       remaining_charge_min_pct: float | None = None) -> str | None:
+    """Why the glider would abend on its battery (abend's ``b_arg: battery_min(volts)`` /
+    ``remaining_charge_min(%)``), or None."""
+    if battery_min_v is not None and readings["m_battery"] < battery_min_v:
+        return f"m_battery {readings['m_battery']:.2f} V < battery_min {battery_min_v:g} V"
+    rc = readings["m_lithium_battery_relative_charge"]
+    if remaining_charge_min_pct is not None and rc < remaining_charge_min_pct:
+        return f"m_lithium_battery_relative_charge {rc:.1f} % < remaining_charge_min {remaining_charge_min_pct:g} %"
+    return None
