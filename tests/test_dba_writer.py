@@ -15,7 +15,7 @@ from test_dinkum_synthetic import drive, expected_arrays, synthetic_states  # no
 
 from simstack.control.sensors import SENSORS  # noqa: E402
 from simstack.dinkum.dba import read_dba  # noqa: E402
-from simstack.dinkum.observer import DinkumLogger  # noqa: E402
+from simstack.dinkum.observer import DinkumLogger, mark_updates  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_header_counts_and_label_lines(dba_run):
 
 def test_values_read_back_equal_the_run(dba_run):
     states, events, logger = dba_run
-    expect = expected_arrays(states)
+    expect = mark_updates(expected_arrays(states), {})
     bounds = [0] + [i for i, _ in events] + [len(states)]
     assert len(logger.written_dba) == len(bounds) - 1
     for seg, path in enumerate(logger.written_dba):

@@ -12,7 +12,7 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.sensors import SENSORS
 from simstack.dinkum.dba import read_dba
-from simstack.dinkum.observer import DinkumLogger
+from simstack.dinkum.observer import DinkumLogger, mark_updates
 from simstack.geo import LocalFrame, ddmm_to_deg
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
@@ -60,7 +60,7 @@ def test_every_logged_sensor_reads_back(run, which):
     logger = inline if which == "inline" else factored
     d = logger.dbd_dir
     m = dbdreader.MultiDBD(pattern=str(d / "*.dbd"), cacheDir=str(d / "cache"))
-    a = result.arrays
+    a = mark_updates(result.arrays, {})  # event-set sensors: only the cycles that set them
     names = sorted(m.parameterNames["eng"])
     assert {"m_depth", "m_lat", "xs_lat", "xs_x_lmc", "x_dr_error_m", "x_dr_state", "m_present_secs_into_mission"} <= set(names)
     for name in names:
@@ -76,7 +76,7 @@ def test_lat_lon_in_decimal_degrees(run):
     result, inline, _ = run
     d = inline.dbd_dir
     m = dbdreader.MultiDBD(pattern=str(d / "*.dbd"), cacheDir=str(d / "cache"))
-    a = result.arrays
+    a = mark_updates(result.arrays, {})  # event-set sensors: only the cycles that set them
     for name in ("m_lat", "m_lon", "xs_lat", "xs_lon", "m_gps_lat", "m_gps_lon", "c_wpt_lat", "c_wpt_lon"):
         t, v = m.get(name)  # dbdreader's default: decimal degrees, bad values dropped
         want = a[name]
@@ -99,7 +99,7 @@ def test_sbd_subset_reads_back(run):
 
 def test_dba_reads_back(run):
     result, inline, _ = run
-    a = result.arrays
+    a = mark_updates(result.arrays, {})  # event-set sensors: only the cycles that set them
     parts = [read_dba(p) for p in inline.written_dba]
     names = [s.name for s in parts[0].sensors]
     assert all([s.name for s in p.sensors] == names for p in parts)

@@ -16,7 +16,7 @@ from test_dinkum_synthetic import T0, drive, expected_arrays, synthetic_states  
 from simstack.control.sensors import SENSORS  # noqa: E402
 from simstack.dinkum.dbd import KNOWN_BYTES, write_dbd  # noqa: E402
 from simstack.dinkum.names import DinkumName, fileopen_time_str  # noqa: E402
-from simstack.dinkum.observer import DinkumLogger  # noqa: E402
+from simstack.dinkum.observer import DinkumLogger, mark_updates  # noqa: E402
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList, parse_cac, sensor_list_crc  # noqa: E402
 from simstack.geo import ddmm_to_deg  # noqa: E402
 
@@ -82,7 +82,7 @@ def test_segments_follow_surfacings_and_dives(run_files):
 def test_every_sensor_reads_back_with_dbdreader(run_files):
     """Each segment, opened alone with dbdreader.DBD, gives back exactly the logged values."""
     states, events, inline, _ = run_files
-    expect = expected_arrays(states)
+    expect = mark_updates(expected_arrays(states), {})
     bounds = [0] + [i for i, _ in events] + [len(states)]
     dbds = [w for w in inline.written if w.path.suffix == ".dbd"]
     checked = 0
@@ -109,7 +109,7 @@ def test_every_sensor_reads_back_with_dbdreader(run_files):
 def test_lat_lon_become_decimal_degrees(run_files):
     """dbdreader turns the DDMM.mmm lat/lon (m_lat, m_gps_lat, c_wpt_lat, xs_lat ...) into degrees."""
     states, _, inline, _ = run_files
-    expect = expected_arrays(states)
+    expect = mark_updates(expected_arrays(states), {})
     w = inline.written[0]
     d = dbdreader.DBD(str(w.path), cacheDir=str(w.cac_path.parent))
     n = w.cycles
@@ -125,7 +125,7 @@ def test_lat_lon_become_decimal_degrees(run_files):
 
 def test_multidbd_reads_the_run_as_one(run_files):
     states, _, inline, factored = run_files
-    expect = expected_arrays(states)
+    expect = mark_updates(expected_arrays(states), {})
     for logger in (inline, factored):
         d = logger.dbd_dir
         m = dbdreader.MultiDBD(pattern=str(d / "*.dbd"), cacheDir=str(d / "cache"))
@@ -158,7 +158,7 @@ def test_factored_files_need_their_cache_file(run_files, tmp_path):
 
 def test_sbd_subset(run_files):
     states, _, inline, _ = run_files
-    expect = expected_arrays(states)
+    expect = mark_updates(expected_arrays(states), {})
     sbds = [w for w in inline.written if w.path.suffix == ".sbd"]
     w = sbds[0]
     d = dbdreader.DBD(str(w.path), cacheDir=str(w.cac_path.parent))

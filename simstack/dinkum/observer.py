@@ -32,10 +32,43 @@ from simstack.dinkum.names import DinkumName
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
 from simstack.observer import NullObserver
 
-__all__ = ["DinkumLogger", "table_sensors"]
+__all__ = ["DinkumLogger", "table_sensors", "mark_updates", "SET_ON_EVENT"]
 
 #: rows per buffer chunk: a segment costs 8 bytes per sensor and cycle, not a Python list per cycle
 _CHUNK = 2048
+
+#: Sensors the glider sets only when something happens, not every cycle: a GPS fix
+#: (``m_gps_*``), a new depth-averaged current estimate (``m_water_vx/vy``), a new
+#: waypoint or dive/climb command (``c_wpt_*``, ``c_pitch``, ``c_de_oil_vol``), an
+#: inflection (``m_tot_num_inflections``). A Dinkum file marks such a sensor updated
+#: only in the cycle it was set -- comet's own files: ``m_gps_lat`` 88 updates in
+#: 6866 cycles, ``m_water_vx`` 6, ``c_wpt_lat`` 1 -- so a dbdreader script finds
+#: the fixes and estimates by their updates. The flight software's state carries
+#: the value it holds; a cycle that sets it is one where it changes (a new fix or
+#: estimate never repeats the last to the bit). Every other sensor -- the measured
+#: ones (depth, attitude, motor positions, time) and the simulation's truth
+#: (``xs_...``) -- is updated every cycle.
+SET_ON_EVENT: frozenset[str] = frozenset({
+    "m_gps_lat", "m_gps_lon", "m_gps_status", "m_water_vx", "m_water_vy",
+    "c_wpt_lat", "c_wpt_lon", "c_wpt_x_lmc", "c_wpt_y_lmc", "c_pitch", "c_de_oil_vol",
+    "m_tot_num_inflections",
+})
+
+
+def mark_updates(columns: Mapping[str, np.ndarray], held: Mapping[str, float],
+                 on_event: frozenset[str] = SET_ON_EVENT) -> dict[str, np.ndarray]:
+    """Per-cycle columns with the :data:`SET_ON_EVENT` sensors NaN (not updated) in every cycle
+    that does not change them; ``held``: what each held before the first row (the file's
+    initial line). Other columns are returned as given."""
+    out = dict(columns)
+    for n in on_event.intersection(columns):
+        col = np.asarray(columns[n], dtype=float)
+        full = np.concatenate(([held.get(n, np.nan)], col))
+        # what the sensor held before each row: the last value it was set to (NaN rows set nothing)
+        idx = np.maximum.accumulate(np.where(np.isfinite(full), np.arange(len(full)), 0))
+        prev = full[idx][:-1]
+        out[n] = np.where(col == prev, np.nan, col)
+    return out
 
 
 def table_sensors() -> tuple[tuple[DinkumSensor, ...], dict[str, float]]:
@@ -258,6 +291,8 @@ class DinkumLogger(NullObserver):
             self._last = {n: float(columns[n][0]) for n in self._names if np.isfinite(columns[n][0])}
         initial = dict(self._last)
         initial["m_present_time"] = t0
+        # held before this file: the previous segment's last values (the first file: its first cycle)
+        columns = mark_updates(columns, initial if self._name.segment else {})
         if self.dbd_dir is not None:
             cache = self.dbd_dir / "cache"
             self.written.append(
