@@ -11,11 +11,13 @@ wrote, as a reader following the README would), with the installed
   (this suite);
 - ``docker ...``: there is no Docker engine on the CI machine.
 
-Two rewrites, both to keep the suite fast and private: ``--rate R`` of
+Three rewrites, to keep the suite fast and private: ``--rate R`` of
 ``simstack replay`` becomes ``--rate max`` (the pacing is tested in
-``tests/test_replay.py``), and the Python example that talks to
-``simstack serve`` on ``tcp/127.0.0.1:7447`` talks to one this test starts on
-a free loopback port instead.
+``tests/test_replay.py``); ``--foxglove [HOST:PORT]`` serves on a free
+loopback port (``tests/test_foxglove.py`` tests the view with a client); and
+the Python example that talks to ``simstack serve`` on
+``tcp/127.0.0.1:7447`` talks to one this test starts on a free loopback port
+instead.
 """
 
 from __future__ import annotations
@@ -26,7 +28,6 @@ import shlex
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -105,6 +106,7 @@ def test_readme_example(folder: Path, line: int, lang: str, body: str):
     if lang == "sh":
         for cmd in shell_commands(body):
             run = re.sub(r"--rate\s+\S+", "--rate max", cmd) if cmd.startswith("simstack replay") else cmd
+            run = re.sub(r"--foxglove(\s+[\w.:]*\d)?(?=\s|$)", f"--foxglove 127.0.0.1:{_free_port()}", run)
             assert shlex.split(run)[0] == "simstack", f"README.md:{line}: unexpected command {cmd!r}"
             res = subprocess.run(["bash", "-c", run], cwd=folder, env=_env(), capture_output=True, text=True,
                                  timeout=300)
@@ -120,7 +122,8 @@ def test_readme_example(folder: Path, line: int, lang: str, body: str):
                 [sys.executable, "-m", "simstack", "serve", "--listen", f"tcp/127.0.0.1:{port}",
                  "--logs", str(folder / "logs" / "serve")],
                 cwd=folder, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-            time.sleep(1.5)
+            first = service.stderr.readline()  # "simstack serve: listening on ...": up before the example asks
+            assert "listening on" in first, first + service.stderr.read()
         res = subprocess.run([sys.executable, "-c", code], cwd=folder, env=_env(), capture_output=True, text=True,
                              timeout=120)
         _check(res, f"README.md:{line}: python block")

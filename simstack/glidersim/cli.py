@@ -26,7 +26,7 @@ from typing import Any
 from simstack.errors import UserError
 
 #: Modules that may contribute observer options to ``simstack run``.
-OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks")
+OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks", "simstack.telemetry.foxglove")
 
 FIELDS_HELP = "uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, or none (default)"
 

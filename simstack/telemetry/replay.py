@@ -16,7 +16,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from . import schema as S
 
@@ -44,8 +44,12 @@ def replay(
     wait_subscriber_s: float = 2.0,
     drop: bool = False,
     topics: Sequence[str] | None = None,
+    on_message: Callable[[str, bytes, int], None] | None = None,
 ) -> dict[str, Any]:
-    """Republish the log at ``rate`` x real time; return counts and the wall span."""
+    """Republish the log at ``rate`` x real time; return counts and the wall span.
+
+    ``on_message(topic, payload, log_time_ns)``: also called for each message as it
+    leaves (e.g. the Foxglove live view of ``--foxglove``)."""
     import zenoh
 
     from .mcaplog import read_log
@@ -81,6 +85,8 @@ def replay(
                 if wait > 0:
                     time.sleep(wait)
             pubs[m.topic].put(m.data, attachment=att)
+            if on_message is not None:
+                on_message(m.topic, m.data, m.log_time_ns)
         wall = time.perf_counter() - t0
         time.sleep(0.05)  # let the last batch leave before the session closes
     finally:
@@ -115,21 +121,56 @@ def run_cli(args) -> int:
         if not path.is_file():
             raise UserError(f"{path}: no such file")
     connect = default_connect(args.connect, args.listen)
-    for path in paths:
+    view = None
+    if args.foxglove is not None:
+        from .foxglove import FoxgloveView, parse_address
+
         try:
-            res = replay(
-                path, rate, connect=connect, listen=args.listen or None, mode=args.mode,
-                wait_subscriber_s=args.wait, drop=args.drop,
+            host, port = parse_address(args.foxglove)
+            view = FoxgloveView("replay", host, port, fix_every_s=0.0)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+        print(f"simstack replay: Foxglove live view on {view.url}", file=sys.stderr, flush=True)
+    try:
+        for path in paths:
+            try:
+                res = replay(
+                    path, rate, connect=connect, listen=args.listen or None, mode=args.mode,
+                    wait_subscriber_s=args.wait, drop=args.drop,
+                    on_message=None if view is None else _to_foxglove(view),
+                )
+            except ValueError as e:  # not an MCAP file, bad endpoint
+                raise UserError(f"{path}: {e}") from None
+            note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
+            print(
+                f"simstack replay: {path}: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in "
+                f"{res['wall_s']:.2f} s wall{note}",
+                file=sys.stderr, flush=True,
             )
-        except ValueError as e:  # not an MCAP file, bad endpoint
-            raise UserError(f"{path}: {e}") from None
-        note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
-        print(
-            f"simstack replay: {path}: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in "
-            f"{res['wall_s']:.2f} s wall{note}",
-            file=sys.stderr, flush=True,
-        )
+    finally:
+        if view is not None:
+            time.sleep(0.2)  # the last messages leave before the server stops
+            view.close()
     return 0
+
+
+def _to_foxglove(view: Any) -> Callable[[str, bytes, int], None]:
+    """Forward a log's track points (JSON foxglove.LocationFix) and states to the live view."""
+    import json
+
+    def put(topic: str, data: bytes, log_ns: int) -> None:
+        if topic.endswith("/fix/true") or topic.endswith("/fix/dr"):
+            try:
+                d = json.loads(data)
+                view.fix("true" if topic.endswith("/true") else "dr", float(d["latitude"]), float(d["longitude"]), log_ns)
+            except (ValueError, KeyError, TypeError):
+                pass
+        elif topic.endswith("/state"):
+            try:
+                view.state.log(json.loads(data), log_time=log_ns)
+            except ValueError:
+                pass
+    return put
 
 
 def register(sub) -> None:
@@ -146,4 +187,6 @@ def register(sub) -> None:
     p.add_argument("--wait", type=float, default=2.0, metavar="S",
                    help="with --connect: wait up to S s for a subscriber before starting (default: %(default)s)")
     p.add_argument("--drop", action="store_true", help="drop samples a slow subscriber cannot take (default: block)")
+    p.add_argument("--foxglove", nargs="?", const="", default=None, metavar="[HOST:]PORT",
+                   help="also serve the replay to the Foxglove app over WebSocket (default 127.0.0.1:8765)")
     p.set_defaults(func=run_cli)
