@@ -267,7 +267,9 @@ def _run(args: argparse.Namespace) -> int:
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     s = res.summary()
-    ps = pilot.pilot_summary(pilot_log, env, goal=pilot.goal_latlon(mission), files=pilot.observer_files(observers))
+    # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
+    goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
+    ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
     if args.json:
         print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return 0
