@@ -1,0 +1,244 @@
+"""Finding the velocity, its axes, units and times in a CF-style dataset.
+
+Why a module of its own: every forecast product spells the same things
+differently (HYCOM ``water_u`` in packed int16 with a ``tau`` that CF
+decoding rejects, CMEMS ``uo`` with ``standard_name``, HF radar ``u`` in cm/s
+with ``surface_eastward_sea_water_velocity``, NEMO ``nav_lon``/``nav_lat``).
+The rules, in the order they are tried, are written once here, and every
+choice is returned with *how* it was made so ``simstack currents`` can tell a
+pilot what was read.
+
+Variables are found by CF ``standard_name`` first, then by the usual names.
+Nothing here guesses silently: an unknown unit, a calendar we cannot do, or a
+ROMS s-coordinate file is a :class:`CurrentsError` naming the file.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from simstack.errors import UserError
+
+#: standard_names of the eastward / northward component, best first.
+U_STANDARD_NAMES = ("eastward_sea_water_velocity", "surface_eastward_sea_water_velocity",
+                    "eastward_sea_water_velocity_assuming_no_tide", "sea_water_x_velocity")
+V_STANDARD_NAMES = ("northward_sea_water_velocity", "surface_northward_sea_water_velocity",
+                    "northward_sea_water_velocity_assuming_no_tide", "sea_water_y_velocity")
+#: Usual variable names, in order (CMEMS, HYCOM, HF radar / generic, NEMO-ish).
+UV_NAMES = (("uo", "vo"), ("water_u", "water_v"), ("u", "v"), ("U", "V"), ("vozocrtx", "vomecrty"))
+#: standard_names that mean "relative to the grid's axes", turned by the grid angle.
+GRID_RELATIVE = ("sea_water_x_velocity", "sea_water_y_velocity")
+
+#: Units of speed we convert, to m/s.
+SPEED_UNITS = {
+    "m/s": 1.0, "m s-1": 1.0, "m.s-1": 1.0, "m s**-1": 1.0, "m s^-1": 1.0, "ms-1": 1.0, "meter second-1": 1.0,
+    "meters/second": 1.0, "meter/second": 1.0, "metres/second": 1.0, "m/sec": 1.0, "meters second-1": 1.0,
+    "cm/s": 0.01, "cm s-1": 0.01, "cm.s-1": 0.01, "cm s^-1": 0.01, "cm s**-1": 0.01, "centimeter/second": 0.01,
+    "centimeters/second": 0.01, "centimeter second-1": 0.01, "cm/sec": 0.01,
+}
+
+TIME_UNITS_S = {"second": 1.0, "seconds": 1.0, "sec": 1.0, "secs": 1.0, "s": 1.0,
+                "minute": 60.0, "minutes": 60.0, "min": 60.0, "mins": 60.0,
+                "hour": 3600.0, "hours": 3600.0, "hr": 3600.0, "hrs": 3600.0, "h": 3600.0,
+                "day": 86400.0, "days": 86400.0, "d": 86400.0}
+CALENDARS = ("", "standard", "gregorian", "proleptic_gregorian")
+
+LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "lon_rho", "x")
+LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "lat_rho", "y")
+DEPTH_NAMES = ("depth", "deptht", "depthu", "depthv", "z", "lev", "level")
+TIME_NAMES = ("time", "time_counter", "ocean_time", "t")
+MASK_NAMES = ("mask", "tmask", "umask", "land_mask", "mask_rho")
+MASK_STANDARD_NAMES = {"sea_binary_mask": True, "land_binary_mask": False}  # value True where 1 means water?
+ANGLE_NAMES = ("angle", "grid_angle", "rotation")
+
+ROMS_MARKERS = ("s_rho", "s_w", "xi_u", "eta_u", "xi_rho", "eta_rho")
+
+
+class CurrentsError(UserError):
+    """A current file that cannot be read as asked; the message names the file and what was expected."""
+
+
+def attr(var, name: str, default: str = "") -> str:
+    v = var.attrs.get(name, default)
+    return str(v).strip() if v is not None else default
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One found variable and the rule that found it (for ``describe()``)."""
+
+    name: str
+    how: str
+
+
+def speed_factor(units: str, where: str) -> float:
+    """m/s per unit of ``units``; CurrentsError for a unit that is not a speed we know."""
+    key = re.sub(r"\s+", " ", units.strip().lower())
+    if key in SPEED_UNITS:
+        return SPEED_UNITS[key]
+    raise CurrentsError(f"{where}: velocity units {units!r} are not a speed simstack knows "
+                        "(expected m/s, m s-1, cm/s, cm s-1, ...)")
+
+
+def refuse_roms(ds, where: str) -> None:
+    """ROMS native output (s-coordinates, C-grid) is not read: say so instead of reading it wrong."""
+    dims = set(ds.dims)
+    hit = [d for d in ROMS_MARKERS if d in dims]
+    s_coord = [n for n, v in ds.variables.items() if attr(v, "standard_name").startswith("ocean_s_coordinate")]
+    if hit or s_coord:
+        what = ", ".join(hit + s_coord)
+        raise CurrentsError(f"{where}: ROMS native output ({what}: terrain-following s-coordinates on a C-grid) "
+                            "is not supported; interpolate it to z-levels on the rho points first "
+                            "(e.g. with xroms or ROMS' own z-level output)")
+
+
+def find_velocity(ds, where: str) -> tuple[Choice | None, Choice | None]:
+    """(u, v) variables of one dataset; either may be None (a file holding only U or only V)."""
+
+    def by_standard(names) -> Choice | None:
+        for sn in names:
+            for n, var in ds.data_vars.items():
+                if attr(var, "standard_name") == sn and var.ndim >= 2:
+                    return Choice(n, f"standard_name {sn}")
+        return None
+
+    u, v = by_standard(U_STANDARD_NAMES), by_standard(V_STANDARD_NAMES)
+    if u is not None or v is not None:
+        return u, v
+    for un, vn in UV_NAMES:
+        cu = Choice(un, f"variable name {un}") if un in ds.data_vars and ds[un].ndim >= 2 else None
+        cv = Choice(vn, f"variable name {vn}") if vn in ds.data_vars and ds[vn].ndim >= 2 else None
+        if cu is not None or cv is not None:
+            return cu, cv
+    return None, None
+
+
+def _pick(ds, names, standard: str, units_ok) -> str | None:
+    for n, var in ds.variables.items():
+        if attr(var, "standard_name") == standard:
+            return n
+    for n, var in ds.variables.items():
+        if units_ok(attr(var, "units").lower()):
+            return n
+    for n in names:
+        if n in ds.variables:
+            return n
+    return None
+
+
+def find_lon_lat(ds, where: str) -> tuple[str, str]:
+    lon = _pick(ds, LON_NAMES, "longitude", lambda u: u in ("degrees_east", "degree_east", "degrees_e"))
+    lat = _pick(ds, LAT_NAMES, "latitude", lambda u: u in ("degrees_north", "degree_north", "degrees_n"))
+    if lon is None or lat is None:
+        raise CurrentsError(f"{where}: no longitude/latitude coordinates (expected standard_name longitude/"
+                            "latitude, units degrees_east/north, or variables lon/lat, nav_lon/nav_lat)")
+    return lon, lat
+
+
+def find_depth(ds, dims: tuple[str, ...], where: str) -> str | None:
+    """The depth coordinate along one of ``dims``, or None (a surface field)."""
+    for n, var in ds.variables.items():
+        if var.ndim != 1 or var.dims[0] not in dims:
+            continue
+        if (attr(var, "standard_name") in ("depth", "height_below_sea_surface") or attr(var, "axis") == "Z"
+                or attr(var, "positive").lower() in ("up", "down")):
+            return n
+    for n in DEPTH_NAMES:
+        if n in ds.variables and ds[n].ndim == 1 and ds[n].dims[0] in dims:
+            return n
+    return None
+
+
+def depth_values(var, where: str) -> np.ndarray:
+    """Depth levels in m, positive down (``positive = "up"`` heights are negated)."""
+    z = np.asarray(var.values, dtype=float)
+    units = attr(var, "units").lower()
+    if units in ("km", "kilometers"):
+        z = z * 1000.0
+    elif units not in ("", "m", "meter", "meters", "metre", "metres"):
+        raise CurrentsError(f"{where}: depth units {attr(var, 'units')!r} (expected m)")
+    if attr(var, "positive").lower() == "up":
+        z = -z
+    if not np.all(np.isfinite(z)):
+        raise CurrentsError(f"{where}: depth coordinate {var.name!r} has missing values")
+    return z
+
+
+def find_time(ds, dims: tuple[str, ...], where: str) -> str | None:
+    """The time coordinate along one of ``dims`` (the dimension coordinate first, e.g. not HYCOM's tau)."""
+    for d in dims:
+        if d in ds.variables and ds[d].ndim == 1 and (attr(ds[d], "standard_name") == "time"
+                                                      or attr(ds[d], "axis") == "T" or d in TIME_NAMES
+                                                      or " since " in attr(ds[d], "units")):
+            return d
+    for n, var in ds.variables.items():
+        if var.ndim <= 1 and (attr(var, "standard_name") == "time" or attr(var, "axis") == "T"):
+            if var.ndim == 0 or var.dims[0] in dims:
+                return n
+    for n in TIME_NAMES:
+        if n in ds.variables and ds[n].ndim <= 1:
+            return n
+    return None
+
+
+_SINCE = re.compile(r"^\s*([A-Za-z]+)\s+since\s+(.+?)\s*$")
+
+
+def _parse_date(text: str) -> np.datetime64 | None:
+    s = text.strip().replace("UTC", "").replace("Z", "").strip()
+    s = re.sub(r"\s*[+-]00:?00$", "", s)
+    s = s.replace(" ", "T", 1) if re.match(r"^\d{1,4}-\d{1,2}-\d{1,2} \d", s) else s
+    m = re.match(r"^(\d{1,4})-(\d{1,2})-(\d{1,2})(?:T(\d{1,2})(?::(\d{1,2})(?::(\d{1,2}(?:\.\d*)?))?)?)?$", s)
+    if not m:
+        return None
+    y, mo, d, hh, mm, ss = m.groups()
+    sec = float(ss or 0)
+    iso = f"{int(y):04d}-{int(mo):02d}-{int(d):02d}T{int(hh or 0):02d}:{int(mm or 0):02d}:{int(sec):02d}"
+    try:
+        return np.datetime64(iso, "ms") + np.timedelta64(int(round((sec - int(sec)) * 1000)), "ms")
+    except ValueError:
+        return None
+
+
+def decode_time(var, where: str) -> tuple[np.ndarray, str]:
+    """(times as datetime64[ms], how) of a numeric CF time variable.
+
+    Our own decoding, not xarray's: a file where one time-like variable has
+    units CF rejects (HYCOM's ``tau`` in "hours since analysis") must still
+    give its valid times. The fallback for "UNIT since <not a date>" is the
+    variable's ``time_origin`` attribute (HYCOM writes one)."""
+    units = attr(var, "units")
+    cal = attr(var, "calendar").lower()
+    if cal not in CALENDARS:
+        raise CurrentsError(f"{where}: time {var.name!r} has calendar {cal!r}; only the standard/gregorian "
+                            "calendar is supported")
+    m = _SINCE.match(units)
+    if not m or m.group(1).lower() not in TIME_UNITS_S:
+        raise CurrentsError(f"{where}: time {var.name!r} has units {units!r} (expected '<seconds|hours|days> "
+                            "since <date>')")
+    scale = TIME_UNITS_S[m.group(1).lower()]
+    ref = _parse_date(m.group(2))
+    how = f"{var.name!r} in {units!r}"
+    if ref is None:
+        origin = _parse_date(attr(var, "time_origin"))
+        if origin is None:
+            raise CurrentsError(f"{where}: time {var.name!r} has units {units!r} whose reference is not a date, "
+                                "and no time_origin attribute")
+        ref = origin
+        how += f" from time_origin {attr(var, 'time_origin')!r} (CF decoding rejects these units)"
+    vals = np.atleast_1d(np.asarray(var.values, dtype=float))
+    if not np.all(np.isfinite(vals)):
+        raise CurrentsError(f"{where}: time {var.name!r} has missing values")
+    ms = np.rint(vals * scale * 1000.0).astype(np.int64)
+    return ref + ms.astype("timedelta64[ms]"), how
+
+
+def parse_iso_time(text: str, what: str = "time") -> np.datetime64:
+    """ISO 8601 (``2019-03-07T15:00:00Z``, ``2019-03-07 15:00``, ``2019-03-07``) as datetime64[ms], UTC."""
+    t = _parse_date(text)
+    if t is None:
+        raise UserError(f"{what} {text!r} is not an ISO 8601 UTC time (e.g. 2019-03-07T15:00:00Z)")
+    return t

@@ -1,0 +1,594 @@
+"""Gridded ocean currents from forecast and observation files (HYCOM, CMEMS, HF radar, NEMO).
+
+``open_currents(paths, frame=...)`` reads one file, a list, or a glob of
+NetCDF (3 or 4) / Zarr files as one time series and returns a
+:class:`GriddedCurrent`: the same ``CurrentField`` interface as the analytic
+fields (``velocity(x, y, z, t) -> (u, v)``, x east / y north in the
+``LocalFrame``'s metres, z depth m positive down, t s since the field's
+``epoch``), linear in x, y, z and t.
+
+Why the whole window is read into numpy once: a planner asks for a few
+hundred thousand points, a Glider Simulator run for millions; lazy per-point
+indexing through xarray/dask costs milliseconds a point (Parcels' lesson),
+the compiled kernel (:mod:`simstack.ocean.grid_kernel`) well under a
+microsecond. Give ``bbox``/``time_window`` to read a window of a large file.
+
+What it handles (each choice is reported by ``describe()``):
+
+- variables by CF ``standard_name`` first, then ``uo/vo``, ``water_u/water_v``,
+  ``u/v``, ``U/V`` (:mod:`simstack.ocean.cf`); U and V may come from separate files;
+- units m/s or cm/s (the 2019 MARACOOS HF-radar files are cm/s); packed integers
+  (``scale_factor``/``add_offset``) and fill values decoded by xarray;
+- land as NaN, as a mask variable, or as exact zeros at every time (0-filled
+  land); for a time series a node counts as water only if it has data at every
+  time (HF-radar coverage changes hourly: a node with gaps is "no data");
+- the last valid level of each column is the water depth (``water_depth_m``),
+  below it the deepest valid value holds;
+- time decoded here, not by xarray, so HYCOM's ``tau`` ("hours since analysis")
+  cannot break the file; a single time is a steady field;
+- rectilinear lat/lon, or curvilinear 2-D (NEMO ``nav_lon``/``nav_lat``), which
+  is resampled once onto a regular lat/lon grid at its own resolution (linear
+  on the triangulated nodes); vectors relative to a rotated grid (``angle``)
+  are turned east/north first.
+
+Not supported, with a clear error: ROMS native s-coordinates / C-grid, non-standard
+calendars, U and V on different (staggered) grids.
+
+Outside the grid, below the deepest level, outside the time span or on land
+``velocity`` raises :class:`OutsideField` -- never a silent extrapolation.
+"""
+
+from __future__ import annotations
+
+import glob as _glob
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from simstack.geo import LocalFrame, metres_per_degree
+from simstack.ocean import cf
+from simstack.ocean.base import CurrentField
+from simstack.ocean.cf import CurrentsError
+from simstack.ocean.grid_kernel import STATUS_TEXT, grid_uv_many, pack
+
+__all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
+
+
+class OutsideField(CurrentsError):
+    """A point the field has no data for (outside the grid or time span, too deep, on land)."""
+
+    def __init__(self, message: str, status: int = 0) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+def expand_paths(paths: str | Path | Sequence[str | Path]) -> list[Path]:
+    """Files named by ``paths``: one path, a comma-separated list, a list, or globs; sorted per glob."""
+    items: list[str] = []
+    if isinstance(paths, (str, Path)):
+        items = [p for p in str(paths).split(",") if p.strip()] if isinstance(paths, str) else [str(paths)]
+    else:
+        items = [str(p) for p in paths]
+    out: list[Path] = []
+    for it in items:
+        it = it.strip()
+        if any(c in it for c in "*?["):
+            hits = sorted(_glob.glob(it))
+            if not hits:
+                raise CurrentsError(f"{it}: no file matches this pattern")
+            out.extend(Path(h) for h in hits)
+        else:
+            p = Path(it)
+            if p.is_dir() and not p.suffix == ".zarr":
+                hits = sorted(list(p.glob("*.nc")) + list(p.glob("*.nc4")))
+                if not hits:
+                    raise CurrentsError(f"{p}: folder holds no .nc/.nc4 files")
+                out.extend(hits)
+            else:
+                out.append(p)
+    if not out:
+        raise CurrentsError("no current file given")
+    return out
+
+
+# ---------------------------------------------------------------------------- reading one file
+
+@dataclass
+class _Part:
+    """One velocity component read from one file, on its native grid."""
+
+    kind: str  # "u" or "v"
+    path: Path
+    choice: cf.Choice
+    units: str
+    times: np.ndarray  # datetime64[ms], (nt,)
+    time_how: str
+    data: np.ndarray  # (nt, nz, ny, nx) m/s, NaN = no data
+    lon: np.ndarray  # (nx,) or (ny, nx)
+    lat: np.ndarray
+    depth: np.ndarray  # (nz,) m, positive down (one 0 for a surface field)
+    depth_name: str | None
+    grid_relative: bool
+    angle: np.ndarray | None
+    mask: np.ndarray | None  # (ny, nx) True = water
+    mask_how: str
+
+
+def _open(path: Path):
+    import xarray as xr
+
+    if not path.exists():
+        raise CurrentsError(f"{path}: no such file")
+    try:
+        if path.is_dir():
+            consolidated = (path / ".zmetadata").exists() or (path / "zarr.json").exists() and \
+                '"consolidated_metadata"' in (path / "zarr.json").read_text(encoding="utf-8")
+            return xr.open_zarr(path, decode_times=False, consolidated=consolidated)
+        return xr.open_dataset(path, decode_times=False)
+    except Exception as e:  # any backend's failure to parse is one bad-input line
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise CurrentsError(f"{path}: not a readable NetCDF/Zarr file ({msg})") from None
+
+
+def _window_isel(ds, lon_name, lat_name, bbox):
+    """isel over the 1-D lon/lat dims that keeps bbox = (lat_min, lat_max, lon_min, lon_max) plus one node."""
+    if bbox is None or ds[lon_name].ndim != 1:
+        return {}
+    lat_min, lat_max, lon_min, lon_max = bbox
+    sel = {}
+    for name, lo, hi in ((lon_name, lon_min, lon_max), (lat_name, lat_min, lat_max)):
+        a = np.asarray(ds[name].values, dtype=float)
+        idx = np.flatnonzero((a >= lo) & (a <= hi))
+        if len(idx) == 0:
+            inside = np.flatnonzero(a <= hi)
+            idx = inside[-1:] if len(inside) else np.array([0])
+        i0, i1 = max(int(idx.min()) - 1, 0), min(int(idx.max()) + 2, len(a))
+        sel[ds[name].dims[0]] = slice(i0, i1)
+    return sel
+
+
+def _read_file(path: Path, bbox=None) -> list[_Part]:
+    ds = _open(path)
+    try:
+        where = str(path)
+        cf.refuse_roms(ds, where)
+        cu, cv = cf.find_velocity(ds, where)
+        if cu is None and cv is None:
+            raise CurrentsError(f"{where}: no velocity variable (expected standard_name "
+                                "eastward/northward_sea_water_velocity, or uo/vo, water_u/water_v, u/v, U/V)")
+        lon_name, lat_name = cf.find_lon_lat(ds, where)
+        isel = _window_isel(ds, lon_name, lat_name, bbox)
+        if isel:
+            ds = ds.isel(isel)
+        lon = np.asarray(ds[lon_name].values, dtype=float)
+        lat = np.asarray(ds[lat_name].values, dtype=float)
+        if lon.ndim == 1:
+            xdim, ydim = ds[lon_name].dims[0], ds[lat_name].dims[0]
+        elif lon.ndim == 2 and lat.shape == lon.shape:
+            ydim, xdim = ds[lon_name].dims
+        else:
+            raise CurrentsError(f"{where}: longitude {lon_name!r} / latitude {lat_name!r} must be 1-D or the same 2-D grid")
+        angle = None
+        for an in cf.ANGLE_NAMES:
+            if an in ds.variables and set(ds[an].dims) == {ydim, xdim}:
+                a = np.asarray(ds[an].transpose(ydim, xdim).values, dtype=float)
+                if cf.attr(ds[an], "units").lower().startswith("deg"):
+                    a = np.radians(a)
+                angle = a
+                break
+        mask, mask_how = None, ""
+        for n, var in ds.variables.items():
+            sn = cf.attr(var, "standard_name")
+            if (sn in cf.MASK_STANDARD_NAMES or n in cf.MASK_NAMES) and set(var.dims) >= {ydim, xdim}:
+                m = var
+                for d in var.dims:
+                    if d not in (ydim, xdim):
+                        m = m.isel({d: 0})
+                m = np.asarray(m.transpose(ydim, xdim).values, dtype=float) > 0
+                water_is_one = cf.MASK_STANDARD_NAMES.get(sn, True)
+                mask = m if water_is_one else ~m
+                mask_how = f"mask variable {n!r}" + (f" ({sn})" if sn else "")
+                break
+        parts = []
+        for kind, ch in (("u", cu), ("v", cv)):
+            if ch is None:
+                continue
+            var = ds[ch.name]
+            units = cf.attr(var, "units")
+            factor = cf.speed_factor(units, f"{where}: {ch.name}")
+            dims = var.dims
+            if xdim not in dims or ydim not in dims:
+                raise CurrentsError(f"{where}: {ch.name} has dims {dims}, not the lon/lat dims ({ydim}, {xdim})")
+            zname = cf.find_depth(ds, dims, where)
+            zdim = ds[zname].dims[0] if zname is not None else None
+            tname = cf.find_time(ds, dims, where)
+            if tname is None:
+                raise CurrentsError(f"{where}: no time coordinate for {ch.name} (expected a variable with "
+                                    "standard_name time or units '<unit> since <date>', e.g. time, time_counter)")
+            times, time_how = cf.decode_time(ds[tname], where)
+            tdim = ds[tname].dims[0] if ds[tname].ndim == 1 else None
+            for d in dims:
+                if d not in (xdim, ydim, zdim, tdim) and var.sizes[d] != 1:
+                    raise CurrentsError(f"{where}: {ch.name} has an extra dimension {d!r} of size {var.sizes[d]} "
+                                        "(expected time, depth, lat, lon)")
+            for d in dims:
+                if d not in (xdim, ydim, zdim, tdim):
+                    var = var.isel({d: 0})
+            order = [d for d in (tdim, zdim, ydim, xdim) if d is not None and d in var.dims]
+            data = np.asarray(var.transpose(*order).values, dtype=np.float64) * factor
+            if tdim is None or tdim not in order:
+                data = data[None]
+            if zdim is None or zdim not in order:
+                data = data[:, None]
+            depth = cf.depth_values(ds[zname], where) if zname is not None and zdim in order else np.zeros(1)
+            if len(times) != data.shape[0]:
+                raise CurrentsError(f"{where}: {len(times)} times but {ch.name} has {data.shape[0]}")
+            rel = cf.attr(var, "standard_name") in cf.GRID_RELATIVE or not ch.how.startswith("standard_name")
+            parts.append(_Part(kind, path, ch, units, times, time_how, data, lon, lat, depth, zname, rel,
+                               angle, mask, mask_how))
+        return parts
+    finally:
+        ds.close()
+
+
+# ---------------------------------------------------------------------------- the field
+
+class GriddedCurrent(CurrentField):
+    """A current on a lat/lon(/depth/time) grid, linear in x, y, z, t (see the module docstring).
+
+    Attributes: ``lon_deg`` (nx,), ``lat_deg`` (ny,), ``z_m`` (nz,), ``t_s``
+    (nt,) s since ``epoch`` (numpy datetime64, UTC), ``u``/``v`` (nt, nz, ny,
+    nx) m/s with land 0, ``water`` (ny, nx) bool, ``bottom_m`` (ny, nx) water
+    depth (m, NaN on land) or None for a surface-only field, ``frame``, ``sources``.
+    """
+
+    def __init__(self, lon_deg, lat_deg, z_m, t_s, u, v, water, *, frame: LocalFrame | None = None,
+                 epoch: np.datetime64 | None = None, bottom_m=None, sources: Sequence[str] = (),
+                 report: dict | None = None) -> None:
+        super().__init__()
+        self.lon_deg = np.asarray(lon_deg, dtype=float)
+        self.lat_deg = np.asarray(lat_deg, dtype=float)
+        self.z_m = np.asarray(z_m, dtype=float)
+        self.t_s = np.asarray(t_s, dtype=float)
+        self.u = np.ascontiguousarray(u, dtype=float)
+        self.v = np.ascontiguousarray(v, dtype=float)
+        self.water = np.asarray(water, dtype=bool)
+        self.bottom_m = None if bottom_m is None else np.asarray(bottom_m, dtype=float)
+        self.epoch = np.datetime64(epoch, "ms") if epoch is not None else np.datetime64("1970-01-01", "ms")
+        self.sources = tuple(str(s) for s in sources)
+        self.report = dict(report or {})
+        shape = (len(self.t_s), len(self.z_m), len(self.lat_deg), len(self.lon_deg))
+        if self.u.shape != shape or self.v.shape != shape or self.water.shape != shape[2:]:
+            raise ValueError(f"grid shapes disagree: u {self.u.shape}, v {self.v.shape}, water {self.water.shape}, "
+                             f"axes {shape}")
+        for name, a in (("lon", self.lon_deg), ("lat", self.lat_deg), ("depth", self.z_m), ("time", self.t_s)):
+            if len(a) > 1 and not np.all(np.diff(a) > 0):
+                raise ValueError(f"{name} axis must be strictly ascending")
+        if frame is None:
+            frame = LocalFrame(float(np.mean(self.lat_deg[[0, -1]])), float(np.mean(self.lon_deg[[0, -1]])))
+        self._set_frame(frame)
+        self._max_speed = float(np.max(np.hypot(self.u, self.v))) if self.u.size else 0.0
+
+    # -- frame and time -------------------------------------------------------------------
+    def _set_frame(self, frame: LocalFrame) -> None:
+        self.frame = frame
+        m_lat, m_lon = metres_per_degree(frame.lat0_deg)
+        self.x_m = (self.lon_deg - frame.lon0_deg) * m_lon
+        self.y_m = (self.lat_deg - frame.lat0_deg) * m_lat
+        self.codes, self.params = pack(self.x_m, self.y_m, self.z_m, self.t_s, self.u, self.v, self.water)
+
+    def with_frame(self, frame: LocalFrame) -> "GriddedCurrent":
+        """The same data in another LocalFrame (x/y axes recomputed; the arrays are shared)."""
+        if frame == self.frame:
+            return self
+        g = object.__new__(GriddedCurrent)
+        g.__dict__.update(self.__dict__)
+        g.calls = 0
+        g._set_frame(frame)
+        return g
+
+    def time_s(self, when: str | np.datetime64) -> float:
+        """Field time (s since ``epoch``) of an ISO 8601 UTC time or datetime64."""
+        t = cf.parse_iso_time(when) if isinstance(when, str) else np.datetime64(when, "ms")
+        return float((t - self.epoch) / np.timedelta64(1, "ms")) / 1000.0
+
+    def datetime(self, t_s: float) -> np.datetime64:
+        return self.epoch + np.timedelta64(int(round(t_s * 1000.0)), "ms")
+
+    @property
+    def steady(self) -> bool:
+        return len(self.t_s) == 1
+
+    @property
+    def depth_dependent(self) -> bool:
+        return len(self.z_m) > 1
+
+    @property
+    def time_span_s(self) -> tuple[float, float]:
+        """(first, last) field time with data; (-inf, inf) for a steady field."""
+        return (-math.inf, math.inf) if self.steady else (float(self.t_s[0]), float(self.t_s[-1]))
+
+    @property
+    def bounds_xy_m(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the grid in the frame's metres."""
+        return float(self.x_m[0]), float(self.x_m[-1]), float(self.y_m[0]), float(self.y_m[-1])
+
+    # -- the CurrentField interface -------------------------------------------------------
+    def _velocity(self, x, y, z, t):
+        shape = x.shape
+        xs, ys, zs, ts = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, y, z, t))
+        u = np.empty(xs.shape)
+        v = np.empty(xs.shape)
+        st = np.empty(xs.shape, dtype=np.int64)
+        bad = grid_uv_many(self.codes, self.params, xs, ys, zs, ts, u, v, st)
+        if bad:
+            k = int(np.flatnonzero(st)[0])
+            raise self.outside_error(float(xs[k]), float(ys[k]), float(zs[k]), float(ts[k]), int(st[k]), bad)
+        return u.reshape(shape), v.reshape(shape)
+
+    def outside_error(self, x: float, y: float, z: float, t: float, status: int, n: int = 1) -> OutsideField:
+        lat, lon = self.frame.to_latlon(x, y)
+        src = self.sources[0] + (f" (+{len(self.sources) - 1} files)" if len(self.sources) > 1 else "") \
+            if self.sources else "gridded field"
+        span = (f"lat {self.lat_deg[0]:.3f}..{self.lat_deg[-1]:.3f}, lon {self.lon_deg[0]:.3f}..{self.lon_deg[-1]:.3f}, "
+                f"depth to {self.z_m[-1]:g} m"
+                + ("" if self.steady else f", {self.datetime(self.t_s[0])}..{self.datetime(self.t_s[-1])} UTC"))
+        more = f" ({n} points)" if n > 1 else ""
+        return OutsideField(f"{src}: point lat {float(lat):.4f}, lon {float(lon):.4f}, depth {z:g} m, "
+                            f"{self.datetime(t)} UTC is {STATUS_TEXT[status]}{more}; the field covers {span}", status)
+
+    def max_speed(self) -> float:
+        return self._max_speed
+
+    # -- land and bottom ------------------------------------------------------------------
+    def _nearest(self, x, y):
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        inside = (x >= self.x_m[0]) & (x <= self.x_m[-1]) & (y >= self.y_m[0]) & (y <= self.y_m[-1])
+        i = np.clip(np.searchsorted(self.x_m, x), 1, max(len(self.x_m) - 1, 1))
+        i = np.where(np.abs(x - self.x_m[i - 1]) <= np.abs(self.x_m[np.minimum(i, len(self.x_m) - 1)] - x), i - 1, i)
+        j = np.clip(np.searchsorted(self.y_m, y), 1, max(len(self.y_m) - 1, 1))
+        j = np.where(np.abs(y - self.y_m[j - 1]) <= np.abs(self.y_m[np.minimum(j, len(self.y_m) - 1)] - y), j - 1, j)
+        return np.clip(i, 0, len(self.x_m) - 1), np.clip(j, 0, len(self.y_m) - 1), inside
+
+    def is_water(self, x, y) -> np.ndarray:
+        """True where the nearest grid node is water (inside the grid); the planner's land test."""
+        i, j, inside = self._nearest(x, y)
+        return inside & self.water[j, i]
+
+    def water_depth_m(self, x: float, y: float) -> float:
+        """Water depth (m) at LMC (x, y): the last valid level, linear between water nodes.
+
+        0.0 on land (no water node around). For the driver's seafloor and
+        altimeter (``drivers.environment.Environment``)."""
+        if self.bottom_m is None:
+            raise CurrentsError("the field has one depth level: it does not know the water depth")
+        ix = np.searchsorted(self.x_m, x) - 1
+        iy = np.searchsorted(self.y_m, y) - 1
+        ix = int(min(max(ix, 0), len(self.x_m) - 2))
+        iy = int(min(max(iy, 0), len(self.y_m) - 2))
+        wx = min(max((x - self.x_m[ix]) / (self.x_m[ix + 1] - self.x_m[ix]), 0.0), 1.0)
+        wy = min(max((y - self.y_m[iy]) / (self.y_m[iy + 1] - self.y_m[iy]), 0.0), 1.0)
+        num = den = 0.0
+        for dj, fy in ((0, 1 - wy), (1, wy)):
+            for di, fx in ((0, 1 - wx), (1, wx)):
+                if self.water[iy + dj, ix + di]:
+                    w = fx * fy
+                    num += w * self.bottom_m[iy + dj, ix + di]
+                    den += w
+        if not self.is_water(x, y) or den == 0.0:
+            return 0.0
+        return float(num / den)
+
+    # -- what was read --------------------------------------------------------------------
+    def describe(self) -> dict:
+        """What the reader found: variables and how, units, grid, levels, times, land, speeds."""
+        d = {k: v for k, v in self.report.items() if k != "grid_kind"}
+        d.update({
+            "files": list(self.sources),
+            "grid": {"kind": self.report.get("grid_kind", "rectilinear lat/lon"), "nx": len(self.lon_deg), "ny": len(self.lat_deg),
+                     "lon_deg": [float(self.lon_deg[0]), float(self.lon_deg[-1])],
+                     "lat_deg": [float(self.lat_deg[0]), float(self.lat_deg[-1])],
+                     "dlon_deg": float(np.median(np.diff(self.lon_deg))) if len(self.lon_deg) > 1 else None,
+                     "dlat_deg": float(np.median(np.diff(self.lat_deg))) if len(self.lat_deg) > 1 else None},
+            "depth_levels_m": [float(z) for z in self.z_m],
+            "times": {"n": len(self.t_s), "first": str(self.datetime(self.t_s[0])) + "Z",
+                      "last": str(self.datetime(self.t_s[-1])) + "Z", "epoch": str(self.epoch) + "Z",
+                      "steady": self.steady},
+            "frame": {"lat0_deg": self.frame.lat0_deg, "lon0_deg": self.frame.lon0_deg},
+            "land_fraction": float(1.0 - self.water.mean()),
+            "water_depth_m": None if self.bottom_m is None else {
+                "min": float(np.nanmin(self.bottom_m)) if self.water.any() else None,
+                "max": float(np.nanmax(self.bottom_m)) if self.water.any() else None},
+            "max_speed_mps": self._max_speed,
+            "speed_at_depth": self.speed_stats(),
+        })
+        return d
+
+    def speed_stats(self, depths_m: Iterable[float] | None = None) -> list[dict]:
+        """Speed statistics over water nodes and times at a few levels (m/s)."""
+        if depths_m is None:
+            want = [0.0, 50.0, 100.0, 200.0, 500.0, 1000.0]
+            ks = sorted({int(np.argmin(np.abs(self.z_m - d))) for d in want if d <= self.z_m[-1] + 1e-9})
+        else:
+            ks = sorted({int(np.argmin(np.abs(self.z_m - d))) for d in depths_m})
+        out = []
+        for k in ks:
+            s = np.hypot(self.u[:, k], self.v[:, k])[:, self.water]
+            if self.bottom_m is not None:
+                s = s[:, self.bottom_m[self.water] >= self.z_m[k] - 1e-9]
+            if s.size == 0:
+                continue
+            out.append({"depth_m": float(self.z_m[k]), "mean": float(s.mean()), "p95": float(np.percentile(s, 95)),
+                        "max": float(s.max()), "nodes": int(s.shape[1])})
+        return out
+
+    def __repr__(self) -> str:
+        src = Path(self.sources[0]).name if self.sources else "?"
+        more = f"+{len(self.sources) - 1}" if len(self.sources) > 1 else ""
+        return (f"GriddedCurrent({src}{more}: {len(self.lon_deg)}x{len(self.lat_deg)} nodes, "
+                f"{len(self.z_m)} levels, {len(self.t_s)} times)")
+
+
+# ---------------------------------------------------------------------------- assembling
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-6)
+
+
+def _stack(parts: list[_Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[_Part]]:
+    ps = [p for p in parts if p.kind == kind]
+    times = np.concatenate([p.times for p in ps])
+    data = np.concatenate([p.data for p in ps], axis=0)
+    order = np.argsort(times, kind="stable")
+    times, data = times[order], data[order]
+    dup = np.flatnonzero(np.diff(times.astype(np.int64)) == 0)
+    if len(dup):
+        raise CurrentsError(f"{ps[0].path}: time {times[dup[0]]} appears in more than one file ({kind})")
+    return times, data, ps
+
+
+def _resample_curvilinear(lon2, lat2, u, v, water):
+    """A 2-D lon/lat grid onto a regular lat/lon grid at its median spacing (linear on a triangulation)."""
+    from scipy.interpolate import LinearNDInterpolator
+    from scipy.spatial import Delaunay
+
+    dlon = float(np.median(np.abs(np.diff(lon2, axis=1))))
+    dlat = float(np.median(np.abs(np.diff(lat2, axis=0))))
+    lon1 = np.arange(lon2.min(), lon2.max() + 1e-9, dlon)
+    lat1 = np.arange(lat2.min(), lat2.max() + 1e-9, dlat)
+    tri = Delaunay(np.column_stack([lon2.ravel(), lat2.ravel()]))
+    nt, nz = u.shape[:2]
+    vals = np.concatenate([np.nan_to_num(u).reshape(nt * nz, -1), np.nan_to_num(v).reshape(nt * nz, -1),
+                           water.reshape(1, -1).astype(float)], axis=0).T
+    Lo, La = np.meshgrid(lon1, lat1)
+    out = LinearNDInterpolator(tri, vals)(Lo, La)  # (ny1, nx1, 2 nt nz + 1), NaN outside the hull
+    w1 = np.nan_to_num(out[..., -1], nan=0.0) > 1.0 - 1e-9
+    uu = np.moveaxis(out[..., :nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
+    vv = np.moveaxis(out[..., nt * nz:2 * nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
+    return lon1, lat1, np.where(w1, uu, np.nan), np.where(w1, vv, np.nan)
+
+
+def _separable(lon2: np.ndarray, lat2: np.ndarray) -> bool:
+    return bool(np.allclose(lon2, lon2[:1, :], atol=1e-7) and np.allclose(lat2, lat2[:, :1], atol=1e-7))
+
+
+def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame | None = None,
+                  epoch: str | np.datetime64 | None = None, bbox: tuple[float, float, float, float] | None = None,
+                  time_window: tuple[str, str] | None = None, land: str = "auto") -> GriddedCurrent:
+    """Read current file(s) as one gridded field.
+
+    ``paths``: a file, a comma-separated string, a list, globs or a folder of
+    ``.nc`` files (one time series; U and V may be in separate files).
+    ``frame``: the LocalFrame for x/y (default: the grid's centre; change later
+    with ``with_frame``). ``epoch``: field time 0 (ISO 8601 UTC; default the
+    first time in the data). ``bbox``: (lat_min, lat_max, lon_min, lon_max) to read
+    only that window (plus one node around). ``time_window``: (first, last) ISO
+    times to keep (plus the times around them). ``land``: ``"auto"`` (NaN, a
+    mask variable, or 0-filled land when the file has no NaN and some nodes are
+    exactly zero at every time), ``"nan"`` (only NaN is land) or ``"zero"``.
+    Raises :class:`CurrentsError` naming the file for anything it cannot read.
+    """
+    if land not in ("auto", "nan", "zero"):
+        raise CurrentsError(f"land must be 'auto', 'nan' or 'zero', got {land!r}")
+    files = expand_paths(paths)
+    parts: list[_Part] = []
+    for f in files:
+        parts.extend(_read_file(f, bbox))
+    kinds = {p.kind for p in parts}
+    if kinds != {"u", "v"}:
+        missing = "northward (v)" if "v" not in kinds else "eastward (u)"
+        raise CurrentsError(f"{files[0]}: no {missing} velocity in {len(files)} file(s) (give the U and V files)")
+    tu, U, pu = _stack(parts, "u")
+    tv, V, pv = _stack(parts, "v")
+    ref = pu[0]
+    if not np.array_equal(tu, tv):
+        raise CurrentsError(f"{ref.path}: U and V have different times ({len(tu)} vs {len(tv)})")
+    for p in pu[1:] + pv:
+        if not (_same(p.lon, ref.lon) and _same(p.lat, ref.lat) and _same(p.depth, ref.depth)):
+            raise CurrentsError(f"{p.path}: its grid differs from {ref.path}'s (U and V on staggered grids, or "
+                                "files from different products, are not supported)")
+    if U.shape != V.shape:
+        raise CurrentsError(f"{ref.path}: U {U.shape} and V {V.shape} differ in shape")
+    if time_window is not None:
+        a, b = (cf.parse_iso_time(s, "time_window") for s in time_window)
+        keep = np.flatnonzero((tu >= a) & (tu <= b))
+        lo = max(int(np.searchsorted(tu, a, "right")) - 1, 0)
+        hi = min(int(np.searchsorted(tu, b, "left")) + 1, len(tu))
+        sl = slice(min(lo, keep.min()) if len(keep) else lo, max(hi, keep.max() + 1) if len(keep) else hi)
+        tu, U, V = tu[sl], U[sl], V[sl]
+    report: dict = {
+        "u": {"variable": ref.choice.name, "how": ref.choice.how, "units": ref.units},
+        "v": {"variable": pv[0].choice.name, "how": pv[0].choice.how, "units": pv[0].units},
+        "time": ref.time_how + ("" if len(tu) > 1 else "; one time: held steady"),
+        "depth": f"{ref.depth_name!r}, positive down" if ref.depth_name else "none (surface field, any depth)",
+    }
+    lon, lat = ref.lon, ref.lat
+    # vectors relative to a rotated grid -> east/north
+    if ref.angle is not None and ref.grid_relative:
+        ca, sa = np.cos(ref.angle), np.sin(ref.angle)
+        U, V = U * ca - V * sa, U * sa + V * ca
+        report["rotation"] = "turned east/north by the grid's 'angle'"
+    # land / no data
+    finite = np.isfinite(U) & np.isfinite(V)
+    how_land = "NaN (fill values)"
+    if ref.mask is not None and land == "auto":
+        finite &= ref.mask[None, None]
+        how_land = ref.mask_how
+    zero = (U == 0) & (V == 0)
+    zero_all_t = zero.all(axis=0, keepdims=True)
+    if land == "zero" or (land == "auto" and finite.all() and zero_all_t[:, 0].mean() > 0.001):
+        finite &= ~zero_all_t
+        how_land = "exact zeros at every time (0-filled land)"
+    report["land"] = how_land
+    if lon.ndim == 2:
+        if _separable(lon, lat):
+            lon, lat = lon[0], lat[:, 0]
+            report["grid_kind"] = "2-D lon/lat that is rectilinear"
+        else:
+            water_c = finite[:, 0].all(axis=0)
+            lon, lat, U, V = _resample_curvilinear(lon, lat, np.where(finite, U, np.nan), np.where(finite, V, np.nan),
+                                                   water_c)
+            finite = np.isfinite(U) & np.isfinite(V)
+            report["grid_kind"] = "curvilinear 2-D lon/lat, resampled once onto a regular lat/lon grid (linear)"
+    else:
+        report["grid_kind"] = "rectilinear lat/lon"
+    lon = np.where(lon > 180.0, lon - 360.0, lon) if lon.max() > 180.0 else lon
+    # ascending axes
+    if len(lon) > 1 and lon[0] > lon[-1]:
+        lon, U, V, finite = lon[::-1], U[..., ::-1], V[..., ::-1], finite[..., ::-1]
+    if len(lat) > 1 and lat[0] > lat[-1]:
+        lat, U, V, finite = lat[::-1], U[..., ::-1, :], V[..., ::-1, :], finite[..., ::-1, :]
+    depth = ref.depth
+    if len(depth) > 1 and depth[0] > depth[-1]:
+        depth, U, V, finite = depth[::-1], U[:, ::-1], V[:, ::-1], finite[:, ::-1]
+    if len(lon) > 1 and not np.all(np.diff(lon) > 0):
+        raise CurrentsError(f"{ref.path}: longitudes are not monotonic (a grid across the dateline is not supported)")
+    # water: data at the top level at every time; bottom: the last level with data
+    water = finite[:, 0].all(axis=0)
+    some = finite[:, 0].any(axis=0) & ~water
+    if some.any():
+        report["coverage"] = (f"{int(some.sum())} nodes have data at some times only: counted as no data "
+                              f"(water at every time: {int(water.sum())} of {water.size})")
+    bottom = None
+    if len(depth) > 1:
+        valid_col = finite.all(axis=0)  # (nz, ny, nx)
+        first_gap = np.where(valid_col.all(axis=0), len(depth), np.argmin(valid_col, axis=0))
+        kbot = np.clip(first_gap - 1, 0, len(depth) - 1)
+        bottom = np.where(water, depth[kbot], np.nan)
+        ks = np.arange(len(depth))[:, None, None]
+        src = np.minimum(ks, kbot[None])  # below the bottom: the deepest valid level's value
+        jj, ii = np.meshgrid(np.arange(len(lat)), np.arange(len(lon)), indexing="ij")
+        U = U[:, src, jj[None], ii[None]]
+        V = V[:, src, jj[None], ii[None]]
+        report["bottom"] = "the last level with data in each column is the water depth"
+    U = np.where(water[None, None], np.nan_to_num(U, nan=0.0), 0.0)
+    V = np.where(water[None, None], np.nan_to_num(V, nan=0.0), 0.0)
+    ep = (cf.parse_iso_time(epoch, "epoch") if isinstance(epoch, str) else np.datetime64(epoch, "ms")) \
+        if epoch is not None else tu[0]
+    t_s = (tu - ep).astype("timedelta64[ms]").astype(np.int64) / 1000.0
+    return GriddedCurrent(lon, lat, depth, t_s, U, V, water, frame=frame, epoch=ep, bottom_m=bottom,
+                          sources=[str(f) for f in files], report=report)
