@@ -107,3 +107,44 @@ def test_jet_max_speed_bounds_the_whole_plane(omega):
     bound = jet.max_speed()
     assert np.max(np.hypot(u, v)) <= bound
     assert bound < 1.2 * np.max(np.hypot(u, v))  # and it is not uselessly loose
+def test_jet_speed_reduction_matches_the_velocity():
+    """max_speed works in (B, th, eta); the reduced |(u, v)| must be the field's own speed."""
+    from simstack.ocean.jet import jet_speed
+
+    jet = MeanderingJet()
+    rng = np.random.default_rng(5)
+    n = 200_000
+    x, y, t = rng.uniform(-30, 30, n), rng.uniform(-8, 8, n), rng.uniform(0, 60, n)
+    u, v = jet.velocity(x, y, 0.0, t)
+    B = jet.amplitude(t)
+    th = jet.k * (x - jet.c * t)
+    eta = (y - B * np.cos(th)) / np.sqrt(1.0 + (jet.k * B * np.sin(th)) ** 2)
+    np.testing.assert_allclose(jet_speed(B, th, eta, jet.k), np.hypot(u, v), rtol=1e-12, atol=1e-300)
+
+
+@pytest.mark.parametrize("params", [{}, dict(B0=0.5, eps=0.45, k=2.0), dict(B0=3.0, eps=0.0, k=0.3)])
+def test_jet_max_speed_is_not_below_a_dense_sample_or_an_independent_optimiser(params):
+    """The bound (unpadded: /1.02) is at least the maximum of 500,000 random (B, th, eta) points
+    near the axis (|eta| <= 4, where the peak is), and at least what scipy's L-BFGS-B finds from
+    12 random starts over the whole box -- an optimiser independent of the pattern search."""
+    from scipy.optimize import minimize
+
+    from simstack.ocean.jet import jet_speed
+
+    jet = MeanderingJet(**params)
+    lo, hi = jet.B0 - abs(jet.eps), jet.B0 + abs(jet.eps)
+    true_max = jet.max_speed() / 1.02
+    rng = np.random.default_rng(11)
+    n = 500_000
+    sample = jet_speed(rng.uniform(lo, hi, n), rng.uniform(0, 2 * math.pi, n), rng.uniform(-4, 4, n), jet.k)
+    assert true_max >= sample.max()
+    assert true_max < sample.max() * (1 + 1e-2)  # the sample gets close: the bound is not loose
+    best = 0.0
+    for _ in range(12):
+        x0 = [rng.uniform(lo, hi), rng.uniform(0, 2 * math.pi), rng.uniform(-5, 5)]
+        r = minimize(lambda p: -float(jet_speed(*p, jet.k)), x0, method="L-BFGS-B",
+                     bounds=[(lo, hi), (0, 2 * math.pi), (-20, 20)])
+        best = max(best, -float(r.fun))
+    assert true_max >= best * (1 - 1e-12)
+
+

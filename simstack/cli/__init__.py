@@ -25,11 +25,39 @@ COMMAND_MODULES = (
     "simstack.experiments.cli",    # experiments
 )
 
+#: command -> (module that registers it, its one-line help), so that
+#: ``simstack --help`` imports no subcommand module and ``simstack CMD``
+#: imports only CMD's: importing all of them costs ~0.1 s CPU even with their
+#: heavy imports deferred (numpy alone ~0.1 s), paid by every command and
+#: every ensemble/campaign worker. A module in COMMAND_MODULES whose commands
+#: are not listed here still works -- it is imported for every command, as
+#: before. ``tests/test_cli_startup.py`` checks each line against what the
+#: module registers, so the two cannot drift apart.
+COMMAND_INDEX: dict[str, tuple[str, str]] = {
+    "paper": ("simstack.cli.paper", "the paper's Table XI scenario end to end: plan, DR list, Simple and "
+              "Glider Simulator, Zenoh + MCAP"),
+    "plan": ("simstack.planner.cli", "plan a time-optimal path for a scenario file (A*TVE + smoothing)"),
+    "dr-list": ("simstack.guidance.cli", "turn a planned path into a DR waypoint list / timed heading list "
+                "(CALC, SIM or OPT headings)"),
+    "simple-sim": ("simstack.guidance.cli", "fly a DR waypoint list or timed heading list in the Simple "
+                   "Simulator; where does the glider end up?"),
+    "run": ("simstack.glidersim.cli", "fly a mission (.mi, DR list / heading list .csv, goto_list .ma) in "
+            "the Glider Simulator"),
+    "tactical": ("simstack.glidersim.cli", "tactical data: actual climb-to/dive-to depths, DR and true "
+                 "speed (paper VI.C)"),
+    "listen": ("simstack.telemetry.cli", "subscribe to simstack telemetry and print / record it"),
+    "replay": ("simstack.telemetry.cli", "republish a run's MCAP log on Zenoh with its original pacing"),
+    "serve": ("simstack.telemetry.cli", "a service on Zenoh that flies submitted missions (submit / status "
+              "/ cancel)"),
+    "experiments": ("simstack.experiments.cli", "reproduce the paper's section VI (Tables IX-XII, Figs 4-8) "
+                    "with a report"),
+}
+
 
 from simstack.errors import UserError  # noqa: E402,F401  (re-exported: the CLI prints it)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
     parser = argparse.ArgumentParser(
         prog="simstack",
         description=(
@@ -40,13 +68,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMAND_MODULES:
+    return parser, sub
+
+
+def _unindexed_modules() -> list[str]:
+    indexed = {module for module, _ in COMMAND_INDEX.values()}
+    return [m for m in COMMAND_MODULES if m not in indexed]
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``simstack`` parser.
+
+    ``command=None``: every subcommand fully registered (all modules
+    imported; for tests and documentation). ``command`` a name from
+    COMMAND_INDEX: only its module is imported (plus any module not in the
+    index); any other string (``--help``, a typo): the indexed commands are
+    listed by name and one-line help without importing their modules.
+    """
+    parser, sub = _top_parser()
+    if command is None:
+        modules = list(COMMAND_MODULES)
+    elif command in COMMAND_INDEX:
+        modules = [COMMAND_INDEX[command][0], *_unindexed_modules()]
+    else:
+        modules = _unindexed_modules()
+        for name, (_module, help_line) in COMMAND_INDEX.items():
+            sub.add_parser(name, help=help_line)
+    for name in dict.fromkeys(modules):
         importlib.import_module(name).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv[0] if argv else "")
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -22,7 +22,6 @@ from typing import Any
 from simstack.errors import UserError
 from simstack.experiments.progress import Progress
 from simstack.experiments.report import write_report
-from simstack.experiments.scenarios import default_missions_dir
 from simstack.experiments.tables import TableResult, render_text
 
 TABLES = ("table9", "table10", "table11", "table12")
@@ -106,6 +105,8 @@ def _count_steps(which: str, quick: bool) -> int:
 
 def _handler(args: argparse.Namespace) -> int:
     out_dir = Path(args.out)
+    from simstack.experiments.scenarios import default_missions_dir  # loads the planner: not for --help
+
     missions_dir = Path(args.missions) if args.missions else default_missions_dir()
     if not missions_dir.is_dir():
         raise UserError(f"missions folder {missions_dir} not found (pass --missions DIR with table9_sp*.toml)")

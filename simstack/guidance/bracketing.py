@@ -29,8 +29,6 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from scipy.optimize import minimize_scalar
-
 from simstack.guidance.common import GuidanceError
 
 #: 1 / golden ratio.
@@ -170,6 +168,8 @@ def brent(f: Callable[[float], float], a: float, b: float, xtol: float, maxiter:
     fc = _Counted(f)
     if _within_tol(a, b, xtol):
         return _degenerate(fc, a, b, "brent")
+    from scipy.optimize import minimize_scalar  # here, not at import: 0.3-0.5 s CPU every command would pay
+
     r = minimize_scalar(fc, bounds=(a, b), method="bounded", options=dict(xatol=1.5 * xtol, maxiter=maxiter))
     return BracketResult(float(r.x), float(r.fun), fc.nfev, int(r.nit), (a, b), "brent",
                          bool(r.success), str(r.message))

@@ -89,26 +89,31 @@ class MeanderingJet(CurrentField):
     def max_speed(self) -> float:
         """A global bound of |(u, v)| over all x, y, t (dimensionless).
 
-        The speed depends on (x, y, t) only through the amplitude B (within
-        B0 +- eps), the phase th and eta: with y = eta D + B cos th,
-        u = sech^2(eta) / D and
-        v = -sech^2(eta) B k sin th (1 + k^2 B^2 - k^2 B (eta D + B cos th) cos th) / D^3.
-        sech^2(eta) kills every |eta| > 20, so a dense sample of that compact
-        (B, th, eta) box, padded by 2 %, bounds the whole plane -- also for a
-        steady jet (omega = 0) and far from the axis.
+        The planner's admissible heuristic rests on this number, so it must
+        never be below the true maximum. The speed depends on (x, y, t) only
+        through the amplitude B (within B0 +- eps), the phase th and eta; with
+        p = k B sin th, q = k^2 B cos th and D^2 = 1 + p^2 the components
+        above reduce to (see :func:`jet_speed`)
+
+            |(u, v)|^2 = sech^4(eta) [ (1 - p^2 q eta / D^3)^2 + (p q eta / D^3)^2 ],
+
+        which is 1 on the axis (eta = 0), even under (th, eta) -> (-th, eta)
+        and (pi - th, -eta), and dies as sech^4 for large |eta| (the bracket
+        grows only like eta^2): the box B in [B0 - |eps|, B0 + |eps|],
+        th in [0, pi/2], |eta| <= 20 holds the maximum of the whole plane --
+        also for a steady jet (omega = 0) and far from the axis.
+
+        A small bounded optimisation finds it: a coarse grid of the box
+        (5 x 46 x 401 points), then a bounded pattern search from each of the
+        best few grid points (a 9^3 grid that follows the peak and halves).
+        The result, padded by 2 % for any peak the coarse grid might have
+        under-sampled, is cached on the instance. (The earlier version took
+        the maximum of a dense 26-million-point sample, padded by 2 %: 0.2 GB
+        and ~1 s per jet; this one is a few tens of ms and ~1e-5 above it:
+        the dense sample had missed the peak by that much.)
         """
         if not hasattr(self, "_max_speed"):
-            k = self.k
-            B = np.linspace(self.B0 - abs(self.eps), self.B0 + abs(self.eps), 9)[:, None, None]
-            th = np.linspace(0.0, 2 * math.pi, 721)[None, :, None]
-            eta = np.linspace(-20.0, 20.0, 4001)[None, None, :]
-            s, co = np.sin(th), np.cos(th)
-            D2 = 1.0 + (k * B * s) ** 2
-            D = np.sqrt(D2)
-            sech2 = 1.0 / np.cosh(eta) ** 2
-            u = sech2 / D
-            v = -sech2 * B * k * s * (1.0 + (k * B) ** 2 - k * k * B * (eta * D + B * co) * co) / (D2 * D)
-            self._max_speed = 1.02 * float(np.max(np.hypot(u, v)))
+            self._max_speed = 1.02 * _max_jet_speed(self.k, self.B0 - abs(self.eps), self.B0 + abs(self.eps))
         return self._max_speed
 
     def __repr__(self) -> str:
@@ -116,6 +121,53 @@ class MeanderingJet(CurrentField):
             f"MeanderingJet(B0={self.B0}, eps={self.eps}, omega={self.omega}, "
             f"theta={self.theta:.4f}, k={self.k}, c={self.c})"
         )
+
+
+def jet_speed(B, th, eta, k: float):
+    """|(u, v)| of eqs 13-15 as a function of (B, th, eta) (dimensionless, broadcasting).
+
+    From u = sech^2(eta) / D and v = -sech^2(eta) p (D - q eta) / D^2 (p = k B
+    sin th, q = k^2 B cos th, D^2 = 1 + p^2; the y of v's last term written as
+    eta D + B cos th): |(u, v)|^2 = sech^4(eta) [(1 - p^2 r)^2 + (p r)^2] with
+    r = q eta / D^3. Tests hold it against the velocity of (x, y, t).
+    """
+    B, th, eta = (np.asarray(a, dtype=float) for a in (B, th, eta))
+    p = k * B * np.sin(th)
+    q = k * k * B * np.cos(th)
+    D2 = 1.0 + p * p
+    r = q * eta / (D2 * np.sqrt(D2))
+    sech2 = 1.0 / np.cosh(eta) ** 2
+    return sech2 * np.hypot(1.0 - p * p * r, p * r)
+
+
+def _max_jet_speed(k: float, B_lo: float, B_hi: float, n_starts: int = 8, n_rounds: int = 60) -> float:
+    """max of :func:`jet_speed` over B in [B_lo, B_hi], th in [0, pi/2], |eta| <= 20.
+
+    A coarse grid, then from each of the ``n_starts`` best grid points a
+    bounded pattern search: a 9^3 grid over +- ``half`` around the best point
+    so far (clipped to the box), re-centred on that grid's best; ``half``
+    halves only when the best is inside the grid (on its edge the grid moves
+    instead, following a ridge). Every round keeps the best value seen, so the
+    result is never below the coarse grid's maximum."""
+    lo = np.array([B_lo, 0.0, -20.0])
+    hi = np.array([B_hi, math.pi / 2, 20.0])
+    axes = [np.linspace(a, b, n) for a, b, n in zip(lo, hi, (5, 46, 401))]
+    grid = np.meshgrid(*axes, indexing="ij")
+    s = jet_speed(*grid, k)
+    best = float(s.max())
+    cell = (hi - lo) / np.array([4, 45, 400])
+    for flat in np.argsort(s, axis=None)[::-1][:n_starts]:
+        x = np.array([g.flat[flat] for g in grid])
+        half = cell.copy()
+        for _ in range(n_rounds):
+            pts = [np.clip(np.linspace(c - h, c + h, 9), a, b) for c, h, a, b in zip(x, half, lo, hi)]
+            ss = jet_speed(*np.meshgrid(*pts, indexing="ij"), k)
+            idx = np.unravel_index(int(np.argmax(ss)), ss.shape)
+            x = np.array([p[i] for p, i in zip(pts, idx)])
+            best = max(best, float(ss[idx]))
+            on_edge = [i in (0, 8) and a < xi < b for i, xi, a, b in zip(idx, x, lo, hi)]
+            half = np.where(on_edge, half, half / 2.0)
+    return best
 
 
 class DimensionalJet(CurrentField):

@@ -30,8 +30,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
 
 
 def sector_offsets(n: int) -> np.ndarray:
@@ -258,6 +256,9 @@ class GridGraph:
 
     def reachable_from(self, v: int) -> np.ndarray:
         """Flat boolean array: vertices reachable from v ignoring the current (BFS)."""
+        from scipy.sparse import csr_matrix  # here: only obstacle scenarios need it (~0.2 s to import)
+        from scipy.sparse.csgraph import breadth_first_order
+
         src, dst, _ = self.edge_arrays()
         n = self.nx * self.ny
         adj = csr_matrix((np.ones(len(src), dtype=np.int8), (src, dst)), shape=(n, n))
