@@ -1,20 +1,30 @@
-"""Does the Glider Simulator fly like comet? Sim vs real yo statistics, side by side.
+"""Does the Glider Simulator fly like comet? Fitted on one mission, checked on another.
 
-Flies comet's own mission ``missions/comet/missions/nsb3.mi`` from where and
-when comet really started the logged stretch (first GPS fix of its first
-``.dbd`` file), over the water depth comet's altimeter measured along its
-track, for as long as the real logs last; then runs comet's ``.dbd`` files
-(read with ``dbdreader``, nothing converted by hand) and the simulator's
-own ``.dbd`` files (written by ``simstack.dinkum``, read back the same way)
-through the same statistics (``simstack.dinkum.profile_stats``) and
-prints medians, 10-90 % ranges and the relative difference.
+comet flew two missions whose logs we have: ``nsb3`` (2019-222, a straight
+yo transect) and ``spiral`` (2019-218, the same yo with the fin held at
+0.2 rad, so it circles). Every number of comet's vehicle that was fitted on
+data was fitted on nsb3 (or on an older, third trim data set) -- listed in
+ONE table (:data:`FITTED`, printed first) with the data it came from; the
+nsb3 table then only shows that the fit holds (a calibration, not a check).
+The spiral table is the claim: the same vehicle, nothing refitted, flown
+through the spiral mission from where and when comet started it, over the
+water depth comet's altimeter measured on that track and in the water
+density comet's CTD measured there, through the same statistics.
 
-    python benchmarks/fidelity_comet.py               # sim vs real
-    python benchmarks/fidelity_comet.py --real-only   # comet's column only
-    python benchmarks/fidelity_comet.py --out logs/fidelity_comet.txt
+Each flight starts at the first GPS fix of the record's first ``.dbd``
+file; comet's ``.dbd`` files (read with ``dbdreader``, nothing converted by
+hand) and the simulator's own ``.dbd`` files (written by ``simstack.dinkum``,
+read back the same way) go through the same statistics
+(``simstack.dinkum.profile_stats``): medians, 10-90 % ranges and the
+relative difference.
 
-The table is also written to ``--out`` (default ``logs/fidelity_comet.txt``)
-so the vehicle-model tuning can read it. Needs ``dbdreader`` (test extra).
+    python benchmarks/fidelity_comet.py                   # fit table, nsb3 (calibration), spiral (validation)
+    python benchmarks/fidelity_comet.py --record spiral   # the held-out mission only
+    python benchmarks/fidelity_comet.py --real-only       # comet's columns only
+    python benchmarks/fidelity_comet.py --fit-latency     # re-fit the command latency on nsb3 (27 flights)
+
+The tables are also written to ``--out`` (default ``logs/fidelity_comet.txt``).
+Needs ``dbdreader`` and ``gsw`` (test extra).
 """
 
 from __future__ import annotations
@@ -35,9 +45,14 @@ from simstack.dinkum.profile_stats import (  # noqa: E402
 
 COMET_LOGS = REPO / "data" / "comet" / "from-glider"
 COMET_CAC = REPO / "data" / "comet" / "cac"
-#: comet's nsb3 .dbd files (segments 154-156 of mission 2 on day 222, 2019).
+#: comet's nsb3 .dbd files (segments 154-156 of mission 2 on day 222, 2019): the fitting data.
 COMET_PATTERN = "comet-2019-222-02-15*.dbd"
 MISSION = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
+#: comet's spiral .dbd file (segment 34 of mission 0 on day 218, 2019; mission SPIRAL.MI): held out.
+SPIRAL_PATTERN = "comet-2019-218-00-034.dbd"
+SPIRAL_MISSION = REPO / "missions" / "comet" / "spiral" / "missions" / "spiral.mi"
+#: spiral.mi as today's mission parser accepts it (see its header): flown only while spiral.mi is refused.
+SPIRAL_MISSION_FLOWN = REPO / "missions" / "comet" / "spiral" / "missions" / "spiral_simstack.mi"
 
 SENSORS = ("m_depth", "m_pitch", "m_battpos", "m_ballast_pumped", "x_inflecting")
 
@@ -309,13 +324,14 @@ FLIGHT_MODEL = "dynamic"
 
 def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None = None,
             cycle_overrun_s: float | None = None, command_latency_s: float | None = None,
-            flight_model: str = FLIGHT_MODEL):
-    """Fly nsb3.mi from comet's start in comet's water depth; returns (arrays, summary, wall_s, dbd files).
+            flight_model: str = FLIGHT_MODEL, mission_path: Path = MISSION, density_kg_m3: float = 1025.0):
+    """Fly a comet mission from the record's start in its water depth; returns (arrays, summary, wall_s, dbd files).
 
     With ``dbd_dir`` the run is also logged there as .dbd files (a
     :class:`simstack.dinkum.observer.DinkumLogger`), which is what the table reads.
     ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None: comet's preset's);
-    ``flight_model``: comet's hull flown with the "dynamic" (default) or "steady" model.
+    ``flight_model``: comet's hull flown with the "dynamic" (default) or "steady" model;
+    ``mission_path``: nsb3.mi (default) or the spiral; ``density_kg_m3``: the sea water's.
     """
     from drivers.environment import Environment
     from drivers.state import StartState
@@ -327,11 +343,12 @@ def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None
 
     frame = LocalFrame(rec.start_lat_deg, rec.start_lon_deg)
     env = Environment(
-        field=UniformCurrent(0.0, 0.0), frame=frame, field_t0_s=0.0, water_depth_m=water_depth_function(rec, frame)
+        field=UniformCurrent(0.0, 0.0), frame=frame, field_t0_s=0.0, water_depth_m=water_depth_function(rec, frame),
+        density_kg_m3=density_kg_m3,
     )
     # the LMC origin is comet's first fix, so the glider starts at (0, 0), at the surface
     start = StartState(time_s=rec.start_time_s, x_m=0.0, y_m=0.0, depth_m=0.0)
-    mission = load_mission(MISSION)
+    mission = load_mission(mission_path)
     duration = float(rec.t_s[-1] - rec.start_time_s) if hours is None else hours * 3600.0
     observers = []
     if dbd_dir is not None:
@@ -339,7 +356,8 @@ def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None
 
         observers.append(DinkumLogger(dbd_dir=dbd_dir, glider="comet_sim"))
     t0 = time.perf_counter()
-    result = fly(mission, vehicle=comet().with_(flight_model=flight_model), environment=env, start=start, max_mission_s=duration, observers=observers,
+    result = fly(mission, vehicle=comet().with_(flight_model=flight_model), environment=env, start=start,
+                 max_mission_s=duration, observers=observers,
                  cycle_overrun_s=cycle_overrun_s, command_latency_s=command_latency_s)
     wall = time.perf_counter() - t0
     if result.observer_errors:
@@ -348,88 +366,210 @@ def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None
     return result.arrays, result.summary(), wall, files
 
 
+def ctd_density_kg_m3(rec: RealRecord, depth_range_m: tuple[float, float] = (5.0, 38.0)) -> float:
+    """Median in-situ sea water density (kg/m^3) comet's CTD measured between 5 and 38 m (TEOS-10, ``gsw``).
+
+    An input of a flight like its start and water depth -- the water, not the
+    vehicle: buoyancy is rho V_g - m_g, so 1 kg/m^3 denser water lifts comet
+    by 72 g. From sci_water_cond (S/m), sci_water_temp (deg C) and
+    sci_water_pressure (bar) of the record's .ebd files. comet: nsb3
+    1024.02, spiral 1024.89 kg/m^3.
+    """
+    import gsw
+
+    (tc, c), (tt, temp), (tp, p_bar) = _comet_series(rec.files, "sci_water_cond", "sci_water_temp",
+                                                     "sci_water_pressure", science=True)
+    temp = np.interp(tc, tt, temp)
+    p_dbar = 10.0 * np.interp(tc, tp, p_bar)
+    ok = (c > 0.5) & (p_dbar > depth_range_m[0]) & (p_dbar < depth_range_m[1])
+    if not ok.any():
+        raise SystemExit(f"fidelity_comet: no CTD data between {depth_range_m} m in {rec.files}")
+    sp = gsw.SP_from_C(10.0 * c[ok], temp[ok], p_dbar[ok])
+    sa = gsw.SA_from_SP(sp, p_dbar[ok], rec.start_lon_deg, rec.start_lat_deg)
+    ct = gsw.CT_from_t(sa, temp[ok], p_dbar[ok])
+    return float(np.median(gsw.rho(sa, ct, p_dbar[ok])))
+
+
+@dataclass(frozen=True)
+class FitRow:
+    """One fitted number of comet's vehicle: its value (read from the preset), and what it was fitted on."""
+
+    name: str
+    value: str
+    fitted_on: str
+    how: str
+
+
+def fitted_numbers() -> list[FitRow]:
+    """Every number of comet's vehicle that was fitted on data, with that data (values from ``comet()``).
+
+    Nothing here was fitted on the spiral record (2019-218): the nsb3 record
+    (2019-222) or an older trim data set (2019-203), or published.
+    """
+    import math
+
+    from drivers.vehicle import comet
+
+    v = comet()
+    nsb3 = "nsb3 2019-222 (.dbd 154-156)"
+    pump = v.pump
+    return [
+        FitRow("mass m_g", f"{v.mass_kg:.3f} kg", nsb3,
+               "median dive / climb vertical speed 5-38 m (2 rows, 2 numbers), nsb3's water taken as "
+               "1025 kg/m^3 (its CTD: 1024.02): what is fitted is the buoyancy rho V_g - m_g"),
+        FitRow("parasitic drag Cd0", f"{v.cd0:.3f}", nsb3, "the same two rows"),
+        FitRow("command latency", f"{v.command_latency_s:g} s", nsb3,
+               "median dive / climb inflection depth (--fit-latency; 6.75-8.0 s keep both within 10 %)"),
+        FitRow("cycle overrun", f"{1000 * v.cycle_overrun_s:.0f} ms", nsb3,
+               "median cycle (m_present_time steps) minus u_cycle_time 4 s"),
+        FitRow("pitch oscillator w_n, zeta", f"{v.pitch_wn_rad_s:g} rad/s, {v.pitch_zeta:g}", nsb3,
+               "m_pitch against the trim pitch of the logged pump and battery"),
+        FitRow("pump rates out / in, stop short", f"{pump.rate:g} / {pump.rate_minus:g} cc/s, {pump.stop_distance:g} cc",
+               nsb3, "m_ballast_pumped_vel; m_ballast_pumped at +-233 cc commanded"),
+        FitRow("battery rate", f"{v.battpos.rate:g} in/s", nsb3, "m_battpos_vel"),
+        FitRow("heel, fin / heel turn gains", f"{math.degrees(v.roll_offset_rad):.1f} deg, {v.turn_gain_per_m:g} /m, "
+               f"{v.roll_turn_gain_per_m:g} /m", nsb3, "m_roll median; heading rate regressed on U fin and heel"),
+        FitRow("V_g, compressibility, T1, T2, T3", f"{v.volume_m3:g} m^3, {v.compressibility_per_pa:g} /Pa, "
+               f"{v.T1:.1f}, {v.T2:.2f}, {v.T3:.3f}", "trim 2019-203 (15 dives)",
+               "glidertrim (data/comet/spiral/trim/trim_results.txt): neither record flown here"),
+        FitRow("added masses k1, k2", f"{v.added_mass_k1:g}, {v.added_mass_k2:g}", "published",
+               "Merckelbach et al. (2019), not fitted here"),
+    ]
+
+
+def format_fitted(rows: list[FitRow]) -> str:
+    w = max(len(r.name) for r in rows)
+    wv = max(len(r.value) for r in rows)
+    wf = max(len(r.fitted_on) for r in rows)
+    out = [f"{'fitted number':{w}s} | {'value':{wv}s} | {'fitted on':{wf}s} | how"]
+    out.append("-" * len(out[0]) + "------")
+    out += [f"{r.name:{w}s} | {r.value:{wv}s} | {r.fitted_on:{wf}s} | {r.how}" for r in rows]
+    return "\n".join(out)
+
+
+def spiral_mission() -> tuple[Path, str]:
+    """(mission to fly, note): comet's own spiral.mi if simstack's parser accepts it, else its equivalent."""
+    from simstack.control.mission_file import load_mission
+    from simstack.errors import UserError
+
+    try:
+        load_mission(SPIRAL_MISSION)
+    except (UserError, ValueError) as e:
+        return SPIRAL_MISSION_FLOWN, (f"spiral.mi refused ({str(e).split(': ', 1)[-1][:90]}...), flown as "
+                                      f"{SPIRAL_MISSION_FLOWN.name} (same yo, same fin)")
+    return SPIRAL_MISSION, "spiral.mi as comet flew it"
+
+
+def sim_table(rec: RealRecord, real: ProfileStats, dbd_dir: Path, **fly_kw):
+    """(rows, summary, wall_s, sim stats) of one flight, the sim's column read back from its own .dbd files."""
+    arrays, summary, wall, files = fly_sim(rec, dbd_dir=dbd_dir, **fly_kw)
+    sim = stats_of(*read_profile(files, dbd_dir / "cache"))
+    return compare_stats(sim, real), summary, wall, sim, files
+
+
+def _header(name: str, rec: RealRecord, real: ProfileStats, density: float) -> str:
+    span_h = (rec.t_s[-1] - rec.t_s[0]) / 3600
+    return (f"comet {name}: {', '.join(rec.files)} ({span_h:.2f} h, {real.n_dives} dives, {real.n_climbs} climbs, "
+            f"{real.n_surfacings} surfacing(s)); start {rec.start_lat_deg:.5f} N {rec.start_lon_deg:.5f} E at "
+            f"{time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime(rec.start_time_s))} UTC; water depth "
+            f"{np.min(rec.water_depth_m):.1f}-{np.max(rec.water_depth_m):.1f} m; CTD density {density:.2f} kg/m^3")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--record", choices=("nsb3", "spiral", "both"), default="both",
+                    help="nsb3 (the fitting data: a calibration table), spiral (held out: the validation) "
+                    "or both (default)")
     ap.add_argument("--real-only", action="store_true", help="print comet's statistics only (no simulation)")
     ap.add_argument("--hours", type=float, default=None, help="simulated hours (default: as long as comet's logs)")
-    ap.add_argument("--out", type=Path, default=REPO / "logs" / "fidelity_comet.txt", help="also write the table here")
+    ap.add_argument("--out", type=Path, default=REPO / "logs" / "fidelity_comet.txt", help="also write the tables here")
     ap.add_argument("--cycle-overrun-ms", type=float, default=None,
-                    help="the glider computer's overrun per cycle (default: measured on comet's logs; "
-                    "-1: the runner's own default)")
+                    help="the glider computer's overrun per cycle (default: measured on comet's nsb3 logs, for "
+                    "both flights; -1: the runner's own default)")
     ap.add_argument("--command-latency", type=float, default=None, metavar="S",
                     help="seconds from a reading to its commands reaching the motors (default: comet's preset, "
-                    "fitted with --fit-latency; 0: commands act at once)")
+                    "fitted on nsb3 with --fit-latency; 0: commands act at once)")
     ap.add_argument("--fit-latency", action="store_true",
-                    help="fit the command latency on comet's inflection depths (27 flights) and print the scan")
+                    help="fit the command latency on comet's nsb3 inflection depths (27 flights) and print the scan")
     ap.add_argument("--pump-lag-study", action="store_true",
-                    help="when does comet's buoyancy change? gliderflight's dynamic model vs its CTD, pump delayed")
+                    help="when does comet's buoyancy change? gliderflight's dynamic model vs its nsb3 CTD, pump delayed")
     ap.add_argument("--flight-model", choices=("dynamic", "steady"), default=FLIGHT_MODEL,
                     help=f"comet's flight model (default {FLIGHT_MODEL}: the turns are transients)")
     ap.add_argument("--dbd", type=Path, default=REPO / "logs" / "fidelity_comet_dbd",
-                    help="where the simulated run's .dbd files go (the table reads them back with dbdreader)")
+                    help="where the simulated runs' .dbd files go, one folder per record (read back with dbdreader)")
     args = ap.parse_args(argv)
 
-    rec = load_comet()
-    real = real_stats(rec)
-    span_h = (rec.t_s[-1] - rec.t_s[0]) / 3600
-    lines = [
-        f"comet: {', '.join(rec.files)} ({span_h:.2f} h, {real.n_dives} dives, {real.n_climbs} climbs, "
-        f"{real.n_surfacings} surfacing(s)); start {rec.start_lat_deg:.5f} N {rec.start_lon_deg:.5f} E at "
-        f"{time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime(rec.start_time_s))} UTC; "
-        f"water depth {np.min(rec.water_depth_m):.1f}-{np.max(rec.water_depth_m):.1f} m"
-    ]
-    sim = None
+    import shutil
+    import tempfile
+
+    from drivers.vehicle import comet
+    from simstack.control.mission_file import load_mission
+
+    nsb3 = load_comet()
+    rho_nsb3 = ctd_density_kg_m3(nsb3)
+    records = [] if args.record == "spiral" else [("nsb3", nsb3, rho_nsb3)]
+    if args.record != "nsb3":
+        spiral = load_comet(SPIRAL_PATTERN)
+        records.append(("spiral", spiral, ctd_density_kg_m3(spiral)))
+    lines = ["Every fitted number of comet's vehicle and the data it was fitted on (none on the spiral):",
+             format_fitted(fitted_numbers()), ""]
+    latency = comet().command_latency_s if args.command_latency is None else args.command_latency
+    latency_note = f"{latency:g} s ({'comet preset, fitted on nsb3' if args.command_latency is None else 'given'})"
+    if args.cycle_overrun_ms is None:
+        overrun = comet_cycle_overrun_s(nsb3, load_mission(MISSION))
+    else:
+        overrun = None if args.cycle_overrun_ms < 0 else args.cycle_overrun_ms / 1000.0
     if not args.real_only:
-        import shutil
-        import tempfile
-
-        dbd_dir = Path(tempfile.mkdtemp(prefix="fidelity_comet_", dir=args.dbd.parent if args.dbd.parent.is_dir() else None))
-        from simstack.control.mission_file import load_mission
-
-        from drivers.vehicle import comet
-
-        latency = comet().command_latency_s if args.command_latency is None else args.command_latency
-        log_delay, log_top, log_bottom = comet_pump_log_delay_s(rec.files)
-        latency_note = (f"{latency:g} s ({'comet preset, fitted' if args.command_latency is None else 'given'}; "
-                        f"its logged pump moves {log_delay:.2f} s after the deciding reading: top {log_top:.2f}, "
-                        f"bottom {log_bottom:.2f})")
-        if args.cycle_overrun_ms is None:
-            overrun = comet_cycle_overrun_s(rec, load_mission(MISSION))
-        else:
-            overrun = None if args.cycle_overrun_ms < 0 else args.cycle_overrun_ms / 1000.0
+        log_delay, log_top, log_bottom = comet_pump_log_delay_s(nsb3.files)
+        lines.append(f"nsb3: comet's logged pump moves {log_delay:.2f} s after the deciding reading "
+                     f"(top {log_top:.2f}, bottom {log_bottom:.2f}): a lower bound of the latency")
         if args.pump_lag_study:
-            lines.append(f"pump lag study (CTD clock lag {ctd_clock_lag_s(rec.files):.1f} s): rms of dh/dt near the "
+            lines.append(f"pump lag study (CTD clock lag {ctd_clock_lag_s(nsb3.files):.1f} s): rms of dh/dt near the "
                          "bottom turns vs gliderflight's dynamic model fed comet's pitch and its pump delayed by")
-            lines += [f"  {lag:4.1f} s: {rms:.4f} m/s" for lag, rms in pump_lag_study(rec.files)]
+            lines += [f"  {lag:4.1f} s: {rms:.4f} m/s" for lag, rms in pump_lag_study(nsb3.files)]
         if args.fit_latency:
-            best, scan = fit_command_latency(rec, overrun, flight_model=args.flight_model)
-            lines.append("latency fit (rel. diff of dive / climb inflection depth, time between inflections):")
+            best, scan = fit_command_latency(nsb3, overrun, flight_model=args.flight_model)
+            lines.append("latency fit on nsb3 (rel. diff of dive / climb inflection depth, time between inflections):")
             lines += [f"  {lat:5.2f} s: {d:+6.1%} {c:+6.1%} {p:+6.1%}" + ("  <- best" if lat == best else "")
                       for lat, d, c, p in scan]
             latency = best
-            latency_note = f"{best:g} s (fitted now)"
-        try:
-            arrays, summary, wall, files = fly_sim(rec, hours=args.hours, dbd_dir=dbd_dir, cycle_overrun_s=overrun,
-                                                   command_latency_s=latency, flight_model=args.flight_model)
-        except ImportError as e:
-            lines.append(f"simulation not available yet ({e}); printing comet's column only")
-        else:
-            # the simulator's column is read from its own .dbd files, exactly as comet's
-            sim = stats_of(*read_profile(files, dbd_dir / "cache"))
-            if args.dbd.exists():
-                shutil.rmtree(args.dbd)
-            dbd_dir.rename(args.dbd)
+            latency_note = f"{best:g} s (fitted now, on nsb3)"
+    for name, rec, rho in records:
+        real = real_stats(rec)
+        lines.append("")
+        lines.append(_header(name, rec, real, rho))
+        role = ("CALIBRATION: the data the vehicle was fitted on; agreement here is by construction"
+                if name == "nsb3" else "VALIDATION: held out, nothing fitted on it; this table is the claim")
+        lines.append(role)
+        sim = None
+        if not args.real_only:
+            if name == "nsb3":
+                mission, mission_note, density = MISSION, "nsb3.mi", 1025.0
+            else:
+                mission, mission_note = spiral_mission()
+                density = 1025.0 + (rho - rho_nsb3)  # the mass was fitted with nsb3's water taken as 1025
+            dbd_dir = Path(tempfile.mkdtemp(prefix=f"fidelity_{name}_"))
+            try:
+                rows, summary, wall, sim, files = sim_table(
+                    rec, real, dbd_dir, hours=args.hours, cycle_overrun_s=overrun, command_latency_s=latency,
+                    flight_model=args.flight_model, mission_path=mission, density_kg_m3=density)
+                out_dir = args.dbd / name
+                if out_dir.exists():
+                    shutil.rmtree(out_dir)
+                out_dir.parent.mkdir(parents=True, exist_ok=True)
+                shutil.move(str(dbd_dir), str(out_dir))
+            finally:
+                if dbd_dir.exists():
+                    shutil.rmtree(dbd_dir)
             lines.append(
-                f"sim: nsb3.mi, {summary.get('mission_hours', float('nan')):.2f} h simulated in {wall:.1f} s wall "
-                f"({len(files)} .dbd segments in {args.dbd}), {sim.n_dives} dives, {sim.n_climbs} climbs, "
+                f"sim: {mission_note}, {summary.get('mission_hours', float('nan')):.2f} h simulated in {wall:.1f} s "
+                f"wall ({len(files)} .dbd segments in {args.dbd / name}), {sim.n_dives} dives, {sim.n_climbs} climbs, "
                 f"{sim.n_surfacings} surfacing(s); abort: {summary.get('abort')}; cycle overrun "
-                + ("runner default" if overrun is None else f"{1000 * overrun:.0f} ms (comet's, from its logs)")
-                + f", command latency {latency_note}, {args.flight_model} flight model"
-            )
-        finally:
-            if dbd_dir.exists():
-                shutil.rmtree(dbd_dir)
-    lines.append(format_table(compare_stats(sim, real), sim_label="sim", real_label="comet"))
+                + ("runner default" if overrun is None else f"{1000 * overrun:.0f} ms (nsb3's)")
+                + f", command latency {latency_note}, {args.flight_model} flight model, water "
+                + f"{density:.2f} kg/m^3" + ("" if name == "nsb3" else
+                                             f" (1025 + the CTD's {rho - rho_nsb3:+.2f} against nsb3)"))
+        lines.append(format_table(compare_stats(sim, real), sim_label="sim", real_label=f"comet {name}"))
     text = "\n".join(lines)
     print(text)
     if args.out:

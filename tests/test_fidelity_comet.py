@@ -1,4 +1,15 @@
-"""Fidelity to a real glider: nsb3.mi flown from comet's start against comet's own .dbd files."""
+"""Fidelity to a real glider: comet's vehicle, fitted on its nsb3 mission, checked on its spiral mission.
+
+Two kinds of test, named as such:
+
+- ``test_calibration_regression_*``: nsb3 (2019-222) flown against the logs its
+  vehicle numbers were fitted on (benchmarks/fidelity_comet.py FITTED). These
+  only show the fit still holds -- a regression test, not evidence.
+- ``test_validation_spiral_*``: the spiral mission (2019-218), held out:
+  nothing fitted on it, the same vehicle and the same statistics, the same
+  10 % criterion. Rows that miss it are strict xfails with the miss written
+  down (docs/dinkum.md), so a change that fixes or breaks them is seen.
+"""
 
 from __future__ import annotations
 
@@ -36,6 +47,11 @@ def comet_record(bench):
     return bench.load_comet()
 
 
+@pytest.fixture(scope="module")
+def spiral_record(bench):
+    return bench.load_comet(bench.SPIRAL_PATTERN)
+
+
 def test_start_is_comets_first_fix(comet_record):
     d = dbdreader.DBD(str(COMET / "from-glider" / "comet-2019-222-02-154.dbd"), cacheDir=str(COMET / "cac"))
     t, lat = d.get("m_gps_lat")
@@ -61,7 +77,7 @@ def test_water_depth_is_comets_on_its_track(bench, comet_record):
 
 @pytest.fixture(scope="module")
 def table(bench, comet_record, tmp_path_factory):
-    """The benchmark's table: the sim's column read back from its own .dbd files, like comet's.
+    """The benchmark's nsb3 table (calibration): the sim's column read back from its own .dbd files.
 
     Flown as the benchmark flies it: comet's preset (its command latency
     included), the dynamic flight model, comet's cycle overrun measured here.
@@ -109,14 +125,70 @@ def test_comets_buoyancy_answers_seconds_after_its_logged_pump(bench, comet_reco
     ["dive_inflection_depth_m", "climb_inflection_depth_m", "dive_w_m_s", "climb_w_m_s", "dive_pitch_deg",
      "climb_pitch_deg", "cycle_s", "inflection_interval_s", "dive_duration_s", "climb_duration_s"],
 )
-def test_sim_within_10_percent_of_comet(table, name):
-    """The issue's rows (inflection depths, vertical speeds, pitch) and the timing rows, within 10 % of comet.
+def test_calibration_regression_nsb3_within_10_percent(table, name):
+    """CALIBRATION REGRESSION, not validation: nsb3 rows within 10 % of the comet logs they were fitted on.
 
-    The command latency was fitted on the two inflection-depth rows (one
-    parameter for two rows); the timing rows were not used in any fit.
+    The mass and drag were fitted on the vertical-speed rows, the command
+    latency on the two inflection-depth rows, the cycle overrun on the cycle
+    row; the others follow from those on the same record. A failure means the
+    simulator no longer reproduces its own calibration.
     """
     rows, summary, _ = table
     assert summary["abort"] is None
     r = rows[name]
     assert r.n_sim >= 20 and r.n_real >= 20
+    assert abs(r.rel_diff) < 0.10, f"{r.label}: sim {r.sim_median:.3f} vs comet {r.real_median:.3f} {r.unit}"
+
+
+def test_nothing_was_fitted_on_the_spiral(bench):
+    rows = bench.fitted_numbers()
+    assert {"mass m_g", "parasitic drag Cd0", "command latency", "cycle overrun"} <= {r.name for r in rows}
+    assert not [r for r in rows if "218" in r.fitted_on or "spiral" in r.fitted_on.lower()]
+
+
+def test_ctd_density_is_an_input_measured_on_each_record(bench, comet_record, spiral_record):
+    """The water, not the vehicle: comet's CTD (TEOS-10) gives each record's density."""
+    rho_nsb3 = bench.ctd_density_kg_m3(comet_record)
+    rho_spiral = bench.ctd_density_kg_m3(spiral_record)
+    assert 1023.5 < rho_nsb3 < 1024.5 and 1024.5 < rho_spiral < 1025.5  # German Bight, August 2019
+
+
+@pytest.fixture(scope="module")
+def spiral_table(bench, comet_record, spiral_record, tmp_path_factory):
+    """The held-out spiral flown as the benchmark flies it: comet's preset unchanged, nsb3's overrun,
+    the spiral's own start, water depth and CTD density (relative to nsb3's, as the mass was fitted)."""
+    from simstack.control.mission_file import load_mission
+
+    overrun = bench.comet_cycle_overrun_s(comet_record, load_mission(bench.MISSION))
+    density = 1025.0 + bench.ctd_density_kg_m3(spiral_record) - bench.ctd_density_kg_m3(comet_record)
+    mission, _note = bench.spiral_mission()
+    rows, summary, _, _, _ = bench.sim_table(
+        spiral_record, bench.real_stats(spiral_record), tmp_path_factory.mktemp("spiral_dbd"),
+        cycle_overrun_s=overrun, mission_path=mission, density_kg_m3=density)
+    return {r.name: r for r in rows}, summary
+
+
+#: spiral rows that miss the 10 % criterion today, and how (docs/dinkum.md, "validation on the spiral")
+SPIRAL_MISSES = {
+    "climb_w_m_s": "comet climbs 0.169 m/s, the sim 0.150 (-11 %): pitch 26.8 vs 25.1 deg on climbs",
+    "climb_duration_s": "follows from the climb speed: 246 vs 216 s (+14 %)",
+    "climb_inflection_depth_m": "0.4 vs 0.1 m: a relative difference of depths near 0 (+0.3 m)",
+    "climb_onset_depth_m": "comet's x_inflecting comes on at 0.5 m on climbs, the sim's at 2.6 m",
+}
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["dive_inflection_depth_m", "climb_inflection_depth_m", "dive_w_m_s", "climb_w_m_s", "dive_pitch_deg",
+     "climb_pitch_deg", "dive_battpos_in", "climb_battpos_in", "dive_ballast_cc", "climb_ballast_cc", "cycle_s",
+     "inflection_interval_s", "dive_duration_s", "climb_duration_s", "dive_onset_depth_m", "climb_onset_depth_m"],
+)
+def test_validation_spiral_within_10_percent(spiral_table, name, request):
+    """VALIDATION on held-out data: every row of the spiral table, the same 10 % as the calibration."""
+    if name in SPIRAL_MISSES:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=SPIRAL_MISSES[name]))
+    rows, summary = spiral_table
+    assert summary["abort"] is None
+    r = rows[name]
+    assert r.n_sim >= 15 and r.n_real >= 15
     assert abs(r.rel_diff) < 0.10, f"{r.label}: sim {r.sim_median:.3f} vs comet {r.real_median:.3f} {r.unit}"

@@ -11,6 +11,14 @@ readings taken while they were executed (end of the cycle), so in comet's logs
 the command flips one row *after* the reading that triggered it; the
 simulator's rows carry the reading the decision used. Both are compared at
 the triggering reading. ``python tests/test_glider_comet.py`` prints the table.
+
+These logs are the ones comet's vehicle numbers were fitted on
+(benchmarks/fidelity_comet.py, FITTED): the decision tests check the flight
+software's rules (altitude 4 m, climb target 3 m), which nothing was fitted
+to; the overshoot, pump-range and cycle checks re-check calibrated numbers
+(command latency, pump stop distance, cycle overrun) on their own data, so
+they are named calibration regressions. The held-out check is the spiral
+mission in tests/test_fidelity_comet.py.
 """
 
 from __future__ import annotations
@@ -122,7 +130,8 @@ def test_climb_decision_at_the_target_like_comets(both):
     assert 0.3 < sim["climb: overshoot past the decision (m)"] < 2.0 * real["climb: overshoot past the decision (m)"]
 
 
-def test_battery_pump_and_cycle_are_comets(both):
+def test_calibration_regression_battery_pump_and_cycle(both):
+    """CALIBRATION REGRESSION: the pump stop distance and the cycle overrun were measured on these logs."""
     real, sim, _ = both
     assert sim["m_battpos min (in)"] >= real["m_battpos min (in)"] - 0.05
     assert sim["m_battpos max (in)"] <= real["m_battpos max (in)"] + 0.05

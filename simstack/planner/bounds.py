@@ -38,7 +38,7 @@ import numpy as np
 from simstack.ocean.base import CurrentField, SumField
 from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
 
-#: MeanderingJet.max_speed() samples a million points (0.2 s) per new
+#: MeanderingJet.max_speed() runs a small optimisation (~50 ms) per new
 #: instance; the bound depends only on the jet's parameters, so keep it.
 _JET_BOUND_CACHE: dict[tuple, float] = {}
 
