@@ -447,6 +447,32 @@ def format_fitted(rows: list[FitRow]) -> str:
     return "\n".join(out)
 
 
+def heading_rates(files, cache_dir: Path) -> tuple[float, float]:
+    """Median heading rate (rad/s, + clockwise) on the dives and on the climbs between 5 and 30 m.
+
+    The spiral's own check of the turn model: its fin is held at 0.2 rad, so
+    the rate is the vehicle's answer to a fixed fin and its heel (the gains
+    were fitted on nsb3, where the autopilot kept the rate near 0). Read from
+    m_heading (unwrapped) and m_depth of the .dbd files, real or simulated.
+    """
+    dbdreader = _dbdreader()
+    m = dbdreader.MultiDBD(filenames=list(files), cacheDir=str(cache_dir))
+    t, z, h = m.get_sync("m_depth", "m_heading")
+    m.close()
+    w = np.gradient(z, t)
+    rate = np.gradient(np.unwrap(h), t)
+    mid = (z > 5.0) & (z < 30.0)
+    return float(np.median(rate[mid & (w > 0.05)])), float(np.median(rate[mid & (w < -0.05)]))
+
+
+def format_heading_rates(sim: tuple[float, float] | None, real: tuple[float, float], real_label: str) -> str:
+    out = [f"heading rate (rad/s)     sim       {real_label}   rel diff"]
+    for k, name in enumerate(("dives", "climbs")):
+        s = float("nan") if sim is None else sim[k]
+        out.append(f"  {name:7s}          {s:+.4f}   {real[k]:+.4f}        {(s - real[k]) / abs(real[k]):+6.1%}")
+    return "\n".join(out)
+
+
 def spiral_mission() -> tuple[Path, str]:
     """(mission to fly, note): comet's own spiral.mi if simstack's parser accepts it, else its equivalent."""
     from simstack.control.mission_file import load_mission
@@ -570,6 +596,9 @@ def main(argv: list[str] | None = None) -> int:
                 + f"{density:.2f} kg/m^3" + ("" if name == "nsb3" else
                                              f" (1025 + the CTD's {rho - rho_nsb3:+.2f} against nsb3)"))
         lines.append(format_table(compare_stats(sim, real), sim_label="sim", real_label=f"comet {name}"))
+        if name == "spiral":
+            sim_rates = None if sim is None else heading_rates(files, args.dbd / name / "cache")
+            lines.append(format_heading_rates(sim_rates, heading_rates(_paths(rec.files), COMET_CAC), "comet"))
     text = "\n".join(lines)
     print(text)
     if args.out:

@@ -162,10 +162,13 @@ def spiral_table(bench, comet_record, spiral_record, tmp_path_factory):
     overrun = bench.comet_cycle_overrun_s(comet_record, load_mission(bench.MISSION))
     density = 1025.0 + bench.ctd_density_kg_m3(spiral_record) - bench.ctd_density_kg_m3(comet_record)
     mission, _note = bench.spiral_mission()
-    rows, summary, _, _, _ = bench.sim_table(
-        spiral_record, bench.real_stats(spiral_record), tmp_path_factory.mktemp("spiral_dbd"),
+    d = tmp_path_factory.mktemp("spiral_dbd")
+    rows, summary, _, _, files = bench.sim_table(
+        spiral_record, bench.real_stats(spiral_record), d,
         cycle_overrun_s=overrun, mission_path=mission, density_kg_m3=density)
-    return {r.name: r for r in rows}, summary
+    rates = bench.heading_rates(files, d / "cache"), bench.heading_rates(bench._paths(spiral_record.files),
+                                                                        bench.COMET_CAC)
+    return {r.name: r for r in rows}, summary, rates
 
 
 #: spiral rows that miss the 10 % criterion today, and how (docs/dinkum.md, "validation on the spiral")
@@ -187,8 +190,19 @@ def test_validation_spiral_within_10_percent(spiral_table, name, request):
     """VALIDATION on held-out data: every row of the spiral table, the same 10 % as the calibration."""
     if name in SPIRAL_MISSES:
         request.applymarker(pytest.mark.xfail(strict=True, reason=SPIRAL_MISSES[name]))
-    rows, summary = spiral_table
+    rows, summary, _ = spiral_table
     assert summary["abort"] is None
     r = rows[name]
     assert r.n_sim >= 15 and r.n_real >= 15
     assert abs(r.rel_diff) < 0.10, f"{r.label}: sim {r.sim_median:.3f} vs comet {r.real_median:.3f} {r.unit}"
+
+
+@pytest.mark.parametrize("phase", [
+    pytest.param(0, marks=pytest.mark.xfail(strict=True, reason="sim turns 0.0223 rad/s on dives, comet 0.0162 (+37 %)")),
+    pytest.param(1, marks=pytest.mark.xfail(strict=True, reason="sim turns 0.0087 rad/s on climbs, comet 0.0102 (-15 %)")),
+], ids=["dives", "climbs"])
+def test_validation_spiral_heading_rate_within_10_percent(spiral_table, phase):
+    """VALIDATION of the turn model (fin and heel gains fitted on nsb3): the spiral holds the fin at 0.2 rad."""
+    _, _, (sim, real) = spiral_table
+    assert real[phase] > 0.005  # comet really circles, clockwise, on dives and climbs
+    assert abs(sim[phase] - real[phase]) < 0.10 * abs(real[phase]), (sim, real)
