@@ -584,6 +584,7 @@ def main(argv: list[str] | None = None) -> int:
                     shutil.rmtree(out_dir)
                 out_dir.parent.mkdir(parents=True, exist_ok=True)
                 shutil.move(str(dbd_dir), str(out_dir))
+                files = [str(out_dir / Path(f).name) for f in files]
             finally:
                 if dbd_dir.exists():
                     shutil.rmtree(dbd_dir)

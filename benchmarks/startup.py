@@ -33,7 +33,7 @@ COMMANDS: dict[str, tuple[list[str], float | None, float | None]] = {
     "run nsb3 1 h, MCAP only": (["run", NSB3, "--max-hours", "1", "--no-zenoh"], None, None),
     "run nsb3 1 h, default (MCAP + Zenoh)": (["run", NSB3, "--max-hours", "1"], None, None),
     "plan table11": (["plan", TABLE11], 1.0, 250.0),
-    "paper (Zenoh + MCAP)": (["paper", "--out", "{tmp}/paper"], None, 400.0),
+    "paper (Zenoh + MCAP)": (["paper", "--scenario", TABLE11, "--out", "{tmp}/paper"], None, 400.0),
 }
 
 
