@@ -22,6 +22,7 @@ relative difference.
     python benchmarks/fidelity_comet.py --record spiral   # the held-out mission only
     python benchmarks/fidelity_comet.py --real-only       # comet's columns only
     python benchmarks/fidelity_comet.py --fit-latency     # re-fit the command latency on nsb3 (27 flights)
+    python benchmarks/fidelity_comet.py --fit-mass-drag   # re-fit mass and Cd0 on nsb3 (full simulator)
 
 The tables are also written to ``--out`` (default ``logs/fidelity_comet.txt``).
 Needs ``dbdreader`` and ``gsw`` (test extra).
@@ -316,6 +317,41 @@ def fit_command_latency(rec: RealRecord, overrun_s: float, grid_s=np.arange(3.5,
     return best[0], rows
 
 
+def fit_mass_drag(rec: RealRecord, overrun_s: float | None, density_kg_m3: float = 1025.0,
+                  flight_model: str | None = None, tol_rel: float = 0.002, max_iter: int = 6):
+    """Mass (kg) and Cd0 whose simulated median dive and climb vertical speeds are comet's, on ``rec``.
+
+    Two numbers for two rows, solved by Newton's method with a finite-difference
+    Jacobian, each evaluation a full flight of the record with the full
+    simulator (flight software, latency, dynamic model), starting from the
+    preset. Returns (mass_kg, cd0, [(mass, cd0, dive rel, climb rel)]). Run on
+    nsb3 only: the spiral is never fitted on.
+    """
+    from drivers.vehicle import comet
+
+    real = real_stats(rec)
+    target = np.array([np.median(real.dive_w_m_s), np.median(real.climb_w_m_s)])
+
+    def speeds(m: float, cd: float) -> np.ndarray:
+        arrays, _, _, _ = fly_sim(rec, cycle_overrun_s=overrun_s, flight_model=flight_model or FLIGHT_MODEL,
+                                  density_kg_m3=density_kg_m3, vehicle_changes=dict(mass_kg=m, cd0=cd))
+        st = stats_from_arrays(arrays)
+        return np.array([np.median(st.dive_w_m_s), np.median(st.climb_w_m_s)])
+
+    v = comet()
+    x = np.array([v.mass_kg, v.cd0])
+    steps = np.array([0.01, 0.005])
+    trace = []
+    for _ in range(max_iter):
+        f = speeds(*x) - target
+        trace.append((float(x[0]), float(x[1]), *(f / np.abs(target))))
+        if np.all(np.abs(f / target) < tol_rel):
+            break
+        J = np.column_stack([(speeds(*(x + np.eye(2)[k] * steps[k])) - target - f) / steps[k] for k in range(2)])
+        x = x - np.linalg.solve(J, f)
+    return float(x[0]), float(x[1]), trace
+
+
 #: The flight model the table is flown with: inflections are transients, and the dynamic model's
 #: inertia carries the glider through them as comet's does (the steady one turns 0.6 m deeper at
 #: the top and 0.9 m shallower at the bottom); ``--flight-model steady`` for the faster default.
@@ -324,14 +360,16 @@ FLIGHT_MODEL = "dynamic"
 
 def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None = None,
             cycle_overrun_s: float | None = None, command_latency_s: float | None = None,
-            flight_model: str = FLIGHT_MODEL, mission_path: Path = MISSION, density_kg_m3: float = 1025.0):
+            flight_model: str = FLIGHT_MODEL, mission_path: Path = MISSION, density_kg_m3: float = 1025.0,
+            vehicle_changes: dict | None = None):
     """Fly a comet mission from the record's start in its water depth; returns (arrays, summary, wall_s, dbd files).
 
     With ``dbd_dir`` the run is also logged there as .dbd files (a
     :class:`simstack.dinkum.observer.DinkumLogger`), which is what the table reads.
     ``cycle_overrun_s``, ``command_latency_s``: passed to the runner (None: comet's preset's);
     ``flight_model``: comet's hull flown with the "dynamic" (default) or "steady" model;
-    ``mission_path``: nsb3.mi (default) or the spiral; ``density_kg_m3``: the sea water's.
+    ``mission_path``: nsb3.mi (default) or the spiral; ``density_kg_m3``: the sea water's;
+    ``vehicle_changes``: comet's preset with these fields changed (e.g. a refitted mass).
     """
     from drivers.environment import Environment
     from drivers.state import StartState
@@ -356,7 +394,8 @@ def fly_sim(rec: RealRecord, *, hours: float | None = None, dbd_dir: Path | None
 
         observers.append(DinkumLogger(dbd_dir=dbd_dir, glider="comet_sim"))
     t0 = time.perf_counter()
-    result = fly(mission, vehicle=comet().with_(flight_model=flight_model), environment=env, start=start,
+    vehicle = comet().with_(flight_model=flight_model, **(vehicle_changes or {}))
+    result = fly(mission, vehicle=vehicle, environment=env, start=start,
                  max_mission_s=duration, observers=observers,
                  cycle_overrun_s=cycle_overrun_s, command_latency_s=command_latency_s)
     wall = time.perf_counter() - t0
@@ -517,6 +556,8 @@ def main(argv: list[str] | None = None) -> int:
                     "fitted on nsb3 with --fit-latency; 0: commands act at once)")
     ap.add_argument("--fit-latency", action="store_true",
                     help="fit the command latency on comet's nsb3 inflection depths (27 flights) and print the scan")
+    ap.add_argument("--fit-mass-drag", action="store_true",
+                    help="re-fit mass and Cd0 on comet's nsb3 vertical speeds with the full simulator (~20 flights)")
     ap.add_argument("--pump-lag-study", action="store_true",
                     help="when does comet's buoyancy change? gliderflight's dynamic model vs its nsb3 CTD, pump delayed")
     ap.add_argument("--flight-model", choices=("dynamic", "steady"), default=FLIGHT_MODEL,
@@ -553,6 +594,12 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(f"pump lag study (CTD clock lag {ctd_clock_lag_s(nsb3.files):.1f} s): rms of dh/dt near the "
                          "bottom turns vs gliderflight's dynamic model fed comet's pitch and its pump delayed by")
             lines += [f"  {lag:4.1f} s: {rms:.4f} m/s" for lag, rms in pump_lag_study(nsb3.files)]
+        if args.fit_mass_drag:
+            m, cd, trace = fit_mass_drag(nsb3, overrun, flight_model=args.flight_model)
+            lines.append(f"mass / drag fit on nsb3 (full simulator, {args.flight_model} model, nsb3's water as 1025): "
+                         f"m_g {m:.3f} kg, Cd0 {cd:.4f} (preset {comet().mass_kg:.3f} kg, {comet().cd0:.3f}); "
+                         "rel. diff of dive / climb vertical speed per iteration:")
+            lines += [f"  m_g {a:.3f} kg, Cd0 {b:.4f}: {d:+6.2%} {c:+6.2%}" for a, b, d, c in trace]
         if args.fit_latency:
             best, scan = fit_command_latency(nsb3, overrun, flight_model=args.flight_model)
             lines.append("latency fit on nsb3 (rel. diff of dive / climb inflection depth, time between inflections):")
