@@ -302,8 +302,9 @@ def fit_command_latency(rec: RealRecord, overrun_s: float, grid_s=np.arange(3.5,
 
     Least squares of the two relative differences over ``grid_s`` (each a
     full 5.8 h flight); returns (best, [(latency, dive rel, climb rel, time
-    between inflections rel)]). One parameter for two rows; the third row and
-    :func:`pump_lag_study` are the checks.
+    between inflections rel)]). One parameter for two rows, on nsb3 only; the
+    third row and :func:`pump_lag_study` are consistency checks on the same
+    record, the held-out check is the spiral table.
     """
     real = real_stats(rec)
     rows = []

@@ -107,6 +107,8 @@ def test_jet_max_speed_bounds_the_whole_plane(omega):
     bound = jet.max_speed()
     assert np.max(np.hypot(u, v)) <= bound
     assert bound < 1.2 * np.max(np.hypot(u, v))  # and it is not uselessly loose
+
+
 def test_jet_speed_reduction_matches_the_velocity():
     """max_speed works in (B, th, eta); the reduced |(u, v)| must be the field's own speed."""
     from simstack.ocean.jet import jet_speed
