@@ -14,8 +14,13 @@ from typing import Callable, Union
 
 from simstack.geo import LocalFrame
 from simstack.ocean import CurrentField
+from simstack.ocean.base import EnvironmentLimit
 
 WaterDepth = Union[float, Callable[[float, float], float]]
+
+
+class Beached(EnvironmentLimit):
+    """The true position is on land (the field's water depth there is 0)."""
 
 
 @dataclass(frozen=True)
@@ -26,7 +31,9 @@ class Environment:
     first position; the same origin the flight software uses for m_x_lmc).
     ``field_t0_s``: field time at mission start (e.g. 2.378 days for the
     paper's Table XI). ``water_depth_m``: a constant (m) or callable(x_m, y_m)
-    -> m. ``gps_acquire_s``: seconds at the surface with the GPS on before
+    -> m; a field that knows its bottom (``field.water_depth_m`` with
+    ``field.bottom_m``) replaces a constant (the constant is for fields
+    without bathymetry). ``gps_acquire_s``: seconds at the surface with the GPS on before
     the first valid fix. ``density_kg_m3``: sea water density (constant).
     ``temperature_c``: water temperature (constant; with the vehicle's
     thermal expansion it changes the hull volume).
@@ -45,6 +52,11 @@ class Environment:
             raise TypeError(f"Environment.field must be a simstack.ocean.CurrentField, got {type(self.field).__name__}")
         if not isinstance(self.frame, LocalFrame):
             raise TypeError(f"Environment.frame must be a simstack.geo.LocalFrame, got {type(self.frame).__name__}")
+        with_frame = getattr(self.field, "with_frame", None)
+        if callable(with_frame):  # a gridded field: x/y in this environment's frame
+            object.__setattr__(self, "field", with_frame(self.frame))
+            if getattr(self.field, "bottom_m", None) is not None and not callable(self.water_depth_m):
+                object.__setattr__(self, "water_depth_m", self.field.water_depth_m)
         if not math.isfinite(self.field_t0_s):
             raise ValueError(f"Environment.field_t0_s must be finite, got {self.field_t0_s}")
         if not callable(self.water_depth_m):
@@ -62,6 +74,10 @@ class Environment:
         if not callable(wd):
             return float(wd)
         v = float(wd(x_m, y_m))
+        if v == 0.0 and getattr(wd, "__self__", None) is self.field:
+            lat, lon = self.frame.to_latlon(x_m, y_m)
+            raise Beached(f"beached: the glider reached land at lat {float(lat):.5f}, lon {float(lon):.5f} "
+                          f"(LMC x {x_m:.0f} m, y {y_m:.0f} m) in {self.field!r}")
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"water_depth_m({x_m:.1f}, {y_m:.1f}) returned {v!r}: must be a positive depth in m")
         return v

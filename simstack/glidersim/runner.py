@@ -47,6 +47,7 @@ from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX, MISS
 from simstack.control.flight import (ABORTED, RUNNING, FlightSoftware, MissionConfigError, ddmm_to_deg_scalar,
                                      deg_to_ddmm_scalar)
 from simstack.geo import LocalFrame, metres_per_degree
+from simstack.ocean.base import EnvironmentLimit
 
 __all__ = ["fly", "RunResult", "RECORD_FIELDS", "CHUNK", "make_driver", "RunnerError"]
 
@@ -486,6 +487,11 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     except KeyboardInterrupt:  # Ctrl-C: finish the record and tell the observers, then re-raise
         interrupted = True
         end_reason = "interrupted"
+    except EnvironmentLimit as e:  # beached, or out of the current file's grid / time span: the run ends, says why
+        end_reason = str(e)
+        events.append((fs.t, "environment_limit", {"reason": str(e)}))
+        if observers:
+            _notify("on_event", fs.t, "environment_limit", {"reason": str(e)})
     wall = time.perf_counter() - wall0
     if rows:
         chunks.append(np.array(rows, dtype=np.float64))

@@ -35,11 +35,7 @@ from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, fly_
 from simstack.path import PathFileError, PlannedPath
 from simstack.tactics import PAPER_DIMENSIONLESS, PAPER_TABLE11, Tactics
 
-FIELD_HELP = (
-    "current field: paper_3d_jet (the paper's section VI.C jet with the wind layer, m and s), "
-    "dimensional_jet (the same without wind), meandering_jet (dimensionless, section VI.A), "
-    "or uniform:U,V (east, north m/s)"
-)
+from simstack.ocean.factory import FIELD_HELP, is_file_spec  # noqa: E402  (one field factory)
 
 
 #: Tactics that go with the paper's fields when no option says otherwise.
@@ -49,26 +45,11 @@ _PAPER_BASE = {"paper_3d_jet": PAPER_TABLE11, "dimensional_jet": PAPER_TABLE11, 
 # Shared option handling
 # ---------------------------------------------------------------------------
 
-def make_field(spec: str):
-    """A current field from its command-line name."""
-    from simstack.ocean import DimensionalJet, MeanderingJet, UniformCurrent, paper_3d_jet
+def make_field(spec: str, frame: LocalFrame | None = None):
+    """A current field from its command-line name or file(s) (``simstack.ocean.factory.make_field``)."""
+    from simstack.ocean.factory import make_field as _make
 
-    s = spec.strip()
-    if s == "paper_3d_jet":
-        return paper_3d_jet()
-    if s == "dimensional_jet":
-        return DimensionalJet()
-    if s == "meandering_jet":
-        return MeanderingJet()
-    if s.startswith("uniform:"):
-        try:
-            u, v = (float(p) for p in s[len("uniform:"):].split(","))
-        except ValueError:
-            raise UserError(f"--field uniform:U,V needs two numbers (m/s east, north), got {spec!r}") from None
-        if not (math.isfinite(u) and math.isfinite(v)):
-            raise UserError(f"--field uniform:U,V must be finite, got {spec!r}")
-        return UniformCurrent(u, v)
-    raise UserError(f"unknown --field {spec!r}; {FIELD_HELP}")
+    return _make(spec, frame=frame)
 
 
 def parse_origin(text: str | None) -> LocalFrame | None:
@@ -144,16 +125,25 @@ def field_tactics_origin(args, path_meta: dict | None = None):
     the paper's fields.
     """
     sc = _scenario(args)
+    o = parse_origin(args.origin)
     if sc is not None:
         field, base, origin = sc
         if args.field is not None:
-            field = make_field(args.field)
+            field = make_field(args.field, o or origin)
     else:
         name = args.field or "paper_3d_jet"
-        field = make_field(name)
-        base = _PAPER_BASE.get(name)
-        origin = None
         meta = path_meta or {}
+        origin = None
+        if "origin_lat_deg" in meta and "origin_lon_deg" in meta:  # a path planned on a current file
+            try:
+                origin = LocalFrame(float(meta["origin_lat_deg"]), float(meta["origin_lon_deg"]))
+            except ValueError as e:
+                raise UserError(f"{getattr(args, 'path', 'path')}: '# origin_lat_deg/_lon_deg': {e}") from None
+        if is_file_spec(name) and (o or origin) is None:
+            raise UserError(f"--field {name}: a current file needs the lat/lon of the local x/y origin: "
+                            "add --origin LAT,LON (or a --scenario with one)")
+        field = make_field(name, o or origin)
+        base = _PAPER_BASE.get(name)
         if "v_sim_mps" in meta and "v_dr_mps" in meta:
             try:
                 vs, vd = float(meta["v_sim_mps"]), float(meta["v_dr_mps"])
@@ -161,7 +151,6 @@ def field_tactics_origin(args, path_meta: dict | None = None):
             except ValueError as e:
                 raise UserError(f"{args.path}: the path's '# v_sim_mps' / '# v_dr_mps' lines: {e}") from None
     tactics = _tactics(args, base)
-    o = parse_origin(args.origin)
     return field, tactics, (o if o is not None else origin)
 
 
@@ -323,21 +312,23 @@ def _simple_sim(args: argparse.Namespace) -> int:
     except GuidanceError as e:
         raise UserError(str(e)) from None
     sc = _scenario(args)
+    o = parse_origin(args.origin)
     if sc is not None:
         field, base, origin = sc
+        origin = o or origin or lst.origin
         if args.field is not None:
-            field = make_field(args.field)
+            field = make_field(args.field, origin)
     else:
         # the field the list was made for, if it names one of ours; else the paper's
         name = args.field or lst.meta.get("field", "paper_3d_jet")
         if args.field is None and not (name in _PAPER_BASE or name.startswith("uniform:")):
             made = f"the scenario {lst.meta['scenario']}" if "scenario" in lst.meta else f"the field {name!r}"
             raise UserError(f"{args.list}: made for {made}; pass the same --scenario FILE (or a --field)")
-        field = make_field(name)
+        origin = o or lst.origin
+        if is_file_spec(name) and origin is None:
+            raise UserError(f"--field {name}: a current file needs the list's origin or --origin LAT,LON")
+        field = make_field(name, origin)
         base = _PAPER_BASE.get(name)
-        origin = None
-    o = parse_origin(args.origin)
-    origin = o or origin or lst.origin
     v_sim = args.v_sim
     if v_sim is None:
         v_sim = getattr(lst, "v_sim_mps", None) if kind == "dr" else None

@@ -10,6 +10,15 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 
+class EnvironmentLimit(Exception):
+    """The world cannot go on for this vehicle: a point with no current data, or the glider on land.
+
+    Why a class of its own: the Glider Simulator's runner ends the run with
+    this reason (an event and the summary's ``end_reason``) instead of a
+    traceback; the planner and the command line see a subclass of
+    ``UserError`` (``simstack.ocean.gridded.OutsideField``)."""
+
+
 class CurrentField(ABC):
     """A horizontal current that may vary with position, depth and time.
 

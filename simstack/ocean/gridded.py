@@ -50,14 +50,14 @@ import numpy as np
 
 from simstack.geo import LocalFrame, metres_per_degree
 from simstack.ocean import cf
-from simstack.ocean.base import CurrentField
+from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
 from simstack.ocean.grid_kernel import STATUS_TEXT, grid_uv_many, pack
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
 
-class OutsideField(CurrentsError):
+class OutsideField(CurrentsError, EnvironmentLimit):
     """A point the field has no data for (outside the grid or time span, too deep, on land)."""
 
     def __init__(self, message: str, status: int = 0) -> None:
@@ -245,6 +245,9 @@ class GriddedCurrent(CurrentField):
     depth (m, NaN on land) or None for a surface-only field, ``frame``, ``sources``.
     """
 
+    #: The planner's edge cost runs this field inside its compiled kernel (``codes``/``params``).
+    grid_kernel = True
+
     def __init__(self, lon_deg, lat_deg, z_m, t_s, u, v, water, *, frame: LocalFrame | None = None,
                  epoch: np.datetime64 | None = None, bottom_m=None, sources: Sequence[str] = (),
                  report: dict | None = None) -> None:
@@ -281,13 +284,12 @@ class GriddedCurrent(CurrentField):
         self.codes, self.params = pack(self.x_m, self.y_m, self.z_m, self.t_s, self.u, self.v, self.water)
 
     def with_frame(self, frame: LocalFrame) -> "GriddedCurrent":
-        """The same data in another LocalFrame (x/y axes recomputed; the arrays are shared)."""
-        if frame == self.frame:
-            return self
+        """The same data in another LocalFrame (x/y axes recomputed; u/v shared), with its own ``calls``."""
         g = object.__new__(GriddedCurrent)
         g.__dict__.update(self.__dict__)
         g.calls = 0
-        g._set_frame(frame)
+        if frame != self.frame:
+            g._set_frame(frame)
         return g
 
     def time_s(self, when: str | np.datetime64) -> float:
@@ -319,7 +321,7 @@ class GriddedCurrent(CurrentField):
     # -- the CurrentField interface -------------------------------------------------------
     def _velocity(self, x, y, z, t):
         shape = x.shape
-        xs, ys, zs, ts = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, y, z, t))
+        xs, ys, zs, ts = (np.require(a, np.float64, ["C", "W"]).ravel() for a in (x, y, z, t))
         u = np.empty(xs.shape)
         v = np.empty(xs.shape)
         st = np.empty(xs.shape, dtype=np.int64)
@@ -358,6 +360,22 @@ class GriddedCurrent(CurrentField):
         """True where the nearest grid node is water (inside the grid); the planner's land test."""
         i, j, inside = self._nearest(x, y)
         return inside & self.water[j, i]
+
+    def not_navigable(self, x, y, min_water_depth_m: float = 0.0) -> np.ndarray:
+        """True where the planner must not go: land / no data at the nearest node, outside the grid, or
+        (3-D fields) a water depth there below ``min_water_depth_m``."""
+        i, j, inside = self._nearest(x, y)
+        bad = ~(inside & self.water[j, i])
+        if min_water_depth_m > 0.0 and self.bottom_m is not None:
+            with np.errstate(invalid="ignore"):
+                bad |= ~(self.bottom_m[j, i] >= min_water_depth_m)
+        return bad
+
+    @property
+    def node_spacing_m(self) -> float:
+        """The smallest node spacing in x or y (m): the resolution land is sampled at."""
+        d = [np.min(np.diff(a)) for a in (self.x_m, self.y_m) if len(a) > 1]
+        return float(min(d)) if d else math.inf
 
     def water_depth_m(self, x: float, y: float) -> float:
         """Water depth (m) at LMC (x, y): the last valid level, linear between water nodes.

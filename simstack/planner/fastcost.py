@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,10 +52,12 @@ else:  # pragma: no cover
 
 @dataclass(frozen=True)
 class CompiledField:
-    """A field as a table: ``codes`` (parts,) and ``params`` (parts, 8)."""
+    """A field as a table: ``codes`` (parts,) and ``params`` (parts, 8) -- or, for ``kind`` "grid",
+    the packed grid of :mod:`simstack.ocean.grid_kernel`."""
 
     codes: np.ndarray
     params: np.ndarray
+    kind: str = "analytic"
 
 
 def _jet_row(jet: MeanderingJet, L: float, T: float) -> list[float]:
@@ -63,6 +66,9 @@ def _jet_row(jet: MeanderingJet, L: float, T: float) -> list[float]:
 
 def compile_field(field: CurrentField) -> CompiledField | None:
     """The table form of a known field, or None (then use the generic path)."""
+    grid = getattr(field, "codes", None), getattr(field, "params", None)
+    if getattr(field, "grid_kernel", False) and grid[0] is not None:
+        return CompiledField(grid[0], grid[1], "grid")
     parts = field.parts if isinstance(field, SumField) else (field,)
     codes, rows = [], []
     for p in parts:
@@ -235,6 +241,36 @@ def _python(f):
     return getattr(f, "py_func", f)
 
 
+def _rebind(f, name: str, **swap):
+    """Kernel ``f``'s very source compiled with some globals swapped (e.g. ``_current`` -> the grid's).
+
+    Why: the gridded field runs the same step-size control, accept/reject
+    logic and counts as the analytic one -- one source, not a copy. The new
+    function gets its own name, so numba caches it apart from the original."""
+    py = _python(f)
+    g = dict(py.__globals__)
+    g.update(swap)
+    nf = types.FunctionType(py.__code__, g, name, py.__defaults__, py.__closure__)
+    nf.__qualname__ = name
+    return _jit(nf)
+
+
+_GRID_KERNELS = None
+
+
+def grid_kernels():
+    """(edge_time, edge_time_cfg, edges_from) evaluating a packed grid (compiled on first use)."""
+    global _GRID_KERNELS
+    if _GRID_KERNELS is None:
+        from simstack.ocean.grid_kernel import grid_current
+
+        et = _rebind(_edge_time, "_grid_edge_time", _current=grid_current)
+        et_cfg = _rebind(_edge_time_cfg, "_grid_edge_time_cfg", _edge_time=et)
+        many = _rebind(_edges_from, "_grid_edges_from", _edge_time=et)
+        _GRID_KERNELS = (et, et_cfg, many)
+    return _GRID_KERNELS
+
+
 class EdgeCost:
     """TRAVELTIME of planner edges for one field, vehicle and dive band.
 
@@ -260,9 +296,10 @@ class EdgeCost:
                      float(accuracy["h0"]), float(accuracy["h_min"]), float(accuracy["h_max"]),
                      float(accuracy["eps"]), float(accuracy["tau"]), npass)
         self.cfg = np.array(self.args, dtype=np.float64)
-        self._one = _edge_time if compiled else _python(_edge_time)
-        self._one_cfg = _edge_time_cfg if compiled else _python(_edge_time_cfg)
-        self._many = _edges_from if compiled else _python(_edges_from)
+        one, one_cfg, many = grid_kernels() if cf.kind == "grid" else (_edge_time, _edge_time_cfg, _edges_from)
+        self._one = one if compiled else _python(one)
+        self._one_cfg = one_cfg if compiled else _python(one_cfg)
+        self._many = many if compiled else _python(many)
         self.cost_function_calls = 0
         self._warm_up()
 

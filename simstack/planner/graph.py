@@ -10,7 +10,9 @@ border. An offset with a common divisor is left out because it would run
 straight over an intermediate vertex that already has the shorter edge.
 
 Static obstacles remove vertices and edges: polygons (any edge that touches a
-polygon, any vertex inside or on one) and a boolean mask on the vertices
+polygon, any vertex inside or on one), a point predicate ``blocked_at`` (land
+in a current file: every vertex and samples along every edge at the field's
+own resolution) and a boolean mask on the vertices
 (blocked vertices; an edge is removed if any point sampled along it at a
 quarter grid step lies nearer to a blocked vertex than half a grid step in
 both axes, i.e. inside its grid cell).
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -57,6 +60,10 @@ class Obstacles:
 
     polygons: list[np.ndarray] = field(default_factory=list)
     mask: np.ndarray | None = None
+    #: ``blocked_at(x, y) -> bool array`` (e.g. land in a current file: ``not field.is_water``) sampled
+    #: at every vertex and along every edge at ``blocked_step`` (m) at most.
+    blocked_at: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    blocked_step: float = math.inf
 
     def __post_init__(self) -> None:
         polys = []
@@ -196,6 +203,9 @@ class GridGraph:
         for poly in self.obstacles.polygons:
             if bool(segments_hit_polygon(a[0], a[1], b[0], b[1], poly)):
                 return True
+        if self.obstacles.blocked_at is not None and bool(
+                self._predicate_hits(a[None, 0], a[None, 1], b[None, 0], b[None, 1])[0]):
+            return True
         if self.obstacles.mask is not None:
             return bool(self._mask_hits(a[None, 0], a[None, 1], b[None, 0], b[None, 1])[0])
         return False
@@ -209,6 +219,8 @@ class GridGraph:
             if m.shape != blocked.shape:
                 raise ValueError(f"obstacle mask must have the vertex shape {blocked.shape}, got {m.shape}")
             blocked |= m
+        if self.obstacles.blocked_at is not None:
+            blocked |= np.asarray(self.obstacles.blocked_at(X, Y), dtype=bool)
         for poly in self.obstacles.polygons:
             blocked |= points_in_polygon(X, Y, poly)
             # vertices on the boundary count as blocked too
@@ -229,7 +241,7 @@ class GridGraph:
             ok &= ~self.blocked
             tic, tjc = np.clip(ti, 0, self.nx - 1), np.clip(tj, 0, self.ny - 1)
             ok &= ~self.blocked[tic, tjc]
-            if self.obstacles.polygons or self.obstacles.mask is not None:
+            if self.obstacles.polygons or self.obstacles.mask is not None or self.obstacles.blocked_at is not None:
                 ii, jj = np.nonzero(ok)
                 ax, ay = self.xs[ii], self.ys[jj]
                 bx, by = self.xs[ii + di], self.ys[jj + dj]
@@ -238,6 +250,8 @@ class GridGraph:
                     hit |= segments_hit_polygon(ax, ay, bx, by, poly)
                 if self.obstacles.mask is not None:
                     hit |= self._mask_hits(ax, ay, bx, by)
+                if self.obstacles.blocked_at is not None:
+                    hit |= self._predicate_hits(ax, ay, bx, by)
                 ok[ii[hit], jj[hit]] = False
             valid[o] = ok
         return valid
@@ -255,6 +269,22 @@ class GridGraph:
         ci = np.clip(np.rint((px - self.x_min) / self.grid).astype(np.int64), 0, self.nx - 1)
         cj = np.clip(np.rint((py - self.y_min) / self.grid).astype(np.int64), 0, self.ny - 1)
         return m[ci, cj].any(axis=1)
+
+    def _predicate_hits(self, ax, ay, bx, by) -> np.ndarray:
+        """Sample each segment at most every ``blocked_step`` (and a quarter grid step); hit if any sample is blocked."""
+        L = np.hypot(bx - ax, by - ay)
+        if not len(L):
+            return np.zeros(0, dtype=bool)
+        step = min(self.obstacles.blocked_step, 0.25 * self.grid)
+        n = int(np.ceil(np.max(L) / step)) + 1
+        f = np.linspace(0.0, 1.0, n + 1)
+        hit = np.zeros(len(ax), dtype=bool)
+        for s in range(0, len(ax), 20000):  # bounded memory on big graphs
+            sl = slice(s, s + 20000)
+            px = ax[sl, None] + (bx - ax)[sl, None] * f
+            py = ay[sl, None] + (by - ay)[sl, None] * f
+            hit[sl] = np.asarray(self.obstacles.blocked_at(px, py), dtype=bool).any(axis=1)
+        return hit
 
     def reachable_from(self, v: int) -> np.ndarray:
         """Flat boolean array: vertices reachable from v ignoring the current (BFS)."""

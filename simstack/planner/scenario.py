@@ -42,7 +42,7 @@ from simstack.planner.traveltime import (
 from simstack.tactics import Tactics
 
 FORMAT = "simstack-scenario-1"
-CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform")
+CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
 JET_KEYS = tuple(PAPER_JET)  # B0, eps, omega, theta, k, c
 
 LENGTH_UNITS = {"_m": 1.0, "_km": 1000.0}
@@ -84,17 +84,32 @@ class Scenario:
 
     def make_field(self) -> CurrentField:
         """A fresh current field (its own ``calls`` counter) as the file describes."""
-        return make_current(self.current)
+        return make_current(self.current, self.origin)
 
     def make_graph(self, sectors: int | None = None) -> GridGraph:
+        obstacles = Obstacles(polygons=list(self.obstacles))
+        if self.current.get("model") == "file":
+            obstacles = land_obstacles(self.make_field(), self.current.get("min_water_depth_m", 0.0),
+                                       polygons=list(self.obstacles))
         return GridGraph(self.x_range_m, self.y_range_m, self.grid_m,
-                         self.sectors if sectors is None else sectors,
-                         Obstacles(polygons=list(self.obstacles)))
+                         self.sectors if sectors is None else sectors, obstacles)
 
 
-def make_current(spec: dict) -> CurrentField:
+def land_obstacles(field, min_water_depth_m: float = 0.0, polygons=()) -> Obstacles:
+    """Obstacles of a gridded field: land / no data (and water shallower than ``min_water_depth_m``),
+    sampled at an eighth of the field's node spacing along every edge."""
+    return Obstacles(polygons=list(polygons),
+                     blocked_at=lambda x, y: field.not_navigable(x, y, min_water_depth_m),
+                     blocked_step=field.node_spacing_m / 8.0)
+
+
+def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
     """Build a field from a validated ``[current]`` table (model name + parameters)."""
     model = spec["model"]
+    if model == "file":
+        from simstack.ocean.factory import open_field_files
+
+        return open_field_files(spec["file"], frame)
     jet_params = {k: spec[k] for k in JET_KEYS if k in spec}
     if model == "uniform":
         return UniformCurrent(spec["u"], spec["v"])
@@ -311,7 +326,7 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
 
     # [current]
     cur = r.table("current")
-    model = r.text_value("current", cur, "model")
+    model = r.text_value("current", cur, "model", default="file" if "file" in cur else None)
     if model not in CURRENT_MODELS:
         raise r.error("current", "model", f"unknown current model {model!r} (known: {', '.join(CURRENT_MODELS)})")
     spec: dict = {"model": model}
@@ -340,11 +355,24 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if model == "uniform":
         spec["u"] = float(r.speed("current", cur, "u"))
         spec["v"] = float(r.speed("current", cur, "v"))
+    if model == "file":
+        if dimless:
+            raise r.error("current", "file", "a current file is in m and m/s: needs units = \"m\"")
+        f = cur.get("file")
+        r._mark("current", "file")
+        names = [f] if isinstance(f, str) else f
+        if not (isinstance(names, list) and names and all(isinstance(n, str) and n.strip() for n in names)):
+            raise r.error("current", "file", f"must be a file name, glob or list of them, got {f!r}")
+        spec["file"] = [n if Path(n).is_absolute() else str(path.parent / n) for n in names]
+        v = r.length("current", cur, "min_water_depth", required=False, nonneg=True)
+        if v is not None:
+            spec["min_water_depth_m"] = float(v)
     r.check_unknown("current", cur)
-    try:
-        make_current(spec)
-    except (ValueError, TypeError) as e:
-        raise r.error("current", None, str(e)) from None
+    if model != "file":
+        try:
+            make_current(spec)
+        except (ValueError, TypeError) as e:
+            raise r.error("current", None, str(e)) from None
 
     # [tactics]
     tac = r.table("tactics")
@@ -387,6 +415,17 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
             origin = LocalFrame(float(lat), float(lon))
         except ValueError as e:
             raise r.error("origin", None, str(e)) from None
+
+    if model == "file":
+        if origin is None:
+            raise r.error(None, "current", "a current file needs [origin] lat_deg / lon_deg: the scenario's x/y "
+                          "are metres from it")
+        from simstack.ocean.cf import CurrentsError
+
+        try:
+            make_current(spec, origin)
+        except CurrentsError as e:
+            raise r.error("current", "file", str(e)) from None
 
     # [planner]
     pl = r.table("planner", required=False)

@@ -255,6 +255,8 @@ def depth_matters(field: CurrentField, climb_to_m: float, dive_to_m: float) -> b
     for p in parts:
         if type(p) in (UniformCurrent, MeanderingJet, DimensionalJet):
             continue
+        if getattr(p, "depth_dependent", None) is False:  # a gridded field with one level
+            continue
         if type(p) is WindSurfaceLayer:
             if p.W0_mps != 0.0 and min(climb_to_m, dive_to_m) < p.z_max_m:
                 return True

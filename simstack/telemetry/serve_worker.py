@@ -78,9 +78,9 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
 
         field = UniformCurrent(0.0, 0.0)
     else:
-        from simstack.guidance.cli import make_field
+        from simstack.ocean.factory import make_field
 
-        field = make_field(field_spec)
+        field = make_field(field_spec, allow_files=False)  # a field named over the network never opens a path
     env = Environment(field, frame, field_t0_s=float(opts.get("field_t0_days", 0.0)) * 86400.0,
                       water_depth_m=float(opts.get("water_depth_m", 1000.0)))
     vehicle = {"comet": comet, "paper": paper_glider}[opts.get("vehicle", "comet")]()
