@@ -1,0 +1,135 @@
+"""Plan on a current file without a scenario: ``simstack plan --field FILE --start LAT,LON --goal LAT,LON``.
+
+Why its own module: a pilot with a fresh forecast has no scenario file --
+only the file, where the glider is, where it must go and when it leaves. This
+builds the scenario from those (the local frame at the start, the area the
+grid covers, land and too-shallow water as obstacles), plans it with A*TVE
+and writes what the glider needs: ``path.csv`` (the planned path),
+``dr_list.csv`` (the OPT dead-reckoning waypoint list, which
+``simstack run`` flies from the plan's start) and ``goto_l10.ma`` (the same
+list as a Slocum ``goto_list`` behaviour file).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from simstack.errors import UserError
+from simstack.geo import LocalFrame
+from simstack.planner.plan import ScenarioPlan, plan_scenario
+from simstack.planner.scenario import Scenario
+from simstack.tactics import PAPER_TABLE11, Tactics
+
+
+def parse_latlon(text: str, what: str) -> tuple[float, float]:
+    try:
+        lat, lon = (float(p) for p in text.split(","))
+    except ValueError:
+        raise UserError(f"{what} must be LAT,LON in decimal degrees (e.g. 35.0,-74.9), got {text!r}") from None
+    if not (-90 < lat < 90 and -180 <= lon <= 180):
+        raise UserError(f"{what} {text}: latitude must be in (-90, 90), longitude in [-180, 180]")
+    return lat, lon
+
+
+@dataclass
+class FieldPlan:
+    """A plan on a current file: the plan, its frame, field and the files written."""
+
+    plan: ScenarioPlan
+    frame: LocalFrame
+    field: object
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    files: dict
+
+    def to_dict(self) -> dict:
+        d = self.plan.to_dict()
+        d["start"] = [self.start[0], self.start[1]]
+        d["goal"] = [self.goal[0], self.goal[1]]
+        for which in ("unsmoothed", "smoothed"):
+            p = getattr(self.plan, which)
+            if p is None:
+                continue
+            lat, lon = self.frame.to_latlon(p.xy_m[:, 0], p.xy_m[:, 1])
+            d[which]["path_lat_lon"] = [[float(a), float(b), float(t)] for a, b, t in zip(lat, lon, p.t_s)]
+        d["field"] = {"files": list(self.field.sources), "epoch": str(self.field.epoch) + "Z",
+                      "start_time_s": self.plan.scenario.start_time_s}
+        d["outputs"] = {k: str(v) for k, v in self.files.items()}
+        return d
+
+
+def field_scenario(field_spec, start: tuple[float, float], goal: tuple[float, float], start_time: str, *,
+                   grid_km: float = 2.0, sectors: int = 3, tactics: Tactics | None = None,
+                   min_water_depth_m: float | None = None, smooth: bool = True) -> tuple[Scenario, object]:
+    """(Scenario, field): the frame at the start, the grid over the file's area aligned on the start."""
+    from simstack.ocean.factory import open_field_files
+
+    tac = tactics or PAPER_TABLE11
+    if not (math.isfinite(grid_km) and grid_km > 0):
+        raise UserError(f"--grid-km must be positive, got {grid_km}")
+    if sectors < 1:
+        raise UserError(f"--sectors must be >= 1, got {sectors}")
+    frame = LocalFrame(*start)
+    field = open_field_files(field_spec, frame)
+    t0 = field.time_s(start_time)
+    lo, hi = field.time_span_s
+    if not lo <= t0 < hi or (t0 == hi and not field.steady):
+        raise UserError(f"--start-time {start_time}: outside the field's time span "
+                        f"{field.datetime(lo)}..{field.datetime(hi)} UTC ({field.sources[0]})")
+    g = grid_km * 1000.0
+    x0, x1, y0, y1 = field.bounds_xy_m
+    xr = (math.ceil(x0 / g) * g, math.floor(x1 / g) * g)
+    yr = (math.ceil(y0 / g) * g, math.floor(y1 / g) * g)
+    gx, gy = (float(v) for v in frame.to_xy(*goal))
+    for what, (lat, lon), (px, py) in (("--start", start, (0.0, 0.0)), ("--goal", goal, (gx, gy))):
+        if not (xr[0] <= px <= xr[1] and yr[0] <= py <= yr[1]):
+            raise UserError(f"{what} {lat},{lon} lies outside the grid of {field.sources[0]} "
+                            f"(lat {field.lat_deg[0]:.3f}..{field.lat_deg[-1]:.3f}, "
+                            f"lon {field.lon_deg[0]:.3f}..{field.lon_deg[-1]:.3f})")
+    mwd = tac.dive_to_m if min_water_depth_m is None else float(min_water_depth_m)
+    for what, (lat, lon), (px, py) in (("--start", start, (0.0, 0.0)), ("--goal", goal, (gx, gy))):
+        if bool(field.not_navigable(px, py, mwd)):
+            deep = "" if field.bottom_m is None else f" or shallower than {mwd:g} m (--min-water-depth)"
+            raise UserError(f"{what} {lat},{lon} is on land / outside the data's coverage{deep} in {field.sources[0]}")
+    sc = Scenario(name="path", description=f"planned on {', '.join(Path(s).name for s in field.sources[:3])}",
+                  units="m", x_range_m=xr, y_range_m=yr, grid_m=g, sectors=int(sectors),
+                  current={"model": "file", "file": list(field.sources), "min_water_depth_m": mwd},
+                  tactics=tac, start_time_s=t0, start_m=(0.0, 0.0), goal_m=(gx, gy), origin=frame, smooth=smooth)
+    return sc, field
+
+
+def plan_on_field(field_spec, start, goal, start_time, out_dir: str | Path | None = "logs/plan", **kw) -> FieldPlan:
+    """Plan, then write ``path.csv``, ``dr_list.csv`` and ``goto_l10.ma`` into ``out_dir`` (None: write nothing).
+
+    Raises ``simstack.planner.astar.NoPathError`` if the goal cannot be reached."""
+    from simstack.guidance.lists import create_dr_list, goto_list_ma
+
+    sc, field = field_scenario(field_spec, start, goal, start_time, **kw)
+    res = plan_scenario(sc)
+    files: dict = {}
+    if out_dir is not None:
+        out = Path(out_dir)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise UserError(f"cannot create {out}: {e.strerror}") from None
+        pp = res.to_planned_path("smoothed" if res.smoothed is not None else "unsmoothed")
+        pp.meta.update(origin_lat_deg=repr(start[0]), origin_lon_deg=repr(start[1]),
+                       field=",".join(field.sources), field_epoch=str(field.epoch) + "Z")
+        files["path"] = out / "path.csv"
+        pp.write(files["path"])
+        dr = create_dr_list(sc.make_field(), pp, sc.tactics, "OPT", origin=sc.origin)
+        dr.meta["field"] = ",".join(field.sources)
+        dr.meta["path_file"] = "path.csv"
+        files["dr_list"] = out / "dr_list.csv"
+        files["ma"] = out / "goto_l10.ma"
+        try:
+            files["dr_list"].write_text(dr.to_csv(), encoding="utf-8")
+            files["ma"].write_text(goto_list_ma(dr, sc.origin), encoding="utf-8")
+        except OSError as e:
+            raise UserError(f"cannot write into {out}: {e.strerror}") from None
+    return FieldPlan(res, sc.origin, field, tuple(start), tuple(goal), files)
