@@ -42,6 +42,14 @@ if os.environ.get("SIMSTACK_NO_NUMBA", "") in ("", "0"):  # set SIMSTACK_NO_NUMB
 
 PART_UNIFORM, PART_JET, PART_WIND = 0, 1, 2
 
+#: False (the analytic fields): only the last depth-profile pass decides passability (a failed pass hands
+#: L / V on). True for gridded fields (``grid_kernels``): a failed pass makes the edge impassable. Why:
+#: on real data (HYCOM off Cape Hatteras, a 0.56 m/s cross-current below 70 m) the distance-linear
+#: pass fails, the L / V guess then makes the dive too slow to reach that depth and the edge looked
+#: passable although the glider, diving at its real rate, cannot hold the track there (solve_ivp of the
+#: time-linear dive, tests/test_gridded_plan.py). A compile-time constant: the analytic kernels are unchanged.
+EVERY_PASS_DECIDES = False
+
 if HAVE_NUMBA:
     _jit = _numba.njit(cache=True, fastmath=False, error_model="numpy")
 else:  # pragma: no cover
@@ -208,7 +216,7 @@ def _edge_time(codes, params, x0, y0, x1, y1, t0, V, zc, zd, n, h0, h_min, h_max
                     cv = ev
                     v_start = v_end
             if failed:
-                if p == npass - 1:
+                if p == npass - 1 or EVERY_PASS_DECIDES:
                     return math.inf, calls
                 t_dive = seg_len / V
             else:
@@ -264,7 +272,7 @@ def grid_kernels():
     if _GRID_KERNELS is None:
         from simstack.ocean.grid_kernel import grid_current
 
-        et = _rebind(_edge_time, "_grid_edge_time", _current=grid_current)
+        et = _rebind(_edge_time, "_grid_edge_time", _current=grid_current, EVERY_PASS_DECIDES=True)
         et_cfg = _rebind(_edge_time_cfg, "_grid_edge_time_cfg", _edge_time=et)
         many = _rebind(_edges_from, "_grid_edges_from", _edge_time=et)
         _GRID_KERNELS = (et, et_cfg, many)
