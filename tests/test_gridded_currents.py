@@ -7,6 +7,7 @@ interpolation is compared with scipy's RegularGridInterpolator.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import netCDF4
@@ -330,3 +331,22 @@ def test_frame_and_window():
     moved = full.with_frame(LocalFrame(36.0, -74.0))
     x2, y2 = moved.frame.to_xy(35.2, -74.1)
     np.testing.assert_allclose(moved.velocity(x2, y2, 0, 0), full.velocity(x, y, 0, 0), atol=1e-9)
+
+
+def test_currents_command(capsys, tmp_path):
+    from simstack.cli import main
+
+    assert main(["currents", str(HFR2019 / "*.nc"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["u"]["units"] == "cm/s" and d["times"]["n"] == 24 and len(d["files"]) == 24
+    files = sorted(HFR2019.glob("*.nc"))
+    u = np.stack([_nc(f, "u")[0, 0] for f in files])
+    assert d["land_fraction"] == pytest.approx(1.0 - np.isfinite(u).all(axis=0).mean(), abs=1e-12)
+    assert main(["currents", str(HATTERAS)]) == 0
+    out = capsys.readouterr().out
+    assert "water_u (standard_name eastward_sea_water_velocity)" in out and "40 level(s)" in out
+    bad = tmp_path / "bad.nc"
+    bad.write_text("not netcdf", encoding="utf-8")
+    assert main(["currents", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "bad.nc" in err

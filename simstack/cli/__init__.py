@@ -19,6 +19,7 @@ import sys
 COMMAND_MODULES = (
     "simstack.cli.paper",          # paper: the paper's scenario end to end
     "simstack.planner.cli",        # plan
+    "simstack.ocean.cli",          # currents
     "simstack.guidance.cli",       # dr-list, simple-sim
     "simstack.glidersim.cli",      # run, tactical
     "simstack.telemetry.cli",      # listen, replay, serve

@@ -129,7 +129,7 @@ def _open(path: Path):
             return xr.open_zarr(path, decode_times=False, consolidated=consolidated)
         return xr.open_dataset(path, decode_times=False)
     except Exception as e:  # any backend's failure to parse is one bad-input line
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        msg = str(e).splitlines()[0].split(". ")[0] if str(e) else type(e).__name__
         raise CurrentsError(f"{path}: not a readable NetCDF/Zarr file ({msg})") from None
 
 
@@ -321,7 +321,7 @@ class GriddedCurrent(CurrentField):
     # -- the CurrentField interface -------------------------------------------------------
     def _velocity(self, x, y, z, t):
         shape = x.shape
-        xs, ys, zs, ts = (np.require(a, np.float64, ["C", "W"]).ravel() for a in (x, y, z, t))
+        xs, ys, zs, ts = (np.asarray(a, dtype=np.float64).flatten() for a in (x, y, z, t))  # fresh, writeable
         u = np.empty(xs.shape)
         v = np.empty(xs.shape)
         st = np.empty(xs.shape, dtype=np.int64)
