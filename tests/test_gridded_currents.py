@@ -350,3 +350,24 @@ def test_currents_command(capsys, tmp_path):
     assert main(["currents", str(bad)]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "bad.nc" in err
+
+
+def test_water_depth_between_nodes_lies_between_its_water_corners():
+    g = open_currents(GOM3D)
+    u = _nc(GOM3D, "water_u")[0]
+    depth = _nc(GOM3D, "depth")
+    water = np.isfinite(u[0])
+    bottom = np.where(water, depth[np.clip(np.isfinite(u).sum(axis=0) - 1, 0, None)], np.nan)
+    lat, lon = _nc(GOM3D, "lat"), _nc(GOM3D, "lon")
+    x, y = _node_xy(g, lat, lon)
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        i, j = rng.integers(0, len(x) - 1), rng.integers(0, len(y) - 1)
+        fx, fy = rng.uniform(0, 1, 2)
+        d = g.water_depth_m(x[i] + fx * (x[i + 1] - x[i]), y[j] + fy * (y[j + 1] - y[j]))
+        ni, nj = i + (fx > 0.5), j + (fy > 0.5)
+        corners = bottom[j:j + 2, i:i + 2]
+        if not water[nj, ni]:
+            assert d == 0.0
+        else:
+            assert np.nanmin(corners) - 1e-9 <= d <= np.nanmax(corners) + 1e-9

@@ -159,3 +159,57 @@ def test_a_glider_driven_onto_land_is_beached(tmp_path, capsys):
     assert rc == 0
     s = json.loads(capsys.readouterr().out)
     assert s["end_reason"].startswith("beached"), s["end_reason"]
+
+
+def test_scenario_current_file_is_relative_to_the_scenario(tmp_path):
+    import os
+
+    from simstack.planner.plan import plan_scenario
+    from simstack.planner.scenario import ScenarioError, load_scenario
+
+    rel = os.path.relpath(HATTERAS, tmp_path)
+    text = f"""format = "simstack-scenario-1"
+name = "hatteras"
+units = "m"
+[area]
+x_km = [-21.0, 57.0]
+y_km = [-9.0, 90.0]
+grid_km = 3.0
+sectors = 2
+[current]
+file = "{rel}"
+min_water_depth_m = 102.48
+[tactics]
+v_sim_mps = 0.382
+v_dr_mps = 0.342
+climb_to_m = 2.52
+dive_to_m = 102.48
+[mission]
+start_time_s = 0.0
+start_km = [0.0, 0.0]
+goal_km = [54.0, 87.0]
+[origin]
+lat_deg = 34.5
+lon_deg = -75.1
+"""
+    sc_file = tmp_path / "hatteras.toml"
+    sc_file.write_text(text, encoding="utf-8")
+    cwd = os.getcwd()
+    os.chdir(tmp_path.parent)  # the file is found relative to the scenario, not to the working folder
+    try:
+        sc = load_scenario(sc_file)
+        res = plan_scenario(sc, smooth=False)
+    finally:
+        os.chdir(cwd)
+    f = sc.make_field()
+    g = sc.make_graph()
+    X, Y = np.meshgrid(g.xs, g.ys, indexing="ij")
+    shallow = f.not_navigable(X, Y, 102.48)
+    assert shallow.any() and np.array_equal(g.blocked, shallow)
+    assert res.unsmoothed.travel_time_s > 0
+    (tmp_path / "bad.toml").write_text(text.replace(rel, "missing.nc"), encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"bad.toml:\d+: \[current\] file: .*missing.nc: no such file"):
+        load_scenario(tmp_path / "bad.toml")
+    (tmp_path / "noorigin.toml").write_text(text.split("[origin]")[0], encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"needs \[origin\]"):
+        load_scenario(tmp_path / "noorigin.toml")

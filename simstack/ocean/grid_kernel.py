@@ -166,3 +166,38 @@ def pack(x_m, y_m, z_m, t_s, u, v, water) -> tuple[np.ndarray, np.ndarray]:
     offs = np.cumsum([0] + [len(p) for p in parts[:-1]])
     codes = np.array([len(parts[0]), len(parts[1]), len(parts[2]), len(parts[3]), *offs], dtype=np.int64)
     return codes, np.ascontiguousarray(np.concatenate(parts))
+
+
+@_jit
+def grid_bottom(codes, params, bottom, x, y):
+    """Water depth (m) at (x, y): 0 if the nearest node is land or the point is outside the grid, else the
+    bottom depths of the cell's water corners, bilinear weights renormalised over them. ``bottom`` (ny, nx)
+    flat, 0 on land. The driver calls this every sub-step (seafloor, altimeter)."""
+    nx = codes[0]
+    ny = codes[1]
+    i, wx, okx = _bracket(params, codes[4], nx, x)
+    j, wy, oky = _bracket(params, codes[5], ny, y)
+    if not (okx and oky):
+        return 0.0
+    ow = codes[10]
+    i1 = i + 1 if nx > 1 else i
+    j1 = j + 1 if ny > 1 else j
+    ni = i1 if wx > 0.5 else i
+    nj = j1 if wy > 0.5 else j
+    if params[ow + nj * nx + ni] == 0.0:
+        return 0.0
+    num = 0.0
+    den = 0.0
+    for dj in range(2):
+        jj = j1 if dj == 1 else j
+        fy = wy if dj == 1 else 1.0 - wy
+        for di in range(2):
+            ii = i1 if di == 1 else i
+            fx = wx if di == 1 else 1.0 - wx
+            if params[ow + jj * nx + ii] != 0.0:
+                w = fx * fy
+                num += w * bottom[jj * nx + ii]
+                den += w
+    if den == 0.0:
+        return 0.0
+    return num / den

@@ -52,7 +52,7 @@ from simstack.geo import LocalFrame, metres_per_degree
 from simstack.ocean import cf
 from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
-from simstack.ocean.grid_kernel import STATUS_TEXT, grid_uv_many, pack
+from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
@@ -260,6 +260,7 @@ class GriddedCurrent(CurrentField):
         self.v = np.ascontiguousarray(v, dtype=float)
         self.water = np.asarray(water, dtype=bool)
         self.bottom_m = None if bottom_m is None else np.asarray(bottom_m, dtype=float)
+        self._bottom_flat = None if bottom_m is None else np.ascontiguousarray(np.nan_to_num(self.bottom_m, nan=0.0)).ravel()
         self.epoch = np.datetime64(epoch, "ms") if epoch is not None else np.datetime64("1970-01-01", "ms")
         self.sources = tuple(str(s) for s in sources)
         self.report = dict(report or {})
@@ -380,26 +381,12 @@ class GriddedCurrent(CurrentField):
     def water_depth_m(self, x: float, y: float) -> float:
         """Water depth (m) at LMC (x, y): the last valid level, linear between water nodes.
 
-        0.0 on land (no water node around). For the driver's seafloor and
-        altimeter (``drivers.environment.Environment``)."""
+        0.0 on land (the nearest node is land) or outside the grid. For the
+        driver's seafloor and altimeter (``drivers.environment.Environment``),
+        compiled: it is called every sub-step."""
         if self.bottom_m is None:
             raise CurrentsError("the field has one depth level: it does not know the water depth")
-        ix = np.searchsorted(self.x_m, x) - 1
-        iy = np.searchsorted(self.y_m, y) - 1
-        ix = int(min(max(ix, 0), len(self.x_m) - 2))
-        iy = int(min(max(iy, 0), len(self.y_m) - 2))
-        wx = min(max((x - self.x_m[ix]) / (self.x_m[ix + 1] - self.x_m[ix]), 0.0), 1.0)
-        wy = min(max((y - self.y_m[iy]) / (self.y_m[iy + 1] - self.y_m[iy]), 0.0), 1.0)
-        num = den = 0.0
-        for dj, fy in ((0, 1 - wy), (1, wy)):
-            for di, fx in ((0, 1 - wx), (1, wx)):
-                if self.water[iy + dj, ix + di]:
-                    w = fx * fy
-                    num += w * self.bottom_m[iy + dj, ix + di]
-                    den += w
-        if not self.is_water(x, y) or den == 0.0:
-            return 0.0
-        return float(num / den)
+        return float(grid_bottom(self.codes, self.params, self._bottom_flat, float(x), float(y)))
 
     # -- what was read --------------------------------------------------------------------
     def describe(self) -> dict:
