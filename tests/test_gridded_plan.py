@@ -213,3 +213,18 @@ lon_deg = -75.1
     (tmp_path / "noorigin.toml").write_text(text.split("[origin]")[0], encoding="utf-8")
     with pytest.raises(ScenarioError, match=r"needs \[origin\]"):
         load_scenario(tmp_path / "noorigin.toml")
+
+
+def test_dr_list_and_simple_sim_take_the_file(route, tmp_path, capsys):
+    """dr-list on the written path.csv (its origin from the file) and simple-sim of the result, both --field FILE."""
+    name, fp, out = route
+    spec = ROUTES[name][0]
+    dr = tmp_path / "dr.csv"
+    assert main(["dr-list", str(out / "path.csv"), "--field", spec, "-o", str(dr), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["position_error"] < 500.0  # the Simple Simulator's OPT end point near the planned goal (m)
+    assert main(["simple-sim", str(dr), "--field", spec, "--path", str(out / "path.csv"), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["position_error"] == pytest.approx(d["position_error"], abs=1.0)
+    rc = main(["dr-list", str(out / "path.csv"), "--field", "nosuchfile.nc", "-o", str(dr)])
+    assert rc == 2 and "nosuchfile.nc: no such file" in capsys.readouterr().err

@@ -28,7 +28,8 @@ from simstack.errors import UserError
 #: Modules that may contribute observer options to ``simstack run``.
 OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks")
 
-FIELDS_HELP = "uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, or none (default)"
+FIELDS_HELP = ("uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, current file(s) FILE.nc[,FILE...] / "
+               "a glob / a folder (their bottom is the seafloor), or none (default)")
 
 
 def _hooks() -> list[Any]:
