@@ -209,6 +209,9 @@ def _read_file(path: Path, bbox=None) -> list[_Part]:
                 raise CurrentsError(f"{where}: no time coordinate for {ch.name} (expected a variable with "
                                     "standard_name time or units '<unit> since <date>', e.g. time, time_counter)")
             times, time_how = cf.decode_time(ds[tname], where)
+            others = [n for n, tv in ds.variables.items() if n != tname and " since " in cf.attr(tv, "units")]
+            if others:
+                time_how += "; not used: " + ", ".join(f"{n!r} ({cf.attr(ds[n], 'units')})" for n in others)
             tdim = ds[tname].dims[0] if ds[tname].ndim == 1 else None
             for d in dims:
                 if d not in (xdim, ydim, zdim, tdim) and var.sizes[d] != 1:

@@ -108,8 +108,17 @@ def plan_on_field(field_spec, start, goal, start_time, out_dir: str | Path | Non
     Raises ``simstack.planner.astar.NoPathError`` if the goal cannot be reached."""
     from simstack.guidance.lists import create_dr_list, goto_list_ma
 
+    from simstack.planner.astar import NoPathError
+
     sc, field = field_scenario(field_spec, start, goal, start_time, **kw)
-    res = plan_scenario(sc)
+    try:
+        res = plan_scenario(sc)
+    except NoPathError as e:
+        if field.steady:
+            raise
+        end = field.datetime(field.time_span_s[1])
+        raise NoPathError(f"{e}; or the route takes longer than the field's data, which ends at {end} UTC "
+                          f"({(field.time_span_s[1] - sc.start_time_s) / 3600.0:.1f} h after the start)") from None
     files: dict = {}
     if out_dir is not None:
         out = Path(out_dir)
