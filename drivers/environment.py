@@ -14,13 +14,16 @@ from typing import Callable, Union
 
 from simstack.geo import LocalFrame
 from simstack.ocean import CurrentField
+from simstack.errors import UserError
 from simstack.ocean.base import EnvironmentLimit
 
 WaterDepth = Union[float, Callable[[float, float], float]]
 
 
-class Beached(EnvironmentLimit):
-    """The true position is on land (the field's water depth there is 0)."""
+class Beached(EnvironmentLimit, UserError):
+    """The true position is on land or off the field's grid (its water depth there is 0).
+
+    A ``UserError`` too: at the start of a run (a start on land) it is bad input, one line."""
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,9 @@ class Environment:
         v = float(wd(x_m, y_m))
         if v == 0.0 and getattr(wd, "__self__", None) is self.field:
             lat, lon = self.frame.to_latlon(x_m, y_m)
-            raise Beached(f"beached: the glider reached land at lat {float(lat):.5f}, lon {float(lon):.5f} "
+            x0, x1, y0, y1 = self.field.bounds_xy_m
+            where = "left the grid" if not (x0 <= x_m <= x1 and y0 <= y_m <= y1) else "reached land"
+            raise Beached(f"beached: the glider {where} at lat {float(lat):.5f}, lon {float(lon):.5f} "
                           f"(LMC x {x_m:.0f} m, y {y_m:.0f} m) in {self.field!r}")
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"water_depth_m({x_m:.1f}, {y_m:.1f}) returned {v!r}: must be a positive depth in m")

@@ -159,6 +159,11 @@ def test_a_glider_driven_onto_land_is_beached(tmp_path, capsys):
     assert rc == 0
     s = json.loads(capsys.readouterr().out)
     assert s["end_reason"].startswith("beached"), s["end_reason"]
+    # a start on land is bad input: one line, exit 2
+    jl, il = np.argwhere(~g.water)[0]
+    rc = main(["run", str(ma), "--origin", f"{g.lat_deg[jl]},{g.lon_deg[il]}", "--field", str(GOM3D)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "beached" in err and len(err.strip().splitlines()) == 1
 
 
 def test_scenario_current_file_is_relative_to_the_scenario(tmp_path):
