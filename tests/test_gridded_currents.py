@@ -371,3 +371,13 @@ def test_water_depth_between_nodes_lies_between_its_water_corners():
             assert d == 0.0
         else:
             assert np.nanmin(corners) - 1e-9 <= d <= np.nanmax(corners) + 1e-9
+
+
+def test_time_window_keeps_the_bracketing_hours():
+    g = open_currents(HFR2019, time_window=("2019-01-01T03:30:00Z", "2019-01-01T05:10:00Z"),
+                      epoch="2019-01-01T00:00:00Z")
+    np.testing.assert_array_equal(g.t_s / 3600.0, [3.0, 4.0, 5.0, 6.0])
+    full = open_currents(HFR2019)
+    jj, ii = np.nonzero(g.water & full.water)
+    x, y = full.x_m[ii[:50]], full.y_m[jj[:50]]
+    np.testing.assert_allclose(g.velocity(x, y, 0.0, 4.5 * 3600), full.velocity(x, y, 0.0, 4.5 * 3600), atol=1e-12)
