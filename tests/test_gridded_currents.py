@@ -7,6 +7,7 @@ interpolation is compared with scipy's RegularGridInterpolator.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import netCDF4
@@ -330,3 +331,53 @@ def test_frame_and_window():
     moved = full.with_frame(LocalFrame(36.0, -74.0))
     x2, y2 = moved.frame.to_xy(35.2, -74.1)
     np.testing.assert_allclose(moved.velocity(x2, y2, 0, 0), full.velocity(x, y, 0, 0), atol=1e-9)
+
+
+def test_currents_command(capsys, tmp_path):
+    from simstack.cli import main
+
+    assert main(["currents", str(HFR2019 / "*.nc"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["u"]["units"] == "cm/s" and d["times"]["n"] == 24 and len(d["files"]) == 24
+    files = sorted(HFR2019.glob("*.nc"))
+    u = np.stack([_nc(f, "u")[0, 0] for f in files])
+    assert d["land_fraction"] == pytest.approx(1.0 - np.isfinite(u).all(axis=0).mean(), abs=1e-12)
+    assert main(["currents", str(HATTERAS)]) == 0
+    out = capsys.readouterr().out
+    assert "water_u (standard_name eastward_sea_water_velocity)" in out and "40 level(s)" in out
+    bad = tmp_path / "bad.nc"
+    bad.write_text("not netcdf", encoding="utf-8")
+    assert main(["currents", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "bad.nc" in err
+
+
+def test_water_depth_between_nodes_lies_between_its_water_corners():
+    g = open_currents(GOM3D)
+    u = _nc(GOM3D, "water_u")[0]
+    depth = _nc(GOM3D, "depth")
+    water = np.isfinite(u[0])
+    bottom = np.where(water, depth[np.clip(np.isfinite(u).sum(axis=0) - 1, 0, None)], np.nan)
+    lat, lon = _nc(GOM3D, "lat"), _nc(GOM3D, "lon")
+    x, y = _node_xy(g, lat, lon)
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        i, j = rng.integers(0, len(x) - 1), rng.integers(0, len(y) - 1)
+        fx, fy = rng.uniform(0, 1, 2)
+        d = g.water_depth_m(x[i] + fx * (x[i + 1] - x[i]), y[j] + fy * (y[j + 1] - y[j]))
+        ni, nj = i + (fx > 0.5), j + (fy > 0.5)
+        corners = bottom[j:j + 2, i:i + 2]
+        if not water[nj, ni]:
+            assert d == 0.0
+        else:
+            assert np.nanmin(corners) - 1e-9 <= d <= np.nanmax(corners) + 1e-9
+
+
+def test_time_window_keeps_the_bracketing_hours():
+    g = open_currents(HFR2019, time_window=("2019-01-01T03:30:00Z", "2019-01-01T05:10:00Z"),
+                      epoch="2019-01-01T00:00:00Z")
+    np.testing.assert_array_equal(g.t_s / 3600.0, [3.0, 4.0, 5.0, 6.0])
+    full = open_currents(HFR2019)
+    jj, ii = np.nonzero(g.water & full.water)
+    x, y = full.x_m[ii[:50]], full.y_m[jj[:50]]
+    np.testing.assert_allclose(g.velocity(x, y, 0.0, 4.5 * 3600), full.velocity(x, y, 0.0, 4.5 * 3600), atol=1e-12)

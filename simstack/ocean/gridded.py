@@ -50,14 +50,14 @@ import numpy as np
 
 from simstack.geo import LocalFrame, metres_per_degree
 from simstack.ocean import cf
-from simstack.ocean.base import CurrentField
+from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
-from simstack.ocean.grid_kernel import STATUS_TEXT, grid_uv_many, pack
+from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
 
-class OutsideField(CurrentsError):
+class OutsideField(CurrentsError, EnvironmentLimit):
     """A point the field has no data for (outside the grid or time span, too deep, on land)."""
 
     def __init__(self, message: str, status: int = 0) -> None:
@@ -129,7 +129,7 @@ def _open(path: Path):
             return xr.open_zarr(path, decode_times=False, consolidated=consolidated)
         return xr.open_dataset(path, decode_times=False)
     except Exception as e:  # any backend's failure to parse is one bad-input line
-        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        msg = str(e).splitlines()[0].split(". ")[0] if str(e) else type(e).__name__
         raise CurrentsError(f"{path}: not a readable NetCDF/Zarr file ({msg})") from None
 
 
@@ -209,6 +209,9 @@ def _read_file(path: Path, bbox=None) -> list[_Part]:
                 raise CurrentsError(f"{where}: no time coordinate for {ch.name} (expected a variable with "
                                     "standard_name time or units '<unit> since <date>', e.g. time, time_counter)")
             times, time_how = cf.decode_time(ds[tname], where)
+            others = [n for n, tv in ds.variables.items() if n != tname and " since " in cf.attr(tv, "units")]
+            if others:
+                time_how += "; not used: " + ", ".join(f"{n!r} ({cf.attr(ds[n], 'units')})" for n in others)
             tdim = ds[tname].dims[0] if ds[tname].ndim == 1 else None
             for d in dims:
                 if d not in (xdim, ydim, zdim, tdim) and var.sizes[d] != 1:
@@ -245,6 +248,9 @@ class GriddedCurrent(CurrentField):
     depth (m, NaN on land) or None for a surface-only field, ``frame``, ``sources``.
     """
 
+    #: The planner's edge cost runs this field inside its compiled kernel (``codes``/``params``).
+    grid_kernel = True
+
     def __init__(self, lon_deg, lat_deg, z_m, t_s, u, v, water, *, frame: LocalFrame | None = None,
                  epoch: np.datetime64 | None = None, bottom_m=None, sources: Sequence[str] = (),
                  report: dict | None = None) -> None:
@@ -257,6 +263,7 @@ class GriddedCurrent(CurrentField):
         self.v = np.ascontiguousarray(v, dtype=float)
         self.water = np.asarray(water, dtype=bool)
         self.bottom_m = None if bottom_m is None else np.asarray(bottom_m, dtype=float)
+        self._bottom_flat = None if bottom_m is None else np.ascontiguousarray(np.nan_to_num(self.bottom_m, nan=0.0)).ravel()
         self.epoch = np.datetime64(epoch, "ms") if epoch is not None else np.datetime64("1970-01-01", "ms")
         self.sources = tuple(str(s) for s in sources)
         self.report = dict(report or {})
@@ -281,13 +288,12 @@ class GriddedCurrent(CurrentField):
         self.codes, self.params = pack(self.x_m, self.y_m, self.z_m, self.t_s, self.u, self.v, self.water)
 
     def with_frame(self, frame: LocalFrame) -> "GriddedCurrent":
-        """The same data in another LocalFrame (x/y axes recomputed; the arrays are shared)."""
-        if frame == self.frame:
-            return self
+        """The same data in another LocalFrame (x/y axes recomputed; u/v shared), with its own ``calls``."""
         g = object.__new__(GriddedCurrent)
         g.__dict__.update(self.__dict__)
         g.calls = 0
-        g._set_frame(frame)
+        if frame != self.frame:
+            g._set_frame(frame)
         return g
 
     def time_s(self, when: str | np.datetime64) -> float:
@@ -319,7 +325,7 @@ class GriddedCurrent(CurrentField):
     # -- the CurrentField interface -------------------------------------------------------
     def _velocity(self, x, y, z, t):
         shape = x.shape
-        xs, ys, zs, ts = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, y, z, t))
+        xs, ys, zs, ts = (np.asarray(a, dtype=np.float64).flatten() for a in (x, y, z, t))  # fresh, writeable
         u = np.empty(xs.shape)
         v = np.empty(xs.shape)
         st = np.empty(xs.shape, dtype=np.int64)
@@ -359,29 +365,31 @@ class GriddedCurrent(CurrentField):
         i, j, inside = self._nearest(x, y)
         return inside & self.water[j, i]
 
+    def not_navigable(self, x, y, min_water_depth_m: float = 0.0) -> np.ndarray:
+        """True where the planner must not go: land / no data at the nearest node, outside the grid, or
+        (3-D fields) a water depth there below ``min_water_depth_m``."""
+        i, j, inside = self._nearest(x, y)
+        bad = ~(inside & self.water[j, i])
+        if min_water_depth_m > 0.0 and self.bottom_m is not None:
+            with np.errstate(invalid="ignore"):
+                bad |= ~(self.bottom_m[j, i] >= min_water_depth_m)
+        return bad
+
+    @property
+    def node_spacing_m(self) -> float:
+        """The smallest node spacing in x or y (m): the resolution land is sampled at."""
+        d = [np.min(np.diff(a)) for a in (self.x_m, self.y_m) if len(a) > 1]
+        return float(min(d)) if d else math.inf
+
     def water_depth_m(self, x: float, y: float) -> float:
         """Water depth (m) at LMC (x, y): the last valid level, linear between water nodes.
 
-        0.0 on land (no water node around). For the driver's seafloor and
-        altimeter (``drivers.environment.Environment``)."""
+        0.0 on land (the nearest node is land) or outside the grid. For the
+        driver's seafloor and altimeter (``drivers.environment.Environment``),
+        compiled: it is called every sub-step."""
         if self.bottom_m is None:
             raise CurrentsError("the field has one depth level: it does not know the water depth")
-        ix = np.searchsorted(self.x_m, x) - 1
-        iy = np.searchsorted(self.y_m, y) - 1
-        ix = int(min(max(ix, 0), len(self.x_m) - 2))
-        iy = int(min(max(iy, 0), len(self.y_m) - 2))
-        wx = min(max((x - self.x_m[ix]) / (self.x_m[ix + 1] - self.x_m[ix]), 0.0), 1.0)
-        wy = min(max((y - self.y_m[iy]) / (self.y_m[iy + 1] - self.y_m[iy]), 0.0), 1.0)
-        num = den = 0.0
-        for dj, fy in ((0, 1 - wy), (1, wy)):
-            for di, fx in ((0, 1 - wx), (1, wx)):
-                if self.water[iy + dj, ix + di]:
-                    w = fx * fy
-                    num += w * self.bottom_m[iy + dj, ix + di]
-                    den += w
-        if not self.is_water(x, y) or den == 0.0:
-            return 0.0
-        return float(num / den)
+        return float(grid_bottom(self.codes, self.params, self._bottom_flat, float(x), float(y)))
 
     # -- what was read --------------------------------------------------------------------
     def describe(self) -> dict:
