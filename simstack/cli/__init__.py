@@ -38,6 +38,8 @@ COMMAND_INDEX: dict[str, tuple[str, str]] = {
     "paper": ("simstack.cli.paper", "the paper's Table XI scenario end to end: plan, DR list, Simple and "
               "Glider Simulator, Zenoh + MCAP"),
     "plan": ("simstack.planner.cli", "plan a time-optimal path for a scenario file (A*TVE + smoothing)"),
+    "currents": ("simstack.ocean.cli", "what simstack reads in current file(s): variables, units, grid, "
+                 "times, land"),
     "dr-list": ("simstack.guidance.cli", "turn a planned path into a DR waypoint list / timed heading list "
                 "(CALC, SIM or OPT headings)"),
     "simple-sim": ("simstack.guidance.cli", "fly a DR waypoint list or timed heading list in the Simple "
