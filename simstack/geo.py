@@ -18,6 +18,22 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
+def deg_to_ddmm_scalar(deg: float) -> float:
+    """Decimal degrees -> signed DDMM.mmm (plain float; the per-cycle path: ~10x faster than numpy)."""
+    a = -deg if deg < 0 else deg
+    w = math.floor(a)
+    v = w * 100.0 + (a - w) * 60.0
+    return -v if deg < 0 else v
+
+
+def ddmm_to_deg_scalar(v: float) -> float:
+    """Signed DDMM.mmm -> decimal degrees (plain float; the per-cycle path)."""
+    a = -v if v < 0 else v
+    d = math.floor(a / 100.0)
+    deg = d + (a - 100.0 * d) / 60.0
+    return -deg if v < 0 else deg
+
+
 def deg_to_ddmm(deg: ArrayLike) -> np.ndarray | float:
     """Decimal degrees -> signed DDMM.mmm (e.g. 54.5 -> 5430.0)."""
     d = np.asarray(deg, dtype=float)

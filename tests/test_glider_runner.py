@@ -204,16 +204,8 @@ def test_dynamic_flight_model_carries_the_glider_further_through_turns():
     assert bd > bs + 0.2 and td < ts - 0.2, depths
 
 
-class _StepByStepDriver(SimDriver):
-    """The simulator's driver without :meth:`SimDriver.advance`'s schedule, as a driver of real hardware
-    would be: the runner then advances to each late command and actuates it there."""
-
-    schedules_commands = False
-
-
-@pytest.mark.parametrize("scheduled", [True, False], ids=["driver_schedules", "runner_splits"])
 @pytest.mark.parametrize("latency_s", [2.0, 6.7, 11.0])
-def test_command_latency_holds_the_pump_that_long_even_past_a_cycle(latency_s, scheduled):
+def test_command_latency_holds_the_pump_that_long_even_past_a_cycle(latency_s):
     """Commands act ``command_latency_s`` after the deciding reading, in a later cycle if it is longer.
 
     The pump's logged position (read at each cycle start) stays put until
@@ -223,7 +215,7 @@ def test_command_latency_holds_the_pump_that_long_even_past_a_cycle(latency_s, s
     mission = load_mission(NSB3)
     env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(*COMET_START), water_depth_m=45.0)
     v = comet()
-    drv = SimDriver(v, env) if scheduled else _StepByStepDriver(v, env)
+    drv = SimDriver(v, env)
     res = fly(mission, driver=drv, max_mission_s=1800.0, command_latency_s=latency_s)
     a = res.arrays
     t, c, pumped = a["m_present_time"], a["c_de_oil_vol"], a["m_ballast_pumped"]

@@ -284,6 +284,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         raise RunnerError(f"command_latency_s must be >= 0, got {command_latency_s!r}")
     if not (math.isfinite(cycle_overrun_s) and cycle_overrun_s >= 0):
         raise RunnerError(f"cycle_overrun_s must be >= 0, got {cycle_overrun_s!r}")
+    drv.set_command_latency(lat)
 
     # the fix GliderDOS had when the mission started: the true start position
     tr0 = drv.truth()
@@ -339,7 +340,6 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     end_reason = None
     wall0 = time.perf_counter()
     sense, actuate, advance = drv.sense, drv.actuate, drv.advance
-    scheduled = bool(getattr(drv, "schedules_commands", False))  # optional: advance(dt, schedule)
     truth_row = getattr(drv, "truth_row", None)
     if truth_row is None:  # a driver with only the truth() dict: the same values, the slow way
         def truth_row() -> tuple[float, ...]:
@@ -368,37 +368,13 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
                 out[k] = sent[k] = v
         return out
 
-    pending: list[list[Any]] = []  # [seconds until due, commands]: decided, not yet at the motors
-
     def _step(cmds: Mapping[str, float]) -> None:
-        """Commands to the motors (now, or ``command_latency_s`` later, in a later cycle if the latency is
-        longer than one), truth advanced, clock paced."""
+        """Changed commands to the driver (they act ``command_latency_s`` later, in the driver's one
+        latency queue), truth advanced, clock paced."""
         cmds = _changed(cmds)
-        if lat <= 0.0:
-            if cmds:
-                actuate(cmds)
-            advance(step)
-        else:
-            if cmds:
-                pending.append([lat, cmds])
-            due_now = []
-            while pending and pending[0][0] <= step:
-                due_now.append(pending.pop(0))
-            if not due_now:
-                advance(step)
-            elif scheduled:
-                advance(step, due_now)  # the driver acts on them where a sub-step ends
-            else:  # a driver without schedules: advance to each, actuate, go on
-                done = 0.0
-                for due, c in due_now:
-                    if due > done:
-                        advance(due - done)
-                        done = due
-                    actuate(c)
-                if step > done:
-                    advance(step - done)
-            for p_ in pending:
-                p_[0] -= step
+        if cmds:
+            actuate(cmds)
+        advance(step)
         if speed is not None:
             ahead = (fs.t + step) / speed - (time.perf_counter() - wall0)
             if ahead > 0:
