@@ -45,7 +45,7 @@ class GliderDriver(Protocol):
         ...
 
     def initial_fix(self) -> tuple[float, float]:
-        """The GPS fix (decimal degrees lat, lon) the flight software holds when the mission starts."""
+        """The GPS fix the flight software holds when the mission starts (DDMM.mmm lat, lon, as m_gps_lat/lon)."""
         ...
 
     def truth(self) -> dict[str, float]:

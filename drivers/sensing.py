@@ -41,13 +41,13 @@ class SensorNoise:
                                    self.altitude_m, self.gps_m))
 
 
-#: The simulation's truth, per name: (unit, what). Defined here, on the truth side: the flight
+#: The simulation's truth, per name: (Slocum unit, what). Defined here, on the truth side: the flight
 #: software's sensor table has none of them. :meth:`Sensing.truth` gives them all;
 #: :data:`TRUTH_ROW_FIELDS` are those the runner records every cycle.
 TRUTH_FIELDS: dict[str, tuple[str, str]] = {
-    "xs_present_time": ("s", "simulation time"),
-    "xs_lat": ("DDMM.mmm", "true latitude"),
-    "xs_lon": ("DDMM.mmm", "true longitude"),
+    "xs_present_time": ("timestamp", "simulation time, s since 1970"),
+    "xs_lat": ("lat", "true latitude, DDMM.mmm"),
+    "xs_lon": ("lon", "true longitude, DDMM.mmm"),
     "xs_x_lmc": ("m", "true east position in the environment's frame"),
     "xs_y_lmc": ("m", "true north position in the environment's frame"),
     "xs_depth": ("m", "true depth"),
@@ -102,9 +102,10 @@ class Sensing:
         return self._latlon_deg(gx, gy)
 
     def initial_fix(self) -> tuple[float, float]:
-        """The fix GliderDOS holds when the mission starts (decimal degrees): a GPS fix of the start
-        position through the same GPS model (and noise) as every later fix."""
-        return self._gps_fix_deg()
+        """The fix GliderDOS holds when the mission starts: a GPS fix of the start position through the
+        same GPS model (and noise) as every later fix, as the receiver reports it (DDMM.mmm lat, lon)."""
+        lat, lon = self._gps_fix_deg()
+        return deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon)
 
     def sense(self) -> dict[str, float]:
         """What the sensors read now (glider names and units; never the true position)."""

@@ -13,9 +13,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_dinkum_synthetic import drive, expected_arrays, synthetic_states  # noqa: E402
 
-from simstack.control.sensors import SENSORS  # noqa: E402
 from simstack.dinkum.dba import read_dba  # noqa: E402
-from simstack.dinkum.observer import DinkumLogger  # noqa: E402
+from simstack.dinkum.observer import DinkumLogger, table_sensors  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +41,9 @@ def test_header_counts_and_label_lines(dba_run):
         assert int(tags["sensors_per_cycle"]) == len(names) == len(units) == len(sizes)
         assert tags["filename_label"] == f"{tags['filename']}-dbd({tags['the8x3_filename']})"
         assert tags["segment_filename_0"] == tags["filename"]
+        table = {d.name: d for d in table_sensors()[0]}  # the sensor table and the truth
         for name, unit, size in zip(names, units, sizes):
-            assert SENSORS[name].unit == unit and SENSORS[name].nbytes == int(size)
+            assert table[name].unit == unit and table[name].nbytes == int(size)
         for row in lines[n_tags + 3 :]:
             assert len(row.split()) == len(names)  # one value per sensor per row
         assert "xs_lat" in names and "x_dr_error_m" in names and "x_behavior" not in names

@@ -10,9 +10,8 @@ import pytest
 from drivers.environment import Environment
 from drivers.state import StartState
 from drivers.vehicle import comet
-from simstack.control.sensors import SENSORS
 from simstack.dinkum.dba import read_dba
-from simstack.dinkum.observer import DinkumLogger
+from simstack.dinkum.observer import DinkumLogger, table_sensors
 from simstack.geo import LocalFrame, ddmm_to_deg
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
@@ -26,8 +25,11 @@ LAT0, LON0 = 54.31612, 7.40984
 SBD = ["m_depth", "m_pitch", "m_lat", "m_lon", "m_gps_lat", "m_gps_lon", "xs_lat", "xs_lon", "x_dr_error_m"]
 
 
+_NBYTES = {d.name: d.nbytes for d in table_sensors()[0]}  # the flight software's sensors and the truth
+
+
 def stored(name: str, v: np.ndarray) -> np.ndarray:
-    nb = SENSORS[name].nbytes if name in SENSORS else 8
+    nb = _NBYTES.get(name, 8)
     return v.astype(np.float32).astype(float) if nb == 4 else v
 
 

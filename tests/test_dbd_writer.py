@@ -13,10 +13,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from test_dinkum_synthetic import T0, drive, expected_arrays, synthetic_states  # noqa: E402
 
-from simstack.control.sensors import SENSORS  # noqa: E402
 from simstack.dinkum.dbd import KNOWN_BYTES, write_dbd  # noqa: E402
 from simstack.dinkum.names import DinkumName, fileopen_time_str  # noqa: E402
-from simstack.dinkum.observer import DinkumLogger  # noqa: E402
+from simstack.dinkum.observer import DinkumLogger, table_sensors  # noqa: E402
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList, parse_cac, sensor_list_crc  # noqa: E402
 from simstack.geo import ddmm_to_deg  # noqa: E402
 
@@ -27,9 +26,12 @@ COMET = REPO / "data" / "comet"
 LATLON = set(dbdreader.dbdreader.LATLON_PARAMS)
 
 
+_TABLE = {d.name: d for d in table_sensors()[0]}  # the flight software's sensor table and the truth
+
+
 def as_stored(name: str, values: np.ndarray) -> np.ndarray:
     """What a file of this sensor's byte size holds (float32 for 4-byte sensors)."""
-    nb = SENSORS[name].nbytes
+    nb = _TABLE[name].nbytes
     return values.astype(np.float32).astype(float) if nb == 4 else values
 
 
@@ -164,7 +166,7 @@ def test_sbd_subset(run_files):
     d = dbdreader.DBD(str(w.path), cacheDir=str(w.cac_path.parent))
     assert b"all_sensors:    F\n" in w.path.read_bytes()[:400]
     assert sorted(d.parameterNames) == sorted(["m_present_time", "m_depth", "m_lat", "m_lon", "xs_lat", "xs_lon"])
-    assert d.headerInfo["total_num_sensors"] == len([s for s in SENSORS.values() if s.nbytes])
+    assert d.headerInfo["total_num_sensors"] == len(_TABLE)
     assert w.crc != inline.written[0].crc
     t, z = d.get("m_depth")
     np.testing.assert_array_equal(z, as_stored("m_depth", expect["m_depth"][: w.cycles]))

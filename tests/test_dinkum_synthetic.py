@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from simstack.control.sensors import SENSORS
+from simstack.cycle_schema import truth_dinkum_sensors
 from simstack.geo import LocalFrame, deg_to_ddmm
 
 T0 = 1566395739.0  # comet's first fix in segment 154 (2019-08-21 13:55:39 UTC)
@@ -41,6 +42,7 @@ def synthetic_states(n: int = 400, dt: float = 4.5, surface_every: int = 150) ->
         lat, lon = frame.to_latlon(x + 5.0 * math.sin(i / 20), y)
         tlat, tlon = frame.to_latlon(x, y)
         s: dict = {n: d.default for n, d in SENSORS.items()}
+        s.update({n: 0.0 for n, _, _, _ in truth_dinkum_sensors()})  # the truth the files carry beside them
         s.update(
             m_present_time=t,
             m_present_secs_into_mission=round(t - T0),

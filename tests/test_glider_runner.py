@@ -14,7 +14,9 @@ from drivers.simdrvr import SimDriver
 from drivers.vehicle import comet, paper_glider
 from simstack.cli import main
 from simstack.control.mission_file import load_mission
+from drivers.sensing import TRUTH_FIELDS
 from simstack.control.sensors import SENSORS
+from simstack.cycle_schema import FIELDS_BY_NAME, FLIGHT_SOFTWARE, STATE_KEYS
 from simstack.geo import LocalFrame, PAPER_ORIGIN
 from simstack.glidersim.runner import RECORD_FIELDS, RunnerError, fly
 from simstack.glidersim.tactical import straight_mission
@@ -24,12 +26,8 @@ from simstack.ocean import UniformCurrent
 NSB3 = "missions/comet/missions/nsb3.mi"
 COMET_START = (54.31612, 7.40984)  # comet's first GPS fix in data/comet/from-glider/comet-2019-222-02-152
 
-#: The per-cycle state every observer gets (see simstack/observer.py and docs/telemetry.md).
-INTERFACE_KEYS = (
-    "m_present_time m_lat m_lon m_x_lmc m_y_lmc m_depth m_altitude m_pitch m_roll m_heading c_heading m_fin "
-    "m_battpos c_battpos m_de_oil_vol c_de_oil_vol m_ballast_pumped m_water_vx m_water_vy x_dr_state m_gps_lat "
-    "m_gps_lon x_behavior x_wpt_index c_wpt_lat c_wpt_lon c_wpt_x_lmc c_wpt_y_lmc xs_lat xs_lon xs_x_lmc "
-    "xs_y_lmc xs_depth xs_water_vx xs_water_vy xs_speed x_dr_error_m").split()
+#: The per-cycle state every observer gets: the one cycle schema's keys (see simstack/cycle_schema.py).
+INTERFACE_KEYS = STATE_KEYS
 
 EVENT_KINDS = {"behavior", "waypoint", "surfacing", "gps_fix", "dive", "inflection", "abort", "mission_end"}
 
@@ -97,8 +95,11 @@ def test_state_matches_the_record_and_the_sensor_table(nsb3_observed):
     for k in ("m_depth", "m_x_lmc", "xs_x_lmc", "c_heading", "x_dr_error_m"):
         np.testing.assert_array_equal(a[k], [s[k] for _, s in obs.cycles])
     assert list(a["x_behavior"]) == [s["x_behavior"] for _, s in obs.cycles]
-    for k in RECORD_FIELDS:
-        assert k == "t_s" or k in SENSORS, f"{k} missing from the sensor table"
+    for k in RECORD_FIELDS:  # the flight software's fields are in its sensor table, the truth is not
+        if FIELDS_BY_NAME[k].visibility == FLIGHT_SOFTWARE:
+            assert k == "t_s" or k in SENSORS, f"{k} missing from the sensor table"
+        else:
+            assert k not in SENSORS and (k in TRUTH_FIELDS or k == "x_dr_error_m"), k
     # DR error is the distance between believed and true position of the same instant
     np.testing.assert_allclose(a["x_dr_error_m"], np.hypot(a["m_x_lmc"] - a["xs_x_lmc"], a["m_y_lmc"] - a["xs_y_lmc"]))
 

@@ -113,7 +113,8 @@ def test_the_runners_row_view_logs_the_same_bytes_as_a_plain_dict(tmp_path):
     for k in range(40):
         row = tuple(1000.0 * k + i + 0.25 for i in range(len(RECORD_FIELDS)))
         if k == 7:
-            row = row[:6] + (None,) + row[7:]  # a missing measurement: null in the payload
+            i = RECORD_FIELDS.index("m_depth")
+            row = row[:i] + (None,) + row[i + 1:]  # a missing measurement: null in the payload
         states.append(CycleState(row, "goto_list" if k < 20 else "surface"))
     v = states[3]
     assert dict(v) == {**dict(zip(RECORD_FIELDS, v.row)), "x_behavior": "goto_list"}

@@ -2,8 +2,8 @@
 
 A Slocum glider keeps all its state in "sensors" named by prefix: ``m_``
 measured, ``c_`` commanded, ``u_`` user setting, ``x_`` computed by the
-software, ``f_`` factory setting, and (simstack only) ``xs_`` the simulation's
-truth, which the flight software never sees. Keeping the table explicit lets a
+software, ``f_`` factory setting. The simulation's truth (``xs_``) is not here: the
+driver defines it (``drivers.sensing.TRUTH_FIELDS``), the flight software never sees it. Keeping the table explicit lets a
 mission's ``sensor:`` lines be checked (an unknown name is reported, never
 ignored), gives the dinkum writer its byte widths, and gives every observer the
 units. Units follow Teledyne's masterdata: angles rad, compass headings
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
 
-__all__ = ["SensorDef", "SENSORS", "STATE_KEYS", "settable", "DR_STATES"]
+__all__ = ["SensorDef", "SENSORS", "settable", "DR_STATES"]
 
 
 @dataclass(frozen=True)
@@ -141,22 +141,6 @@ _TABLE: tuple[tuple[str, str, float | str, int, str], ...] = (
     ("x_cycle_time", "sec", 4.0, 4, "length of the last cycle"),
     ("x_cycle_overrun_in_ms", "msec", 0.0, 4, "how much the cycle ran over u_cycle_time"),
     ("x_mission_status", "enum", 0.0, 1, "0 running, 1 done, 2 aborted"),
-    ("x_dr_error_m", "m", 0.0, 4, "simstack: distance between the believed and the true position"),
-    # --- truth (simulation only; from the driver; the flight software never reads these) --
-    ("xs_present_time", "timestamp", 0.0, 8, "simulation time, s since 1970"),
-    ("xs_lat", "lat", _NAN, 8, "true latitude, DDMM.mmm"),
-    ("xs_lon", "lon", _NAN, 8, "true longitude, DDMM.mmm"),
-    ("xs_x_lmc", "m", 0.0, 4, "true position east of the LMC origin"),
-    ("xs_y_lmc", "m", 0.0, 4, "true position north of the LMC origin"),
-    ("xs_depth", "m", 0.0, 4, "true depth"),
-    ("xs_water_vx", "m/s", 0.0, 4, "true current east at the glider"),
-    ("xs_water_vy", "m/s", 0.0, 4, "true current north at the glider"),
-    ("xs_speed", "m/s", 0.0, 4, "true speed through water"),
-    ("xs_w", "m/s", 0.0, 4, "true vertical speed, + down"),
-    ("xs_heading", "rad", 0.0, 4, "true heading (the compass reads it, noise aside)"),
-    ("xs_glide_angle", "rad", 0.0, 4, "true glide path angle"),
-    ("xs_aoa", "rad", 0.0, 4, "true angle of attack"),
-    ("xs_water_depth", "m", 0.0, 4, "true water depth under the glider"),
     # --- accepted mission settings that change nothing in the simulation ----
     ("u_dbd_sensor_list_xmit_control", "enum", 0.0, 1, "telemetry: how sensor lists are sent (no effect here)"),
     ("u_sci_dbd_sensor_list_xmit_control", "enum", 0.0, 1, "telemetry (no effect here)"),
@@ -175,18 +159,6 @@ _TABLE: tuple[tuple[str, str, float | str, int, str], ...] = (
 SENSORS: Mapping[str, SensorDef] = MappingProxyType(
     {n: SensorDef(n, u, d, b, doc) for n, u, d, b, doc in _TABLE}
 )
-
-#: The keys of the per-cycle state every observer receives (the runner's RECORD_FIELDS; see simstack/observer.py).
-STATE_KEYS: tuple[str, ...] = (
-    "m_present_time", "m_lat", "m_lon", "m_x_lmc", "m_y_lmc", "m_depth", "m_altitude",
-    "m_pitch", "m_roll", "m_heading", "c_heading", "m_fin", "c_fin", "m_battpos", "c_battpos",
-    "m_de_oil_vol", "c_de_oil_vol", "m_ballast_pumped", "m_water_vx", "m_water_vy",
-    "m_speed", "x_dr_state", "m_gps_lat", "m_gps_lon", "x_behavior", "x_wpt_index",
-    "c_wpt_lat", "c_wpt_lon", "c_wpt_x_lmc", "c_wpt_y_lmc", "x_cycle_time",
-    "xs_lat", "xs_lon", "xs_x_lmc", "xs_y_lmc", "xs_depth", "xs_water_vx", "xs_water_vy",
-    "xs_speed", "x_dr_error_m",
-)
-
 
 def settable(name: str) -> bool:
     """True if a mission may set ``name`` with a ``sensor:`` line (u_, c_, f_, and x_ never)."""

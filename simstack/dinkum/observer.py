@@ -39,7 +39,8 @@ _CHUNK = 2048
 
 
 def table_sensors() -> tuple[tuple[DinkumSensor, ...], dict[str, float]]:
-    """The flight software's sensor table as Dinkum sensors (the numeric ones), and their numeric defaults."""
+    """The flight software's sensor table and the truth as Dinkum sensors (the numeric ones), and their
+    numeric defaults."""
     from simstack.control.sensors import SENSORS
 
     sensors = []
@@ -50,6 +51,13 @@ def table_sensors() -> tuple[tuple[DinkumSensor, ...], dict[str, float]]:
         sensors.append(DinkumSensor(name, d.unit, d.nbytes))
         if isinstance(d.default, (int, float)) and math.isfinite(float(d.default)):
             defaults[name] = float(d.default)
+    # the simulation's truth beside them (defined on the driver's side, simstack.cycle_schema)
+    from simstack.cycle_schema import truth_dinkum_sensors
+
+    for name, unit, nbytes, _ in truth_dinkum_sensors():
+        sensors.append(DinkumSensor(name, unit, nbytes))
+        if unit not in ("lat", "lon"):
+            defaults[name] = 0.0
     return tuple(sensors), defaults
 
 

@@ -2,34 +2,33 @@
 
 ``fly(mission)`` wires the emulated flight software
 (:class:`simstack.control.flight.FlightSoftware`, which knows only sensor
-readings) to a ``simdrvr``-style driver (:class:`drivers.simdrvr.SimDriver`,
-which alone knows the truth). Each cycle::
+readings) to a driver satisfying :class:`drivers.protocol.GliderDriver`
+(:class:`drivers.simdrvr.SimDriver`, which alone knows the truth). Each cycle::
 
     sensors = driver.sense()            # what the glider's sensors read now
     commands = fs.cycle(sensors)        # dead reckoning, behaviours, control
     truth   = driver.truth_row()        # simulation only: for the record / observers (same instant)
-    driver.actuate(changed commands)    # only what changed; command_latency_s > 0: that much later
+    driver.actuate(changed commands)    # only what changed; they act command_latency_s later
     driver.advance(x_cycle_time)        # u_cycle_time (+ the computer's overrun)
+
+``fly`` is a pipeline of named steps: :func:`_check_options`,
+:func:`_latency_and_overrun`, :func:`_start_flight_software` (the initial
+fix through the driver's GPS model), :func:`_run_meta`, :class:`_Flight`
+(the cycle loop, its observers, record and track), :func:`_summary`.
 
 Without records or observers the truth is read only every
 :data:`TRUTH_EVERY` cycles, at events and at the end (distance, end
 position), which is what makes ``record=False`` the fastest mode.
 
-and the observers (telemetry, logs, progress) get ``on_cycle(t_s, state)``
-with the state *at the time of the sensor reading* (believed and true
-position of the same instant, so their difference is the DR error), as a
-:class:`CycleState`: a read-only mapping over the record row (no dict is
-built per cycle unless an observer asks for one).
+The observers (telemetry, logs, progress) get ``on_cycle(t_s, state)`` with
+the state *at the time of the sensor reading* (believed and true position of
+the same instant, so their difference is the DR error), as a
+:class:`CycleState`: a read-only mapping over the record row, whose fields
+are those of the one cycle schema (:mod:`simstack.cycle_schema`).
 
 Clock: simulated time only. ``speed=None`` runs as fast as possible; a
 number paces the loop at that many times real time against the wall clock.
-
-Records: per-cycle numpy arrays (``RunResult.arrays``), filled in chunks of
-:data:`CHUNK` rows so the loop appends tuples and numpy converts them in
-bulk, then copied chunk by chunk into one contiguous array per field;
-``record=False`` keeps nothing per cycle (memory stays flat for month-long
-runs: 30 days of nsb3 peak at ~33 MB RSS), ``record=N`` keeps every Nth
-cycle (30 days, N = 15: ~66 MB), ``record=True`` all (30 days: ~370 MB).
+Records: see :mod:`simstack.glidersim.record`.
 """
 
 from __future__ import annotations
@@ -43,98 +42,16 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX, MISSION_START
-from simstack.control.flight import (ABORTED, RUNNING, FlightSoftware, MissionConfigError, ddmm_to_deg_scalar,
-                                     deg_to_ddmm_scalar)
-from simstack.geo import LocalFrame, metres_per_degree
+from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX
+from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
+from simstack.cycle_schema import RECORD_FIELDS
+from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree
+from simstack.glidersim.record import CHUNK, CycleState, Recorder, RowBuilder, RunValues
 
-__all__ = ["fly", "RunResult", "RECORD_FIELDS", "CHUNK", "make_driver", "RunnerError"]
+__all__ = ["fly", "RunResult", "RECORD_FIELDS", "CHUNK", "CycleState", "make_driver", "RunnerError"]
 
-CHUNK = 4096
 #: Without records or observers the truth is read every TRUTH_EVERY cycles (and at events and the end).
 TRUTH_EVERY = 8
-
-#: The numeric per-cycle fields recorded and handed to observers (x_behavior is added as a string).
-RECORD_FIELDS: tuple[str, ...] = (
-    "t_s", "m_present_time", "m_lat", "m_lon", "m_x_lmc", "m_y_lmc", "m_depth", "m_altitude",
-    "m_pitch", "m_roll", "m_heading", "c_heading", "m_fin", "c_fin", "m_battpos", "c_battpos",
-    "m_de_oil_vol", "c_de_oil_vol", "m_ballast_pumped", "m_water_vx", "m_water_vy", "m_speed",
-    "m_avg_speed", "x_dr_state", "m_gps_lat", "m_gps_lon", "m_gps_status", "x_wpt_index",
-    "c_wpt_lat", "c_wpt_lon", "c_wpt_x_lmc", "c_wpt_y_lmc", "m_dist_to_wpt", "c_pitch",
-    "x_inflecting", "x_cycle_time", "m_tot_num_inflections",
-    "xs_lat", "xs_lon", "xs_x_lmc", "xs_y_lmc", "xs_depth", "xs_water_vx", "xs_water_vy",
-    "xs_speed", "xs_w", "xs_heading", "xs_glide_angle", "xs_aoa", "x_dr_error_m",
-)
-
-
-_FIELD_INDEX: dict[str, int] = {n: i for i, n in enumerate(RECORD_FIELDS)}
-
-
-class CycleState(Mapping):
-    """What observers get each cycle: a read-only ``{name: value}`` view of the record row.
-
-    Why not a dict: the runner builds the row anyway (it is also the record),
-    and a 50-key dict per cycle is most of what an observer that needs a few
-    fields costs the flight. Single look-ups index the row; the first
-    ``get``/``keys``/``items``/iteration builds the dict once for this cycle,
-    so an observer reading every field pays what it paid before. An observer
-    that wants raw speed can read ``row`` (the floats, in :data:`fields`
-    order) and ``x_behavior`` directly. The view never changes once made: an
-    observer may keep it.
-    """
-
-    __slots__ = ("row", "x_behavior", "_d")
-    fields: tuple[str, ...] = RECORD_FIELDS
-
-    def __init__(self, row: tuple[float, ...], x_behavior: str):
-        self.row = row
-        self.x_behavior = x_behavior
-        self._d: dict[str, Any] | None = None
-
-    def _dict(self) -> dict[str, Any]:
-        d = self._d
-        if d is None:
-            d = self._d = dict(zip(RECORD_FIELDS, self.row))
-            d["x_behavior"] = self.x_behavior
-        return d
-
-    def __getitem__(self, name: str) -> Any:
-        i = _FIELD_INDEX.get(name)
-        if i is not None:
-            return self.row[i]
-        if name == "x_behavior":
-            return self.x_behavior
-        raise KeyError(name)
-
-    def __contains__(self, name: object) -> bool:
-        return name in _FIELD_INDEX or name == "x_behavior"
-
-    def __iter__(self):
-        return iter(self._dict())
-
-    def __len__(self) -> int:
-        return len(RECORD_FIELDS) + 1
-
-    @property
-    def get(self):  # the dict's own (C) get: observers that call it per field stay as fast as with a dict
-        return self._dict().get
-
-    def keys(self):
-        return self._dict().keys()
-
-    def items(self):
-        return self._dict().items()
-
-    def values(self):
-        return self._dict().values()
-
-    def __eq__(self, other: object) -> bool:
-        return self._dict() == (other._dict() if isinstance(other, CycleState) else other)
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        return f"CycleState({self._dict()!r})"
 
 
 class RunnerError(ValueError):
@@ -164,23 +81,6 @@ class RunResult:
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.arrays[name]
-
-
-def _columns(chunks: list[np.ndarray]) -> dict[str, np.ndarray]:
-    """Row chunks -> one contiguous array per field, freeing each chunk as it is copied.
-
-    ``np.empty`` pages are only touched when written, so the peak stays near
-    one copy of the record (not two, as a concatenate would need).
-    """
-    total = sum(len(c) for c in chunks)
-    data = np.empty((len(RECORD_FIELDS), total))
-    pos = 0
-    while chunks:
-        c = chunks.pop(0)
-        data[:, pos:pos + len(c)] = c.T
-        pos += len(c)
-        del c
-    return {k: data[i] for i, k in enumerate(RECORD_FIELDS)}
 
 
 def _load(mission: Any) -> Any:
@@ -236,6 +136,259 @@ def _factory_settings(vehicle: Any) -> list[tuple[str, float, str]]:
     return out
 
 
+def _check_options(speed: float | None, max_mission_s: float | None, record: bool | int) -> int:
+    """Checked run options; returns the record interval (0: none, 1: every cycle, N: every Nth)."""
+    if speed is not None and not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+        raise RunnerError(f"speed must be None (as fast as possible) or a positive factor, got {speed!r}")
+    if max_mission_s is not None and not (math.isfinite(max_mission_s) and max_mission_s > 0):
+        raise RunnerError(f"max_mission_s must be positive, got {max_mission_s!r}")
+    every = 1 if record is True else (0 if record is False else int(record))
+    if every < 0:
+        raise RunnerError(f"record must be True, False or a positive int, got {record!r}")
+    return every
+
+
+def _latency_and_overrun(drv: Any, cycle_overrun_s: float | None,
+                         command_latency_s: float | None) -> tuple[float, float]:
+    """(command latency s, cycle overrun s): the caller's, else the vehicle's, else 0; the latency set
+    on the driver (its actuators hold the one command queue)."""
+    veh = drv.vehicle
+    if cycle_overrun_s is None:
+        cycle_overrun_s = float(getattr(veh, "cycle_overrun_s", 0.0) or 0.0)
+    if command_latency_s is None:
+        command_latency_s = float(getattr(veh, "command_latency_s", 0.0) or 0.0)
+    lat = float(command_latency_s)
+    if not (math.isfinite(lat) and lat >= 0):
+        raise RunnerError(f"command_latency_s must be >= 0, got {command_latency_s!r}")
+    if not (math.isfinite(cycle_overrun_s) and cycle_overrun_s >= 0):
+        raise RunnerError(f"cycle_overrun_s must be >= 0, got {cycle_overrun_s!r}")
+    drv.set_command_latency(lat)
+    return lat, float(cycle_overrun_s)
+
+
+def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, str]], drv: Any) -> FlightSoftware:
+    """The flight software for ``mission``, holding the fix GliderDOS had when the mission started:
+    a fix from the driver's GPS model (as every later fix; DDMM.mmm as the receiver reports it)."""
+    lat_ddmm, lon_ddmm = drv.initial_fix()
+    lat0, lon0 = ddmm_to_deg_scalar(lat_ddmm), ddmm_to_deg_scalar(lon_ddmm)
+    if isinstance(mission, FlightSoftware):
+        fs = mission
+        if not fs.has_origin:
+            fs._set_origin(lat0, lon0)
+        return fs
+    return FlightSoftware.from_mission(mission, settings, initial_fix=(lat0, lon0),
+                                       vehicle_settings=_factory_settings(drv.vehicle))
+
+
+def _run_meta(mission: Any, fs: FlightSoftware, drv: Any, overrun_s: float, latency_s: float,
+              speed: float | None, max_mission_s: float | None) -> dict[str, Any]:
+    """What ``on_start`` tells the observers (and ``RunResult.meta``)."""
+    env = drv.env
+    depth = env.water_depth_m
+    return {"mission": getattr(mission, "name", fs.name), "path": getattr(mission, "path", None),
+            "source_files": list(getattr(mission, "source_files", ())),
+            "vehicle": drv.vehicle.name, "origin_lat": fs.lat0, "origin_lon": fs.lon0,
+            "u_cycle_time": fs.u_cycle_time, "cycle_overrun_s": overrun_s,
+            "u_use_current_correction": int(fs.use_cc), "start_time": drv.truth()["xs_present_time"],
+            "command_latency_s": latency_s, "speed": speed, "max_mission_s": max_mission_s,
+            "field": repr(env.field), "field_t0_s": env.field_t0_s,
+            "water_depth_m": "callable" if callable(depth) else depth, "record_fields": RECORD_FIELDS}
+
+
+class _Observers:
+    """The run's observers: an observer must not take the flight down (one that raises is reported on
+    stderr, dropped and listed in ``errors``; the flight goes on)."""
+
+    def __init__(self, observers: Sequence[Any]) -> None:
+        self.observers = list(observers)
+        self.errors: list[str] = []
+        # the per-cycle calls, bound once and rebuilt only when an observer is dropped; a drop mid-cycle
+        # replaces the tuple, so the loop over the old one still reaches the observers after it
+        self.cycle_fns: tuple[tuple[Any, Any], ...] = tuple((o, o.on_cycle) for o in self.observers)
+
+    def drop(self, o: Any, method: str, e: Exception) -> None:
+        self.errors.append(f"{type(o).__name__}.{method}: {type(e).__name__}: {e}")
+        print(f"simstack: observer {type(o).__name__} failed in {method} ({e}); dropped", file=sys.stderr)
+        self.observers.remove(o)
+        self.cycle_fns = tuple((ob, ob.on_cycle) for ob in self.observers)
+
+    def notify(self, method: str, *args: Any) -> None:
+        for o in list(self.observers):
+            try:
+                getattr(o, method)(*args)
+            except Exception as e:
+                self.drop(o, method, e)
+
+    def cycle(self, t: float, state: CycleState) -> None:
+        for o, fn in self.cycle_fns:
+            try:
+                fn(t, state)
+            except Exception as e:
+                self.drop(o, "on_cycle", e)
+
+
+class _Track:
+    """Distances flown (true, dead-reckoned), the last positions, the DR error, the last surfacing."""
+
+    __slots__ = ("dist_true", "dist_dr", "prev_tx", "prev_ty", "prev_dx", "prev_dy", "dr_err", "snap")
+
+    def __init__(self, dr: Any) -> None:
+        self.dist_true = self.dist_dr = self.dr_err = 0.0
+        self.prev_tx = self.prev_ty = None
+        self.prev_dx, self.prev_dy = dr.x, dr.y
+        self.snap: dict[str, Any] | None = None  # truth + DR at the last surfacing
+
+
+class _Flight:
+    """The cycle loop: sense, cycle the flight software, observe / record, actuate, advance."""
+
+    def __init__(self, fs: FlightSoftware, drv: Any, observers: _Observers, every: int, overrun_s: float,
+                 speed: float | None, max_mission_s: float | None, cancel: Any) -> None:
+        self.fs, self.drv, self.obs, self.every = fs, drv, observers, every
+        self.speed, self.max_mission_s, self.cancel = speed, max_mission_s, cancel
+        self.step_s = fs.u_cycle_time + overrun_s
+        self.recorder = Recorder(every)
+        self.rows = RowBuilder()
+        self.run = RunValues()
+        self.run.x_cycle_time = self.step_s
+        self.track = _Track(fs.dr)
+        self.events: list[tuple[float, str, dict[str, Any]]] = []
+        self.n = 0
+        self.t = 0.0
+        self.end_reason: str | None = None
+        self.sent: dict[str, float] = {}
+        env_frame = drv.env.frame
+        self.same_frame = env_frame.lat0_deg == fs.lat0 and env_frame.lon0_deg == fs.lon0
+        self.mlat, self.mlon = metres_per_degree(fs.lat0)
+
+    def _ending(self) -> str | None:
+        """Why the run ends after this cycle, or None."""
+        fs = self.fs
+        if fs.status != RUNNING:
+            return fs.abort_reason or fs.end_reason
+        if self.max_mission_s is not None and self.t >= self.max_mission_s:
+            return f"max_mission_s reached ({self.max_mission_s:g} s)"
+        if self.cancel is not None and self.cancel.is_set():
+            return "cancelled"
+        return None
+
+    def _step(self, cmds: Mapping[str, float], wall0: float) -> None:
+        """Only the commands that differ from the last ones sent (re-sending a target changes nothing)
+        to the driver; the truth advanced one cycle; the clock paced."""
+        sent = self.sent
+        changed = {}
+        for k, v in cmds.items():
+            if sent.get(k) != v:
+                changed[k] = sent[k] = v
+        if changed:
+            self.drv.actuate(changed)
+        self.drv.advance(self.step_s)
+        if self.speed is not None:
+            ahead = (self.fs.t + self.step_s) / self.speed - (time.perf_counter() - wall0)
+            if ahead > 0:
+                time.sleep(ahead)
+
+    def fly(self, wall0: float) -> None:
+        """Cycle until the mission ends, the time is up or the run is cancelled."""
+        fs, trk = self.fs, self.track
+        sense = self.drv.sense
+        full = self.every > 0 or bool(self.obs.observers)
+        hypot = math.hypot
+        while True:
+            s = sense()
+            cmds = fs.cycle(s)
+            self.t = fs.t
+            dr = fs.dr
+            if not (full or fs.events or self.n % TRUTH_EVERY == 0) and self._ending() is None:
+                # nothing records or watches: the truth is sampled (distance, end position), not built every cycle
+                self.n += 1
+                if not fs.gps_fix:
+                    trk.dist_dr += hypot(dr.x - trk.prev_dx, dr.y - trk.prev_dy)
+                trk.prev_dx, trk.prev_dy = dr.x, dr.y
+                self._step(cmds, wall0)
+                continue
+            self._observe(s)
+            self.n += 1
+            reason = self._ending()
+            if reason is not None:
+                self.end_reason = reason
+                return
+            self._step(cmds, wall0)
+
+    def _observe(self, s: Mapping[str, float]) -> None:
+        """The truth at this instant: distances, DR error, events; the row to the record / observers."""
+        fs, trk, dr = self.fs, self.track, self.fs.dr
+        truth = self.drv.truth_row()
+        ix, iy = self.rows.truth_xy
+        tx, ty = truth[ix], truth[iy]
+        if not self.same_frame:  # true position in the flight software's frame
+            tx = (ddmm_to_deg_scalar(truth[1]) - fs.lon0) * self.mlon
+            ty = (ddmm_to_deg_scalar(truth[0]) - fs.lat0) * self.mlat
+            truth = tuple(tx if i == ix else ty if i == iy else v for i, v in enumerate(truth))
+        if trk.prev_tx is not None:
+            trk.dist_true += math.hypot(tx - trk.prev_tx, ty - trk.prev_ty)
+        trk.prev_tx, trk.prev_ty = tx, ty
+        if not fs.gps_fix:
+            trk.dist_dr += math.hypot(dr.x - trk.prev_dx, dr.y - trk.prev_dy)
+        trk.prev_dx, trk.prev_dy = dr.x, dr.y
+        trk.dr_err = math.hypot(dr.x - tx, dr.y - ty)
+        ev = fs.events
+        if ev:
+            fs.events = []
+            for e in ev:
+                self.events.append(e)
+                if e[1] == "surfacing":
+                    trk.snap = {"t_s": e[0], "tx": tx, "ty": ty, "dx": dr.surf_x, "dy": dr.surf_y}
+                if self.obs.observers:
+                    self.obs.notify("on_event", e[0], e[1], e[2])
+        rec = self.every and self.n % self.every == 0
+        if not (self.obs.cycle_fns or rec):
+            return
+        run = self.run
+        run.t_s = self.t
+        run.m_lat = deg_to_ddmm_scalar(fs.lat0 + dr.y / fs.m_per_lat)
+        run.m_lon = deg_to_ddmm_scalar(fs.lon0 + dr.x / fs.m_per_lon)
+        run.x_dr_state = float(dr.state)
+        run.x_wpt_index = float(fs.x_wpt_index)
+        run.x_inflecting = 1.0 if fs.x_inflecting else 0.0
+        run.m_tot_num_inflections = float(fs.m_tot_num_inflections)
+        run.x_dr_error_m = trk.dr_err
+        row = self.rows.row(run, s, fs, dr, truth)
+        if rec:
+            self.recorder.add(row, fs.x_behavior)
+        if self.obs.cycle_fns:
+            self.obs.cycle(self.t, CycleState(row, fs.x_behavior))
+
+
+def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str, Any]:
+    """Where it ended (at the final surfacing: belief before the fix corrected it; else now), distances."""
+    fs, trk, t = flight.fs, flight.track, flight.t
+    dr = fs.dr
+    snap = trk.snap
+    at_surface_end = snap is not None and dr.state in (AWAITING_FIX, AWAITING_POSTFIX)
+    if at_surface_end:
+        ex_t, ey_t, ex_d, ey_d, t_end_pos = snap["tx"], snap["ty"], snap["dx"], snap["dy"], snap["t_s"]
+    else:
+        ex_t, ey_t, ex_d, ey_d, t_end_pos = trk.prev_tx, trk.prev_ty, dr.x, dr.y, t
+
+    def _pos(x: float, y: float) -> dict[str, float]:
+        la, lo = fs.lmc_to_deg(x, y)
+        return {"lat": la, "lon": lo, "x_m": x, "y_m": y}
+
+    return {
+        "mission": meta["mission"], "mission_hours": t / 3600.0, "wall_s": wall, "cycles": flight.n,
+        "speedup": t / wall if wall > 0 else float("inf"),
+        "end_true": _pos(ex_t, ey_t), "end_dr": _pos(ex_d, ey_d), "end_t_s": t_end_pos,
+        "end_at_surfacing": at_surface_end, "dr_error_m": math.hypot(ex_d - ex_t, ey_d - ey_t),
+        "final_true": _pos(trk.prev_tx, trk.prev_ty), "final_dr": _pos(dr.x, dr.y),
+        "final_dr_error_m": trk.dr_err, "surfacings": fs.surfacings, "gps_fixes": dr.fixes,
+        "inflections": fs.m_tot_num_inflections, "distance_true_m": trk.dist_true, "distance_dr_m": trk.dist_dr,
+        "abort": fs.abort_reason if fs.status == ABORTED or fs.abort_reason else None,
+        "end_reason": flight.end_reason, "m_water_vx": dr.water_vx, "m_water_vy": dr.water_vy,
+        "current_calls": flight.drv.current_calls, "observer_errors": list(flight.obs.errors),
+    }
+
+
 def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: Any = None,
         observers: Sequence[Any] = (), speed: float | None = None, max_mission_s: float | None = None,
         cancel: Any = None, record: bool | int = True, settings: Sequence[tuple[str, float, str]] = (),
@@ -264,250 +417,26 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     may be longer than a cycle: they then act in a later one; None: the
     vehicle's ``command_latency_s`` if it has one, else 0; comet 7.5 s).
     """
-    if speed is not None and not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
-        raise RunnerError(f"speed must be None (as fast as possible) or a positive factor, got {speed!r}")
-    if max_mission_s is not None and not (math.isfinite(max_mission_s) and max_mission_s > 0):
-        raise RunnerError(f"max_mission_s must be positive, got {max_mission_s!r}")
-    every = 1 if record is True else (0 if record is False else int(record))
-    if every < 0:
-        raise RunnerError(f"record must be True, False or a positive int, got {record!r}")
+    every = _check_options(speed, max_mission_s, record)
     mission = _load(mission)
     drv = driver if driver is not None else make_driver(vehicle, environment, start)
-    veh = getattr(drv, "vehicle", vehicle)
-    env = getattr(drv, "env", environment)
-    if cycle_overrun_s is None:
-        cycle_overrun_s = float(getattr(veh, "cycle_overrun_s", 0.0) or 0.0)
-    if command_latency_s is None:
-        command_latency_s = float(getattr(veh, "command_latency_s", 0.0) or 0.0)
-    lat = float(command_latency_s)
-    if not (math.isfinite(lat) and lat >= 0):
-        raise RunnerError(f"command_latency_s must be >= 0, got {command_latency_s!r}")
-    if not (math.isfinite(cycle_overrun_s) and cycle_overrun_s >= 0):
-        raise RunnerError(f"cycle_overrun_s must be >= 0, got {cycle_overrun_s!r}")
-    drv.set_command_latency(lat)
-
-    # the fix GliderDOS had when the mission started: the true start position
-    tr0 = drv.truth()
-    lat0, lon0 = ddmm_to_deg_scalar(tr0["xs_lat"]), ddmm_to_deg_scalar(tr0["xs_lon"])
-    fs = mission if isinstance(mission, FlightSoftware) else FlightSoftware.from_mission(
-        mission, settings, initial_fix=(lat0, lon0), vehicle_settings=_factory_settings(veh))
-    if not fs.has_origin:
-        fs._set_origin(lat0, lon0)
-    frame = LocalFrame(fs.lat0, fs.lon0)
-    mlat, mlon = metres_per_degree(frame.lat0_deg)
-    env_frame = getattr(env, "frame", None)
-    same_frame = env_frame is not None and env_frame.lat0_deg == fs.lat0 and env_frame.lon0_deg == fs.lon0
-
-    observers = list(observers)
-    obs_errors: list[str] = []
-    meta = {"mission": getattr(mission, "name", fs.name), "path": getattr(mission, "path", None),
-            "source_files": list(getattr(mission, "source_files", ())),
-            "vehicle": getattr(veh, "name", None), "origin_lat": fs.lat0, "origin_lon": fs.lon0,
-            "u_cycle_time": fs.u_cycle_time, "cycle_overrun_s": cycle_overrun_s,
-            "u_use_current_correction": int(fs.use_cc), "start_time": tr0["xs_present_time"],
-            "command_latency_s": lat,
-            "speed": speed, "max_mission_s": max_mission_s,
-            "field": repr(getattr(env, "field", None)), "field_t0_s": getattr(env, "field_t0_s", None),
-            "water_depth_m": getattr(env, "water_depth_m", None) if not callable(getattr(env, "water_depth_m", None))
-            else "callable", "record_fields": RECORD_FIELDS}
-
-    # the per-cycle calls, bound once and rebuilt only when an observer is dropped (no list copy or
-    # getattr per cycle); a drop mid-cycle replaces the tuple, so the loop over the old one still
-    # reaches the observers after the dropped one, as on_event/on_start/on_end do
-    cycle_fns: tuple[tuple[Any, Any], ...] = tuple((o, o.on_cycle) for o in observers)
-
-    def _drop(o: Any, method: str, e: Exception) -> None:
-        """An observer must not take the flight down: report it, drop it, go on."""
-        nonlocal cycle_fns
-        obs_errors.append(f"{type(o).__name__}.{method}: {type(e).__name__}: {e}")
-        print(f"simstack: observer {type(o).__name__} failed in {method} ({e}); dropped", file=sys.stderr)
-        observers.remove(o)
-        cycle_fns = tuple((ob, ob.on_cycle) for ob in observers)
-
-    def _notify(method: str, *args: Any) -> None:
-        for o in list(observers):
-            try:
-                getattr(o, method)(*args)
-            except Exception as e:
-                _drop(o, method, e)
-
-    _notify("on_start", meta)
-    rows: list[tuple[float, ...]] = []
-    chunks: list[np.ndarray] = []
-    beh_codes: list[int] = []
-    beh_names: dict[str, int] = {}
-    events: list[tuple[float, str, dict[str, Any]]] = []
-    end_reason = None
+    latency_s, overrun_s = _latency_and_overrun(drv, cycle_overrun_s, command_latency_s)
+    fs = _start_flight_software(mission, settings, drv)
+    meta = _run_meta(mission, fs, drv, overrun_s, latency_s, speed, max_mission_s)
+    obs = _Observers(observers)
+    obs.notify("on_start", meta)
+    flight = _Flight(fs, drv, obs, every, overrun_s, speed, max_mission_s, cancel)
     wall0 = time.perf_counter()
-    sense, actuate, advance = drv.sense, drv.actuate, drv.advance
-    truth_row = getattr(drv, "truth_row", None)
-    if truth_row is None:  # a driver with only the truth() dict: the same values, the slow way
-        def truth_row() -> tuple[float, ...]:
-            d = drv.truth()
-            return (d["xs_lat"], d["xs_lon"], d["xs_x_lmc"], d["xs_y_lmc"], d["xs_depth"], d["xs_water_vx"],
-                    d["xs_water_vy"], d["xs_speed"], d["xs_w"], d.get("xs_heading", math.nan),
-                    d.get("xs_glide_angle", math.nan), d.get("xs_aoa", math.nan))
-    n = 0
-    dist_true = 0.0
-    dist_dr = 0.0
-    prev_tx = prev_ty = None
-    prev_dx, prev_dy = fs.dr.x, fs.dr.y
-    snap: dict[str, Any] | None = None  # truth + DR at the last surfacing
-    t = 0.0
-    dr_err = 0.0
-    step = fs.u_cycle_time + cycle_overrun_s
-    hypot = math.hypot
-    nan = float("nan")
-    sent: dict[str, float] = {}
-
-    def _changed(cmds: Mapping[str, float]) -> dict[str, float]:
-        """Only the commands that differ from the last ones sent (re-sending a target changes nothing)."""
-        out = {}
-        for k, v in cmds.items():
-            if sent.get(k) != v:
-                out[k] = sent[k] = v
-        return out
-
-    def _step(cmds: Mapping[str, float]) -> None:
-        """Changed commands to the driver (they act ``command_latency_s`` later, in the driver's one
-        latency queue), truth advanced, clock paced."""
-        cmds = _changed(cmds)
-        if cmds:
-            actuate(cmds)
-        advance(step)
-        if speed is not None:
-            ahead = (fs.t + step) / speed - (time.perf_counter() - wall0)
-            if ahead > 0:
-                time.sleep(ahead)
-
-    full = every > 0 or bool(observers)
     interrupted = False
     try:
-        while True:
-            s = sense()
-            cmds = fs.cycle(s)
-            t = fs.t
-            dr = fs.dr
-            ending = (fs.status != RUNNING or (max_mission_s is not None and t >= max_mission_s)
-                      or (cancel is not None and cancel.is_set()))
-            if not (full or ending or fs.events or n % TRUTH_EVERY == 0):
-                # nothing records or watches: the truth is sampled (distance, end position), not built every cycle
-                n += 1
-                if not fs.gps_fix:
-                    dist_dr += hypot(dr.x - prev_dx, dr.y - prev_dy)
-                prev_dx, prev_dy = dr.x, dr.y
-                _step(cmds)
-                continue
-            xs_lat, xs_lon, tx, ty, xs_depth, xs_vx, xs_vy, xs_speed, xs_w, xs_hdg, xs_gamma, xs_aoa = truth_row()
-            # true and believed positions at this instant
-            if not same_frame:
-                tx = (ddmm_to_deg_scalar(xs_lon) - fs.lon0) * mlon
-                ty = (ddmm_to_deg_scalar(xs_lat) - fs.lat0) * mlat
-            if prev_tx is not None:
-                dist_true += hypot(tx - prev_tx, ty - prev_ty)
-            prev_tx, prev_ty = tx, ty
-            if not fs.gps_fix:
-                dist_dr += hypot(dr.x - prev_dx, dr.y - prev_dy)
-            prev_dx, prev_dy = dr.x, dr.y
-            dr_err = hypot(dr.x - tx, dr.y - ty)
-            ev = fs.events
-            if ev:
-                fs.events = []
-                for e in ev:
-                    events.append(e)
-                    if e[1] == "surfacing":
-                        snap = {"t_s": e[0], "tx": tx, "ty": ty, "dx": dr.surf_x, "dy": dr.surf_y}
-                    if observers:
-                        _notify("on_event", e[0], e[1], e[2])
-            rec = every and n % every == 0
-            if observers or rec:
-                lat_d = fs.lat0 + dr.y / fs.m_per_lat
-                lon_d = fs.lon0 + dr.x / fs.m_per_lon
-                row = (t, s["m_present_time"], deg_to_ddmm_scalar(lat_d), deg_to_ddmm_scalar(lon_d), dr.x, dr.y,
-                       fs.m_depth, fs.m_altitude, fs.m_pitch, fs.m_roll, fs.m_heading, fs.c_heading, fs.m_fin,
-                       fs.c_fin, fs.m_battpos, fs.c_battpos, fs.m_oil, fs.c_de_oil_vol, s["m_ballast_pumped"],
-                       dr.water_vx, dr.water_vy, dr.speed, dr.avg_speed, float(dr.state), fs.m_gps_lat,
-                       fs.m_gps_lon, s["m_gps_status"], float(fs.x_wpt_index), fs.c_wpt_lat, fs.c_wpt_lon,
-                       fs.c_wpt_x, fs.c_wpt_y, fs.m_dist_to_wpt, fs.c_pitch, 1.0 if fs.x_inflecting else 0.0,
-                       step, float(fs.m_tot_num_inflections),
-                       xs_lat, xs_lon, tx, ty, xs_depth, xs_vx, xs_vy, xs_speed, xs_w, xs_hdg, xs_gamma, xs_aoa,
-                       dr_err)
-                if rec:
-                    rows.append(row)
-                    code = beh_names.get(fs.x_behavior)
-                    if code is None:
-                        code = beh_names[fs.x_behavior] = len(beh_names)
-                    beh_codes.append(code)
-                    if len(rows) >= CHUNK:
-                        chunks.append(np.array(rows, dtype=np.float64))
-                        rows = []
-                if cycle_fns:
-                    st = CycleState(row, fs.x_behavior)
-                    for o, fn in cycle_fns:
-                        try:
-                            fn(t, st)
-                        except Exception as e:
-                            _drop(o, "on_cycle", e)
-            n += 1
-            if fs.status != RUNNING:
-                end_reason = fs.abort_reason or fs.end_reason
-                break
-            if max_mission_s is not None and t >= max_mission_s:
-                end_reason = f"max_mission_s reached ({max_mission_s:g} s)"
-                break
-            if cancel is not None and cancel.is_set():
-                end_reason = "cancelled"
-                break
-            _step(cmds)
+        flight.fly(wall0)
     except KeyboardInterrupt:  # Ctrl-C: finish the record and tell the observers, then re-raise
         interrupted = True
-        end_reason = "interrupted"
+        flight.end_reason = "interrupted"
     wall = time.perf_counter() - wall0
-    if rows:
-        chunks.append(np.array(rows, dtype=np.float64))
-    arrays = _columns(chunks)
-    names = np.array(sorted(beh_names, key=beh_names.get) or [""], dtype=str)
-    arrays["x_behavior"] = names[np.asarray(beh_codes, dtype=int)] if beh_codes else np.zeros(0, dtype=str)
-
-    # where it ended: at the final surfacing (belief before the fix corrected it), else now
-    dr = fs.dr
-    at_surface_end = snap is not None and dr.state in (AWAITING_FIX, AWAITING_POSTFIX)
-    if at_surface_end:
-        ex_t, ey_t, ex_d, ey_d, t_end_pos = snap["tx"], snap["ty"], snap["dx"], snap["dy"], snap["t_s"]
-    else:
-        ex_t, ey_t, ex_d, ey_d, t_end_pos = prev_tx, prev_ty, dr.x, dr.y, t
-
-    def _pos(x: float, y: float) -> dict[str, float]:
-        la, lo = fs.lmc_to_deg(x, y)
-        return {"lat": la, "lon": lo, "x_m": x, "y_m": y}
-
-    summary = {
-        "mission": meta["mission"],
-        "mission_hours": t / 3600.0,
-        "wall_s": wall,
-        "cycles": n,
-        "speedup": t / wall if wall > 0 else float("inf"),
-        "end_true": _pos(ex_t, ey_t),
-        "end_dr": _pos(ex_d, ey_d),
-        "end_t_s": t_end_pos,
-        "end_at_surfacing": at_surface_end,
-        "dr_error_m": hypot(ex_d - ex_t, ey_d - ey_t),
-        "final_true": _pos(prev_tx, prev_ty),
-        "final_dr": _pos(dr.x, dr.y),
-        "final_dr_error_m": dr_err,
-        "surfacings": fs.surfacings,
-        "gps_fixes": dr.fixes,
-        "inflections": fs.m_tot_num_inflections,
-        "distance_true_m": dist_true,
-        "distance_dr_m": dist_dr,
-        "abort": fs.abort_reason if fs.status == ABORTED or fs.abort_reason else None,
-        "end_reason": end_reason,
-        "m_water_vx": dr.water_vx,
-        "m_water_vy": dr.water_vy,
-        "current_calls": getattr(drv, "current_calls", None),
-        "observer_errors": list(obs_errors),
-    }
-    _notify("on_end", summary)
+    arrays = flight.recorder.arrays()
+    summary = _summary(flight, meta, wall)
+    obs.notify("on_end", summary)
     if interrupted:
         raise KeyboardInterrupt
-    return RunResult(arrays, events, meta, summary, obs_errors)
+    return RunResult(arrays, flight.events, meta, summary, obs.errors)

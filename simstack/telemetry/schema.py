@@ -20,6 +20,8 @@ import re
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
+from simstack.cycle_schema import CYCLE_FIELDS
+
 #: Prefix of every key expression simstack publishes.
 KEY_ROOT = "simstack"
 
@@ -85,56 +87,12 @@ class Field:
     doc: str
 
 
-#: The state payload, in payload order after ``glider``, ``cycle``, ``t_s``.
+#: The state payload, in payload order after ``glider``, ``cycle``, ``t_s``: derived from the one
+#: per-cycle schema (:data:`simstack.cycle_schema.CYCLE_FIELDS`, its published fields).
 #: Names are the glider's own (``m_`` measured, ``c_`` commanded, ``x_`` derived)
 #: and the simulation-only truth ``xs_`` which no flight code may read.
-STATE_FIELDS: tuple[Field, ...] = (
-    Field("m_present_time", "number", "s since 1970-01-01 UTC", "simulation clock of this cycle"),
-    Field("m_lat", "number", "DDMM.mmm", "dead-reckoned latitude"),
-    Field("m_lon", "number", "DDMM.mmm", "dead-reckoned longitude"),
-    Field("m_x_lmc", "number", "m east of LMC origin", "dead-reckoned position"),
-    Field("m_y_lmc", "number", "m north of LMC origin", "dead-reckoned position"),
-    Field("m_depth", "number", "m, + down", "measured depth"),
-    Field("m_altitude", "number", "m", "altimeter range to the seafloor, -1 when invalid"),
-    Field("m_water_depth", "number", "m", "water depth estimate"),
-    Field("m_pitch", "number", "rad, + nose up", "measured pitch"),
-    Field("m_roll", "number", "rad", "measured roll"),
-    Field("m_heading", "number", "rad compass (0 = north, clockwise)", "measured heading"),
-    Field("c_heading", "number", "rad compass", "commanded heading"),
-    Field("m_fin", "number", "rad", "measured fin (rudder) angle"),
-    Field("c_fin", "number", "rad", "commanded fin angle"),
-    Field("m_battpos", "number", "in, + forward", "pitch battery position"),
-    Field("c_battpos", "number", "in, + forward", "commanded pitch battery position"),
-    Field("m_de_oil_vol", "number", "cc, + buoyant", "buoyancy pump oil volume"),
-    Field("c_de_oil_vol", "number", "cc, + buoyant", "commanded buoyancy pump oil volume"),
-    Field("m_ballast_pumped", "number", "cc, + buoyant", "ballast pumped"),
-    Field("m_battery", "number", "V", "battery voltage"),
-    Field("m_water_vx", "number", "m/s east", "the glider's own depth-averaged current estimate"),
-    Field("m_water_vy", "number", "m/s north", "the glider's own depth-averaged current estimate"),
-    Field("m_gps_lat", "number", "DDMM.mmm", "last GPS latitude"),
-    Field("m_gps_lon", "number", "DDMM.mmm", "last GPS longitude"),
-    Field("m_gps_status", "integer", "", "0 = valid fix this cycle"),
-    Field("x_dr_state", "integer", "", "dead-reckoning state (mission start, underwater, awaiting fix, ...)"),
-    Field("x_behavior", "string", "", "name of the active behaviour"),
-    Field("x_wpt_index", "integer", "", "index of the target waypoint"),
-    Field("c_wpt_lat", "number", "DDMM.mmm", "target waypoint latitude"),
-    Field("c_wpt_lon", "number", "DDMM.mmm", "target waypoint longitude"),
-    Field("c_wpt_x_lmc", "number", "m east of LMC origin", "target waypoint"),
-    Field("c_wpt_y_lmc", "number", "m north of LMC origin", "target waypoint"),
-    Field("m_dist_to_wpt", "number", "m", "dead-reckoned distance to the target waypoint"),
-    Field("m_speed", "number", "m/s", "the glider's own horizontal speed estimate (from depth rate and pitch)"),
-    Field("xs_lat", "number", "DDMM.mmm", "TRUE latitude (simulation only)"),
-    Field("xs_lon", "number", "DDMM.mmm", "TRUE longitude (simulation only)"),
-    Field("xs_x_lmc", "number", "m east of LMC origin", "TRUE position (simulation only)"),
-    Field("xs_y_lmc", "number", "m north of LMC origin", "TRUE position (simulation only)"),
-    Field("xs_depth", "number", "m, + down", "TRUE depth (simulation only)"),
-    Field("xs_water_vx", "number", "m/s east", "TRUE current at the glider (simulation only)"),
-    Field("xs_water_vy", "number", "m/s north", "TRUE current at the glider (simulation only)"),
-    Field("xs_speed", "number", "m/s", "TRUE speed through water (simulation only)"),
-    Field("xs_heading", "number", "rad compass", "TRUE heading (simulation only)"),
-    Field("xs_w", "number", "m/s, + down", "TRUE vertical speed (simulation only)"),
-    Field("x_dr_error_m", "number", "m", "distance from dead-reckoned to true position"),
-)
+STATE_FIELDS: tuple[Field, ...] = tuple(Field(f.name, f.json_type, f.unit_doc, f.doc)
+                                        for f in CYCLE_FIELDS if f.published)
 
 FIELD_NAMES: tuple[str, ...] = tuple(f.name for f in STATE_FIELDS)
 NUMERIC_FIELDS: tuple[str, ...] = tuple(f.name for f in STATE_FIELDS if f.json_type != "string")
