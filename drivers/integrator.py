@@ -65,7 +65,7 @@ class SubStepIntegrator:
                         dyn: bool) -> tuple[float, float, tuple[float, float, float, float] | None]:
         """The sub-step (s, <= ``h``) ending at the next event; the pump's pressure (bar) at its middle;
         the pitch nodes at its middle and end if the stall-kink search computed them."""
-        pump, batt, fin = self.pump, self.batt, self.fin
+        pump, batt = self.pump, self.batt
         floor_m = self.water_depth_m
         rho_g = self._rho_g
         # end the sub-step where the glider reaches the surface or the seafloor

@@ -57,6 +57,31 @@ def ddmm_to_deg(ddmm: ArrayLike) -> np.ndarray | float:
     return float(out) if out.ndim == 0 else out
 
 
+#: decimals of minutes written for a waypoint: 1e-4 min = 0.19 m of latitude.
+DDMM_DECIMALS = 4
+
+
+def format_ddmm(deg: float, decimals: int = DDMM_DECIMALS) -> str:
+    """Decimal degrees -> signed DDMM.mmmm text, rounded in minutes (59.99999' carries to the next degree).
+
+    ``deg_to_ddmm`` followed by a plain ``%.4f`` could print 35 deg 59.99999' as ``3560.0000``, a
+    minute value of 60 a glider rejects. Raises ValueError for a non-finite ``deg``.
+    """
+    if not math.isfinite(deg):
+        raise ValueError(f"coordinate must be finite, got {deg!r}")
+    sign = "-" if deg < 0 else ""
+    a = abs(float(deg))
+    whole = math.floor(a)
+    minutes = round((a - whole) * 60.0, decimals)
+    if minutes >= 60.0:
+        whole += 1
+        minutes -= 60.0
+    minutes = abs(minutes)
+    if whole == 0 and minutes == 0.0:
+        sign = ""
+    return f"{sign}{whole * 100 + minutes:.{decimals}f}"
+
+
 def metres_per_degree(lat_deg: float) -> tuple[float, float]:
     """(metres per degree latitude, metres per degree longitude) at ``lat_deg``."""
     p = math.radians(lat_deg)

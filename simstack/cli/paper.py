@@ -66,11 +66,7 @@ def _say(args, msg: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from drivers.environment import Environment
-    from drivers.vehicle import paper_glider
-    from simstack.control.mission_file import load_mission
-    from simstack.control.mission_writer import dr_list_mission, write_mission
-    from simstack.glidersim.runner import fly
+    from simstack.glidersim.dr_flight import fly_dr_mission, write_dr_list_mission
     from simstack.guidance.lists import DRListFailed, create_dr_list
     from simstack.guidance.simple_sim import fly_dr_list
     from simstack.planner import NoPathError, ScenarioError, load_scenario, plan_scenario
@@ -147,37 +143,27 @@ def run(args: argparse.Namespace) -> int:
                f"{gtac.dive_to_m:.2f} m, DR speed {gtac.v_dr_mps:.3f} m/s, true speed {gtac.v_sim_mps:.3f} m/s "
                f"(paper: 2.52 / 102.48 m, 0.342, 0.382 m/s)")
     gdr.write(out / f"{stem}_glider_drlist.csv")
-    mi, ma = dr_list_mission(gdr.xy_dr[1:], scn.origin, name=stem,
-                             header=f"simstack paper: {args.path} path, {args.method} DR list")
-    mpath = write_mission(out / "mission", stem, mi, ma, overwrite=True)
+    mpath = write_dr_list_mission(scn, gdr.xy_dr, out / "mission", stem,
+                                  header=f"simstack paper: {args.path} path, {args.method} DR list")
     args.mission = str(mpath)
     if not args.glider:
         args.glider = "paper"
     observers = cli_hooks.make_observers(args)
-    env = Environment(scn.make_field(), scn.origin, field_t0_s=scn.start_time_s, water_depth_m=args.water_depth)
     _say(args, f"   mission {mpath} (watch: simstack listen 'simstack/{args.glider}/**')")
     try:
-        res = fly(load_mission(mpath), vehicle=paper_glider(), environment=env, observers=observers,
-                  speed=speed, record=10, max_mission_s=2.0 * path.travel_time_s + 6 * 3600.0)
+        fl = fly_dr_mission(scn, mpath, len(gdr.xy_dr), goal, path.travel_time_s, water_depth_m=args.water_depth,
+                            observers=observers, speed=speed, record=10)
     finally:
         for o in observers:
             close = getattr(o, "close", None)
             if callable(close):
                 close()
-    s = res.summary()
-    last = len(gdr.xy_dr) - 2
-    t_last = next((float(t) for t, kind, d in reversed(res.events)
-                   if kind == "waypoint" and int(d.get("index", -1)) == last), None)
-    a = res.arrays
-    if t_last is not None:
-        k = min(int(np.searchsorted(a["t_s"], t_last)), len(a["t_s"]) - 1)
-        end = np.array([a["xs_x_lmc"][k], a["xs_y_lmc"][k]])
-        glider_err = float(np.hypot(*(end - goal)))
-        glider_delay = (t_last - path.travel_time_s) / 60.0
+    s = fl.result.summary()
+    glider_err, glider_delay = fl.position_error_m, fl.time_delay_min
+    if fl.t_last_s is not None:
         _say(args, f"   reached its last DR waypoint {glider_err:.0f} m from the goal, time delay "
                    f"{glider_delay:+.1f} min; {s['mission_hours']:.1f} mission hours in {s['wall_s']:.1f} s wall")
     else:
-        glider_err = glider_delay = None
         _say(args, f"   never reached the last DR waypoint ({s.get('abort') or 'mission ended'})")
     mcaps = [str(c.mcap_path) for o in observers for c in [getattr(o, "config", None)]
              if c is not None and getattr(c, "mcap_path", None)]

@@ -34,7 +34,7 @@ from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
                                              DeadReckoning)
 from simstack.control.sensors import SENSORS
-from simstack.geo import metres_per_degree
+from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree  # noqa: F401 (re-exported)
 
 __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to_ddmm_scalar",
            "RUNNING", "COMPLETED", "ABORTED"]
@@ -48,22 +48,6 @@ _GPS_INVALID = 69696969.0
 
 class MissionConfigError(ValueError):
     """A mission the flight software cannot fly (message names file:line where known)."""
-
-
-def ddmm_to_deg_scalar(v: float) -> float:
-    """Signed DDMM.mmm -> decimal degrees (plain float)."""
-    a = -v if v < 0 else v
-    d = math.floor(a / 100.0)
-    deg = d + (a - 100.0 * d) / 60.0
-    return -deg if v < 0 else deg
-
-
-def deg_to_ddmm_scalar(deg: float) -> float:
-    """Decimal degrees -> signed DDMM.mmm (plain float)."""
-    a = -deg if deg < 0 else deg
-    w = math.floor(a)
-    v = w * 100.0 + (a - w) * 60.0
-    return -v if deg < 0 else v
 
 
 def _settings(overrides: Iterable[tuple[str, float, str]]) -> dict[str, float]:

@@ -35,32 +35,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from simstack.control.behavior_args import ma_file_name
-from simstack.geo import LocalFrame
+from simstack.geo import DDMM_DECIMALS, LocalFrame, format_ddmm  # noqa: F401 (DDMM_DECIMALS re-exported)
 
 __all__ = ["dr_list_mission", "heading_list_mission", "write_mission", "format_ddmm"]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
-
-#: decimals of minutes written for a waypoint: 1e-4 min = 0.19 m of latitude.
-DDMM_DECIMALS = 4
-
-
-def format_ddmm(deg: float, decimals: int = DDMM_DECIMALS) -> str:
-    """Decimal degrees -> signed DDMM.mmmm text, rounding in minutes so 59.99999' never prints as 60'."""
-    if not math.isfinite(deg):
-        raise ValueError(f"coordinate must be finite, got {deg!r}")
-    sign = "-" if deg < 0 else ""
-    a = abs(deg)
-    whole = math.floor(a)
-    minutes = round((a - whole) * 60.0, decimals)
-    if minutes >= 60.0:
-        whole += 1
-        minutes -= 60.0
-    minutes = abs(minutes)
-    if whole == 0 and minutes == 0.0:
-        sign = ""
-    return f"{sign}{whole * 100 + minutes:.{decimals}f}"
-
 
 def _check_name(name: str) -> str:
     if not _NAME_RE.match(name):

@@ -11,7 +11,9 @@ the simulator's arrays through the SAME functions. This module holds them:
   climb, the vertical speed, pitch, ``m_battpos`` and ``m_ballast_pumped``, plus
   the inflection depths, the cycle time and the time between inflections;
 - :func:`compare_stats` / :func:`format_table` put two such results side by
-  side with the relative difference of their medians.
+  side with the relative difference of their medians;
+- :func:`yo_medians`, :func:`turning_points`, :func:`paper_speeds`: the quick
+  figures of the vehicle fit and of the paper's speed measurement.
 
 Units: depth m (positive down), time s, vertical speed m/s (+ down), pitch
 reported in degrees (the logs hold rad; nose down negative), battpos in, ballast cc.
@@ -19,6 +21,7 @@ reported in degrees (the logs hold rad; nose down negative), battpos in, ballast
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -32,6 +35,9 @@ __all__ = [
     "profile_stats",
     "compare_stats",
     "format_table",
+    "yo_medians",
+    "turning_points",
+    "paper_speeds",
 ]
 
 
@@ -421,3 +427,63 @@ def stats_from_arrays(arrays: Mapping[str, np.ndarray], **kwargs) -> ProfileStat
         t, np.asarray(arrays["m_depth"], dtype=float), get("m_pitch"), get("m_battpos"), get("m_ballast_pumped"),
         inflecting=get("x_inflecting"), **kwargs
     )
+
+
+# --- quick yo figures (the vehicle fit and the paper's speed measurement) -------------------------
+# Median depth rate and pitch over the mid band, turning points, and speeds between deepest
+# points as the paper measured them: the same for a real log and a simulated record.
+
+def yo_medians(t_s, depth_m, pitch_rad, lo_m: float = 5.0, hi_m: float = 38.0,
+               min_rate_mps: float = 0.05) -> dict[str, float]:
+    """Median depth rate (m/s, + down) and pitch (deg) on dives and climbs between lo_m and hi_m."""
+    t, z, p = (np.asarray(a, dtype=float) for a in (t_s, depth_m, pitch_rad))
+    w = np.gradient(z, t)
+    mid = (z > lo_m) & (z < hi_m)
+    dive = mid & (w > min_rate_mps)
+    climb = mid & (w < -min_rate_mps)
+    if not dive.any() or not climb.any():
+        raise ValueError(f"profile has no dives or no climbs between {lo_m} and {hi_m} m")
+    return {
+        "dive_rate_mps": float(np.median(w[dive])),
+        "climb_rate_mps": float(np.median(w[climb])),
+        "dive_pitch_deg": float(np.degrees(np.median(p[dive]))),
+        "climb_pitch_deg": float(np.degrees(np.median(p[climb]))),
+    }
+
+
+def turning_points(depth_m, split_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the deepest (below split_m) and shallowest (above split_m) points of each yo."""
+    z = np.asarray(depth_m, dtype=float)
+    i = np.arange(1, len(z) - 1)
+    deep = i[(z[i] >= z[i - 1]) & (z[i] > z[i + 1]) & (z[i] > split_m)]
+    shallow = i[(z[i] <= z[i - 1]) & (z[i] < z[i + 1]) & (z[i] < split_m)]
+    return deep, shallow
+
+
+def paper_speeds(t_s, depth_m, pitch_rad, x_m, y_m, split_m: float, dr_aoa_rad: float = 0.0,
+                 min_pitch_rad: float = math.radians(5.0)) -> dict[str, float]:
+    """Speeds between the first and last deepest points, as the paper measured them.
+
+    ``true_mps``: straight-line true horizontal distance / time (zero current:
+    through-water speed). ``dr_mps``: dead-reckoned horizontal speed
+    |depth rate| / tan(|pitch| + dr_aoa_rad) from the SENSED depth and pitch
+    (zero where |pitch| < min_pitch_rad, as a DR does near inflections),
+    averaged over the same time.
+    """
+    t, z, p, x, y = (np.asarray(a, dtype=float) for a in (t_s, depth_m, pitch_rad, x_m, y_m))
+    deep, shallow = turning_points(z, split_m)
+    if len(deep) < 3:
+        raise ValueError("need at least three deepest points to measure a speed")
+    a, b = deep[1], deep[-1]
+    dt = np.diff(t)
+    w = np.diff(z) / dt
+    pm = np.abs(0.5 * (p[1:] + p[:-1]))
+    ok = pm > min_pitch_rad
+    dr = np.where(ok, np.abs(w) / np.tan(np.where(ok, pm + dr_aoa_rad, 1.0)), 0.0)
+    span = t[b] - t[a]
+    return {
+        "true_mps": float(math.hypot(x[b] - x[a], y[b] - y[a]) / span),
+        "dr_mps": float(np.sum((dr * dt)[a:b]) / span),
+        "deep_turn_m": float(np.median(z[deep[1:]])),
+        "shallow_turn_m": float(np.median(z[shallow[1:]])) if len(shallow) > 1 else float("nan"),
+    }

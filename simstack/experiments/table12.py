@@ -161,43 +161,29 @@ def _simple(field, path: PlannedPath, which: str, method: str, tac: Tactics, tag
 def fly_glider(scn: Scenario, dr: DRList, path: PlannedPath, which: str, method: str, out_dir: Path,
                cfg: Table12Config) -> ListRun:
     """Wrap the DR list into a mission, fly it in the Glider Simulator, measure at the last DR waypoint."""
-    from drivers.environment import Environment
-    from drivers.vehicle import paper_glider
-    from simstack.control.mission_file import load_mission
-    from simstack.control.mission_writer import dr_list_mission, write_mission
-    from simstack.glidersim.runner import fly
+    from simstack.glidersim.dr_flight import fly_dr_list
 
     t0 = time.perf_counter()
     name = f"t12_{which[:5]}_{method.lower()}"
     zc, zd = pv.COMMANDED_BAND_M
-    mi, ma = dr_list_mission(dr.xy_dr[1:], scn.origin, name=name, climb_to_m=zc, dive_to_m=zd,
-                             header=f"Table XII: {which} path, {method} DR list (simstack experiments)")
     mdir = out_dir / "table12" / name
-    mpath = write_mission(mdir, name, mi, ma, overwrite=True)
-    dr.write(mdir / f"{name}_drlist.csv")
-    env = Environment(scn.make_field(), scn.origin, field_t0_s=scn.start_time_s, water_depth_m=cfg.water_depth_m)
     planned_s = path.travel_time_s
-    res = fly(load_mission(mpath), vehicle=paper_glider(), environment=env, record=cfg.record_every,
-              max_mission_s=2.0 * planned_s + 6 * 3600.0)
+    fl = fly_dr_list(scn, dr.xy_dr, path.xy_m[-1], planned_s, mdir, name, climb_to_m=zc, dive_to_m=zd,
+                     header=f"Table XII: {which} path, {method} DR list (simstack experiments)",
+                     water_depth_m=cfg.water_depth_m, record=cfg.record_every)
+    mpath = fl.mission_path
+    dr.write(mdir / f"{name}_drlist.csv")
+    res = fl.result
     s = res.summary()
     a = res.arrays
-    last = len(dr.xy_dr) - 2  # index of the last waypoint in the goto_list (start row not in it)
-    t_last = None
-    for t_ev, kind, detail in res.events:
-        if kind == "waypoint" and int(detail.get("index", -1)) == last:
-            t_last = float(t_ev)
     rel = str(mpath.relative_to(out_dir)) if mpath.is_relative_to(out_dir) else str(mpath)
-    if t_last is None:
+    if fl.t_last_s is None:
         why = s.get("abort") or s.get("end_reason") or "mission ended"
         return ListRun(which, method, "glider", "measured", ok=False, dr=dr, summary=s, mission_file=rel,
                        message=f"the glider never reached the last DR waypoint ({why})",
                        elapsed_s=time.perf_counter() - t0)
-    ts = a["t_s"]
-    k = int(np.searchsorted(ts, t_last))
-    k = min(max(k, 0), len(ts) - 1)
-    end = np.array([a["xs_x_lmc"][k], a["xs_y_lmc"][k]])
-    err = float(np.hypot(*(end - path.xy_m[-1])))
-    delay = (t_last - planned_s) / 60.0
+    k = fl.k_last
+    err, delay = fl.position_error_m, fl.time_delay_min
     keep = slice(0, k + 1)
     arrays = {n: a[n][keep] for n in ("t_s", "m_depth", "xs_water_vx", "xs_water_vy", "xs_x_lmc", "xs_y_lmc",
                                        "m_x_lmc", "m_y_lmc")}

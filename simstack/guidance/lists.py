@@ -70,7 +70,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from simstack.geo import LocalFrame
+from simstack.geo import LocalFrame, format_ddmm
 from simstack.guidance.common import (
     GuidanceError,
     check_depth_band,
@@ -344,23 +344,6 @@ def default_wpt_dist_m(xy_dr: np.ndarray) -> float:
     """
     legs = np.hypot(*np.diff(np.asarray(xy_dr, dtype=float), axis=0).T)
     return float(min(500.0, max(10.0, round(0.01 * float(np.min(legs))))))
-
-
-def format_ddmm(deg: float, decimals: int = 4) -> str:
-    """Decimal degrees -> signed DDMM.mmmm text, rounded in minutes (59.99999' carries to the next degree).
-
-    ``deg_to_ddmm`` followed by a plain ``%.4f`` could print 35 deg 59.99999'
-    as ``3560.0000``, a minute value of 60 a glider rejects.
-    """
-    if not math.isfinite(deg):
-        raise GuidanceError(f"coordinate must be finite, got {deg!r}")
-    a = abs(float(deg))
-    whole = math.floor(a)
-    minutes = round((a - whole) * 60.0, decimals)
-    if minutes >= 60.0:
-        whole, minutes = whole + 1, minutes - 60.0
-    text = f"{whole * 100 + minutes:.{decimals}f}"
-    return ("-" + text) if deg < 0 and float(text) != 0.0 else text
 
 
 def goto_list_ma(dr: DRList, origin: LocalFrame | None = None, list_when_wpt_dist_m: float | None = None) -> str:

@@ -33,6 +33,8 @@ from typing import Any, BinaryIO, Mapping, Sequence
 
 import numpy as np
 
+from simstack.geo import ddmm_to_deg
+
 from . import schema as S
 
 _LEN = struct.Struct("<I")
@@ -89,12 +91,6 @@ def read_frame(inp: BinaryIO) -> Any:
     if len(data) < n:
         raise EOFError
     return pickle.loads(data)
-
-
-def _ddmm_to_deg(v: np.ndarray) -> np.ndarray:
-    a = np.abs(v)
-    whole = np.floor(a / 100.0)
-    return np.sign(v) * (whole + (a - whole * 100.0) / 60.0)
 
 
 class Sink:
@@ -314,8 +310,8 @@ class Sink:
             sub = vals[fix_at]
             for ch_i, which, la, lo, de in cols:
                 alt = (-sub[:, de]).tolist() if de is not None else [0.0] * len(fix_at)
-                tracks.append((ch_i, self._fix[which], _ddmm_to_deg(sub[:, la]).tolist(),
-                               _ddmm_to_deg(sub[:, lo]).tolist(), alt))
+                tracks.append((ch_i, self._fix[which], np.asarray(ddmm_to_deg(sub[:, la])).tolist(),
+                               np.asarray(ddmm_to_deg(sub[:, lo])).tolist(), alt))
             nfix = 0
             isfinite = math.isfinite
             for j, i in enumerate(fix_at):
