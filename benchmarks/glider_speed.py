@@ -25,7 +25,14 @@ glidersim, the closest Python peer: about 25). 1000 h/min is 15 000 cycles of
    heading, DR/true distance vs the tactical speed ratio) and a uniform
    current with current correction off (true - DR against current x time).
 
-Run: ``python benchmarks/glider_speed.py [--days 5] [--memory] [--checks] [--quick]``.
+6. with ``--rates N``: nsb3 for 24 mission hours, N interleaved repeats of
+   logging off / MCAP log / Dinkum dbd files, each also with the Python
+   reference path (``SIMSTACK_NO_NUMBA=1``, in a child process): mission-h per
+   CPU-minute (one core; CPU time, so other processes on the machine matter
+   less than for wall time), min / median / max, and each variant's ratio to
+   "off". Issue 14's goal: >= 10 000 mission-h/min per core with logging off.
+
+Run: ``python benchmarks/glider_speed.py [--days 5] [--memory] [--checks] [--quick] [--rates 3 [--rates-only]]``.
 """
 
 from __future__ import annotations
@@ -240,6 +247,56 @@ def memory(days: float = 30.0) -> None:
         subprocess.run([sys.executable, __file__, "--memory-child", str(days), str(rec)], check=True)
 
 
+RATE_VARIANTS = ("off", "mcap", "dbd")
+
+
+def _rate_once(variant: str, hours: float = 24.0) -> float:
+    """mission-h per CPU-minute of nsb3 for ``hours`` with logging ``variant`` (off, mcap, dbd)."""
+    import tempfile
+
+    from simstack.dinkum.observer import DinkumLogger
+    from simstack.telemetry.observer import telemetry_observers
+
+    m = load_mission(NSB3)
+    with tempfile.TemporaryDirectory() as tmp:
+        c0 = time.process_time()
+        if variant == "mcap":
+            with telemetry_observers(glider="bench", mcap_path=Path(tmp) / "run.mcap", zenoh=False) as obs:
+                s = fly(m, vehicle=comet(), environment=nsb3_env(), max_mission_s=hours * 3600.0, record=False,
+                        observers=list(obs)).summary()
+        else:
+            obs = [DinkumLogger(dbd_dir=Path(tmp) / "dbd", glider="bench")] if variant == "dbd" else []
+            s = fly(m, vehicle=comet(), environment=nsb3_env(), max_mission_s=hours * 3600.0, record=False,
+                    observers=obs).summary()
+        cpu = time.process_time() - c0
+    return s["mission_hours"] * 60.0 / cpu
+
+
+def rates(repeats: int) -> None:
+    """Interleaved: each repeat runs every variant on the default path and in a child process on the
+    Python reference path (SIMSTACK_NO_NUMBA=1)."""
+    import os
+    import statistics
+    import subprocess
+
+    print(f"\n6. nsb3 24 mission h, mission-h per CPU-minute (one core), {repeats} interleaved repeats; {load()}")
+    got: dict[tuple[str, str], list[float]] = {}
+    env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
+    for _ in range(repeats):
+        for v in RATE_VARIANTS:
+            got.setdefault(("default", v), []).append(_rate_once(v))
+            out = subprocess.run([sys.executable, __file__, "--rate-child", v], capture_output=True, text=True,
+                                 check=True, env=env)
+            got.setdefault(("SIMSTACK_NO_NUMBA=1", v), []).append(float(out.stdout.split()[-1]))
+    for path in ("default", "SIMSTACK_NO_NUMBA=1"):
+        off = statistics.median(got[(path, "off")])
+        for v in RATE_VARIANTS:
+            r = got[(path, v)]
+            print(f"   {path:20} {v:4}: min {min(r):6.0f}  median {statistics.median(r):6.0f}  max {max(r):6.0f}"
+                  f"  (ratio to off {statistics.median(r) / off:.2f})")
+    print("   goal (issue 14): >= 10000 mission-h/min per core with logging off")
+
+
 def load() -> str:
     try:
         return "load average %.2f %.2f %.2f" % __import__("os").getloadavg()
@@ -253,8 +310,18 @@ def main() -> int:
     ap.add_argument("--memory", action="store_true", help="also the 30-day memory run (about 2 x 1-2 min)")
     ap.add_argument("--quick", action="store_true", help="6 h of Table XI, no step study of it")
     ap.add_argument("--checks", action="store_true", help="also the dead-reckoning figures (still water, uniform current)")
+    ap.add_argument("--rates", type=int, default=0, metavar="N",
+                    help="also N interleaved repeats of nsb3 24 h: logging off / MCAP / dbd, default and Python path")
+    ap.add_argument("--rates-only", action="store_true", help="only the --rates section")
     ap.add_argument("--memory-child", nargs=2, metavar=("DAYS", "RECORD"), help=argparse.SUPPRESS)
+    ap.add_argument("--rate-child", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.rate_child:
+        print(f"{_rate_once(args.rate_child):.3f}")
+        return 0
+    if args.rates_only:
+        rates(max(args.rates, 1))
+        return 0
     if args.memory_child:
         r = int(args.memory_child[1])
         _memory_child(float(args.memory_child[0]), r if r > 1 else bool(r))
@@ -267,6 +334,8 @@ def main() -> int:
         dr_checks()
     if args.memory:
         memory()
+    if args.rates:
+        rates(args.rates)
     return 0
 
 

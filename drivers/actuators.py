@@ -69,6 +69,11 @@ class Actuators:
         elif cmds:
             self._pending.append([self.command_latency_s, cmds])
 
+    @property
+    def pending(self) -> bool:
+        """Commands sent and not yet at the motors."""
+        return bool(self._pending)
+
     def due_within(self, dt_s: float) -> list[tuple[float, dict[str, float]]]:
         """The queued commands due within the next ``dt_s`` s, as (offset s, commands), taken off the
         queue; the rest move ``dt_s`` closer."""

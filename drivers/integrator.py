@@ -293,7 +293,7 @@ class SubStepIntegrator:
                 if self._k_roll != 0.0:
                     r += self._k_roll * math.sin(self._roll0 + self._roll_fin * fin_mid) * self._dyn_fin_speed_signed
             else:
-                r = self._turn_rate(fin_mid)
+                r = self._node_turn_rate(self.U, self.uh, self.gamma, self.stalled, fin_mid)  # _turn_rate(fin_mid)
             psi_mid = self.psi + r * hh
             self.psi = (self.psi + r * h) % TWO_PI
             # a constant turn rate over the sub-step: the chord of the arc is the midpoint

@@ -229,15 +229,16 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         dt = float(dt_s)
         if not (dt > 0.0 and dt <= MAX_ADVANCE_S):
             raise ValueError(f"advance(dt_s): dt must be in (0, {MAX_ADVANCE_S:.0f}] s, got {dt_s!r}")
-        prev = 0.0
-        for off, _ in schedule:  # checked whole first: a bad schedule moves nothing
-            if not (prev <= off <= dt):
-                raise ValueError(f"advance: schedule offsets must ascend within [0, {dt:g}] s, got {off!r}")
-            prev = off
-        explicit = [(off, check_commands(c)) for off, c in schedule]
-        due = self.actuators.due_within(dt)
-        if explicit:
-            due = sorted(due + explicit, key=lambda e: e[0])
+        if schedule:
+            prev = 0.0
+            for off, _ in schedule:  # checked whole first: a bad schedule moves nothing
+                if not (prev <= off <= dt):
+                    raise ValueError(f"advance: schedule offsets must ascend within [0, {dt:g}] s, got {off!r}")
+                prev = off
+            explicit = [(off, check_commands(c)) for off, c in schedule]
+            due = sorted([*self.actuators.due_within(dt), *explicit], key=lambda e: e[0])
+        else:
+            due = self.actuators.due_within(dt) if self.actuators.pending else ()
         t_end = self.t + dt
         if due:
             done = 0.0

@@ -294,26 +294,34 @@ class _Flight:
         sense = self.drv.sense
         full = self.every > 0 or bool(self.obs.observers)
         hypot = math.hypot
-        while True:
-            s = sense()
-            cmds = fs.cycle(s)
-            self.t = fs.t
-            dr = fs.dr
-            if not (full or fs.events or self.n % TRUTH_EVERY == 0) and self._ending() is None:
-                # nothing records or watches: the truth is sampled (distance, end position), not built every cycle
-                self.n += 1
-                if not fs.gps_fix:
-                    trk.dist_dr += hypot(dr.x - trk.prev_dx, dr.y - trk.prev_dy)
-                trk.prev_dx, trk.prev_dy = dr.x, dr.y
+        t_max = math.inf if self.max_mission_s is None else self.max_mission_s
+        cancel = self.cancel
+        n = 0
+        try:
+            while True:
+                s = sense()
+                cmds = fs.cycle(s)
+                t = self.t = fs.t
+                dr = fs.dr
+                if not (full or fs.events or n % TRUTH_EVERY == 0 or fs.status != RUNNING or t >= t_max
+                        or (cancel is not None and cancel.is_set())):
+                    # nothing records or watches: the truth is sampled (distance, end position), not built every cycle
+                    n += 1
+                    if not fs.gps_fix:
+                        trk.dist_dr += hypot(dr.x - trk.prev_dx, dr.y - trk.prev_dy)
+                    trk.prev_dx, trk.prev_dy = dr.x, dr.y
+                    self._step(cmds, wall0)
+                    continue
+                self.n = n
+                self._observe(s)
+                n = self.n = n + 1
+                reason = self._ending()
+                if reason is not None:
+                    self.end_reason = reason
+                    return
                 self._step(cmds, wall0)
-                continue
-            self._observe(s)
-            self.n += 1
-            reason = self._ending()
-            if reason is not None:
-                self.end_reason = reason
-                return
-            self._step(cmds, wall0)
+        finally:
+            self.n = n  # also when interrupted: the cycles flown
 
     def _observe(self, s: Mapping[str, float]) -> None:
         """The truth at this instant: distances, DR error, events; the row to the record / observers."""
