@@ -6,8 +6,8 @@ a tiny protocol is what lets the flight code stay ignorant of who watches.
 
 ``state`` maps the glider's own sensor names (``m_depth``, ``c_heading``,
 ``x_dr_state``, ``m_x_lmc`` ...) plus the simulation-only truth (``xs_...``)
-to values in the glider's units; see ``simstack.control.sensors`` for the
-table of names and units. Observers must not mutate it and must not block:
+to values in the glider's units; see ``simstack.cycle_schema`` for the
+per-cycle fields (names, units, who may see them). Observers must not mutate it and must not block:
 a slow consumer drops data rather than stall the flight.
 """
 
