@@ -29,8 +29,9 @@ glidersim, the closest Python peer: about 25). 1000 h/min is 15 000 cycles of
    logging off / MCAP log / Dinkum dbd files, each also with the Python
    reference path (``SIMSTACK_NO_NUMBA=1``, in a child process): mission-h per
    CPU-minute (one core; CPU time, so other processes on the machine matter
-   less than for wall time), min / median / max, and each variant's ratio to
-   "off". Issue 14's goal: >= 10 000 mission-h/min per core with logging off.
+   less than for wall time; "mcap+sidecar" also counts the telemetry sidecar
+   process that writes the MCAP), min / median / max, and each variant's
+   ratio to "off". Issue 14's goal: >= 10 000 mission-h/min per core with logging off.
 
 Run: ``python benchmarks/glider_speed.py [--days 5] [--memory] [--checks] [--quick] [--rates 3 [--rates-only]]``.
 """
@@ -250,8 +251,14 @@ def memory(days: float = 30.0) -> None:
 RATE_VARIANTS = ("off", "mcap", "dbd")
 
 
-def _rate_once(variant: str, hours: float = 24.0) -> float:
-    """mission-h per CPU-minute of nsb3 for ``hours`` with logging ``variant`` (off, mcap, dbd)."""
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _rate_once(variant: str, hours: float = 24.0) -> tuple[float, float]:
+    """(mission-h per CPU-minute of the flight process, the same counting the telemetry sidecar process
+    too) of nsb3 for ``hours`` with logging ``variant`` (off, mcap, dbd)."""
     import tempfile
 
     from simstack.dinkum.observer import DinkumLogger
@@ -259,6 +266,7 @@ def _rate_once(variant: str, hours: float = 24.0) -> float:
 
     m = load_mission(NSB3)
     with tempfile.TemporaryDirectory() as tmp:
+        k0 = _children_cpu()
         c0 = time.process_time()
         if variant == "mcap":
             with telemetry_observers(glider="bench", mcap_path=Path(tmp) / "run.mcap", zenoh=False) as obs:
@@ -269,7 +277,8 @@ def _rate_once(variant: str, hours: float = 24.0) -> float:
             s = fly(m, vehicle=comet(), environment=nsb3_env(), max_mission_s=hours * 3600.0, record=False,
                     observers=obs).summary()
         cpu = time.process_time() - c0
-    return s["mission_hours"] * 60.0 / cpu
+        side = _children_cpu() - k0  # the sidecar has exited (closed with the observers)
+    return s["mission_hours"] * 60.0 / cpu, s["mission_hours"] * 60.0 / (cpu + side)
 
 
 def rates(repeats: int) -> None:
@@ -284,15 +293,19 @@ def rates(repeats: int) -> None:
     env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
     for _ in range(repeats):
         for v in RATE_VARIANTS:
-            got.setdefault(("default", v), []).append(_rate_once(v))
+            flight, total = _rate_once(v)
+            got.setdefault(("default", v), []).append(flight)
+            got.setdefault(("default", v + "+sidecar"), []).append(total)
             out = subprocess.run([sys.executable, __file__, "--rate-child", v], capture_output=True, text=True,
                                  check=True, env=env)
-            got.setdefault(("SIMSTACK_NO_NUMBA=1", v), []).append(float(out.stdout.split()[-1]))
+            flight, total = (float(x) for x in out.stdout.split()[-2:])
+            got.setdefault(("SIMSTACK_NO_NUMBA=1", v), []).append(flight)
+            got.setdefault(("SIMSTACK_NO_NUMBA=1", v + "+sidecar"), []).append(total)
     for path in ("default", "SIMSTACK_NO_NUMBA=1"):
         off = statistics.median(got[(path, "off")])
-        for v in RATE_VARIANTS:
+        for v in (*RATE_VARIANTS, "mcap+sidecar"):
             r = got[(path, v)]
-            print(f"   {path:20} {v:4}: min {min(r):6.0f}  median {statistics.median(r):6.0f}  max {max(r):6.0f}"
+            print(f"   {path:20} {v:12}: min {min(r):6.0f}  median {statistics.median(r):6.0f}  max {max(r):6.0f}"
                   f"  (ratio to off {statistics.median(r) / off:.2f})")
     print("   goal (issue 14): >= 10000 mission-h/min per core with logging off")
 
@@ -317,7 +330,7 @@ def main() -> int:
     ap.add_argument("--rate-child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.rate_child:
-        print(f"{_rate_once(args.rate_child):.3f}")
+        print("%.3f %.3f" % _rate_once(args.rate_child))
         return 0
     if args.rates_only:
         rates(max(args.rates, 1))

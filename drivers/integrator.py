@@ -258,7 +258,10 @@ class SubStepIntegrator:
                     and self._lag_u == 0.0 and self._lag_w == 0.0):
                 tr = self._steady_transient(h, z_mid, pump0, pump_mid, p_start, p_mid, p_end, fin0, fin_mid)
                 uh_step, w_step = tr[0], tr[1]
-        p_end, q_end = self._settle_pitch(p_end, q_end)
+        if moving or self.pitch_settling or pitch_nodes is not None:
+            p_end, q_end = self._settle_pitch(p_end, q_end)
+        else:  # steady: the pitch sits on the static pitch (what _settle_pitch finds, without the call)
+            p_end, q_end = self.pitch_static, 0.0
         self._move(h, fin_mid, tr, uh_step, w_step, dyn)
         self.pitch_end, self.pitch_rate = p_end, q_end
 
