@@ -52,7 +52,8 @@ class Actuators:
         self.air_pump = False
         self.gps_up_s = 0.0
         self.command_latency_s = 0.0
-        self._pending: list[list[Any]] = []  # [seconds until due, commands], due-ordered
+        #: [seconds until due, commands], due-ordered: sent, not yet at the motors
+        self.queue: list[list[Any]] = []
 
     def set_command_latency(self, latency_s: float) -> None:
         """Commands sent from now on act ``latency_s`` (>= 0) seconds later."""
@@ -67,17 +68,12 @@ class Actuators:
         if self.command_latency_s <= 0.0:
             self.apply(cmds)
         elif cmds:
-            self._pending.append([self.command_latency_s, cmds])
-
-    @property
-    def pending(self) -> bool:
-        """Commands sent and not yet at the motors."""
-        return bool(self._pending)
+            self.queue.append([self.command_latency_s, cmds])
 
     def due_within(self, dt_s: float) -> list[tuple[float, dict[str, float]]]:
         """The queued commands due within the next ``dt_s`` s, as (offset s, commands), taken off the
         queue; the rest move ``dt_s`` closer."""
-        pending = self._pending
+        pending = self.queue
         due: list[tuple[float, dict[str, float]]] = []
         while pending and pending[0][0] <= dt_s:
             off, cmds = pending.pop(0)

@@ -238,7 +238,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
             explicit = [(off, check_commands(c)) for off, c in schedule]
             due = sorted([*self.actuators.due_within(dt), *explicit], key=lambda e: e[0])
         else:
-            due = self.actuators.due_within(dt) if self.actuators.pending else ()
+            due = self.actuators.due_within(dt) if self.actuators.queue else ()
         t_end = self.t + dt
         if due:
             done = 0.0

@@ -53,6 +53,7 @@ class RowBuilder:
         self.truth = itemgetter(*(TRUTH_ROW_FIELDS.index(n) for n in names))
         #: where the truth row's x / y sit (re-projected when the flight software's frame differs)
         self.truth_xy = (TRUTH_ROW_FIELDS.index("xs_x_lmc"), TRUTH_ROW_FIELDS.index("xs_y_lmc"))
+        self.truth_latlon = (TRUTH_ROW_FIELDS.index("xs_lat"), TRUTH_ROW_FIELDS.index("xs_lon"))
 
     def row(self, run: RunValues, sensed: Mapping[str, float], fs: Any, dr: Any,
             truth: tuple[float, ...]) -> tuple[float, ...]:

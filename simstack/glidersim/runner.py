@@ -257,6 +257,7 @@ class _Flight:
         self.t = 0.0
         self.end_reason: str | None = None
         self.sent: dict[str, float] = {}
+        self._actuate, self._advance = drv.actuate, drv.advance
         env_frame = drv.env.frame
         self.same_frame = env_frame.lat0_deg == fs.lat0 and env_frame.lon0_deg == fs.lon0
         self.mlat, self.mlon = metres_per_degree(fs.lat0)
@@ -281,8 +282,8 @@ class _Flight:
             if sent.get(k) != v:
                 changed[k] = sent[k] = v
         if changed:
-            self.drv.actuate(changed)
-        self.drv.advance(self.step_s)
+            self._actuate(changed)
+        self._advance(self.step_s)
         if self.speed is not None:
             ahead = (self.fs.t + self.step_s) / self.speed - (time.perf_counter() - wall0)
             if ahead > 0:
@@ -330,9 +331,12 @@ class _Flight:
         ix, iy = self.rows.truth_xy
         tx, ty = truth[ix], truth[iy]
         if not self.same_frame:  # true position in the flight software's frame
-            tx = (ddmm_to_deg_scalar(truth[1]) - fs.lon0) * self.mlon
-            ty = (ddmm_to_deg_scalar(truth[0]) - fs.lat0) * self.mlat
-            truth = tuple(tx if i == ix else ty if i == iy else v for i, v in enumerate(truth))
+            ilat, ilon = self.rows.truth_latlon
+            tx = (ddmm_to_deg_scalar(truth[ilon]) - fs.lon0) * self.mlon
+            ty = (ddmm_to_deg_scalar(truth[ilat]) - fs.lat0) * self.mlat
+            moved = list(truth)
+            moved[ix], moved[iy] = tx, ty
+            truth = tuple(moved)
         if trk.prev_tx is not None:
             trk.dist_true += math.hypot(tx - trk.prev_tx, ty - trk.prev_ty)
         trk.prev_tx, trk.prev_ty = tx, ty
