@@ -18,6 +18,22 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
+def deg_to_ddmm_scalar(deg: float) -> float:
+    """Decimal degrees -> signed DDMM.mmm (plain float; the per-cycle path: ~10x faster than numpy)."""
+    a = -deg if deg < 0 else deg
+    w = math.floor(a)
+    v = w * 100.0 + (a - w) * 60.0
+    return -v if deg < 0 else v
+
+
+def ddmm_to_deg_scalar(v: float) -> float:
+    """Signed DDMM.mmm -> decimal degrees (plain float; the per-cycle path)."""
+    a = -v if v < 0 else v
+    d = math.floor(a / 100.0)
+    deg = d + (a - 100.0 * d) / 60.0
+    return -deg if v < 0 else deg
+
+
 def deg_to_ddmm(deg: ArrayLike) -> np.ndarray | float:
     """Decimal degrees -> signed DDMM.mmm (e.g. 54.5 -> 5430.0)."""
     d = np.asarray(deg, dtype=float)
@@ -39,6 +55,31 @@ def ddmm_to_deg(ddmm: ArrayLike) -> np.ndarray | float:
         raise ValueError(f"DDMM.mmm value has minutes >= 60: {ddmm!r}")
     out = sign * (whole + minutes / 60.0)
     return float(out) if out.ndim == 0 else out
+
+
+#: decimals of minutes written for a waypoint: 1e-4 min = 0.19 m of latitude.
+DDMM_DECIMALS = 4
+
+
+def format_ddmm(deg: float, decimals: int = DDMM_DECIMALS) -> str:
+    """Decimal degrees -> signed DDMM.mmmm text, rounded in minutes (59.99999' carries to the next degree).
+
+    ``deg_to_ddmm`` followed by a plain ``%.4f`` could print 35 deg 59.99999' as ``3560.0000``, a
+    minute value of 60 a glider rejects. Raises ValueError for a non-finite ``deg``.
+    """
+    if not math.isfinite(deg):
+        raise ValueError(f"coordinate must be finite, got {deg!r}")
+    sign = "-" if deg < 0 else ""
+    a = abs(float(deg))
+    whole = math.floor(a)
+    minutes = round((a - whole) * 60.0, decimals)
+    if minutes >= 60.0:
+        whole += 1
+        minutes -= 60.0
+    minutes = abs(minutes)
+    if whole == 0 and minutes == 0.0:
+        sign = ""
+    return f"{sign}{whole * 100 + minutes:.{decimals}f}"
 
 
 def metres_per_degree(lat_deg: float) -> tuple[float, float]:

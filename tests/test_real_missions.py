@@ -55,7 +55,15 @@ def _parse(mi: str, name: str = "t") -> object:
 # ------------------------------------------------------------------ vocabulary
 
 def test_vocabulary_holds_every_public_sensor_and_ignores_case():
-    assert len(VOC) >= 3418  # 3615 names in the lists, 3418 once case is ignored
+    import csv
+
+    from simstack.control import vocabulary
+
+    with open(Path(vocabulary.__file__).parent / "data" / "sensors_seen.csv", newline="") as f:
+        public = {row["sensor"].lower() for row in csv.DictReader(f)}
+    assert len(public) == 3403  # 3615 names in the real sensor lists, 3403 once case is ignored
+    missing = [n for n in public if n not in VOC]
+    assert not missing, missing[:10]
     m = _parse("sensor: F_MAX_WORKING_DEPTH(m) 100\nsensor: c_science_on(bool) 1\n" + PTD + _yo())
     assert set(m.sensors) == {"f_max_working_depth", "c_science_on"}
 

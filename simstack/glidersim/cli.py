@@ -26,9 +26,10 @@ from typing import Any
 from simstack.errors import UserError
 
 #: Modules that may contribute observer options to ``simstack run``.
-OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks")
+OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks", "simstack.telemetry.foxglove")
 
-FIELDS_HELP = "uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, or none (default)"
+FIELDS_HELP = ("uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, current file(s) FILE.nc[,FILE...] / "
+               "a glob / a folder (their bottom is the seafloor), or none (default)")
 
 
 def _hooks() -> list[Any]:
@@ -150,7 +151,8 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
                                                 list_when_wpt_dist_m=args.wpt_dist or _wpt_dist(dr.xy_dr),
                                                 **depths)
                     hints.update(origin=(frame.lat0_deg, frame.lon0_deg), start_xy=tuple(dr.xy_dr[0]),
-                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]))
+                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]),
+                                 list_v_dr_mps=float(dr.v_dr_mps))
                 else:
                     hl = read_heading_list(path)
                     frame = _frame_arg(args) or hl.origin or PAPER_ORIGIN
@@ -236,6 +238,11 @@ def _run(args: argparse.Namespace) -> int:
         field = _field(args.field or "none")
     water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
+    if "list_v_dr_mps" in hints:  # a DR list built for another DR speed misses the goal silently
+        from simstack.glidersim.dr_check import dr_speed_warning
+        warn = dr_speed_warning(hints["list_v_dr_mps"], args.vehicle or hints["vehicle"], source=str(args.mission))
+        if warn:
+            print(f"simstack run: {warn}", file=sys.stderr, flush=True)
     if args.flight_model is not None:
         if args.flight_model not in ("steady", "dynamic"):
             raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
@@ -263,6 +270,9 @@ def _run(args: argparse.Namespace) -> int:
     observers = []
     for h in _hooks():
         observers.extend(h.make_observers(args))
+    from simstack.glidersim import summary as pilot
+    pilot_log = pilot.PilotLog(energy=pilot.energy_integrator(vehicle))
+    observers.append(pilot_log)
     overrun = args.cycle_overrun_ms / 1000.0 if args.cycle_overrun_ms is not None else None
     try:
         planned = hints.get("planned_s")
@@ -274,8 +284,11 @@ def _run(args: argparse.Namespace) -> int:
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     s = res.summary()
+    # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
+    goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
+    ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
     if args.json:
-        print(json.dumps(s, default=_json_default))
+        print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return 0
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
           f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
@@ -289,6 +302,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  current estimate m_water_vx/vy: {s['m_water_vx']:.3f}, {s['m_water_vy']:.3f} m/s")
     if s.get("not_modelled"):
         print(f"  sensors set, kept, not modelled: {', '.join(s['not_modelled'])}")
+    print("\n".join(pilot.format_summary(ps)))
     return 0
 
 
