@@ -197,25 +197,35 @@ class EnergyIntegrator:
         return self.remaining_wh * 3600.0 / pw / 86400.0 if pw > 0 else math.nan
 
     def step(self, t_s: float, state: Mapping[str, Any]) -> None:
-        """Charge the interval since the previous cycle (the first cycle only starts the clock)."""
-        cur = (float(state["m_ballast_pumped"]), float(state["m_battpos"]), float(state["m_fin"]))
-        depth = float(state["m_depth"])
+        """Charge the interval since the previous cycle from a cycle's state (an observer's view)."""
+        self.step_values(t_s, float(state["m_ballast_pumped"]), float(state["m_battpos"]), float(state["m_fin"]),
+                         float(state["m_depth"]))
+
+    def step_values(self, t_s: float, pumped_cc: float, battpos_in: float, fin_rad: float, depth_m: float) -> None:
+        """Charge the interval since the previous call (the first call only starts the clock).
+
+        The driver calls this once per sensor reading with the motors' positions
+        and the depth, so the battery sensors the flight software reads are the
+        hardware's, as on a glider; plain floats, no mapping (it runs every cycle).
+        """
+        t_s = float(t_s)
         if self._prev is None or self.t_last is None:
-            self.t0 = self.t_last = float(t_s)
-            self._prev = cur
+            self.t0 = self.t_last = t_s
+            self._prev = (pumped_cc, battpos_in, fin_rad)
             return
-        dt = float(t_s) - self.t_last
+        dt = t_s - self.t_last
         if dt <= 0:
             return
         p = self.p
-        dv = cur[0] - self._prev[0]
-        z = max(depth, 0.0)
+        prev = self._prev
+        dv = pumped_cc - prev[0]
+        z = depth_m if depth_m > 0.0 else 0.0
         e = dt * (p.hotel_w + (p.surface_w if z < p.surface_depth_m else 0.0))
         if dv > 0:
             e += dv * (p.pump_out_j_per_cc + 1e-6 * p.density_kg_m3 * G * z / p.pump_efficiency)
         elif dv < 0:
             e += -dv * p.pump_in_j_per_cc
-        e += abs(cur[1] - self._prev[1]) * p.battpos_j_per_in + abs(cur[2] - self._prev[2]) * p.fin_j_per_rad
+        e += abs(battpos_in - prev[1]) * p.battpos_j_per_in + abs(fin_rad - prev[2]) * p.fin_j_per_rad
         if not math.isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
             e = dt * p.hotel_w
         v = self.m_battery
@@ -225,8 +235,8 @@ class EnergyIntegrator:
         self._i_avg += a * (i - self._i_avg)
         self.m_coulomb_amphr_total += i * dt / 3600.0
         self.used_j += e
-        self.t_last = float(t_s)
-        self._prev = cur
+        self.t_last = t_s
+        self._prev = (pumped_cc, battpos_in, fin_rad)
 
     def readings(self) -> dict[str, float]:
         """The battery sensors as the glider names them, for the sensor table."""

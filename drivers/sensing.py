@@ -133,6 +133,8 @@ class Sensing:
             status = GPS_STATUS_NO_FIX
         pumped = self.pump.position
         v = self.vehicle
+        bat = self.battery
+        bat.step_values(self.t, pumped, self.batt.position, fin_pos, self.z)
         return {
             "m_present_time": self.t,
             "m_depth": depth,
@@ -152,7 +154,10 @@ class Sensing:
             "m_gps_on": 1.0 if self.actuators.gps_on else 0.0,
             "m_air_pump": 1.0 if self.actuators.air_pump else 0.0,
             "m_vacuum": v.vacuum_inhg,
-            "m_battery": v.battery_v,
+            "m_battery": bat.m_battery,
+            "m_coulomb_amphr_total": bat.m_coulomb_amphr_total,
+            "m_coulomb_current": bat.m_coulomb_current,
+            "m_lithium_battery_relative_charge": bat.m_lithium_battery_relative_charge,
         }
 
     def truth_row(self) -> tuple[float, ...]:

@@ -39,6 +39,7 @@ from typing import Mapping, Sequence
 
 from drivers.actuators import ACTUATORS, Actuators, check_commands
 from drivers.current_sampling import CurrentSampling
+from drivers.energy import EnergyIntegrator
 from drivers.environment import Environment
 from drivers.flight import G
 from drivers.glide_model import GlideModel
@@ -120,6 +121,8 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         # the motors, as the integrator steps them (the same objects as the actuators')
         self.pump, self.batt, self.fin = self.actuators.pump, self.actuators.batt, self.actuators.fin
         self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)
+        # the battery pack: charged per sensor reading with what the motors did (drivers.energy)
+        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
         self._init_truth(start)

@@ -30,9 +30,10 @@ class StartState:
     pumped_cc: float | None = None
     battpos_in: float | None = None
     fin_rad: float = 0.0
+    amphr_total0: float = 0.0
 
     def __post_init__(self) -> None:
-        for k in ("time_s", "x_m", "y_m", "depth_m", "heading_rad", "fin_rad"):
+        for k in ("time_s", "x_m", "y_m", "depth_m", "heading_rad", "fin_rad", "amphr_total0"):
             v = getattr(self, k)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):
                 raise ValueError(f"StartState.{k} must be a finite number, got {v!r}")

@@ -81,7 +81,8 @@ class KinematicGlider:
              "m_fin": self.fin, "m_battpos": self.batt, "m_de_oil_vol": self.pump, "m_ballast_pumped": self.pump,
              "m_altitude": 45.0 - self.z if self.z > 2 else -1.0, "m_water_depth": 45.0 if self.z > 2 else -1.0,
              "m_gps_lat": lat, "m_gps_lon": lon, "m_gps_status": 0.0 if fix else 1.0,
-             "m_gps_on": self.cmd.get("c_gps_on", 0.0), "m_air_pump": 0.0, "m_vacuum": 7.0, "m_battery": 15.0}
+             "m_gps_on": self.cmd.get("c_gps_on", 0.0), "m_air_pump": 0.0, "m_vacuum": 7.0, "m_battery": 15.0,
+             "m_coulomb_amphr_total": 0.0, "m_lithium_battery_relative_charge": 100.0}
         self.sensed.append(s)
         return s
 

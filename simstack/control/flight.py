@@ -150,6 +150,8 @@ class FlightSoftware:
         self.m_heading = 0.0
         self.m_roll = 0.0
         self.m_altitude = -1.0
+        self.m_battery = math.nan  # V, and the fuel gauge (%): read each cycle, checked by abend
+        self.m_lithium_battery_relative_charge = math.nan
         self.m_battpos = 0.0
         self.m_oil = 0.0
         self.m_fin = 0.0
@@ -369,6 +371,8 @@ class FlightSoftware:
         self.m_battpos = s["m_battpos"]
         self.m_oil = s["m_de_oil_vol"]
         self.m_fin = s["m_fin"]
+        self.m_battery = s["m_battery"]
+        self.m_lithium_battery_relative_charge = s["m_lithium_battery_relative_charge"]
         if dt > 0.0:
             d = hd - hd_prev
             if d > math.pi:

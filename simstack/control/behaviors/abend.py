@@ -27,11 +27,10 @@ from simstack.control.behaviors.base import Behavior
 
 __all__ = ["Abend", "NOT_MODELLED"]
 
-NOT_MODELLED = ("remaining_charge_min", "battery_min", "battery_sample_time", "vacuum_min", "vacuum_max",
+NOT_MODELLED = ("battery_min", "battery_sample_time", "vacuum_min", "vacuum_max",
                 "vacuum_sample_time", "leakdetect_sample_time", "reqd_spare_heap", "no_cop_tickle_for",
-                "no_cop_tickle_percent", "chk_sensor_reasonableness", "undervolts", "undervolts_sample_time",
-                "reqd_free_heap", "max_allowable_busy_cpu_cycles", "invalid_gps", "remaining_charge_sample_time",
-                "samedepth_for_surfacing", "use_thruster_for_ascent")
+                "no_cop_tickle_percent", "chk_sensor_reasonableness", "reqd_free_heap",
+                "max_allowable_busy_cpu_cycles", "invalid_gps", "samedepth_for_surfacing", "use_thruster_for_ascent")
 
 
 class Abend(Behavior):
@@ -55,6 +54,12 @@ class Abend(Behavior):
         self.t_ref = 0.0
         self.t_next_stall = 0.0
         self.t_moving = 0.0
+        self.undervolts = float(g("undervolts", -1))
+        self.undervolts_dt = float(g("undervolts_sample_time", 60))
+        self.charge_min = float(g("remaining_charge_min", -1))
+        self.charge_dt = float(g("remaining_charge_sample_time", 60))
+        self.t_next_volts = 0.0
+        self.t_next_charge = 0.0
 
     def on_activate(self, fs) -> None:
         # as the masterdata says: overdepth (when enabled) is clipped to the glider's F_MAX_WORKING_DEPTH
@@ -90,3 +95,15 @@ class Abend(Behavior):
                 self.t_moving = t
             elif t - self.t_moving >= self.stalled:
                 fs.abort(self, "MS_ABORT_STALLED", {"stalled_for_s": self.stalled})
+                return
+        if self.undervolts > 0.0 and t >= self.t_next_volts:
+            self.t_next_volts = t + max(self.undervolts_dt, 0.0)
+            if fs.m_battery < self.undervolts:
+                fs.abort(self, "MS_ABORT_UNDERVOLTS", {"m_battery": fs.m_battery, "undervolts_v": self.undervolts})
+                return
+        if self.charge_min > 0.0 and t >= self.t_next_charge:
+            self.t_next_charge = t + max(self.charge_dt, 0.0)
+            charge = fs.m_lithium_battery_relative_charge
+            if charge < self.charge_min:
+                fs.abort(self, "MS_ABORT_CHARGE_MIN", {"m_lithium_battery_relative_charge": charge,
+                                                       "remaining_charge_min_pct": self.charge_min})

@@ -26,6 +26,8 @@ class FlightInterface(Protocol):
     m_depth: float            #: m, + down
     m_heading: float          #: rad, compass
     m_altitude: float         #: m above the seafloor, -1 when the altimeter has none
+    m_battery: float          #: V, the battery voltage
+    m_lithium_battery_relative_charge: float  #: %, the fuel gauge
     gps_fix: bool             #: a valid GPS fix arrived this cycle
     u_reqd_depth_at_surface: float  #: m: shallower counts as at the surface
     u_iridium_call_secs: float  #: s the Iridium session after a surface fix lasts
