@@ -25,6 +25,8 @@ from typing import Collection
 
 import numpy as np
 
+from simstack.textio import TextFileError, read_lines
+
 HEADER_MIN = ["x_m", "y_m", "t_s"]
 HEADER_DEPTH = HEADER_MIN + ["climb_to_m", "dive_to_m"]
 
@@ -123,13 +125,13 @@ class PlannedPath:
         """Read a path file; errors name the file, the line and what was expected."""
         path = FsPath(path)
         try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as e:
-            raise PathFileError(f"{path}: cannot read path file: {e.strerror}") from None
+            lines = read_lines(path)
+        except TextFileError as e:
+            raise PathFileError(f"cannot read path file: {e}") from None
         header: list[str] | None = None
         rows: list[list[float]] = []
         meta: dict[str, str] = {}
-        for lineno, line in enumerate(text.splitlines(), start=1):
+        for lineno, line in enumerate(lines, start=1):
             s = line.strip()
             if not s:
                 continue

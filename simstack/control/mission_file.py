@@ -52,6 +52,7 @@ from simstack.control.behavior_args import (
     units_compatible,
 )
 from simstack.geo import ddmm_to_deg
+from simstack.textio import split_lines
 
 __all__ = [
     "ArgValue",
@@ -261,7 +262,7 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
     notes: list[str] = []
     files: list[str] = [label]
     pending_ma: list[tuple[_Beh, int, int]] = []  # (behaviour, N, line)
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(split_lines(text), start=1):
         s = _strip(raw)
         if not s:
             continue
@@ -311,6 +312,10 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
         else:
             raise _err(label, lineno, f"expected 'sensor:', 'behavior:' or 'b_arg:', found {s!r}")
 
+    if not behs:  # an empty or truncated file would otherwise "fly" nothing until max hours
+        last = len(split_lines(text))
+        raise _err(label, max(last, 1), "expected at least one 'behavior: NAME' line, found none "
+                                        f"({'an empty file' if not text.strip() else 'only sensor: lines and comments'})")
     for b, n, lineno in pending_ma:
         fname = ma_file_name(b.name, n)
         ma_label, ma_text = read_ma(fname, label, lineno, b.name)
@@ -344,7 +349,7 @@ def _parse_ma(text: str, label: str, b: _Beh) -> None:
     block_start = 0
     block_specs = BLOCKS.get(b.name, {})
     lineno = 0
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(split_lines(text), start=1):
         s = _strip(raw)
         if not s:
             continue

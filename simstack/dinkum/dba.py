@@ -36,6 +36,7 @@ import numpy as np
 
 from simstack.dinkum.names import DinkumName, fileopen_time_str
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
+from simstack.textio import TextFileError, read_lines
 
 __all__ = ["DbaFile", "write_dba", "read_dba"]
 
@@ -136,7 +137,10 @@ def write_dba(
 def read_dba(path: str | Path) -> DbaFile:
     """Parse a ``.dba`` file; errors name ``file:line``."""
     path = Path(path)
-    lines = path.read_text(encoding="ascii").splitlines()
+    try:
+        lines = read_lines(path, encoding="ascii")
+    except TextFileError as e:
+        raise ValueError(str(e)) from None
     header: dict[str, str] = {}
 
     def fail(lineno: int, msg: str) -> ValueError:

@@ -22,6 +22,8 @@ import zlib
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
+from simstack.textio import split_lines
+
 __all__ = ["DinkumSensor", "SensorList", "sensor_list_crc", "parse_cac", "VALID_NBYTES"]
 
 #: byte sizes a Dinkum binary file can hold: int8, int16, float32, float64
@@ -120,7 +122,7 @@ def parse_cac(text: str, *, source: str = "<cac>") -> SensorList:
     """
     sensors = []
     in_file = []
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(split_lines(text), 1):
         if not line.strip():
             continue
         w = line.split()

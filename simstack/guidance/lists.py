@@ -86,6 +86,7 @@ from simstack.guidance.headings import (
 )
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, calc_destination
 from simstack.path import PlannedPath, parse_number_row
+from simstack.textio import TextFileError, read_lines
 from simstack.planner.traveltime import element_travel_time
 from simstack.tactics import Tactics
 
@@ -412,15 +413,13 @@ def goto_list_ma(dr: DRList, origin: LocalFrame | None = None, list_when_wpt_dis
 
 def _read_table(path: FsPath, kind: str, headers: list[list[str]], optional_cols: set[str]):
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise GuidanceError(f"{path}: cannot read {kind}: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise GuidanceError(f"{path}: {kind} is not UTF-8 text") from None
+        lines = read_lines(path)
+    except TextFileError as e:
+        raise GuidanceError(f"cannot read {kind}: {e}") from None
     meta: dict[str, tuple[str, int]] = {}
     header: list[str] | None = None
     rows: list[tuple[int, list[float]]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    for lineno, line in enumerate(lines, start=1):
         s = line.strip()
         if not s:
             continue
@@ -544,26 +543,24 @@ def sniff_list_kind(path: str | FsPath) -> str:
     """'dr' or 'heading' from the first line of a list file (its '# simstack ... v1' tag or header)."""
     path = FsPath(path)
     try:
-        with path.open(encoding="utf-8") as f:
-            for line in f:
-                s = line.strip().lower()
-                if not s:
-                    continue
-                if s.startswith("# simstack dr list"):
-                    return "dr"
-                if s.startswith("# simstack heading list"):
-                    return "heading"
-                if s.startswith("# simstack path") or s.replace(" ", "") in ("x_m,y_m,t_s", "x_m,y_m,t_s,climb_to_m,dive_to_m"):
-                    raise GuidanceError(f"{path} is a planned path, not a list: make one with 'simstack dr-list' first")
-                if s.startswith("#"):
-                    continue
-                if s.startswith("x_m,"):
-                    return "dr"
-                if s.startswith("t_s,"):
-                    return "heading"
-                break
-    except OSError as e:
-        raise GuidanceError(f"{path}: cannot read list file: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise GuidanceError(f"{path}: list file is not UTF-8 text") from None
+        lines = read_lines(path)
+    except TextFileError as e:
+        raise GuidanceError(f"cannot read list file: {e}") from None
+    for line in lines:
+        s = line.strip().lower()
+        if not s:
+            continue
+        if s.startswith("# simstack dr list"):
+            return "dr"
+        if s.startswith("# simstack heading list"):
+            return "heading"
+        if s.startswith("# simstack path") or s.replace(" ", "") in ("x_m,y_m,t_s", "x_m,y_m,t_s,climb_to_m,dive_to_m"):
+            raise GuidanceError(f"{path} is a planned path, not a list: make one with 'simstack dr-list' first")
+        if s.startswith("#"):
+            continue
+        if s.startswith("x_m,"):
+            return "dr"
+        if s.startswith("t_s,"):
+            return "heading"
+        break
     raise GuidanceError(f"{path}: neither a simstack DR list nor a heading list (see 'simstack dr-list --help')")

@@ -40,6 +40,7 @@ from simstack.planner.traveltime import (
     _check_accuracy,
 )
 from simstack.tactics import Tactics
+from simstack.textio import TextFileError, read_text, split_lines
 
 FORMAT = "simstack-scenario-1"
 CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform")
@@ -116,7 +117,7 @@ class _Reader:
 
     def __init__(self, path: Path, text: str, data: dict, units: str) -> None:
         self.path, self.text, self.data, self.units = path, text, data, units
-        self.lines = text.splitlines()
+        self.lines = split_lines(text)
         self.used: dict[str, set[str]] = {}
 
     # -- locating -----------------------------------------------------------
@@ -261,11 +262,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises ``ScenarioError`` naming file, line and key."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
+        text = read_text(path)
+    except TextFileError as e:
+        raise ScenarioError(f"cannot read scenario file: {e}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
