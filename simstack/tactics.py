@@ -11,6 +11,8 @@ glider really turns at (commanded [5, 100] m overshoot to [2.52, 102.48] m).
 from __future__ import annotations
 
 import math
+
+from simstack.limits import VEHICLE_SPEED_MPS
 from dataclasses import dataclass
 
 
@@ -28,6 +30,8 @@ class Tactics:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive finite speed, got {v!r}")
+            if not VEHICLE_SPEED_MPS.ok(v):
+                raise ValueError(f"{name}: expected {VEHICLE_SPEED_MPS.describe()} ({VEHICLE_SPEED_MPS.why}), got {v!r}")
         for name in ("climb_to_m", "dive_to_m"):
             z = getattr(self, name)
             if not (isinstance(z, (int, float)) and math.isfinite(z) and z >= 0):

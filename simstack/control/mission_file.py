@@ -435,6 +435,8 @@ def _check_row(block: str, row: tuple[float, ...], label: str, lineno: int) -> N
             if bad:
                 raise _err(label, lineno, f"waypoint {what}: expected DDMM.mmm within +-{lim} deg with "
                                           f"minutes < 60, found {v:g} ({bad})")
+        if abs(row[1]) >= 9000.0:  # the local mission frame has no east at a pole
+            raise _err(label, lineno, f"waypoint latitude: expected DDMM.mmm below 90 deg, found {row[1]:g}")
     elif block == "headings":
         t, h = row
         if t < 0:

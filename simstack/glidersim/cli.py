@@ -217,6 +217,10 @@ def _run(args: argparse.Namespace) -> int:
         _positive(name, v)
     if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
         raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
+    from simstack import limits
+    limits.check_run({"speed": speed, "cycle_s": args.cycle, "cycle_overrun_ms": args.cycle_overrun_ms,
+                      "command_latency_s": args.command_latency, "max_hours": args.max_hours,
+                      "water_depth_m": args.water_depth, "field_t0_days": args.field_t0})
     field = _field(args.field)
     mission, hints = _mission_from_path(Path(args.mission), args)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
@@ -230,6 +234,8 @@ def _run(args: argparse.Namespace) -> int:
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
         origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
+    limits.check_run({}, mission, _sets(args.set), (*origin, "--origin" if args.origin else
+                                                    (limits.mission_start(mission) or (0, 0, "the start"))[2]))
     frame = hints.get("frame") or LocalFrame(*origin)
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)
     t0 = args.field_t0 * 86400.0 if args.field_t0 is not None else (hints["field_t0_s"] or 0.0)

@@ -61,6 +61,8 @@ def make_field(spec: str):
     if s == "meandering_jet":
         return MeanderingJet()
     if s.startswith("uniform:"):
+        from simstack.limits import check_uniform_spec
+        check_uniform_spec(s)  # |U|, |V| <= 10 m/s: 1e308 overflowed the glider's position
         try:
             u, v = (float(p) for p in s[len("uniform:"):].split(","))
         except ValueError:
@@ -351,6 +353,8 @@ def _simple_sim(args: argparse.Namespace) -> int:
         v_sim = base.v_sim_mps
     if v_sim is None:
         raise UserError("give the simulation speed --v-sim (m/s): the list does not say it")
+    from simstack.limits import VEHICLE_SPEED_MPS
+    VEHICLE_SPEED_MPS.check(v_sim, "--v-sim")  # 1e6 m/s put the glider at latitude -1174901
     ctl = step_control(args)
     try:
         if kind == "dr":

@@ -86,6 +86,8 @@ from simstack.guidance.headings import (
 )
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, calc_destination
 from simstack.path import PlannedPath, parse_number_row
+from simstack.errors import UserError
+from simstack.limits import check_heading
 from simstack.textio import TextFileError, read_lines
 from simstack.planner.traveltime import element_travel_time
 from simstack.tactics import Tactics
@@ -488,7 +490,8 @@ def read_dr_list(path: str | FsPath) -> DRList:
             raise GuidanceError(f"{path}:{lineno}: heading_deg, climb_to_m and dive_to_m must be given after the first row")
         try:
             check_depth_band(r[4], r[5])
-        except GuidanceError as e:
+            check_heading(r[3], "heading_deg")
+        except (GuidanceError, UserError) as e:
             raise GuidanceError(f"{path}:{lineno}: {e}") from None
     t = a[:, 2]
     if np.any(np.diff(t) <= 0):
@@ -519,6 +522,11 @@ def read_heading_list(path: str | FsPath) -> HeadingList:
     if np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise GuidanceError(f"{path}:{rows[i][0]}: t_s must increase strictly")
+    for lineno, r in rows:
+        try:
+            check_heading(r[1], "heading_deg")  # 720 or 1e9 deg: the glider never commands those
+        except UserError as e:
+            raise GuidanceError(f"{path}:{lineno}: {e}") from None
     end_t = _meta_float(path, meta, "end_t_s")
     if end_t <= t[-1]:
         raise GuidanceError(f"{path}:{meta['end_t_s'][1]}: end_t_s ({end_t}) must be after the last row's t_s ({t[-1]})")

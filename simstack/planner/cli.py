@@ -46,8 +46,9 @@ def run(args: argparse.Namespace) -> int:
     from simstack.planner.plan import plan_scenario
     from simstack.planner.scenario import ScenarioError, load_scenario
 
-    if args.sectors is not None and args.sectors < 1:
-        raise UserError(f"--sectors must be >= 1, got {args.sectors}")
+    if args.sectors is not None:
+        from simstack.limits import SECTORS
+        SECTORS.check(args.sectors, "--sectors")
     try:
         sc = load_scenario(args.scenario)
     except ScenarioError as e:

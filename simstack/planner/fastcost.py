@@ -27,7 +27,7 @@ import numpy as np
 
 from simstack.ocean.base import CurrentField, SumField, UniformCurrent
 from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
-from simstack.planner.traveltime import DEFAULT_DEPTH_PROFILE, TIME_PASSES, n_passes
+from simstack.planner.traveltime import DEFAULT_DEPTH_PROFILE, SPEED_TOL, TIME_PASSES, n_passes
 
 _numba = None
 HAVE_NUMBA = False
@@ -127,7 +127,8 @@ def _speed(cu, cv, ex, ey, V):
     disc = cp * cp + V * V - (cu * cu + cv * cv)
     if disc < 0.0:
         return -math.inf
-    return cp + math.sqrt(disc)
+    v = cp + math.sqrt(disc)
+    return v if v > SPEED_TOL * V else 0.0  # rounding residue: see traveltime.SPEED_TOL
 
 
 @_jit

@@ -39,6 +39,7 @@ from simstack.planner.traveltime import (
     N_SEGMENTS_EDGE,
     _check_accuracy,
 )
+from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
 from simstack.textio import TextFileError, read_text, split_lines
 
@@ -306,6 +307,13 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     sectors = r.number("area", area, "sectors", integer=True, positive=True)
     if (x_range[1] - x_range[0]) < grid or (y_range[1] - y_range[0]) < grid:
         raise r.error("area", None, f"grid {grid} is coarser than the area")
+    # vertices as GridGraph counts them, refused before anything is allocated (50 m: 82 M, 4.8 GB)
+    nx, ny = (int(math.floor((b - a) / grid * (1 + 1e-12))) + 1 for a, b in (x_range, y_range))
+    if not GRID_VERTICES.ok(nx * ny):
+        raise r.error("area", _key_present(area, "grid"), f"expected {GRID_VERTICES.describe()} "
+                      f"({GRID_VERTICES.why}), got {nx} x {ny} = {nx * ny}")
+    if not SECTORS.ok(sectors):
+        raise r.error("area", "sectors", f"expected {SECTORS.describe()}, got {sectors!r}")
     r.check_unknown("area", area)
 
     # [current]
@@ -339,6 +347,9 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if model == "uniform":
         spec["u"] = float(r.speed("current", cur, "u"))
         spec["v"] = float(r.speed("current", cur, "v"))
+        for k in ("u", "v"):
+            if not CURRENT_MPS.ok(spec[k]):
+                raise r.error("current", _key_present(cur, k), f"expected {CURRENT_MPS.describe()}, got {spec[k]!r}")
     r.check_unknown("current", cur)
     try:
         make_current(spec)

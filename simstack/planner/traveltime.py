@@ -186,13 +186,19 @@ class ElementTravelTimeResult:
         return self.passable
 
 
+#: v_path_ef at or below this fraction of the vehicle speed is a rounding residue, not progress: a current
+#: exactly as strong as the vehicle leaves ~1e-17 m/s on some tracks (a 9.3e16-day "path"); impassable
+SPEED_TOL = 1e-9
+
+
 def path_speed(cu: float, cv: float, ex: float, ey: float, v_mps: float) -> float:
     """v_path_ef of eqs 8-9 for current (cu, cv), unit track (ex, ey); -inf if disc < 0."""
     cp = ex * cu + ey * cv
     disc = cp * cp + v_mps * v_mps - (cu * cu + cv * cv)
     if disc < 0.0:
         return -math.inf
-    return cp + math.sqrt(disc)
+    v = cp + math.sqrt(disc)
+    return v if v > SPEED_TOL * v_mps else 0.0
 
 
 def _check_accuracy(h0: float, h_min: float, h_max: float, eps: float, tau: float) -> None:
@@ -560,6 +566,7 @@ def batch_element_travel_times(
         with np.errstate(invalid="ignore"):
             out = cp + np.sqrt(disc)
         out[disc < 0.0] = -math.inf
+        out[(out >= 0.0) & (out <= SPEED_TOL * V)] = 0.0  # rounding residue: see SPEED_TOL
         return out
 
     def _next_pass(i):

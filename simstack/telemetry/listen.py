@@ -165,7 +165,10 @@ def run_cli(args) -> int:
     fh = None
     try:
         if args.jsonl:
-            fh = sys.stdout if args.jsonl == "-" else open(args.jsonl, "w", encoding="utf-8")
+            try:
+                fh = sys.stdout if args.jsonl == "-" else open(args.jsonl, "w", encoding="utf-8")
+            except OSError as e:  # checked before subscribing: a folder that is not there, a file that is
+                raise UserError(f"--jsonl {args.jsonl}: cannot create ({e.strerror})") from None
         listen_eps = args.listen
         if not args.connect and not listen_eps:
             from .cli_hooks import LOCAL_ENDPOINT
