@@ -61,6 +61,14 @@ def make_observers(args: argparse.Namespace) -> list[RunObserver]:
         return []
     _check_dir("--dbd", dbd)
     _check_dir("--dba", dba)
+    from simstack.logtargets import LogTargetError, check_dir_writable
+
+    try:  # before the flight: a logger that cannot write is refused, not dropped mid-run with exit 0
+        for opt, d in (("--dbd", dbd), ("--dbd", dbd / "cache" if dbd else None), ("--dba", dba)):
+            if d is not None:
+                check_dir_writable(d, opt)
+    except LogTargetError as e:
+        raise _user_error(str(e)) from None
     from simstack.dinkum.observer import DinkumLogger, table_sensors
 
     sbd = None

@@ -230,17 +230,11 @@ class DinkumLogger(NullObserver):
         Two runs into one directory then never overwrite each other, and a
         ``glider-YYYY-DDD-MM-*`` pattern picks one run.
         """
+        from simstack.logtargets import claim_number
+
         stem = name.padded_filename.rsplit("-", 2)[0]  # glider-YYYY-DDD
-        used = []
-        for d in (self.dbd_dir, self.dba_dir):
-            if d is None or not d.is_dir():
-                continue
-            for p in d.glob(f"{stem}-*-*.*"):
-                parts = p.stem.rsplit("-", 2)
-                if len(parts) == 3 and parts[1].isdigit():
-                    used.append(int(parts[1]))
-        n = self.mission_number
-        return max(n, max(used) + 1) if used else n
+        dirs = [d for d in (self.dbd_dir, self.dba_dir) if d is not None]
+        return claim_number(dirs, stem, self.mission_number)  # O_EXCL: two runs never share a number
 
     def _close_segment(self) -> None:
         parts = self._chunks + ([self._buf[: self._nbuf]] if self._buf is not None else [])

@@ -264,9 +264,12 @@ def _run(args: argparse.Namespace) -> int:
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     s = res.summary()
+    from simstack.logtargets import log_failures
+    s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
+    rc = 1 if s["log_failures"] else 0
     if args.json:
         print(json.dumps(s, default=_json_default))
-        return 0
+        return rc
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
           f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
     print(f"  ended: {s['end_reason']}" + (f"  ABORT {s['abort']}" if s["abort"] else ""))
@@ -277,7 +280,9 @@ def _run(args: argparse.Namespace) -> int:
     print(f"    DR:   {_fmt_pos(s['end_dr'])}")
     print(f"  DR error: {s['dr_error_m']:.1f} m;  surfacings: {s['surfacings']};  inflections: {s['inflections']}")
     print(f"  current estimate m_water_vx/vy: {s['m_water_vx']:.3f}, {s['m_water_vy']:.3f} m/s")
-    return 0
+    for f in s["log_failures"]:
+        print(f"  LOG LOST: {f}")
+    return rc
 
 
 def _json_default(o: Any) -> Any:

@@ -445,13 +445,10 @@ def telemetry_observers(
         path = None
     else:
         path = Path(mcap_path)  # type: ignore[arg-type]
-    if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise ValueError(f"cannot write the MCAP log {path}: {e.strerror or e}") from None
-        if not os.access(path.parent, os.W_OK) or path.is_dir():
-            raise ValueError(f"cannot write the MCAP log {path}: {'a directory' if path.is_dir() else 'no write permission'}")
+    if path is not None:  # created exclusively and probed now: never overwritten, never lost after the flight
+        from simstack.logtargets import claim_new_file
+
+        claim_new_file(path, "MCAP log")  # LogTargetError is a ValueError
     if path is None and not zenoh:
         return TelemetryObservers([], None)
     cfg = SinkConfig(

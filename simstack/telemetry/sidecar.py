@@ -253,7 +253,7 @@ class Sink:
         self.log.add_metadata("run", plain)
         if isinstance(files, Mapping):
             for name, text in files.items():
-                data = text.encode() if isinstance(text, str) else bytes(text)
+                data = text.encode("utf-8", "replace") if isinstance(text, str) else bytes(text)  # a lone surrogate lost them all
                 self.log.add_attachment(str(name), data, "text/plain")
         self.log.add_attachment(
             "run_config.json", json.dumps(S.jsonable(plain), indent=1, sort_keys=True).encode(), "application/json"
@@ -391,7 +391,10 @@ class Sink:
     def close(self) -> None:
         if self.log is not None:
             self.report["mcap_messages"] = self.log.messages
-            self.log.close()
+            try:
+                self.log.close()
+            except OSError as e:  # a full disk, a file size limit: the run must hear of it
+                self.report["mcap_error"] = f"{self.cfg.mcap_path}: {e.strerror or e}"
         if self.cfg.zenoh:
             with self._zcv:
                 self._zdeadline = time.monotonic() + self.cfg.drain_s
