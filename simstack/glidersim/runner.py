@@ -401,8 +401,8 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
                 p_[0] -= step
         if speed is not None:
             ahead = (fs.t + step) / speed - (time.perf_counter() - wall0)
-            if ahead > 0:
-                time.sleep(ahead)
+            if ahead > 0:  # a cancel (an Event) ends the wait at once; --speed has a floor (simstack.limits)
+                cancel.wait(ahead) if hasattr(cancel, "wait") else time.sleep(ahead)
 
     full = every > 0 or bool(observers)
     interrupted = False

@@ -421,6 +421,7 @@ def telemetry_observers(
     logs_dir: str | os.PathLike = "logs",
     match_wait_s: float = 1.0,
     files: Mapping[str, str] | None = None,
+    mcap_claimed: bool = False,
     **observer_options: Any,
 ) -> TelemetryObservers:
     """Observers that publish a run on Zenoh and/or log it to MCAP.
@@ -448,7 +449,10 @@ def telemetry_observers(
     if path is not None:  # created exclusively and probed now: never overwritten, never lost after the flight
         from simstack.logtargets import claim_new_file
 
-        claim_new_file(path, "MCAP log")  # LogTargetError is a ValueError
+        if not mcap_claimed:  # mcap_claimed: the caller created it (empty) with claim_new_file
+            claim_new_file(path, "MCAP log")  # LogTargetError is a ValueError
+        elif not (path.is_file() and path.stat().st_size == 0):
+            raise ValueError(f"MCAP log {path}: expected the empty file claimed for this run")
     if path is None and not zenoh:
         return TelemetryObservers([], None)
     cfg = SinkConfig(

@@ -53,6 +53,8 @@ _OPTIONS = {
     "field_t0_days": "field time at mission start >= 0 days",
     "vehicle": "comet or paper",
     "cycle_s": "u_cycle_time > 0 s",
+    "cycle_overrun_ms": "how long each cycle runs past u_cycle_time, ms",
+    "command_latency_s": "seconds from sensor reading to motors",
     "fix_every_s": "s of mission time between LocationFix points >= 0",
     "mcap": "true (default) or false: write the MCAP log",
 }
@@ -62,14 +64,6 @@ _RUN_ID = re.compile(r"^r[0-9]{1,9}$")
 
 class SubmissionError(ValueError):
     """A submission the service refuses; the message goes back to the sender."""
-
-
-def _num(opts: Mapping[str, Any], key: str, lo: float, strict: bool = True) -> None:
-    v = opts.get(key)
-    if v is None:
-        return
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (v <= lo if strict else v < lo):
-        raise SubmissionError(f"options.{key}: expected {_OPTIONS[key]}, got {v!r}")
 
 
 def validate_options(opts: Any, max_hours: float) -> dict[str, Any]:
@@ -84,13 +78,13 @@ def validate_options(opts: Any, max_hours: float) -> dict[str, Any]:
     out = dict(opts)
     if out.get("speed") in ("max", None):
         out["speed"] = None
-    else:
-        _num(out, "speed", 0.0)
-    _num(out, "max_hours", 0.0)
-    _num(out, "water_depth_m", 0.0)
-    _num(out, "cycle_s", 0.0)
-    _num(out, "fix_every_s", 0.0, strict=False)
-    _num(out, "field_t0_days", 0.0, strict=False)
+    from simstack import limits
+    from simstack.errors import UserError
+
+    try:  # the limits simstack run checks, worded as it words them (with the option's name)
+        limits.check_run({k: out.get(k) for k in limits.RUN_OPTIONS}, label=limits.service_label)
+    except UserError as e:
+        raise SubmissionError(str(e)) from None
     out["max_hours"] = min(float(out.get("max_hours") or max_hours), max_hours)
     if "origin" in out:
         o = out["origin"]
@@ -143,13 +137,19 @@ def validate_submission(payload: bytes | None, max_bytes: int, max_hours: float)
         if glider == "serve":
             raise SubmissionError("submission.glider: 'serve' is the service's own key chunk")
     opts = validate_options(sub.get("options"), max_hours)
-    from simstack.control.mission_file import parse_mission_text
+    spec = {"mission": text, "mafiles": ma, "name": name, "glider": glider, "options": opts}
+    from simstack.errors import UserError
 
-    try:
-        parse_mission_text(text, ma, name=name)
-    except Exception as e:  # MissionFileError names file:line; anything else is reported too
+    from .serve_worker import build_run
+
+    try:  # everything simstack run checks before flying: mission at file:line, sensors, limits, field, origin
+        build_run(spec)
+    except (UserError, ValueError) as e:  # MissionFileError is a ValueError; each names what is wrong
         raise SubmissionError(f"mission refused: {e}") from None
-    return {"mission": text, "mafiles": ma, "name": name, "glider": glider, "options": opts}
+    except Exception as e:  # never raw exception text to the network; the service log has it
+        print(f"simstack serve: submission check failed: {type(e).__name__}: {e}", file=sys.stderr, flush=True)
+        raise SubmissionError("mission refused: it could not be checked (the service log says why)") from None
+    return spec
 
 
 @dataclass
@@ -182,7 +182,9 @@ class Service:
 
     def __init__(self, listen: Sequence[str] = (DEFAULT_LISTEN,), connect: Sequence[str] = (), *,
                  workers: int = 2, max_bytes: int = 1_000_000, max_hours: float = 240.0,
-                 logs_dir: str | os.PathLike = "logs/serve", max_runs_kept: int = 1000):
+                 logs_dir: str | os.PathLike = "logs/serve", max_runs_kept: int = 1000,
+                 config: str | os.PathLike | None = None, max_queued: int = 16,
+                 client_rate_per_min: float = 30.0, total_rate_per_min: float = 120.0, grace_s: float = 5.0):
         from .zsession import check_endpoints
 
         self.listen = check_endpoints(listen, "listen")
@@ -197,8 +199,15 @@ class Service:
         self.max_hours = float(max_hours)
         self.logs_dir = Path(logs_dir)
         self.max_runs_kept = max_runs_kept
+        self.config = Path(config) if config is not None else None
+        if self.config is not None and not self.config.is_file():
+            raise ValueError(f"--config {self.config}: no such file (a JSON5 Zenoh configuration, see docs/security.md)")
+        if max_queued < 0 or not client_rate_per_min > 0 or not total_rate_per_min > 0 or not grace_s > 0:
+            raise ValueError("--max-queued must be >= 0; the rates and the grace period must be positive")
+        self.max_queued = int(max_queued)
+        self.grace_s = float(grace_s)
+        self._rate = _RateLimit(client_rate_per_min, total_rate_per_min)
         self.runs: dict[str, Run] = {}
-        self._n = 0
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self.session = None
@@ -208,7 +217,9 @@ class Service:
     def open(self) -> None:
         import zenoh
 
-        conf = zenoh.Config()
+        # a --config file (JSON5: access_control, transport/auth/usrpwd, TLS; docs/security.md) is the base;
+        # mode, endpoints and scouting are simstack's
+        conf = zenoh_config_file(self.config) if self.config is not None else zenoh.Config()
         conf.insert_json5("mode", '"router"')
         conf.insert_json5("listen/endpoints", json.dumps(self.listen))
         conf.insert_json5("connect/endpoints", json.dumps(self.connect))
@@ -227,6 +238,9 @@ class Service:
         def handler(query) -> None:
             try:
                 payload = query.payload.to_bytes() if query.payload is not None else None
+                if fn == self._on_submit:  # rate limit before any parsing: a flood costs nothing
+                    si = query.source_info
+                    self._rate.take(str(si.source_id.zid) if si is not None and si.source_id is not None else "anonymous")
                 reply = fn(payload)
                 query.reply(query.key_expr, json.dumps(S.jsonable(reply)).encode())
             except SubmissionError as e:
@@ -237,15 +251,27 @@ class Service:
 
     # -- queries ---------------------------------------------------------------
     def _on_submit(self, payload: bytes | None) -> dict[str, Any]:
-        sub = validate_submission(payload, self.max_bytes, self.max_hours)
         with self._lock:
-            self._n += 1
-            rid = f"r{self._n}"
+            queued = sum(r.state == "queued" for r in self.runs.values())
+        if queued >= self.max_queued:
+            raise SubmissionError(f"busy: {queued} runs already queued (the service's limit is {self.max_queued}); "
+                                  "try again when one has started")
+        sub = validate_submission(payload, self.max_bytes, self.max_hours)
+        from simstack.logtargets import LogTargetError, claim_unique
+
+        with self._lock:
+            rid = self._new_run_id()
             glider = sub["glider"] or f"{sub['name']}-{rid}"
             active = {r.glider for r in self.runs.values() if r.state in ("queued", "running")}
             if glider in active:
                 raise SubmissionError(f"submission.glider: {glider!r} is already flying here")
-            mcap = str(self.logs_dir / f"{glider}.mcap") if sub["options"].get("mcap", True) else None
+            mcap = None
+            if sub["options"].get("mcap", True):
+                try:  # never overwrite: an earlier run's nsb3-r1.mcap stays, this one is nsb3-r1-2.mcap
+                    mcap = str(claim_unique(self.logs_dir, glider, ".mcap", "MCAP log"))
+                except LogTargetError as e:
+                    print(f"simstack serve: {e}", file=sys.stderr, flush=True)
+                    raise SubmissionError("the service cannot write its MCAP log now; try again later") from None
             run = Run(rid, glider, sub, mcap)
             self.runs[rid] = run
             self._trim()
@@ -274,12 +300,33 @@ class Service:
                 run.state, run.ended = "cancelled", time.time()
             elif run.state == "running" and run.proc is not None:
                 run.cancel_requested = True
-                try:
-                    run.proc.stdin.write(b"cancel\n")
-                    run.proc.stdin.flush()
-                except (OSError, ValueError):
-                    pass
+                self._ask_to_cancel(run.proc)
             return {"ok": True, **run.public()}
+
+    def _ask_to_cancel(self, proc: subprocess.Popen) -> None:
+        """Tell a worker to stop; kill it if it has not ended after the grace period."""
+        try:
+            proc.stdin.write(b"cancel\n")
+            proc.stdin.flush()
+        except (OSError, ValueError):
+            pass
+        t = threading.Timer(self.grace_s, lambda: proc.poll() is None and proc.kill())
+        t.daemon = True
+        t.start()
+
+    def _new_run_id(self) -> str:
+        """``r<N>``, unique across restarts: claimed with O_EXCL as ``<logs>/.runs/r<N>``."""
+        d = self.logs_dir / ".runs"
+        d.mkdir(parents=True, exist_ok=True)
+        if not hasattr(self, "_n"):
+            self._n = max((int(p.name[1:]) for p in d.iterdir() if _RUN_ID.match(p.name)), default=0)
+        while True:
+            self._n += 1
+            try:
+                os.close(os.open(d / f"r{self._n}", os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
+                return f"r{self._n}"
+            except FileExistsError:
+                continue
 
     @staticmethod
     def _run_id(payload: bytes | None, required: bool) -> str | None:
@@ -324,6 +371,8 @@ class Service:
         run.proc.stdin.write((json.dumps(job) + "\n").encode())
         run.proc.stdin.flush()
         run.state, run.started = "running", time.time()
+        # the worker has the texts now: the service keeps no mission text (memory returns after runs)
+        run.spec = {k: v for k, v in run.spec.items() if k not in ("mission", "mafiles")}
         threading.Thread(target=self._watch, args=(run,), daemon=True).start()
 
     def _watch(self, run: Run) -> None:
@@ -379,15 +428,52 @@ class Service:
                 p.stdin.flush()
             except (OSError, ValueError):
                 pass
+        deadline = time.monotonic() + self.grace_s  # one grace period for all workers, not one each
         for p in procs:
             try:
-                p.wait(timeout=30)
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
         for q in self._queryables:
             q.undeclare()
         if self.session is not None:
             self.session.close()
+
+
+class _RateLimit:
+    """Token buckets: per client (best effort: keyed by the id a client declares) and for the service as a whole.
+
+    The whole-service bucket is the hard guarantee -- a client that lies about
+    its id still cannot submit faster than ``total_per_min``.
+    """
+
+    def __init__(self, client_per_min: float, total_per_min: float):
+        self.client_rate, self.total_rate = client_per_min / 60.0, total_per_min / 60.0
+        self.client_burst, self.total_burst = max(1.0, client_per_min), max(1.0, total_per_min)  # a minute's worth
+        self._buckets: dict[str, tuple[float, float]] = {}
+        self._lock = threading.Lock()
+
+    def _take(self, key: str, rate: float, burst: float, now: float) -> bool:
+        level, t = self._buckets.get(key, (burst, now))
+        level = min(burst, level + (now - t) * rate)
+        if level < 1.0:
+            self._buckets[key] = (level, now)
+            return False
+        self._buckets[key] = (level - 1.0, now)
+        return True
+
+    def take(self, client: str) -> None:
+        now = time.monotonic()
+        with self._lock:
+            if len(self._buckets) > 10_000:
+                self._buckets.clear()
+            if not self._take("\0all", self.total_rate, self.total_burst, now):
+                raise SubmissionError("busy: the service takes at most "
+                                      f"{self.total_rate * 60:g} submissions a minute; try again shortly")
+            if not self._take(client, self.client_rate, self.client_burst, now):
+                raise SubmissionError(f"busy: at most {self.client_rate * 60:g} submissions a minute "
+                                      "from one client; try again shortly")
 
 
 def _local_endpoint(ep: str) -> str:
@@ -404,22 +490,55 @@ def _local_endpoint(ep: str) -> str:
 # ---------------------------------------------------------------------------- client
 
 def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Sequence[str] = (DEFAULT_LISTEN,),
-            timeout_s: float = 10.0, session: Any = None) -> dict[str, Any]:
-    """Ask the service; returns its JSON reply (``ok`` False with ``error`` for an error reply)."""
-    from .zsession import open_session
+            timeout_s: float = 10.0, session: Any = None, config: str | os.PathLike | None = None,
+            only_router: bool | None = None) -> dict[str, Any]:
+    """Ask the service; returns its JSON reply (``ok`` False with ``error`` for an error reply).
+
+    ``config``: a JSON5 Zenoh client configuration (e.g. ``transport/auth/usrpwd``
+    credentials, TLS; docs/security.md). ``only_router`` (default: True when
+    this call opens its own client session): accept a reply only from the
+    router the session is connected to -- ``simstack serve`` *is* that router,
+    so a reply from any other session on it is an impostor's and is ignored.
+    """
+    from .zsession import make_config, open_config
 
     own = session is None
     if own:
-        session = open_session(connect=connect, mode="client")
+        conf = make_config(connect=connect, mode="client")
+        if config is not None:
+            base = zenoh_config_file(config)
+            for k in ("mode", "connect/endpoints", "scouting/multicast/enabled"):
+                base.insert_json5(k, conf.get_json(k))
+            conf = base
+        session = open_config(conf, what=f"client of {list(connect)}")
+    if only_router is None:
+        only_router = own
     try:
+        trusted = {str(z) for z in session.info.routers_zid()} if only_router else None
         data = payload if isinstance(payload, (bytes, bytearray)) or payload is None else json.dumps(payload).encode()
+        ignored = 0
         for reply in session.get(key, payload=data, timeout=timeout_s):
+            if trusted is not None and str(reply.replier_id.zid) not in trusted:
+                ignored += 1  # another session answering on the service's key: not the service
+                continue
             res = reply.ok if reply.ok is not None else reply.err
             return json.loads(res.payload.to_bytes())
-        return {"ok": False, "error": f"no reply from {key} within {timeout_s} s (is simstack serve running?)"}
+        extra = f"; ignored {ignored} reply(ies) from sessions that are not the service" if ignored else ""
+        return {"ok": False, "error": f"no reply from {key} within {timeout_s} s (is simstack serve running?){extra}"}
     finally:
         if own:
             session.close()
+
+
+def zenoh_config_file(path: str | os.PathLike):
+    """A ``zenoh.Config`` from a JSON5 file, or ValueError naming the file."""
+    import zenoh
+
+    try:
+        return zenoh.Config.from_file(str(path))
+    except Exception as e:  # zenoh.ZError: a syntax error, an unknown key
+        msg = str(e).strip().split("\n")[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"{path}: not a Zenoh configuration: {msg}") from None
 
 
 def submit(mission: str, mafiles: Mapping[str, str] | None = None, name: str = "mission", *,
@@ -446,7 +565,9 @@ def run_cli(args) -> int:
 
     try:
         svc = Service(args.listen or [DEFAULT_LISTEN], args.connect or (), workers=args.workers,
-                      max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs)
+                      max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs, config=args.config,
+                      max_queued=args.max_queued, client_rate_per_min=args.rate,
+                      total_rate_per_min=4 * args.rate, grace_s=args.grace)
     except ValueError as e:
         raise UserError(str(e)) from None
 
@@ -478,4 +599,13 @@ def register(sub) -> None:
     p.add_argument("--max-bytes", type=int, default=1_000_000, help="largest submission accepted (default: %(default)s)")
     p.add_argument("--max-hours", type=float, default=240.0, help="longest mission flown, hours (default: %(default)s)")
     p.add_argument("--logs", default="logs/serve", help="directory for the runs' MCAP logs (default: %(default)s)")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="JSON5 Zenoh configuration: access control, user/password authentication, TLS "
+                        "(docs/security.md; default: none, loopback only)")
+    p.add_argument("--max-queued", type=int, default=16, help="runs waiting for a worker before submissions "
+                   "are answered 'busy' (default: %(default)s)")
+    p.add_argument("--rate", type=float, default=30.0, help="submissions a minute one client may make "
+                   "(default: %(default)s; the service as a whole takes 4x that)")
+    p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to end before it is "
+                   "killed; shutdown waits this long in all (default: %(default)s)")
     p.set_defaults(func=run_cli)

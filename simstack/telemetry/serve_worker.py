@@ -22,6 +22,7 @@ import time
 import traceback
 from typing import Any, Mapping
 
+from ..errors import UserError
 from ..observer import NullObserver
 
 
@@ -52,25 +53,41 @@ class _Progress(NullObserver):
                                 "x_dr_error_m": state.get("x_dr_error_m"), "x_behavior": state.get("x_behavior")}})
 
 
+def settings_of(opts: Mapping[str, Any]) -> list[tuple[str, float, str]]:
+    """The flight-software settings a submission's options make (as ``simstack run --cycle``)."""
+    if opts.get("cycle_s") is None:
+        return []
+    return [("u_cycle_time", float(opts["cycle_s"]), "options.cycle_s (--cycle)")]
+
+
 def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """Mission, vehicle, environment, start from a validated submission (raises ValueError)."""
+    """Mission, vehicle, environment, start from a submission, checked as ``simstack run`` checks.
+
+    The service calls this at submit (so a submission is accepted only if the
+    command line would accept it) and the worker again before flying. Raises
+    UserError or ValueError (MissionFileError) naming what is wrong.
+    """
     from drivers.environment import Environment
     from drivers.state import StartState
     from drivers.vehicle import comet, paper_glider
+    from simstack import limits
     from simstack.control.mission_file import parse_mission_text
-    from simstack.geo import PAPER_ORIGIN, LocalFrame, ddmm_to_deg
+    from simstack.control.sensors import SENSORS
+    from simstack.geo import PAPER_ORIGIN, LocalFrame
 
     opts = spec.get("options") or {}
-    mission = parse_mission_text(spec["mission"], spec.get("mafiles") or {}, name=spec["name"])
+    mission = parse_mission_text(spec["mission"], spec.get("mafiles") or {}, name=spec["name"],
+                                 known_sensors=SENSORS)  # an unknown sensor: refused at file:line, as the CLI does
     origin = opts.get("origin")
+    where = "options.origin (--origin)"
     if origin is None:
-        for b in mission.behaviors:  # as simstack run: the first waypoint of the first goto_list
-            if b.name == "goto_list" and b.blocks.get("waypoints"):
-                lon, lat = b.blocks["waypoints"][0]
-                origin = (float(ddmm_to_deg(lat)), float(ddmm_to_deg(lon)))
-                break
+        start = limits.mission_start(mission)  # as simstack run: the first waypoint of the first goto_list
+        if start is not None:
+            origin, where = start[:2], start[2]
     if origin is None:
         origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
+    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts),
+                     (float(origin[0]), float(origin[1]), where), label=limits.service_label)
     frame = LocalFrame(float(origin[0]), float(origin[1]))
     field_spec = opts.get("field", "none")
     if field_spec == "none":
@@ -117,22 +134,32 @@ def main() -> int:
             connect=spec["connect"], listen=(), zenoh_mode="client",
             fix_every_s=float(opts.get("fix_every_s", 20.0)),
             files={f"{spec['name']}.mi": spec["mission"], **{f"mafiles/{k}": v for k, v in (spec.get("mafiles") or {}).items()}},
+            mcap_claimed=True,  # the service created it exclusively at submit
         )
-        settings = []
-        if opts.get("cycle_s") is not None:
-            settings.append(("u_cycle_time", float(opts["cycle_s"]), "options.cycle_s"))
+        settings = settings_of(opts)
         _emit({"started": {"glider": spec["glider"]}})
         with tel:
             res = fly(run["mission"], vehicle=run["vehicle"], environment=run["environment"], start=run["start"],
                       observers=[*tel, _Progress()], speed=speed, record=False, settings=settings,
-                      max_mission_s=float(max_h) * 3600.0 if max_h else None, cancel=cancel)
+                      max_mission_s=float(max_h) * 3600.0 if max_h else None, cancel=cancel,
+                      cycle_overrun_s=(float(opts["cycle_overrun_ms"]) / 1000.0
+                                       if opts.get("cycle_overrun_ms") is not None else None),
+                      command_latency_s=opts.get("command_latency_s"))
         summary = res.summary()
-        state = "cancelled" if cancel.is_set() else "done"
-        _emit({"result": {"state": state, "summary": summary, "telemetry": tel.report}})
+        from simstack.logtargets import log_failures
+
+        summary["log_failures"] = log_failures(list(tel), summary)
+        state = "cancelled" if cancel.is_set() else "failed" if summary["log_failures"] else "done"
+        _emit({"result": {"state": state, "summary": summary, "telemetry": tel.report,
+                          "error": "; ".join(summary["log_failures"]) or None}})
         return 0
-    except Exception as e:  # reported to whoever asks the service for status
-        _emit({"result": {"state": "failed", "error": f"{type(e).__name__}: {e}",
-                          "trace": traceback.format_exc(limit=3)}})
+    except (UserError, ValueError) as e:  # worded for the pilot (file:line, the option and its range)
+        _emit({"result": {"state": "failed", "error": str(e)}})
+        return 1
+    except Exception as e:  # never raw exception text to the network: the service's own log has it
+        traceback.print_exc(limit=5, file=sys.stderr)
+        _emit({"result": {"state": "failed", "error": f"internal error in the run ({type(e).__name__}); "
+                                                      "the service log has the details"}})
         return 1
 
 
