@@ -55,13 +55,14 @@ def _limited(limit_bytes: int):
     return pre
 
 
-@pytest.mark.parametrize("logs", [["--mcap", "{d}/run.mcap"], ["--no-mcap", "--dbd", "{d}/dbd"]])
-def test_a_log_failing_mid_run_fails_the_run_with_the_reason(tmp_path, logs):
-    """A 100 kB file size limit (RLIMIT_FSIZE: writes beyond it fail with EFBIG, as on a full disk)
+@pytest.mark.parametrize("logs,limit,hours", [(["--mcap", "{d}/run.mcap"], 40_000, "3"),
+                                              (["--no-mcap", "--dbd", "{d}/dbd"], 100_000, "5")])
+def test_a_log_failing_mid_run_fails_the_run_with_the_reason(tmp_path, logs, limit, hours):
+    """A 40-100 kB file size limit (RLIMIT_FSIZE: writes beyond it fail with EFBIG, as on a full disk)
     lets the pre-flight probe through and breaks the log a few hours into nsb3."""
-    argv = [*SIMSTACK, "run", str(NSB3), "--no-zenoh", "--max-hours", "5", "--json",
+    argv = [*SIMSTACK, "run", str(NSB3), "--no-zenoh", "--max-hours", hours, "--json",
             *[a.format(d=tmp_path) for a in logs]]
-    p = subprocess.run(argv, capture_output=True, text=True, preexec_fn=_limited(100_000), timeout=300,
+    p = subprocess.run(argv, capture_output=True, text=True, preexec_fn=_limited(limit), timeout=300,
                        env={**os.environ, "PYTHONPATH": str(REPO)})
     assert p.returncode == 1, p.stderr[-2000:]
     assert "Traceback" not in p.stderr

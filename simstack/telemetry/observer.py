@@ -422,6 +422,7 @@ def telemetry_observers(
     match_wait_s: float = 1.0,
     files: Mapping[str, str] | None = None,
     mcap_claimed: bool = False,
+    usrpwd: tuple[str, str] | None = None,
     **observer_options: Any,
 ) -> TelemetryObservers:
     """Observers that publish a run on Zenoh and/or log it to MCAP.
@@ -456,7 +457,7 @@ def telemetry_observers(
     if path is None and not zenoh:
         return TelemetryObservers([], None)
     cfg = SinkConfig(
-        glider=glider, zenoh=bool(zenoh), connect=connect, listen=listen, zenoh_mode=zenoh_mode,
+        glider=glider, zenoh=bool(zenoh), connect=connect, listen=listen, zenoh_mode=zenoh_mode, usrpwd=usrpwd,
         mcap_path=str(path) if path else None, fix_every_s=float(fix_every_s), match_wait_s=float(match_wait_s),
     )
     return TelemetryObservers([TelemetryObserver(cfg, files=files, **observer_options)], path)

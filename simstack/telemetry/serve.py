@@ -230,6 +230,13 @@ class Service:
         # with the sample): it needs the same room as the publishers' queues
         tune_transport(conf)
 
+        self._usrpwd = None  # with user/password authentication the workers log in as the service itself
+        try:
+            user, pw = json.loads(conf.get_json("transport/auth/usrpwd/user")), json.loads(conf.get_json("transport/auth/usrpwd/password"))
+            if user and pw:
+                self._usrpwd = (user, pw)
+        except Exception:
+            pass
         self.session = open_config(conf, what=f"router, listen {self.listen}")
         for key, fn in ((SUBMIT_KEY, self._on_submit), (STATUS_KEY, self._on_status), (CANCEL_KEY, self._on_cancel)):
             self._queryables.append(self.session.declare_queryable(key, self._wrap(fn)))
@@ -365,7 +372,8 @@ class Service:
         env = dict(os.environ)
         pkg_root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = pkg_root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-        job = {**run.spec, "glider": run.glider, "mcap_path": run.mcap, "connect": [self.worker_endpoint]}
+        job = {**run.spec, "glider": run.glider, "mcap_path": run.mcap, "connect": [self.worker_endpoint],
+               "usrpwd": self._usrpwd}  # on stdin, never on a command line
         run.proc = subprocess.Popen([sys.executable, "-m", "simstack.telemetry.serve_worker"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
         run.proc.stdin.write((json.dumps(job) + "\n").encode())
@@ -517,7 +525,10 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
         trusted = {str(z) for z in session.info.routers_zid()} if only_router else None
         data = payload if isinstance(payload, (bytes, bytearray)) or payload is None else json.dumps(payload).encode()
         ignored = 0
-        for reply in session.get(key, payload=data, timeout=timeout_s):
+        import zenoh
+
+        # no consolidation: a reply from an impostor must not stand in for the service's (same key)
+        for reply in session.get(key, payload=data, timeout=timeout_s, consolidation=zenoh.ConsolidationMode.NONE):
             if trusted is not None and str(reply.replier_id.zid) not in trusted:
                 ignored += 1  # another session answering on the service's key: not the service
                 continue

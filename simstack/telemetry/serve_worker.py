@@ -135,6 +135,7 @@ def main() -> int:
             fix_every_s=float(opts.get("fix_every_s", 20.0)),
             files={f"{spec['name']}.mi": spec["mission"], **{f"mafiles/{k}": v for k, v in (spec.get("mafiles") or {}).items()}},
             mcap_claimed=True,  # the service created it exclusively at submit
+            usrpwd=tuple(spec["usrpwd"]) if spec.get("usrpwd") else None,  # the service's own credentials
         )
         settings = settings_of(opts)
         _emit({"started": {"glider": spec["glider"]}})

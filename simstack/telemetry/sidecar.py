@@ -47,6 +47,8 @@ class SinkConfig:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] | None = None  # None: loopback, free port
     zenoh_mode: str = "peer"
+    #: (user, password) for a router with user/password authentication (simstack serve --config)
+    usrpwd: tuple[str, str] | None = None
     mcap_path: str | None = None
     #: seconds of simulation time between LocationFix messages (0 = every cycle);
     #: the map needs the track, not every 4-s cycle, and each message costs ~10 us here
@@ -157,7 +159,8 @@ class Sink:
 
         from .zsession import open_session
 
-        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode)
+        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode,
+                                    usrpwd=tuple(self.cfg.usrpwd) if self.cfg.usrpwd else None)
         # DROP: a slow or stalled subscriber loses samples, this process never waits on it
         self.pubs = [
             self.session.declare_publisher(

@@ -39,6 +39,7 @@ def make_config(
     listen: Sequence[str] | None = None,
     mode: str = "peer",
     drop_wait_us: int = 5000,
+    usrpwd: tuple[str, str] | None = None,
 ) -> zenoh.Config:
     """A Zenoh config: ``mode`` peer (default) or client; multicast scouting off.
 
@@ -56,6 +57,8 @@ def make_config(
         conf.insert_json5("listen/endpoints", json.dumps(listen))
     conf.insert_json5("connect/endpoints", json.dumps(connect))
     tune_transport(conf, drop_wait_us)
+    if usrpwd is not None:  # user/password authentication towards a router that asks for it (docs/security.md)
+        conf.insert_json5("transport/auth/usrpwd", json.dumps({"user": usrpwd[0], "password": usrpwd[1]}))
     if connect:
         # keep retrying a peer that is not up yet instead of failing the open
         conf.insert_json5("connect/exit_on_failure", "false")
@@ -84,9 +87,10 @@ def tune_transport(conf: zenoh.Config, drop_wait_us: int = 5000, queue_batches: 
     return conf
 
 
-def open_session(connect: Sequence[str] = (), listen: Sequence[str] | None = None, mode: str = "peer") -> zenoh.Session:
+def open_session(connect: Sequence[str] = (), listen: Sequence[str] | None = None, mode: str = "peer",
+                 usrpwd: tuple[str, str] | None = None) -> zenoh.Session:
     """Open a session with :func:`make_config`; ValueError (naming the endpoints) if Zenoh cannot."""
-    return open_config(make_config(connect, listen, mode), what=f"listen {list(listen or DEFAULT_LISTEN if mode == 'peer' else [])}, connect {list(connect)}")
+    return open_config(make_config(connect, listen, mode, usrpwd=usrpwd), what=f"listen {list(listen or DEFAULT_LISTEN if mode == 'peer' else [])}, connect {list(connect)}")
 
 
 def open_config(conf: zenoh.Config, what: str = "") -> zenoh.Session:
