@@ -70,11 +70,13 @@ FIELD_T0_DAYS = Limit("a field time", 0.0, 36_500.0, "days")
 #: |u|, |v| of a uniform current; the strongest ocean currents are ~3 m/s
 CURRENT_MPS = Limit("a current component", -10.0, 10.0, "m/s", why="the strongest ocean currents are ~3 m/s")
 #: through-water speed of the vehicle (a glider makes 0.2-0.5 m/s; dimensionless fields use ~0.5)
-VEHICLE_SPEED_MPS = Limit("a vehicle speed", 0.0, 5.0, "m/s", lo_open=True, why="a glider makes 0.2-0.5 m/s")
+VEHICLE_SPEED_MPS = Limit("a vehicle speed", 0.001, 5.0, "m/s", why="a glider makes 0.2-0.5 m/s")
 #: compass heading as the glider takes it (c_heading is in [0, 2 pi))
 HEADING_DEG = Limit("a compass heading", 0.0, 360.0, "deg", why="0 = north, clockwise; below 360")
 LATITUDE_DEG = Limit("a latitude", -89.0, 89.0, "deg", why="the local mission frame has no east at a pole")
 LONGITUDE_DEG = Limit("a longitude", -180.0, 180.0, "deg")
+#: x or y in a local mission frame (half the Earth's circumference)
+POSITION_M = Limit("a local position", -2.0e7, 2.0e7, "m", why="farther than half way round the Earth")
 #: planner grid vertices: 120 x Table XI's 8385; a 50 m grid over Table XI's area is 82 million
 GRID_VERTICES = Limit("grid vertices", 4, 1_000_000, "", why="a finer grid than this needs gigabytes; "
                       "use a coarser grid_m or a smaller area")

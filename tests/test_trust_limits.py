@@ -149,3 +149,27 @@ def test_list_headings_outside_the_compass_are_refused_at_their_line(tmp_path, c
     dr.write_text("# simstack dr list v1\n# start_time_s: 0\n# v_dr_mps: 0.342\n"
                   f"x_m,y_m,t_s,heading_deg,climb_to_m,dive_to_m\n0,0,0,,,\n1000,0,2924,{heading},5,100\n")
     _one_line_error(capsys, ["run", str(dr), "--no-zenoh", "--no-mcap"], "dr.csv:6: heading_deg: expected")
+
+
+# ---- found by tests/test_fuzz_inputs.py (each failed there before its fix)
+
+def test_fuzz_toml_cut_inside_a_table_header_names_the_last_line(tmp_path, capsys):
+    sc = tmp_path / "cut.toml"
+    sc.write_text(SCEN + "[planner")
+    _one_line_error(capsys, ["plan", str(sc), "--no-write"], f"cut.toml:{len(SCEN.splitlines()) + 1}: not valid TOML")
+
+
+DR_META = ("# simstack dr list v1\n# start_time_s: 0\n# v_dr_mps: {v}\n# field: {f}\n"
+           "x_m,y_m,t_s,heading_deg,climb_to_m,dive_to_m\n0,0,0,,,\n{x},0,2924,90,5,100\n")
+
+
+@pytest.mark.parametrize("v,f,x,match", [
+    ("0.342", "uniform:0.1,1e6", "1000", "dr.csv:4: '# field: uniform:0.1,1e6'"),   # was '--field ...'
+    ("1e-300", "uniform:0,0", "1000", "dr.csv:3: v_dr_mps: expected a vehicle speed"),  # was an inf leg
+    ("0.342", "uniform:0,0", "1e308", "dr.csv:7: x_m: expected a local position"),     # was an overflow
+])
+def test_fuzz_dr_list_numbers_are_refused_at_their_line(tmp_path, capsys, v, f, x, match):
+    dr = tmp_path / "dr.csv"
+    dr.write_text(DR_META.format(v=v, f=f, x=x))
+    _one_line_error(capsys, ["simple-sim", str(dr), "--v-sim", "0.382"] if "field" not in match else
+                    ["simple-sim", str(dr)], match)

@@ -335,7 +335,14 @@ def _simple_sim(args: argparse.Namespace) -> int:
         if args.field is None and not (name in _PAPER_BASE or name.startswith("uniform:")):
             made = f"the scenario {lst.meta['scenario']}" if "scenario" in lst.meta else f"the field {name!r}"
             raise UserError(f"{args.list}: made for {made}; pass the same --scenario FILE (or a --field)")
-        field = make_field(name)
+        try:
+            field = make_field(name)
+        except UserError as e:  # (fuzz) the list's own '# field:' line is at fault, not a --field option
+            if args.field is not None:
+                raise
+            from simstack.guidance.lists import meta_line
+            raise UserError(f"{args.list}:{meta_line(args.list, 'field')}: '# field: {name}': "
+                            f"{str(e).split(': ', 1)[-1]}") from None
         base = _PAPER_BASE.get(name)
         origin = None
     o = parse_origin(args.origin)

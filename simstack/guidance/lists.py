@@ -87,7 +87,7 @@ from simstack.guidance.headings import (
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, calc_destination
 from simstack.path import PlannedPath, parse_number_row
 from simstack.errors import UserError
-from simstack.limits import check_heading
+from simstack.limits import POSITION_M, VEHICLE_SPEED_MPS, check_heading
 from simstack.textio import TextFileError, read_lines
 from simstack.planner.traveltime import element_travel_time
 from simstack.tactics import Tactics
@@ -485,6 +485,11 @@ def read_dr_list(path: str | FsPath) -> DRList:
     for (lineno, _), (prev, cur) in zip(rows[1:], zip(xy[:-1], xy[1:])):
         if prev[0] == cur[0] and prev[1] == cur[1]:
             raise GuidanceError(f"{path}:{lineno}: DR waypoint repeats the previous one (a leg of zero length)")
+    for lineno, r in rows:
+        for v, col in ((r[0], "x_m"), (r[1], "y_m")):
+            if not POSITION_M.ok(v):  # (fuzz) 1e308 overflowed the leg lengths
+                raise GuidanceError(f"{path}:{lineno}: {col}: expected {POSITION_M.describe()} "
+                                    f"({POSITION_M.why}), got {v!r}")
     for lineno, r in rows[1:]:
         if any(math.isnan(v) for v in r[3:]):
             raise GuidanceError(f"{path}:{lineno}: heading_deg, climb_to_m and dive_to_m must be given after the first row")
@@ -498,6 +503,11 @@ def read_dr_list(path: str | FsPath) -> DRList:
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise GuidanceError(f"{path}:{rows[i][0]}: t_s must increase strictly")
     v_dr = _meta_float(path, meta, "v_dr_mps", positive=True)
+    for key in ("v_dr_mps", "v_sim_mps"):  # (fuzz) 1e-300 m/s made every leg last forever
+        v = _meta_float(path, meta, key, required=False, positive=True)
+        if v is not None and not VEHICLE_SPEED_MPS.ok(v):
+            raise GuidanceError(f"{path}:{meta[key][1]}: {key}: expected {VEHICLE_SPEED_MPS.describe()} "
+                                f"({VEHICLE_SPEED_MPS.why}), got {v!r}")
     heads = np.asarray(compass_deg_to_math(a[1:, 3]), dtype=float).reshape(-1)
     d = np.diff(xy, axis=0)
     return DRList(
@@ -545,6 +555,18 @@ def read_heading_list(path: str | FsPath) -> HeadingList:
         origin=_meta_origin(path, meta),
         meta={k: v for k, (v, _) in meta.items() if k not in _KNOWN_HL_META},
     )
+
+
+def meta_line(path: str | FsPath, key: str) -> int:
+    """Line number of the ``# key: value`` metadata line of a list file (1 if not found), for error messages."""
+    try:
+        for lineno, line in enumerate(read_lines(path), start=1):
+            body = line.strip()[1:].strip() if line.strip().startswith("#") else ""
+            if body.split(":", 1)[0].strip() == key:
+                return lineno
+    except TextFileError:
+        pass
+    return 1
 
 
 def sniff_list_kind(path: str | FsPath) -> str:
