@@ -21,7 +21,8 @@ from simstack.errors import UserError
 
 __all__ = ["Limit", "SPEED", "CYCLE_S", "CYCLE_OVERRUN_MS", "COMMAND_LATENCY_S", "MAX_HOURS", "WATER_DEPTH_M",
            "FIX_EVERY_S", "FIELD_T0_DAYS", "CURRENT_MPS", "VEHICLE_SPEED_MPS", "HEADING_DEG", "LATITUDE_DEG",
-           "LONGITUDE_DEG", "GRID_VERTICES", "SECTORS", "check_uniform_spec", "check_origin", "ALL"]
+           "LONGITUDE_DEG", "POSITION_M", "GRID_VERTICES", "SECTORS", "RUN_OPTIONS", "check_heading",
+           "check_uniform_spec", "check_origin", "check_run", "mission_start", "cli_label", "service_label", "ALL"]
 
 
 @dataclass(frozen=True)
@@ -111,14 +112,6 @@ def check_uniform_spec(spec: str, label: str = "--field") -> None:
 def check_origin(lat: float, lon: float, label: str) -> tuple[float, float]:
     """A start position / local frame origin within :data:`LATITUDE_DEG` and :data:`LONGITUDE_DEG`."""
     return LATITUDE_DEG.check(lat, f"{label} latitude"), LONGITUDE_DEG.check(lon, f"{label} longitude")
-
-
-def check_grid(nx: int, ny: int, label: str) -> None:
-    """Refuse a planner grid of more than :data:`GRID_VERTICES` vertices before anything is allocated."""
-    n = int(nx) * int(ny)
-    if not GRID_VERTICES.ok(n):
-        raise UserError(f"{label}: expected {GRID_VERTICES.describe()} ({GRID_VERTICES.why}), "
-                        f"got {nx} x {ny} = {n}")
 
 
 # ---------------------------------------------------------------------------- a Glider Simulator run

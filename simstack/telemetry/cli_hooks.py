@@ -77,8 +77,8 @@ def make_observers(args: argparse.Namespace) -> list[RunObserver]:
     from .observer import telemetry_observers
 
     fix_every = getattr(args, "fix_every", 20.0)
-    if not (fix_every >= 0):
-        raise UserError(f"--fix-every {fix_every}: must be >= 0 seconds")
+    from simstack.limits import FIX_EVERY_S
+    FIX_EVERY_S.check(fix_every, "--fix-every")  # the limit the service checks too
     try:
         glider = _glider_name(args)
         connect = args.connect if args.connect is not None else [LOCAL_ENDPOINT]
