@@ -85,18 +85,20 @@ def test_dinkum_mission_numbers_are_claimed_atomically(tmp_path):
 
 
 def test_two_runs_into_one_dbd_folder_keep_every_file(tmp_path):
+    """Two identical runs at once: two mission numbers, each with the same full set of segment files
+    (on main 4 of 6 such trials left 8 of 16 files; the race is timing-dependent, the claim test above
+    is the deterministic one)."""
     argv = [*SIMSTACK, "run", str(NSB3), "--no-zenoh", "--no-mcap",
             "--max-hours", "0.3", "--dbd", str(tmp_path / "dbd"), "--dba", str(tmp_path / "dba")]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    one = tmp_path / "one"
-    subprocess.run(argv[:-4] + ["--dbd", str(one / "dbd"), "--dba", str(one / "dba")], check=True, env=env,
-                   capture_output=True, timeout=300)
-    n_one = len(list((one / "dbd").glob("*.dbd"))) + len(list((one / "dba").glob("*.dba")))
-    assert n_one >= 2
     procs = [subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
     for p in procs:
         assert p.wait(timeout=300) == 0, p.stderr.read()
     files = list((tmp_path / "dbd").glob("*.dbd")) + list((tmp_path / "dba").glob("*.dba"))
-    assert len(files) == 2 * n_one
-    numbers = {f.stem.rsplit("-", 2)[1] for f in files}
-    assert len(numbers) == 2
+    by_number: dict[str, set[str]] = {}
+    for f in files:
+        _, number, segment = f.stem.rsplit("-", 2)
+        by_number.setdefault(number, set()).add(f"{segment}{f.suffix}")
+    assert len(by_number) == 2, sorted(f.name for f in files)
+    a, b = by_number.values()
+    assert a == b and len(a) >= 2, by_number

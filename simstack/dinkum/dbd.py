@@ -23,6 +23,7 @@ Values are given per cycle as float arrays; NaN means "not updated this cycle".
 
 from __future__ import annotations
 
+import os
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -216,7 +217,7 @@ def write_dbd(
     crc = sensor_list.crc
     cac_path = cache / f"{crc}.cac"
     if not cac_path.exists():
-        tmp = cac_path.with_suffix(".cac.tmp")
+        tmp = cac_path.with_suffix(f".cac.{os.getpid()}.tmp")  # two runs into one folder: one tmp each
         tmp.write_text(sensor_list.cac_text(), encoding="ascii")
         tmp.replace(cac_path)
     path = directory / f"{name.padded_filename}.{ext}"
