@@ -343,6 +343,11 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
         else:
             raise _err(label, lineno, f"expected 'sensor:', 'behavior:' or 'b_arg:', found {s!r}")
 
+    if not behs and not sensors:  # an empty file would otherwise "fly" nothing until max hours
+        # (a mission of sensor: lines only, like Teledyne's ctdon.mi, is legal: it sets them and completes)
+        last = len(split_lines(text))
+        raise _err(label, max(last, 1), "expected at least one 'behavior: NAME' or 'sensor:' line, found none "
+                                        f"({'an empty file' if not text.strip() else 'only comments'})")
     for b, n, lineno in pending_ma:
         fname = ma_file_name(b.name, n)
         ma_label, ma_text = read_ma(fname, label, lineno, b.name)
@@ -467,6 +472,8 @@ def _check_row(block: str, row: tuple[float, ...], label: str, lineno: int) -> N
             if bad:
                 raise _err(label, lineno, f"waypoint {what}: expected DDMM.mmm within +-{lim} deg with "
                                           f"minutes < 60, found {v:g} ({bad})")
+        if abs(row[1]) >= 9000.0:  # the local mission frame has no east at a pole
+            raise _err(label, lineno, f"waypoint latitude: expected DDMM.mmm below 90 deg, found {row[1]:g}")
     elif block == "headings":
         t, h = row
         if t < 0:

@@ -219,6 +219,10 @@ def _run(args: argparse.Namespace) -> int:
         _positive(name, v)
     if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
         raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
+    from simstack import limits
+    limits.check_run({"speed": speed, "cycle_s": args.cycle, "cycle_overrun_ms": args.cycle_overrun_ms,
+                      "command_latency_s": args.command_latency, "max_hours": args.max_hours,
+                      "water_depth_m": args.water_depth, "field_t0_days": args.field_t0})
     mission, hints = _mission_from_path(Path(args.mission), args)
     if args.autoexec is not None:
         from simstack.control.autoexec import apply_autoexec, read_autoexec
@@ -253,6 +257,8 @@ def _run(args: argparse.Namespace) -> int:
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
         origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
+    limits.check_run({}, mission, _sets(args.set), (*origin, "--origin" if args.origin else
+                                                    (limits.mission_start(mission) or (0, 0, "the start"))[2]))
     frame = hints.get("frame") or LocalFrame(*origin)
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)
     t0 = args.field_t0 * 86400.0 if args.field_t0 is not None else (hints["field_t0_s"] or 0.0)
@@ -287,9 +293,12 @@ def _run(args: argparse.Namespace) -> int:
     # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
     goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
     ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
+    from simstack.logtargets import log_failures
+    s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
+    rc = 1 if s["log_failures"] else 0
     if args.json:
         print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
-        return 0
+        return rc
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
           f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
     print(f"  ended: {s['end_reason']}" + (f"  ABORT {s['abort']}" if s["abort"] else ""))
@@ -303,7 +312,9 @@ def _run(args: argparse.Namespace) -> int:
     if s.get("not_modelled"):
         print(f"  sensors set, kept, not modelled: {', '.join(s['not_modelled'])}")
     print("\n".join(pilot.format_summary(ps)))
-    return 0
+    for f in s["log_failures"]:
+        print(f"  LOG LOST: {f}")
+    return rc
 
 
 def _json_default(o: Any) -> Any:

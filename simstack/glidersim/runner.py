@@ -289,7 +289,8 @@ class _Flight:
         if self.speed is not None:
             ahead = (self.fs.t + self.step_s) / self.speed - (time.perf_counter() - wall0)
             if ahead > 0:
-                time.sleep(ahead)
+                # a cancel reaches a paced run at once (the service's cancel sets it)
+                self.cancel.wait(ahead) if hasattr(self.cancel, "wait") else time.sleep(ahead)
 
     def fly(self, wall0: float) -> None:
         """Cycle until the mission ends, the time is up or the run is cancelled."""

@@ -335,7 +335,14 @@ def _simple_sim(args: argparse.Namespace) -> int:
         origin = o or lst.origin
         if is_file_spec(name) and origin is None:
             raise UserError(f"--field {name}: a current file needs the list's origin or --origin LAT,LON")
-        field = make_field(name, origin)
+        try:
+            field = make_field(name, origin)
+        except UserError as e:  # (fuzz) the list's own '# field:' line is at fault, not a --field option
+            if args.field is not None:
+                raise
+            from simstack.guidance.lists import meta_line
+            raise UserError(f"{args.list}:{meta_line(args.list, 'field')}: '# field: {name}': "
+                            f"{str(e).split(': ', 1)[-1]}") from None
         base = _PAPER_BASE.get(name)
     v_sim = args.v_sim
     if v_sim is None:
@@ -350,6 +357,8 @@ def _simple_sim(args: argparse.Namespace) -> int:
         v_sim = base.v_sim_mps
     if v_sim is None:
         raise UserError("give the simulation speed --v-sim (m/s): the list does not say it")
+    from simstack.limits import VEHICLE_SPEED_MPS
+    VEHICLE_SPEED_MPS.check(v_sim, "--v-sim")  # 1e6 m/s put the glider at latitude -1174901
     ctl = step_control(args)
     try:
         if kind == "dr":

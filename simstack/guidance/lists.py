@@ -86,6 +86,9 @@ from simstack.guidance.headings import (
 )
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, calc_destination
 from simstack.path import PlannedPath, parse_number_row
+from simstack.errors import UserError
+from simstack.limits import POSITION_M, VEHICLE_SPEED_MPS, check_heading
+from simstack.textio import TextFileError, read_lines
 from simstack.planner.traveltime import element_travel_time
 from simstack.tactics import Tactics
 
@@ -395,15 +398,13 @@ def goto_list_ma(dr: DRList, origin: LocalFrame | None = None, list_when_wpt_dis
 
 def _read_table(path: FsPath, kind: str, headers: list[list[str]], optional_cols: set[str]):
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise GuidanceError(f"{path}: cannot read {kind}: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise GuidanceError(f"{path}: {kind} is not UTF-8 text") from None
+        lines = read_lines(path)
+    except TextFileError as e:
+        raise GuidanceError(f"cannot read {kind}: {e}") from None
     meta: dict[str, tuple[str, int]] = {}
     header: list[str] | None = None
     rows: list[tuple[int, list[float]]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    for lineno, line in enumerate(lines, start=1):
         s = line.strip()
         if not s:
             continue
@@ -467,18 +468,29 @@ def read_dr_list(path: str | FsPath) -> DRList:
     for (lineno, _), (prev, cur) in zip(rows[1:], zip(xy[:-1], xy[1:])):
         if prev[0] == cur[0] and prev[1] == cur[1]:
             raise GuidanceError(f"{path}:{lineno}: DR waypoint repeats the previous one (a leg of zero length)")
+    for lineno, r in rows:
+        for v, col in ((r[0], "x_m"), (r[1], "y_m")):
+            if not POSITION_M.ok(v):  # (fuzz) 1e308 overflowed the leg lengths
+                raise GuidanceError(f"{path}:{lineno}: {col}: expected {POSITION_M.describe()} "
+                                    f"({POSITION_M.why}), got {v!r}")
     for lineno, r in rows[1:]:
         if any(math.isnan(v) for v in r[3:]):
             raise GuidanceError(f"{path}:{lineno}: heading_deg, climb_to_m and dive_to_m must be given after the first row")
         try:
             check_depth_band(r[4], r[5])
-        except GuidanceError as e:
+            check_heading(r[3], "heading_deg")
+        except (GuidanceError, UserError) as e:
             raise GuidanceError(f"{path}:{lineno}: {e}") from None
     t = a[:, 2]
     if np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise GuidanceError(f"{path}:{rows[i][0]}: t_s must increase strictly")
     v_dr = _meta_float(path, meta, "v_dr_mps", positive=True)
+    for key in ("v_dr_mps", "v_sim_mps"):  # (fuzz) 1e-300 m/s made every leg last forever
+        v = _meta_float(path, meta, key, required=False, positive=True)
+        if v is not None and not VEHICLE_SPEED_MPS.ok(v):
+            raise GuidanceError(f"{path}:{meta[key][1]}: {key}: expected {VEHICLE_SPEED_MPS.describe()} "
+                                f"({VEHICLE_SPEED_MPS.why}), got {v!r}")
     heads = np.asarray(compass_deg_to_math(a[1:, 3]), dtype=float).reshape(-1)
     d = np.diff(xy, axis=0)
     return DRList(
@@ -503,6 +515,11 @@ def read_heading_list(path: str | FsPath) -> HeadingList:
     if np.any(np.diff(t) <= 0):
         i = int(np.argmax(np.diff(t) <= 0)) + 1
         raise GuidanceError(f"{path}:{rows[i][0]}: t_s must increase strictly")
+    for lineno, r in rows:
+        try:
+            check_heading(r[1], "heading_deg")  # 720 or 1e9 deg: the glider never commands those
+        except UserError as e:
+            raise GuidanceError(f"{path}:{lineno}: {e}") from None
     end_t = _meta_float(path, meta, "end_t_s")
     if end_t <= t[-1]:
         raise GuidanceError(f"{path}:{meta['end_t_s'][1]}: end_t_s ({end_t}) must be after the last row's t_s ({t[-1]})")
@@ -523,30 +540,40 @@ def read_heading_list(path: str | FsPath) -> HeadingList:
     )
 
 
+def meta_line(path: str | FsPath, key: str) -> int:
+    """Line number of the ``# key: value`` metadata line of a list file (1 if not found), for error messages."""
+    try:
+        for lineno, line in enumerate(read_lines(path), start=1):
+            body = line.strip()[1:].strip() if line.strip().startswith("#") else ""
+            if body.split(":", 1)[0].strip() == key:
+                return lineno
+    except TextFileError:
+        pass
+    return 1
+
+
 def sniff_list_kind(path: str | FsPath) -> str:
     """'dr' or 'heading' from the first line of a list file (its '# simstack ... v1' tag or header)."""
     path = FsPath(path)
     try:
-        with path.open(encoding="utf-8") as f:
-            for line in f:
-                s = line.strip().lower()
-                if not s:
-                    continue
-                if s.startswith("# simstack dr list"):
-                    return "dr"
-                if s.startswith("# simstack heading list"):
-                    return "heading"
-                if s.startswith("# simstack path") or s.replace(" ", "") in ("x_m,y_m,t_s", "x_m,y_m,t_s,climb_to_m,dive_to_m"):
-                    raise GuidanceError(f"{path} is a planned path, not a list: make one with 'simstack dr-list' first")
-                if s.startswith("#"):
-                    continue
-                if s.startswith("x_m,"):
-                    return "dr"
-                if s.startswith("t_s,"):
-                    return "heading"
-                break
-    except OSError as e:
-        raise GuidanceError(f"{path}: cannot read list file: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise GuidanceError(f"{path}: list file is not UTF-8 text") from None
+        lines = read_lines(path)
+    except TextFileError as e:
+        raise GuidanceError(f"cannot read list file: {e}") from None
+    for line in lines:
+        s = line.strip().lower()
+        if not s:
+            continue
+        if s.startswith("# simstack dr list"):
+            return "dr"
+        if s.startswith("# simstack heading list"):
+            return "heading"
+        if s.startswith("# simstack path") or s.replace(" ", "") in ("x_m,y_m,t_s", "x_m,y_m,t_s,climb_to_m,dive_to_m"):
+            raise GuidanceError(f"{path} is a planned path, not a list: make one with 'simstack dr-list' first")
+        if s.startswith("#"):
+            continue
+        if s.startswith("x_m,"):
+            return "dr"
+        if s.startswith("t_s,"):
+            return "heading"
+        break
     raise GuidanceError(f"{path}: neither a simstack DR list nor a heading list (see 'simstack dr-list --help')")

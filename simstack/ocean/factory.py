@@ -72,6 +72,8 @@ def make_field(spec: str, *, frame: LocalFrame | None = None, allow_files: bool 
     if s == "meandering_jet":
         return MeanderingJet()
     if s.startswith("uniform:"):
+        from simstack.limits import check_uniform_spec
+        check_uniform_spec(s)  # |U|, |V| <= 10 m/s: 1e308 overflowed the glider's position
         try:
             u, v = (float(p) for p in s[len("uniform:"):].split(","))
         except ValueError:

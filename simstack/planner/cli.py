@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
     from simstack.planner.plan import plan_scenario
     from simstack.planner.scenario import ScenarioError, load_scenario
 
-    if args.sectors is not None and args.sectors < 1:
-        raise UserError(f"--sectors must be >= 1, got {args.sectors}")
+    if args.sectors is not None:
+        from simstack.limits import SECTORS
+        SECTORS.check(args.sectors, "--sectors")
     if args.field is not None:
         if args.scenario is not None:
             raise UserError("give a SCENARIO or --field FILE --start --goal --start-time, not both")

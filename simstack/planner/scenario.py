@@ -39,7 +39,9 @@ from simstack.planner.traveltime import (
     N_SEGMENTS_EDGE,
     _check_accuracy,
 )
+from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
+from simstack.textio import TextFileError, read_text, split_lines
 
 FORMAT = "simstack-scenario-1"
 CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
@@ -131,7 +133,7 @@ class _Reader:
 
     def __init__(self, path: Path, text: str, data: dict, units: str) -> None:
         self.path, self.text, self.data, self.units = path, text, data, units
-        self.lines = text.splitlines()
+        self.lines = split_lines(text)
         self.used: dict[str, set[str]] = {}
 
     # -- locating -----------------------------------------------------------
@@ -276,15 +278,15 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises ``ScenarioError`` naming file, line and key."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
+        text = read_text(path)
+    except TextFileError as e:
+        raise ScenarioError(f"cannot read scenario file: {e}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
+        if m is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
+            m = re.match(r"(.*)", str(max(1, len(split_lines(text)))))
         where = f"{path}:{m.group(1)}" if m else str(path)
         raise ScenarioError(f"{where}: not valid TOML: {e}") from None
     return parse_scenario(data, path=path, text=text)
@@ -322,6 +324,13 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     sectors = r.number("area", area, "sectors", integer=True, positive=True)
     if (x_range[1] - x_range[0]) < grid or (y_range[1] - y_range[0]) < grid:
         raise r.error("area", None, f"grid {grid} is coarser than the area")
+    # vertices as GridGraph counts them, refused before anything is allocated (50 m: 82 M, 4.8 GB)
+    nx, ny = (int(math.floor((b - a) / grid * (1 + 1e-12))) + 1 for a, b in (x_range, y_range))
+    if not GRID_VERTICES.ok(nx * ny):
+        raise r.error("area", _key_present(area, "grid"), f"expected {GRID_VERTICES.describe()} "
+                      f"({GRID_VERTICES.why}), got {nx} x {ny} = {nx * ny}")
+    if not SECTORS.ok(sectors):
+        raise r.error("area", "sectors", f"expected {SECTORS.describe()}, got {sectors!r}")
     r.check_unknown("area", area)
 
     # [current]
@@ -355,6 +364,9 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if model == "uniform":
         spec["u"] = float(r.speed("current", cur, "u"))
         spec["v"] = float(r.speed("current", cur, "v"))
+        for k in ("u", "v"):
+            if not CURRENT_MPS.ok(spec[k]):
+                raise r.error("current", _key_present(cur, k), f"expected {CURRENT_MPS.describe()}, got {spec[k]!r}")
     if model == "file":
         if dimless:
             raise r.error("current", "file", "a current file is in m and m/s: needs units = \"m\"")

@@ -49,6 +49,8 @@ class SinkConfig:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] | None = None  # None: loopback, free port
     zenoh_mode: str = "peer"
+    #: (user, password) for a router with user/password authentication (simstack serve --config)
+    usrpwd: tuple[str, str] | None = None
     mcap_path: str | None = None
     #: seconds of simulation time between LocationFix messages (0 = every cycle);
     #: the map needs the track, not every 4-s cycle, and each message costs ~10 us here
@@ -153,7 +155,8 @@ class Sink:
 
         from .zsession import open_session
 
-        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode)
+        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode,
+                                    usrpwd=tuple(self.cfg.usrpwd) if self.cfg.usrpwd else None)
         # DROP: a slow or stalled subscriber loses samples, this process never waits on it
         self.pubs = [
             self.session.declare_publisher(
@@ -249,7 +252,7 @@ class Sink:
         self.log.add_metadata("run", plain)
         if isinstance(files, Mapping):
             for name, text in files.items():
-                data = text.encode() if isinstance(text, str) else bytes(text)
+                data = text.encode("utf-8", "replace") if isinstance(text, str) else bytes(text)  # a lone surrogate lost them all
                 self.log.add_attachment(str(name), data, "text/plain")
         self.log.add_attachment(
             "run_config.json", json.dumps(S.jsonable(plain), indent=1, sort_keys=True).encode(), "application/json"
@@ -388,7 +391,10 @@ class Sink:
     def close(self) -> None:
         if self.log is not None:
             self.report["mcap_messages"] = self.log.messages
-            self.log.close()
+            try:
+                self.log.close()
+            except OSError as e:  # a full disk, a file size limit: the run must hear of it
+                self.report["mcap_error"] = f"{self.cfg.mcap_path}: {e.strerror or e}"
         if self.cfg.zenoh:
             with self._zcv:
                 self._zdeadline = time.monotonic() + self.cfg.drain_s
