@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "simstack.glidersim.cli",      # run, tactical
     "simstack.telemetry.cli",      # listen, replay, serve
     "simstack.experiments.cli",    # experiments
+    "simstack.campaign.cli",       # campaign
 )
 
 

@@ -1,0 +1,70 @@
+"""``simstack campaign SCENARIO.toml``: plan on the forecast, fly in the truth, re-plan at every surfacing.
+
+Flies every ``[[strategy]]`` of the campaign file side by side in the same
+truth and forecast, and writes into the campaign folder (``--out``, default
+``logs/campaign/<name>``): every leg's plan, list, mission files (the
+``.mi`` and ``goto_l10.ma`` a pilot would send), the flight's records and
+events; ``report.md``, ``tracks.png`` (tracks over the truth's current) and
+``campaign.mcap`` (both tracks and every plan as Foxglove GeoJSON).
+A killed campaign goes on from its last completed surfacing with
+``--resume DIR``. The format of the file is in ``simstack/campaign/config.py``
+(example: ``missions/campaign_jet.toml``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from simstack.errors import UserError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("campaign", help="plan on a forecast, fly in the truth, re-plan at every surfacing: "
+                                        "strategies side by side", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.toml", help="campaign file (not with --resume)")
+    p.add_argument("--out", metavar="DIR", help="campaign folder (default logs/campaign/<name>; must be new or empty)")
+    p.add_argument("--resume", metavar="DIR", help="go on with the campaign in DIR from its last completed surfacing")
+    p.add_argument("--json", action="store_true", help='print {"strategies": [{"name", "arrived", ...}]} on stdout')
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from simstack.campaign.config import load_campaign
+    from simstack.campaign.loop import CampaignFailed, load_resume, run_campaign
+    from simstack.campaign.report import write_figure, write_markdown, write_mcap
+
+    if (args.scenario is None) == (args.resume is None):
+        raise UserError("give a campaign file, or --resume DIR (not both)")
+    if args.resume is not None:
+        if args.out is not None:
+            raise UserError("--out does not go with --resume (the campaign stays in its folder)")
+        out = Path(args.resume)
+        cfg = load_resume(out)
+    else:
+        cfg = load_campaign(args.scenario)
+        out = Path(args.out) if args.out else Path("logs") / "campaign" / cfg.name
+
+    def say(msg: str) -> None:
+        print(msg, file=sys.stderr if args.json else sys.stdout, flush=True)
+
+    try:
+        res = run_campaign(cfg, out, resume=args.resume is not None, say=say)
+    except CampaignFailed as e:
+        print(f"simstack campaign: {e}", file=sys.stderr)
+        return 1
+    fig = write_figure(res, out / "tracks.png")
+    md = write_markdown(res, out / "report.md", fig)
+    mcap = write_mcap(res, out / "campaign.mcap")
+    say(f"report {md}, figure {fig}, MCAP {mcap} (open in Foxglove)")
+    if args.json:
+        print(json.dumps(res.to_dict()))
+    else:
+        for s in res.strategies:
+            say(f"{s.name:>24}: {'arrived' if s.arrived else 'did not arrive'}, {s.arrival_error_m / 1000:.2f} km "
+                f"from the goal after {s.travel_time_d:.3f} d, {s.surfacings} surfacings, {s.replans} re-plans, "
+                f"{s.distance_km:.1f} km")
+    return 0

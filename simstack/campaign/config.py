@@ -1,0 +1,346 @@
+"""Campaign files: one TOML file says which scenario, which forecast, which strategies.
+
+Format (``format = "simstack-campaign-1"``; every length carries ``_km`` /
+``_m``, every time ``_d`` / ``_h``; errors name file, line and key)::
+
+    format = "simstack-campaign-1"
+    name = "campaign_jet"
+    scenario = "table11.toml"     # the planner scenario, next to this file: area, grid,
+                                  # the TRUTH current, tactics, start, goal, origin
+    [campaign]
+    departure_d = 2.378           # field time of departure (default: the scenario's start_time)
+    start_km = [0, 0]             # optional: override the scenario's start / goal
+    goal_km = [125, -100]
+    max_days = 5.0                # give up after this long at sea
+    arrival_radius_km = 2.0       # arrived: a GPS fix within this of the goal
+    surface_every_h = 12.0        # re-planned legs: a surface behaviour every so many hours
+    vehicle = "paper_glider"      # paper_glider | comet
+    tactics = "measured"          # measured on the vehicle (as simstack paper) | scenario
+    water_depth_m = 4000.0
+    path = "unsmoothed"           # which planned path the lists follow (smoothed: fewer legs)
+
+    [forecast]                    # what the planner sees
+    kind = "error"                # the truth with a seeded error model ...
+    time_shift_h = 12.0           #   forecast runs 12 h ahead of the truth
+    offset_km = [0.0, 8.0]        #   pattern displaced 8 km north
+    speed_factor = 0.9            #   speeds 10 % low
+    noise_mps = 0.05              #   + divergence-free eddies, RMS 5 cm/s ...
+    noise_scale_km = 40.0         #     ... of about 40 km wavelength
+    seed = 1
+    # kind = "issued": a sequence, the newest issued before "now" is used
+    # [[forecast.issue]]
+    # issued_d = 2.0
+    # valid_d = [2.0, 4.0]        # field days it covers (optional)
+    # model = "paper_3d_jet"      # any [current] model and its parameters
+
+    [[strategy]]
+    name = "replanned OPT"
+    guidance = "dr-list"          # straight | dr-list | heading-list
+    method = "OPT"                # CALC | SIM | OPT (dr-list, heading-list)
+    replan = true                 # re-plan at every surfacing (false: the paper's open loop)
+    current_correction = false    # u_use_current_correction (straight: a pilot's goto uses it)
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from simstack.errors import UserError
+from simstack.planner.scenario import CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current
+from simstack.textio import TextFileError, read_text, split_lines
+
+FORMAT = "simstack-campaign-1"
+GUIDANCE = ("straight", "dr-list", "heading-list")
+METHODS = ("CALC", "SIM", "OPT")
+VEHICLES = ("paper_glider", "comet")
+DAY_S = 86_400.0
+HOUR_S = 3600.0
+
+
+class CampaignError(UserError):
+    """A campaign file that cannot be used; the message names file, line and key."""
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """How one glider is guided: the list it flies and whether the pilot re-plans at each surfacing."""
+
+    name: str
+    guidance: str = "dr-list"
+    method: str = "OPT"
+    replan: bool = True
+    current_correction: bool = False
+
+    @property
+    def slug(self) -> str:
+        """A folder name for the strategy (letters, digits, -)."""
+        return re.sub(r"[^a-z0-9]+", "-", self.name.lower()).strip("-") or "strategy"
+
+
+@dataclass(frozen=True)
+class ForecastSpec:
+    """The validated ``[forecast]`` table (SI units)."""
+
+    kind: str = "error"
+    time_shift_s: float = 0.0
+    offset_m: tuple[float, float] = (0.0, 0.0)
+    speed_factor: float = 1.0
+    noise_mps: float = 0.0
+    noise_scale_m: float = 40_000.0
+    seed: int = 0
+    issues: tuple[dict, ...] = ()
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """A validated campaign: the scenario (truth, area, start, goal), the forecast, the strategies."""
+
+    name: str
+    description: str
+    scenario: Scenario
+    departure_s: float
+    max_s: float
+    arrival_radius_m: float
+    surface_every_s: float
+    vehicle: str
+    tactics: str
+    water_depth_m: float
+    forecast: ForecastSpec
+    strategies: tuple[Strategy, ...]
+    path_kind: str = "unsmoothed"  # which planned path the lists follow (smoothed: fewer, longer legs)
+    path: Path | None = None
+    text: str = ""
+    scenario_text: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+class _Where:
+    """Lines of the file, to name where a key is."""
+
+    def __init__(self, path: Path, text: str) -> None:
+        self.path, self.lines = path, split_lines(text)
+
+    def line(self, table: str | None, key: str | None, nth: int = 0) -> int | None:
+        start, seen = 0, -1
+        if table is not None:
+            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
+            for i, ln in enumerate(self.lines):
+                if hdr.match(ln):
+                    seen += 1
+                    if seen == nth:
+                        start = i
+                        break
+            else:
+                return None
+            if key is None:
+                return start + 1
+        kre = re.compile(r"^\s*" + re.escape(key or "") + r"\s*=")
+        for i in range(start, len(self.lines)):
+            if i > start and re.match(r"^\s*\[", self.lines[i]):
+                break
+            if table is None and re.match(r"^\s*\[", self.lines[i]):
+                break
+            if kre.match(self.lines[i]):
+                return i + 1
+        return start + 1 if table is not None else None
+
+    def error(self, table: str | None, key: str | None, msg: str, nth: int = 0) -> CampaignError:
+        ln = self.line(table, key, nth)
+        where = f"{self.path}:{ln}" if ln else str(self.path)
+        what = (f"[{table}] " if table else "") + (f"{key}: " if key else "")
+        return CampaignError(f"{where}: {what}{msg}")
+
+
+def _num(w: _Where, table: str | None, t: dict, key: str, default=None, *, positive=False, nonneg=False,
+         nth: int = 0) -> float:
+    if key not in t:
+        if default is None:
+            raise w.error(table, key, "missing", nth)
+        return default
+    v = t[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise w.error(table, key, f"must be a finite number, got {v!r}", nth)
+    if positive and v <= 0:
+        raise w.error(table, key, f"must be positive, got {v!r}", nth)
+    if nonneg and v < 0:
+        raise w.error(table, key, f"must be >= 0, got {v!r}", nth)
+    return float(v)
+
+
+def _pair(w: _Where, table: str, t: dict, key: str, scale: float, nth: int = 0) -> tuple[float, float] | None:
+    if key not in t:
+        return None
+    v = t[key]
+    if not (isinstance(v, list) and len(v) == 2 and all(
+            isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in v)):
+        raise w.error(table, key, f"must be a pair of finite numbers [a, b], got {v!r}", nth)
+    return float(v[0]) * scale, float(v[1]) * scale
+
+
+def _text(w: _Where, table: str | None, t: dict, key: str, default: str | None = None, choices=None,
+          nth: int = 0) -> str:
+    if key not in t:
+        if default is None:
+            raise w.error(table, key, "missing", nth)
+        return default
+    v = t[key]
+    if not isinstance(v, str):
+        raise w.error(table, key, f"must be a string, got {v!r}", nth)
+    if choices is not None and v not in choices:
+        raise w.error(table, key, f"must be one of {', '.join(choices)}, got {v!r}", nth)
+    return v
+
+
+def _bool(w: _Where, table: str, t: dict, key: str, default: bool, nth: int = 0) -> bool:
+    v = t.get(key, default)
+    if not isinstance(v, bool):
+        raise w.error(table, key, f"must be true or false, got {v!r}", nth)
+    return v
+
+
+def _unknown(w: _Where, table: str | None, t: dict, known: set[str], nth: int = 0) -> None:
+    for k in t:
+        if k not in known:
+            raise w.error(table, k, f"unknown key (known: {', '.join(sorted(known))})", nth)
+
+
+def load_campaign(path: str | Path) -> CampaignConfig:
+    """Read and validate a campaign file and the scenario it names; errors name file, line and key."""
+    path = Path(path)
+    try:
+        text = read_text(path)
+    except TextFileError as e:
+        raise CampaignError(str(e)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        raise CampaignError(f"{path}:{m.group(1) if m else '?'}: not valid TOML: {e}") from None
+    return parse_campaign(data, path, text)
+
+
+def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
+    w = _Where(path, text)
+    _unknown(w, None, data, {"format", "name", "description", "scenario", "campaign", "forecast", "strategy"})
+    fmt = _text(w, None, data, "format", FORMAT)
+    if fmt != FORMAT:
+        raise w.error(None, "format", f"unsupported format {fmt!r}, expected {FORMAT!r}")
+    name = _text(w, None, data, "name", path.stem)
+    if not re.match(r"^[A-Za-z0-9_\-]{1,64}$", name):
+        raise w.error(None, "name", f"must be letters, digits, _ or - (it names files), got {name!r}")
+    description = _text(w, None, data, "description", "")
+
+    # the scenario: a plain relative file name next to this file (no directories up, no absolute paths)
+    sname = _text(w, None, data, "scenario")
+    sp = Path(sname)
+    if sp.is_absolute() or ".." in sp.parts:
+        raise w.error(None, "scenario", f"must be a file next to the campaign file (or below it), got {sname!r}")
+    spath = path.parent / sp
+    try:
+        scn = load_scenario(spath)
+    except ScenarioError as e:
+        raise CampaignError(f"{path}: scenario {sname}: {e}") from None
+    if scn.dimensionless or scn.origin is None:
+        raise w.error(None, "scenario", f"{sname}: the Glider Simulator needs a dimensional scenario with an [origin]")
+    scenario_text = read_text(spath)
+
+    # [campaign]
+    c = data.get("campaign", {})
+    if not isinstance(c, dict):
+        raise w.error(None, "campaign", "must be a table [campaign]")
+    T = "campaign"
+    _unknown(w, T, c, {"departure_d", "start_km", "goal_km", "max_days", "arrival_radius_km", "surface_every_h",
+                       "vehicle", "tactics", "water_depth_m", "path"})
+    departure = _num(w, T, c, "departure_d", scn.start_time_s / DAY_S) * DAY_S
+    start = _pair(w, T, c, "start_km", 1000.0) or scn.start_m
+    goal = _pair(w, T, c, "goal_km", 1000.0) or scn.goal_m
+    for key, p in (("start_km", start), ("goal_km", goal)):
+        if not (scn.x_range_m[0] <= p[0] <= scn.x_range_m[1] and scn.y_range_m[0] <= p[1] <= scn.y_range_m[1]):
+            raise w.error(T, key, f"({p[0] / 1000:g}, {p[1] / 1000:g}) km lies outside the scenario's area "
+                                  f"x {tuple(v / 1000 for v in scn.x_range_m)} km, y "
+                                  f"{tuple(v / 1000 for v in scn.y_range_m)} km")
+    if start == goal:
+        raise w.error(T, "goal_km", "goal equals start")
+    scn = replace(scn, start_m=start, goal_m=goal, start_time_s=departure)
+    max_s = _num(w, T, c, "max_days", 5.0, positive=True) * DAY_S
+    radius = _num(w, T, c, "arrival_radius_km", 2.0, positive=True) * 1000.0
+    every = _num(w, T, c, "surface_every_h", 12.0, positive=True) * HOUR_S
+    if every < 1800.0:
+        raise w.error(T, "surface_every_h", f"must be at least 0.5 h (a surfacing takes minutes), got {every / 3600:g}")
+    vehicle = _text(w, T, c, "vehicle", "paper_glider", VEHICLES)
+    tactics = _text(w, T, c, "tactics", "measured", ("measured", "scenario"))
+    depth = _num(w, T, c, "water_depth_m", 4000.0, positive=True)
+    path_kind = _text(w, T, c, "path", "unsmoothed", ("unsmoothed", "smoothed"))
+
+    # [forecast]
+    f = data.get("forecast", {"kind": "error"})
+    if not isinstance(f, dict):
+        raise w.error(None, "forecast", "must be a table [forecast]")
+    F = "forecast"
+    kind = _text(w, F, f, "kind", "error", ("error", "issued"))
+    if kind == "error":
+        _unknown(w, F, f, {"kind", "time_shift_h", "offset_km", "speed_factor", "noise_mps", "noise_scale_km", "seed"})
+        seed = f.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise w.error(F, "seed", f"must be an integer >= 0, got {seed!r}")
+        fc = ForecastSpec(kind, _num(w, F, f, "time_shift_h", 0.0) * HOUR_S,
+                          _pair(w, F, f, "offset_km", 1000.0) or (0.0, 0.0),
+                          _num(w, F, f, "speed_factor", 1.0, nonneg=True), _num(w, F, f, "noise_mps", 0.0, nonneg=True),
+                          _num(w, F, f, "noise_scale_km", 40.0, positive=True) * 1000.0, seed)
+    else:
+        _unknown(w, F, f, {"kind", "issue"})
+        issues = f.get("issue")
+        if not (isinstance(issues, list) and issues and all(isinstance(i, dict) for i in issues)):
+            raise w.error(F, "kind", "kind = \"issued\" needs one or more [[forecast.issue]] tables")
+        out = []
+        for n, iss in enumerate(issues):
+            tn = "forecast.issue"
+            _unknown(w, tn, iss, {"issued_d", "valid_d", "label", "model", *JET_KEYS, "W0_mps", "u_mps", "v_mps"}, n)
+            model = _text(w, tn, iss, "model", None, CURRENT_MODELS, n)
+            if model == "meandering_jet":
+                raise w.error(tn, "model", "meandering_jet is dimensionless; use paper_3d_jet", n)
+            spec: dict = {"model": model}
+            if model == "uniform":
+                spec["u"], spec["v"] = _num(w, tn, iss, "u_mps", nth=n), _num(w, tn, iss, "v_mps", nth=n)
+            else:
+                for k in JET_KEYS:
+                    if k in iss:
+                        spec[k] = _num(w, tn, iss, k, nth=n)
+                if "W0_mps" in iss:
+                    spec["W0_mps"] = _num(w, tn, iss, "W0_mps", nth=n)
+            try:
+                make_current(spec)
+            except (ValueError, TypeError) as e:
+                raise w.error(tn, "model", str(e), n) from None
+            valid = _pair(w, tn, iss, "valid_d", DAY_S, n) or (-math.inf, math.inf)
+            if not valid[1] > valid[0]:
+                raise w.error(tn, "valid_d", f"needs first < last, got {iss['valid_d']!r}", n)
+            out.append({"issued_s": _num(w, tn, iss, "issued_d", nth=n) * DAY_S, "spec": spec,
+                        "label": _text(w, tn, iss, "label", f"issue {n + 1}", nth=n),
+                        "valid_from_s": valid[0], "valid_to_s": valid[1]})
+        fc = ForecastSpec(kind, issues=tuple(out))
+
+    # [[strategy]]
+    st = data.get("strategy")
+    if not (isinstance(st, list) and st and all(isinstance(s, dict) for s in st)):
+        raise w.error(None, "strategy", "needs one or more [[strategy]] tables")
+    strategies = []
+    for n, s in enumerate(st):
+        S = "strategy"
+        _unknown(w, S, s, {"name", "guidance", "method", "replan", "current_correction"}, n)
+        g = _text(w, S, s, "guidance", "dr-list", GUIDANCE, n)
+        m = _text(w, S, s, "method", "OPT", METHODS, n)
+        strategies.append(Strategy(_text(w, S, s, "name", f"{g} {m}".strip(), nth=n), g, m,
+                                   _bool(w, S, s, "replan", True, n), _bool(w, S, s, "current_correction",
+                                                                            g == "straight", n)))
+    slugs = [s.slug for s in strategies]
+    for n, sl in enumerate(slugs):
+        if slugs.index(sl) != n:
+            raise w.error("strategy", "name", f"two strategies named alike ({strategies[n].name!r})", n)
+
+    return CampaignConfig(name, description, scn, departure, max_s, radius, every, vehicle, tactics, depth, fc,
+                          tuple(strategies), path_kind, path, text, scenario_text)

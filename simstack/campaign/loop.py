@@ -1,0 +1,357 @@
+"""The operations loop: plan on the forecast, fly in the truth, re-plan at every surfacing.
+
+For each strategy, leg after leg::
+
+    forecast = source.at(now)                      # the newest forecast the pilot has
+    plan     = A*TVE on it from the last GPS fix   # (not for straight)
+    list     = DR waypoint / heading list          # built with the vehicle's tactical data
+    files    = legNN.mi + goto_l10.ma              # what the pilot sends
+    flight   = Glider Simulator in the TRUTH until the mission quits at its surfacing
+    fix, m_water_vx/vy = the glider's GPS fix and its own current estimate
+
+until a fix lies within the arrival radius of the goal, the time is up, or
+(the paper's open loop) the single list is done.
+
+Everything a leg produced goes to ``DIR/<strategy>/legNN/`` (plan CSV, DR or
+heading list, mission files, the flight's records ``flight.npz`` and events
+``events.json``); ``DIR/<strategy>/state.json`` is replaced atomically after
+each completed leg and holds all the loop needs to go on. A killed campaign
+resumes from there (``run_campaign(..., resume=True)``): a leg folder past
+the state is a leg that did not finish and is flown again from its start, so
+nothing is lost and the result is the one an uninterrupted run gives.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from simstack.campaign.config import CampaignConfig, Strategy, load_campaign
+from simstack.campaign.forecast import DAY_S, ForecastCoverageError, ForecastSource, Issue, IssuedForecasts, \
+    TruthWithError, field_time_range
+from simstack.campaign.planning import plan_from_fix
+from simstack.campaign.strategies import build_leg, leg_needs_plan, surfacing_for
+from simstack.errors import UserError
+from simstack.geo import ddmm_to_deg
+
+#: m_present_time of departure (s since 1970): the epoch the Glider Simulator's runs use by default
+EPOCH_S = 1.5652224e9
+STATE_FORMAT = "simstack-campaign-state-1"
+RECORD_EVERY = 5  # cycles between recorded rows of a leg's flight (4 s cycles: 20 s)
+
+
+class CampaignFailed(Exception):
+    """The campaign could not be flown (no path to the goal, ...): exit code 1, the message says why."""
+
+
+@dataclass
+class StrategyResult:
+    """One strategy's outcome (the ``--json`` row) and where its legs are."""
+
+    name: str
+    arrived: bool
+    arrival_error_m: float
+    travel_time_d: float
+    surfacings: int
+    replans: int
+    distance_km: float
+    end_reason: str
+    legs: list[dict] = field(default_factory=list)
+    planning_s: float = 0.0
+    flying_s: float = 0.0
+    listing_s: float = 0.0
+
+    def row(self) -> dict:
+        return {"name": self.name, "arrived": self.arrived, "arrival_error_m": self.arrival_error_m,
+                "travel_time_d": self.travel_time_d, "surfacings": self.surfacings, "replans": self.replans,
+                "distance_km": self.distance_km}
+
+
+@dataclass
+class CampaignResult:
+    config: CampaignConfig
+    out: Path
+    strategies: list[StrategyResult]
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        return {"campaign": self.config.name, "out": str(self.out),
+                "strategies": [s.row() | {"end_reason": s.end_reason} for s in self.strategies]}
+
+
+# ---------------------------------------------------------------------------
+# the sources, the vehicle, its tactics
+# ---------------------------------------------------------------------------
+
+def make_source(cfg: CampaignConfig) -> ForecastSource:
+    """The forecast the planner sees, from the ``[forecast]`` table."""
+    from simstack.planner.scenario import make_current
+
+    fc = cfg.forecast
+    if fc.kind == "error":
+        return TruthWithError(cfg.scenario.make_field, time_shift_s=fc.time_shift_s, offset_m=fc.offset_m,
+                              speed_factor=fc.speed_factor, noise_mps=fc.noise_mps, noise_scale_m=fc.noise_scale_m,
+                              seed=fc.seed)
+    return IssuedForecasts([Issue(i["issued_s"], (lambda s=i["spec"]: make_current(s)), i["label"],
+                                  i["valid_from_s"], i["valid_to_s"]) for i in fc.issues])
+
+
+def make_vehicle(name: str):
+    from drivers import vehicle
+
+    return getattr(vehicle, name)()
+
+
+_TACTICS: dict[str, Any] = {}
+
+
+def vehicle_tactics(cfg: CampaignConfig):
+    """The tactical data the glider's lists are built with: measured on the vehicle as ``simstack paper`` does."""
+    if cfg.tactics == "scenario":
+        return cfg.scenario.tactics
+    if cfg.vehicle not in _TACTICS:
+        from simstack.glidersim.tactical import tactical_data
+        from simstack.tactics import Tactics
+
+        # the same test mission as simstack paper's measure_tactics(hours=6.0)
+        r = tactical_data(make_vehicle(cfg.vehicle), climb_to_m=5.0, dive_to_m=100.0, hours=6.0)
+        _TACTICS[cfg.vehicle] = Tactics(v_sim_mps=float(r.v_true_mps), v_dr_mps=float(r.v_dr_mps),
+                                        climb_to_m=float(r.climb_to_m), dive_to_m=float(r.dive_to_m))
+    return _TACTICS[cfg.vehicle]
+
+
+# ---------------------------------------------------------------------------
+# state on disk
+# ---------------------------------------------------------------------------
+
+def _write_json(path: Path, obj: Any) -> None:
+    """Atomic: a kill leaves the old file or the new one, never half of one."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=1, allow_nan=True) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _fresh_state(cfg: CampaignConfig) -> dict:
+    x, y = cfg.scenario.start_m
+    return {"format": STATE_FORMAT, "t_s": 0.0, "x_m": float(x), "y_m": float(y), "fix_x_m": float(x),
+            "fix_y_m": float(y), "legs": [], "done": False, "arrived": False, "end_reason": "",
+            "surfacings": 0, "plans": 0, "distance_m": 0.0, "m_water_vx": 0.0, "m_water_vy": 0.0}
+
+
+def prepare_folder(cfg: CampaignConfig, out: Path) -> None:
+    """A new campaign folder with copies of the campaign and scenario files (what ``--resume`` reads)."""
+    if out.exists() and any(out.iterdir()):
+        raise UserError(f"{out}: campaign folder exists and is not empty (use --resume {out} to continue it, "
+                        f"or another --out)")
+    (out / "config").mkdir(parents=True, exist_ok=True)
+    import tomllib
+
+    sname = tomllib.loads(cfg.text)["scenario"]
+    (out / "config" / "campaign.toml").write_text(cfg.text, encoding="utf-8")
+    sp = out / "config" / sname
+    sp.parent.mkdir(parents=True, exist_ok=True)
+    sp.write_text(cfg.scenario_text, encoding="utf-8")
+    _write_json(out / "campaign.json", {"format": STATE_FORMAT, "name": cfg.name, "source": str(cfg.path),
+                                        "strategies": [s.slug for s in cfg.strategies]})
+
+
+def load_resume(out: Path) -> CampaignConfig:
+    """The campaign of a folder written by :func:`prepare_folder` (the copies, not the user's files now)."""
+    if not (out / "campaign.json").is_file() or not (out / "config" / "campaign.toml").is_file():
+        raise UserError(f"{out}: not a campaign folder (no campaign.json / config/campaign.toml)")
+    return load_campaign(out / "config" / "campaign.toml")
+
+
+# ---------------------------------------------------------------------------
+# the loop
+# ---------------------------------------------------------------------------
+
+def preflight(cfg: CampaignConfig, source: ForecastSource) -> None:
+    """What must hold before anything flies: a forecast at departure that covers the plan, a truth
+    that covers the campaign, a goal the planner can reach. Raises ``UserError`` / ``CampaignFailed``."""
+    from simstack.planner import NoPathError
+
+    t0 = cfg.departure_s
+    truth_lo, truth_hi = field_time_range(cfg.scenario.make_field())
+    if t0 < truth_lo or t0 + cfg.max_s > truth_hi:
+        raise ForecastCoverageError(
+            f"{cfg.path}: the truth covers field days {truth_lo / DAY_S:.3f} to {truth_hi / DAY_S:.3f}, but the "
+            f"campaign needs days {t0 / DAY_S:.3f} to {(t0 + cfg.max_s) / DAY_S:.3f} (departure + max_days)")
+    if not any(leg_needs_plan(s) for s in cfg.strategies):
+        return
+    fc = source.at(t0)
+    fc.check_covers(t0, t0, "departure")
+    try:
+        lp = plan_from_fix(cfg.scenario, fc.field, cfg.scenario.start_m, t0)
+    except NoPathError as e:
+        raise CampaignFailed(f"{cfg.path}: no path from the start to the goal on the forecast at departure "
+                             f"(unreachable goal): {e}") from None
+    fc.check_covers(t0, float(lp.path.t_s[-1]), "the plan at departure")
+
+
+def _fix_after(res, frame) -> tuple[float, float] | None:
+    """The last valid GPS fix of a flight, in the campaign frame (m), or None."""
+    for _, kind, d in reversed(res.events):
+        if kind == "gps_fix" and d.get("valid"):
+            x, y = frame.to_xy(float(ddmm_to_deg(d["lat"])), float(ddmm_to_deg(d["lon"])))
+            return float(x), float(y)
+    return None
+
+
+def _save_flight(res, frame, t0_s: float, leg_dir: Path) -> None:
+    a = res.arrays
+    tx, ty = frame.to_xy(ddmm_to_deg(a["xs_lat"]), ddmm_to_deg(a["xs_lon"]))
+    dx, dy = frame.to_xy(ddmm_to_deg(a["m_lat"]), ddmm_to_deg(a["m_lon"]))
+    np.savez_compressed(leg_dir / "flight.npz", t_s=a["t_s"] + t0_s, true_x_m=tx, true_y_m=ty, dr_x_m=dx, dr_y_m=dy,
+                        depth_m=a["xs_depth"], m_water_vx=a["m_water_vx"], m_water_vy=a["m_water_vy"],
+                        xs_water_vx=a["xs_water_vx"], xs_water_vy=a["xs_water_vy"])
+    ev = [{"t_s": float(t) + t0_s, "kind": k, "detail": {kk: (vv if isinstance(vv, (int, float, str, bool))
+                                                              or vv is None else str(vv)) for kk, vv in d.items()}}
+          for t, k, d in res.events]
+    (leg_dir / "events.json").write_text(json.dumps(ev) + "\n", encoding="utf-8")
+
+
+def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource, out: Path, *,
+                 resume: bool = False, say: Callable[[str], None] = lambda s: None,
+                 after_leg: Callable[[str, int], None] | None = None) -> StrategyResult:
+    """Fly one strategy's campaign (or go on with it) in ``out/<slug>/``; return its result."""
+    from drivers.environment import Environment
+    from drivers.state import StartState
+    from simstack.control.mission_file import load_mission
+    from simstack.glidersim.runner import fly
+    from simstack.guidance.lists import DRListFailed
+    from simstack.planner import NoPathError
+
+    sdir = out / strategy.slug
+    sdir.mkdir(parents=True, exist_ok=True)
+    spath = sdir / "state.json"
+    st = json.loads(spath.read_text(encoding="utf-8")) if resume and spath.exists() else _fresh_state(cfg)
+    for d in sdir.glob("leg*"):  # legs past the state did not finish: flown again
+        if d.is_dir() and int(d.name[3:]) > len(st["legs"]):
+            shutil.rmtree(d)
+    scn, frame = cfg.scenario, cfg.scenario.origin
+    goal = np.asarray(scn.goal_m, dtype=float)
+    tac = vehicle_tactics(cfg)
+    vehicle = make_vehicle(cfg.vehicle)
+    every = surfacing_for(strategy, cfg.surface_every_s)
+    while not st["done"]:
+        leg = len(st["legs"]) + 1
+        ldir = sdir / f"leg{leg:02d}"
+        ldir.mkdir(parents=True, exist_ok=True)
+        now = cfg.departure_s + st["t_s"]
+        fix = (st["fix_x_m"], st["fix_y_m"])
+        info: dict[str, Any] = {"leg": leg, "start_t_s": st["t_s"], "start_fix_m": list(fix)}
+        path = None
+        fc_field = None
+        plan_s = list_s = 0.0
+        try:
+            if leg_needs_plan(strategy):
+                fc = source.at(now)
+                fc.check_covers(now, now, f"leg {leg}")
+                lp = plan_from_fix(scn, fc.field, fix, now, cfg.path_kind)
+                fc.check_covers(now, float(lp.path.t_s[-1]), f"the plan of leg {leg}")
+                path, fc_field, plan_s = lp.path, fc.field, lp.planning_s
+                path.write(ldir / "plan.csv")
+                st["plans"] += 1
+                info |= {"forecast": fc.label, "forecast_issued_d": fc.issued_s / DAY_S,
+                         "planned_travel_time_d": float(path.t_s[-1] - path.t_s[0]) / DAY_S,
+                         "plan_waypoints": len(path.xy_m)}
+            t = time.perf_counter()
+            lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
+                           field=fc_field, tactics=tac, surface_every_s=every)
+            list_s = time.perf_counter() - t
+        except (NoPathError, DRListFailed, ForecastCoverageError) as e:
+            st |= {"done": True, "end_reason": f"leg {leg}: {type(e).__name__}: {e}"}
+            shutil.rmtree(ldir)
+            _write_json(spath, st)
+            break
+        if lm.dr is not None:
+            lm.dr.write(ldir / "drlist.csv")
+            if strategy.guidance == "heading-list":
+                lm.dr.heading_list().write(ldir / "heading_list.csv")
+        # fly it in the truth from where the glider really is
+        env = Environment(scn.make_field(), frame, field_t0_s=now, water_depth_m=cfg.water_depth_m)
+        start = StartState(time_s=EPOCH_S + st["t_s"], x_m=st["x_m"], y_m=st["y_m"])
+        remaining = cfg.max_s - st["t_s"]
+        t = time.perf_counter()
+        res = fly(load_mission(lm.mission_path), vehicle=vehicle, environment=env, start=start,
+                  record=RECORD_EVERY, max_mission_s=remaining)
+        fly_s = time.perf_counter() - t
+        _save_flight(res, frame, st["t_s"], ldir)
+        s = res.summary()
+        leg_t = float(res.arrays["t_s"][-1]) if len(res.arrays["t_s"]) else 0.0
+        leg_t = max(leg_t, s["mission_hours"] * 3600.0)
+        end_x, end_y = frame.to_xy(s["final_true"]["lat"], s["final_true"]["lon"])
+        gfix = _fix_after(res, frame) if s["surfacings"] else None
+        err = float(np.hypot(*(np.asarray(gfix) - goal))) if gfix is not None else math.nan
+        water = next(((d["m_water_vx"], d["m_water_vy"]) for _, k, d in reversed(res.events)
+                      if k == "gps_fix" and "m_water_vx" in d), (math.nan, math.nan))
+        info |= {"mission": str(lm.mission_path.relative_to(out)), "end_reason": s["end_reason"],
+                 "leg_time_s": leg_t, "surfacings": s["surfacings"], "distance_true_m": s["distance_true_m"],
+                 "fix_m": list(gfix) if gfix else None, "fix_to_goal_m": err,
+                 "end_true_m": [float(end_x), float(end_y)], "m_water_vx": water[0], "m_water_vy": water[1],
+                 "planning_s": plan_s, "listing_s": list_s, "flying_s": fly_s, "wall_s_mission": s["wall_s"]}
+        (ldir / "leg.json").write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
+        st["legs"].append(info)
+        st["t_s"] += leg_t
+        st["surfacings"] += int(s["surfacings"])
+        st["distance_m"] += float(s["distance_true_m"])
+        st["x_m"], st["y_m"] = float(end_x), float(end_y)
+        if gfix is not None:
+            st["fix_x_m"], st["fix_y_m"] = gfix
+            st["m_water_vx"], st["m_water_vy"] = float(water[0]), float(water[1])
+        st["arrival_error_m"] = err if gfix is not None else float(np.hypot(end_x - goal[0], end_y - goal[1]))
+        if gfix is not None and err <= cfg.arrival_radius_m:
+            st |= {"done": True, "arrived": True, "end_reason": f"arrived: fix {err:.0f} m from the goal"}
+        elif st["t_s"] >= cfg.max_s - 1.0:
+            st |= {"done": True, "end_reason": f"out of time ({cfg.max_s / DAY_S:g} d)"}
+        elif s["abort"]:
+            st |= {"done": True, "end_reason": f"mission aborted: {s['abort']}"}
+        elif strategy.guidance != "straight" and not strategy.replan:
+            st |= {"done": True, "end_reason": "open loop: the list is done"}
+        elif gfix is None:
+            st |= {"done": True, "end_reason": f"leg {leg} ended without a GPS fix ({s['end_reason']})"}
+        _write_json(spath, st)
+        say(f"  {strategy.name}: leg {leg} {leg_t / 3600:.1f} h, fix {err / 1000:.2f} km from the goal"
+            + (f"; {st['end_reason']}" if st["done"] else ""))
+        if after_leg is not None:
+            after_leg(strategy.slug, leg)
+    return result_of(strategy, st)
+
+
+def result_of(strategy: Strategy, st: dict) -> StrategyResult:
+    legs = st["legs"]
+    return StrategyResult(
+        name=strategy.name, arrived=bool(st["arrived"]),
+        arrival_error_m=float(st.get("arrival_error_m", math.nan)),
+        travel_time_d=float(st["t_s"]) / DAY_S, surfacings=int(st["surfacings"]),
+        replans=max(0, int(st["plans"]) - 1), distance_km=float(st["distance_m"]) / 1000.0,
+        end_reason=st["end_reason"], legs=legs,
+        planning_s=sum(leg.get("planning_s", 0.0) for leg in legs),
+        flying_s=sum(leg.get("flying_s", 0.0) for leg in legs),
+        listing_s=sum(leg.get("listing_s", 0.0) for leg in legs))
+
+
+def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
+                 say: Callable[[str], None] = lambda s: None) -> CampaignResult:
+    """Fly every strategy of ``cfg`` into the campaign folder ``out`` (new, or ``resume`` an old one)."""
+    out = Path(out)
+    t0 = time.perf_counter()
+    source = make_source(cfg)
+    if not resume:
+        preflight(cfg, source)
+        prepare_folder(cfg, out)
+    results = []
+    for s in cfg.strategies:
+        say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
+            f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
+        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say))
+    return CampaignResult(cfg, out, results, time.perf_counter() - t0)
