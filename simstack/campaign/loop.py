@@ -174,7 +174,7 @@ def load_resume(out: Path) -> CampaignConfig:
 # the loop
 # ---------------------------------------------------------------------------
 
-def preflight(cfg: CampaignConfig, source: ForecastSource) -> None:
+def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = None) -> None:
     """What must hold before anything flies: a forecast at departure that covers the plan, a truth
     that covers the campaign, a goal the planner can reach. Raises ``UserError`` / ``CampaignFailed``."""
     from simstack.planner import NoPathError
@@ -190,11 +190,14 @@ def preflight(cfg: CampaignConfig, source: ForecastSource) -> None:
     fc = source.at(t0)
     fc.check_covers(t0, t0, "departure")
     try:
-        lp = plan_from_fix(cfg.scenario, fc.field, cfg.scenario.start_m, t0)
+        lp = plan_from_fix(cfg.scenario, fc.field, cfg.scenario.start_m, t0, cfg.path_kind)
     except NoPathError as e:
         raise CampaignFailed(f"{cfg.path}: no path from the start to the goal on the forecast at departure "
                              f"(unreachable goal): {e}") from None
     fc.check_covers(t0, float(lp.path.t_s[-1]), "the plan at departure")
+    if memo is not None:
+        x, y = cfg.scenario.start_m
+        memo[(id(fc.field), float(x), float(y), float(t0), cfg.path_kind)] = lp
 
 
 def _fix_after(res, frame) -> tuple[float, float] | None:
@@ -221,8 +224,16 @@ def _save_flight(res, frame, t0_s: float, leg_dir: Path) -> None:
 
 def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource, out: Path, *,
                  resume: bool = False, say: Callable[[str], None] = lambda s: None,
-                 after_leg: Callable[[str, int], None] | None = None) -> StrategyResult:
-    """Fly one strategy's campaign (or go on with it) in ``out/<slug>/``; return its result."""
+                 memo: dict | None = None) -> StrategyResult:
+    """Fly one strategy's campaign (or go on with it) in ``out/<slug>/``; return its result.
+
+    ``memo``: plans and lists already made in this run, by (forecast, fix, time[, method]):
+    the open loop's plan is the re-planned strategies' first, and the planner
+    and list builder are deterministic, so they are made once.
+    """
+    from simstack.guidance.lists import create_dr_list
+
+    memo = {} if memo is None else memo
     from drivers.environment import Environment
     from drivers.state import StartState
     from simstack.control.mission_file import load_mission
@@ -256,17 +267,28 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
             if leg_needs_plan(strategy):
                 fc = source.at(now)
                 fc.check_covers(now, now, f"leg {leg}")
-                lp = plan_from_fix(scn, fc.field, fix, now, cfg.path_kind)
+                key = (id(fc.field), float(fix[0]), float(fix[1]), float(now), cfg.path_kind)
+                t = time.perf_counter()
+                if key not in memo:
+                    memo[key] = plan_from_fix(scn, fc.field, fix, now, cfg.path_kind)
+                lp = memo[key]
+                plan_s = time.perf_counter() - t
                 fc.check_covers(now, float(lp.path.t_s[-1]), f"the plan of leg {leg}")
-                path, fc_field, plan_s = lp.path, fc.field, lp.planning_s
+                path, fc_field = lp.path, fc.field
                 path.write(ldir / "plan.csv")
                 st["plans"] += 1
                 info |= {"forecast": fc.label, "forecast_issued_d": fc.issued_s / DAY_S,
                          "planned_travel_time_d": float(path.t_s[-1] - path.t_s[0]) / DAY_S,
                          "plan_waypoints": len(path.xy_m)}
             t = time.perf_counter()
+            dr = None
+            if path is not None:
+                dkey = key + (strategy.method,)
+                if dkey not in memo:
+                    memo[dkey] = create_dr_list(fc_field, path, tac, strategy.method, origin=frame)
+                dr = memo[dkey]
             lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
-                           field=fc_field, tactics=tac, surface_every_s=every)
+                           field=fc_field, tactics=tac, surface_every_s=every, dr=dr)
             list_s = time.perf_counter() - t
         except (NoPathError, DRListFailed, ForecastCoverageError) as e:
             st |= {"done": True, "end_reason": f"leg {leg}: {type(e).__name__}: {e}"}
@@ -322,8 +344,6 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
         _write_json(spath, st)
         say(f"  {strategy.name}: leg {leg} {leg_t / 3600:.1f} h, fix {err / 1000:.2f} km from the goal"
             + (f"; {st['end_reason']}" if st["done"] else ""))
-        if after_leg is not None:
-            after_leg(strategy.slug, leg)
     return result_of(strategy, st)
 
 
@@ -346,12 +366,13 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
     out = Path(out)
     t0 = time.perf_counter()
     source = make_source(cfg)
+    memo: dict = {}
     if not resume:
-        preflight(cfg, source)
+        preflight(cfg, source, memo)
         prepare_folder(cfg, out)
     results = []
     for s in cfg.strategies:
         say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
             f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
-        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say))
+        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo))
     return CampaignResult(cfg, out, results, time.perf_counter() - t0)

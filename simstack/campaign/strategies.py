@@ -80,6 +80,8 @@ def adapt_mission(mi: str, *, surface_every_s: float | None, end_action: int, cu
     mi = mi.replace(CC_LINE, f"sensor: u_use_current_correction(nodim) {1 if current_correction else 0}", 1)
     if surface_every_s is None:
         return mi
+    mi = mi.replace("# no surfacing until the list is done (surface on heading idle, then quit).",
+                    f"# campaign: a surfacing every {surface_every_s / 3600:g} h (below), and when the list is done.", 1)
     lines = mi.split("\n")
     at = next(i for i, ln in enumerate(lines) if ln.startswith("behavior: surface"))
     while at > 0 and lines[at - 1].startswith("#"):
@@ -88,13 +90,14 @@ def adapt_mission(mi: str, *, surface_every_s: float | None, end_action: int, cu
 
 
 def build_leg(strategy: Strategy, *, leg: int, out: Path, frame: LocalFrame, goal_xy, path: PlannedPath | None,
-              field, tactics: Tactics, surface_every_s: float | None) -> LegMission:
+              field, tactics: Tactics, surface_every_s: float | None, dr: DRList | None = None) -> LegMission:
     """Write leg ``leg``'s mission (``out/missions/legNN.mi``, ``out/mafiles/*.ma``); return it.
 
     ``frame``: the campaign's LMC origin (the .ma holds lat/lon). ``path``:
     the planned path from the fix (not for ``straight``); ``field``: the
     forecast the list is built on; ``tactics``: the vehicle's measured data;
-    ``surface_every_s``: None for no periodic surfacing.
+    ``surface_every_s``: None for no periodic surfacing. ``dr``: the list if
+    it is already built (the same plan, forecast and tactics give the same list).
     """
     name = f"leg{leg:02d}"
     header = f"simstack campaign: strategy {strategy.name!r}, leg {leg}"
@@ -105,7 +108,8 @@ def build_leg(strategy: Strategy, *, leg: int, out: Path, frame: LocalFrame, goa
         mi = adapt_mission(mi, surface_every_s=surface_every_s, end_action=2,
                            current_correction=strategy.current_correction)
         return LegMission(write_mission(out, name, mi, ma, overwrite=True), "straight", None, wp)
-    dr = create_dr_list(field, path, tactics, strategy.method, origin=frame)
+    if dr is None:
+        dr = create_dr_list(field, path, tactics, strategy.method, origin=frame)
     end_action = 0
     if strategy.guidance == "dr-list":
         mi, ma = dr_list_mission(dr.xy_dr[1:], frame, name=name, climb_to_m=COMMANDED_CLIMB_TO_M,
