@@ -119,7 +119,7 @@ def test_perfect_forecast_first_leg_is_simstack_paper(tmp_path):
         shutil.copy(DATA / f, tmp_path / f)
     (tmp_path / "perfect.toml").write_text(
         'format = "simstack-campaign-1"\nname = "perfect"\nscenario = "table11_small.toml"\n'
-        '[campaign]\nmax_days = 0.3\nsurface_every_h = 6.0\n[forecast]\nkind = "error"\n'
+        '[campaign]\nmax_days = 0.25\nsurface_every_h = 6.0\n[forecast]\nkind = "error"\n'
         '[[strategy]]\nname = "replanned OPT"\nguidance = "dr-list"\n')
     out = tmp_path / "c"
     assert main(["campaign", str(tmp_path / "perfect.toml"), "--out", str(out)]) == 0
@@ -246,3 +246,37 @@ def test_killed_campaign_resumes_from_its_last_surfacing(tmp_path, short_rows):
     assert [leg["fix_m"] for leg in done["legs"]] == [leg["fix_m"] for leg in ref["legs"]]
     assert sorted(p.name for p in (out / "replanned-opt").iterdir() if p.is_dir()) == \
         [f"leg{i:02d}" for i in range(1, len(ref["legs"]) + 1)]
+
+
+def test_eddy_noise_is_divergence_free_with_the_asked_rms():
+    from simstack.campaign.forecast import EddyNoise
+
+    f = EddyNoise(0.05, 40_000.0, seed=3)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-3e5, 3e5, 20_000), rng.uniform(-3e5, 3e5, 20_000)
+    u, v = f.velocity(x, y, 0.0, 0.0)
+    assert np.sqrt(np.mean(u ** 2 + v ** 2)) == pytest.approx(0.05, rel=0.1)
+    h = 1.0  # central differences: du/dx + dv/dy of a curl vanishes (to the O(h^2) of the difference)
+    div = ((f.velocity(x + h, y, 0, 0)[0] - f.velocity(x - h, y, 0, 0)[0])
+           + (f.velocity(x, y + h, 0, 0)[1] - f.velocity(x, y - h, 0, 0)[1])) / (2 * h)
+    dudx = (f.velocity(x + h, y, 0, 0)[0] - f.velocity(x - h, y, 0, 0)[0]) / (2 * h)
+    assert np.max(np.abs(div)) < 1e-6 * np.max(np.abs(dudx))
+    assert np.all(np.hypot(u, v) <= f.max_speed())
+    assert np.array_equal(EddyNoise(0.05, 40_000.0, seed=3).velocity(x[:5], y[:5], 0, 0)[0], u[:5])  # seeded
+
+
+def test_forecast_error_is_the_truth_shifted_scaled_and_offset():
+    from simstack.campaign.forecast import ForecastErrorField, IssuedForecasts, Issue, TruthWithError
+    from simstack.ocean.jet import paper_3d_jet
+
+    truth = paper_3d_jet()
+    fe = ForecastErrorField(paper_3d_jet(), time_shift_s=43_200.0, offset_m=(1000.0, 8000.0), speed_factor=0.85)
+    x, y, z, t = np.array([0.0, 5e4]), np.array([0.0, -3e4]), np.array([50.0, 5.0]), np.array([2.4e5, 3e5])
+    ut, vt = truth.velocity(x - 1000.0, y - 8000.0, z, t + 43_200.0)
+    uf, vf = fe.velocity(x, y, z, t)
+    np.testing.assert_allclose(uf, 0.85 * ut, rtol=1e-15)
+    np.testing.assert_allclose(vf, 0.85 * vt, rtol=1e-15)
+    assert TruthWithError(paper_3d_jet).at(0.0).label == "truth"  # a perfect forecast is the truth itself
+    src = IssuedForecasts([Issue(2 * 86400.0, paper_3d_jet, "d2"), Issue(1 * 86400.0, paper_3d_jet, "d1")])
+    assert src.at(1.5 * 86400).label == "d1" and src.at(2.0 * 86400).label == "d2"
+    assert src.at(2.0 * 86400) is src.at(3.0 * 86400)  # built once, kept

@@ -18,6 +18,8 @@ Format (``format = "simstack-campaign-1"``; every length carries ``_km`` /
     tactics = "measured"          # measured on the vehicle (as simstack paper) | scenario
     water_depth_m = 4000.0
     path = "unsmoothed"           # which planned path the lists follow (smoothed: fewer legs)
+    climb_to_m = 5.0              # the yo band the missions command (the paper's [5, 100] m)
+    dive_to_m = 100.0
 
     [forecast]                    # what the planner sees
     kind = "error"                # the truth with a seeded error model ...
@@ -32,6 +34,14 @@ Format (``format = "simstack-campaign-1"``; every length carries ``_km`` /
     # issued_d = 2.0
     # valid_d = [2.0, 4.0]        # field days it covers (optional)
     # model = "paper_3d_jet"      # any [current] model and its parameters
+
+    # kind = "persistence": every file of a series is one steady forecast, issued at its own
+    # time -- the pilot plans on the latest observed map (e.g. HF-radar hours)
+    # files = "data/hfradar/*.nc"
+
+    [truth]                       # optional: the truth from current files instead of the scenario's [current]
+    files = "data/hfradar/*.nc"   # (relative to this file) one time series, read by simstack.ocean.open_currents
+    # then [campaign] may give departure_utc = "2019-01-01T03:00:00Z" instead of departure_d
 
     [[strategy]]
     name = "replanned OPT"
@@ -93,6 +103,7 @@ class ForecastSpec:
     noise_scale_m: float = 40_000.0
     seed: int = 0
     issues: tuple[dict, ...] = ()
+    files: tuple[str, ...] = ()   # kind "persistence": one steady forecast per file
 
 
 @dataclass(frozen=True)
@@ -112,6 +123,10 @@ class CampaignConfig:
     forecast: ForecastSpec
     strategies: tuple[Strategy, ...]
     path_kind: str = "unsmoothed"  # which planned path the lists follow (smoothed: fewer, longer legs)
+    climb_to_m: float = 5.0        # the commanded yo band of the missions (m)
+    dive_to_m: float = 100.0
+    truth_files: tuple[str, ...] = ()  # the truth from files (else the scenario's [current])
+    truth_epoch: str | None = None     # ISO UTC of field time 0 for file truths
     path: Path | None = None
     text: str = ""
     scenario_text: str = ""
@@ -208,8 +223,12 @@ def _unknown(w: _Where, table: str | None, t: dict, known: set[str], nth: int = 
             raise w.error(table, k, f"unknown key (known: {', '.join(sorted(known))})", nth)
 
 
-def load_campaign(path: str | Path) -> CampaignConfig:
-    """Read and validate a campaign file and the scenario it names; errors name file, line and key."""
+def load_campaign(path: str | Path, data_dir: str | Path | None = None) -> CampaignConfig:
+    """Read and validate a campaign file and the scenario it names; errors name file, line and key.
+
+    ``data_dir``: where current files named by the campaign are found (default the
+    campaign file's folder; a resumed campaign's copy reads them where the original did).
+    """
     path = Path(path)
     try:
         text = read_text(path)
@@ -220,12 +239,27 @@ def load_campaign(path: str | Path) -> CampaignConfig:
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
         raise CampaignError(f"{path}:{m.group(1) if m else '?'}: not valid TOML: {e}") from None
-    return parse_campaign(data, path, text)
+    return parse_campaign(data, path, text, Path(data_dir) if data_dir is not None else path.parent)
 
 
-def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
+def _files(w: _Where, table: str, t: dict, key: str, base: Path) -> tuple[str, ...]:
+    """A glob / file / comma list of current files, relative to ``base``; must match something."""
+    from simstack.ocean.gridded import CurrentsError, expand_paths
+
+    v = _text(w, table, t, key)
+    items = [str(Path(it.strip()) if Path(it.strip()).is_absolute() else base / it.strip()) for it in v.split(",")
+             if it.strip()]
+    try:
+        return tuple(str(p) for p in expand_paths(items))
+    except CurrentsError as e:
+        raise w.error(table, key, str(e)) from None
+
+
+def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = None) -> CampaignConfig:
     w = _Where(path, text)
-    _unknown(w, None, data, {"format", "name", "description", "scenario", "campaign", "forecast", "strategy"})
+    data_dir = path.parent if data_dir is None else data_dir
+    _unknown(w, None, data, {"format", "name", "description", "scenario", "campaign", "forecast", "strategy",
+                             "truth"})
     fmt = _text(w, None, data, "format", FORMAT)
     if fmt != FORMAT:
         raise w.error(None, "format", f"unsupported format {fmt!r}, expected {FORMAT!r}")
@@ -240,6 +274,8 @@ def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
     if sp.is_absolute() or ".." in sp.parts:
         raise w.error(None, "scenario", f"must be a file next to the campaign file (or below it), got {sname!r}")
     spath = path.parent / sp
+    if not spath.is_file():
+        raise w.error(None, "scenario", f"no scenario file {spath}")
     try:
         scn = load_scenario(spath)
     except ScenarioError as e:
@@ -253,9 +289,31 @@ def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
     if not isinstance(c, dict):
         raise w.error(None, "campaign", "must be a table [campaign]")
     T = "campaign"
-    _unknown(w, T, c, {"departure_d", "start_km", "goal_km", "max_days", "arrival_radius_km", "surface_every_h",
-                       "vehicle", "tactics", "water_depth_m", "path"})
-    departure = _num(w, T, c, "departure_d", scn.start_time_s / DAY_S) * DAY_S
+    _unknown(w, T, c, {"departure_d", "departure_utc", "start_km", "goal_km", "max_days", "arrival_radius_km",
+                       "surface_every_h", "vehicle", "tactics", "water_depth_m", "path", "climb_to_m", "dive_to_m"})
+    # [truth]: current files instead of the scenario's [current]
+    tr = data.get("truth", {})
+    if not isinstance(tr, dict):
+        raise w.error(None, "truth", "must be a table [truth]")
+    _unknown(w, "truth", tr, {"files"})
+    truth_files = _files(w, "truth", tr, "files", data_dir) if tr else ()
+    truth_epoch = None
+    if "departure_utc" in c:
+        if not truth_files:
+            raise w.error(T, "departure_utc", "needs a [truth] from files (else give departure_d, field days)")
+        if "departure_d" in c:
+            raise w.error(T, "departure_utc", "give departure_utc or departure_d, not both")
+        from simstack.ocean import cf
+        from simstack.ocean.gridded import CurrentsError
+
+        try:
+            when = cf.parse_iso_time(_text(w, T, c, "departure_utc"))
+        except (CurrentsError, ValueError) as e:
+            raise w.error(T, "departure_utc", f"not an ISO 8601 UTC time: {e}") from None
+        truth_epoch = str(when)
+        departure = 0.0
+    else:
+        departure = _num(w, T, c, "departure_d", scn.start_time_s / DAY_S) * DAY_S
     start = _pair(w, T, c, "start_km", 1000.0) or scn.start_m
     goal = _pair(w, T, c, "goal_km", 1000.0) or scn.goal_m
     for key, p in (("start_km", start), ("goal_km", goal)):
@@ -275,13 +333,17 @@ def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
     tactics = _text(w, T, c, "tactics", "measured", ("measured", "scenario"))
     depth = _num(w, T, c, "water_depth_m", 4000.0, positive=True)
     path_kind = _text(w, T, c, "path", "unsmoothed", ("unsmoothed", "smoothed"))
+    climb = _num(w, T, c, "climb_to_m", 5.0, nonneg=True)
+    dive = _num(w, T, c, "dive_to_m", 100.0, positive=True)
+    if not dive > climb:
+        raise w.error(T, "dive_to_m", f"must be deeper than climb_to_m ({climb:g} m), got {dive:g}")
 
     # [forecast]
     f = data.get("forecast", {"kind": "error"})
     if not isinstance(f, dict):
         raise w.error(None, "forecast", "must be a table [forecast]")
     F = "forecast"
-    kind = _text(w, F, f, "kind", "error", ("error", "issued"))
+    kind = _text(w, F, f, "kind", "error", ("error", "issued", "persistence"))
     if kind == "error":
         _unknown(w, F, f, {"kind", "time_shift_h", "offset_km", "speed_factor", "noise_mps", "noise_scale_km", "seed"})
         seed = f.get("seed", 0)
@@ -291,6 +353,9 @@ def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
                           _pair(w, F, f, "offset_km", 1000.0) or (0.0, 0.0),
                           _num(w, F, f, "speed_factor", 1.0, nonneg=True), _num(w, F, f, "noise_mps", 0.0, nonneg=True),
                           _num(w, F, f, "noise_scale_km", 40.0, positive=True) * 1000.0, seed)
+    elif kind == "persistence":
+        _unknown(w, F, f, {"kind", "files"})
+        fc = ForecastSpec(kind, files=_files(w, F, f, "files", data_dir))
     else:
         _unknown(w, F, f, {"kind", "issue"})
         issues = f.get("issue")
@@ -343,4 +408,5 @@ def parse_campaign(data: dict, path: Path, text: str) -> CampaignConfig:
             raise w.error("strategy", "name", f"two strategies named alike ({strategies[n].name!r})", n)
 
     return CampaignConfig(name, description, scn, departure, max_s, radius, every, vehicle, tactics, depth, fc,
-                          tuple(strategies), path_kind, path, text, scenario_text)
+                          tuple(strategies), path_kind, climb, dive, truth_files, truth_epoch, path, text,
+                          scenario_text)

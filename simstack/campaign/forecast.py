@@ -50,6 +50,8 @@ def field_time_range(field: CurrentField) -> tuple[float, float]:
     """
     tr = getattr(field, "time_range_s", None)
     if tr is None:
+        tr = getattr(field, "time_span_s", None)  # simstack.ocean.GriddedCurrent
+    if tr is None:
         return -math.inf, math.inf
     a, b = float(tr[0]), float(tr[1])
     return a, b
@@ -248,5 +250,7 @@ class IssuedForecasts:
         return self._built[k]
 
     def describe(self) -> str:
-        return f"{len(self.issues)} issued forecasts: " + ", ".join(
-            f"{i.label} (day {i.issued_s / DAY_S:g})" for i in self.issues)
+        shown = self.issues if len(self.issues) <= 4 else [self.issues[0], self.issues[-1]]
+        text = ", ".join(f"{i.label} (issued field day {i.issued_s / DAY_S:.4g})" for i in shown)
+        return f"{len(self.issues)} issued forecasts, the newest before now used: " + (
+            text if len(self.issues) <= 4 else text.replace(", ", ", ..., ", 1))

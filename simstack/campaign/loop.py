@@ -91,13 +91,41 @@ class CampaignResult:
 # the sources, the vehicle, its tactics
 # ---------------------------------------------------------------------------
 
+_TRUTHS: dict[tuple, Any] = {}
+
+
+def truth_factory(cfg: CampaignConfig) -> Callable[[], Any]:
+    """Builds the truth: the scenario's [current], or the [truth] files (read once, then shared)."""
+    if not cfg.truth_files:
+        return cfg.scenario.make_field
+
+    def make():
+        from simstack.ocean.gridded import open_currents
+
+        key = (cfg.truth_files, cfg.truth_epoch, cfg.scenario.origin)
+        if key not in _TRUTHS:
+            _TRUTHS[key] = open_currents(list(cfg.truth_files), frame=cfg.scenario.origin, epoch=cfg.truth_epoch)
+        return _TRUTHS[key]
+    return make
+
+
 def make_source(cfg: CampaignConfig) -> ForecastSource:
     """The forecast the planner sees, from the ``[forecast]`` table."""
     from simstack.planner.scenario import make_current
 
     fc = cfg.forecast
+    if fc.kind == "persistence":
+        from simstack.ocean.gridded import open_currents
+
+        epoch = cfg.truth_epoch or str(truth_factory(cfg)().epoch)
+        issues = []
+        for f in fc.files:
+            # each file is one steady map, issued at its own time on the truth's clock
+            g = open_currents(f, frame=cfg.scenario.origin, epoch=epoch)
+            issues.append(Issue(float(g.t_s[0]), (lambda g=g: g), Path(f).name))
+        return IssuedForecasts(issues)
     if fc.kind == "error":
-        return TruthWithError(cfg.scenario.make_field, time_shift_s=fc.time_shift_s, offset_m=fc.offset_m,
+        return TruthWithError(truth_factory(cfg), time_shift_s=fc.time_shift_s, offset_m=fc.offset_m,
                               speed_factor=fc.speed_factor, noise_mps=fc.noise_mps, noise_scale_m=fc.noise_scale_m,
                               seed=fc.seed)
     return IssuedForecasts([Issue(i["issued_s"], (lambda s=i["spec"]: make_current(s)), i["label"],
@@ -117,15 +145,16 @@ def vehicle_tactics(cfg: CampaignConfig):
     """The tactical data the glider's lists are built with: measured on the vehicle as ``simstack paper`` does."""
     if cfg.tactics == "scenario":
         return cfg.scenario.tactics
-    if cfg.vehicle not in _TACTICS:
+    if (cfg.vehicle, cfg.climb_to_m, cfg.dive_to_m) not in _TACTICS:
         from simstack.glidersim.tactical import tactical_data
         from simstack.tactics import Tactics
 
         # the same test mission as simstack paper's measure_tactics(hours=6.0)
-        r = tactical_data(make_vehicle(cfg.vehicle), climb_to_m=5.0, dive_to_m=100.0, hours=6.0)
-        _TACTICS[cfg.vehicle] = Tactics(v_sim_mps=float(r.v_true_mps), v_dr_mps=float(r.v_dr_mps),
+        key = (cfg.vehicle, cfg.climb_to_m, cfg.dive_to_m)
+        r = tactical_data(make_vehicle(cfg.vehicle), climb_to_m=cfg.climb_to_m, dive_to_m=cfg.dive_to_m, hours=6.0)
+        _TACTICS[key] = Tactics(v_sim_mps=float(r.v_true_mps), v_dr_mps=float(r.v_dr_mps),
                                         climb_to_m=float(r.climb_to_m), dive_to_m=float(r.dive_to_m))
-    return _TACTICS[cfg.vehicle]
+    return _TACTICS[(cfg.vehicle, cfg.climb_to_m, cfg.dive_to_m)]
 
 
 # ---------------------------------------------------------------------------
@@ -160,6 +189,7 @@ def prepare_folder(cfg: CampaignConfig, out: Path) -> None:
     sp.parent.mkdir(parents=True, exist_ok=True)
     sp.write_text(cfg.scenario_text, encoding="utf-8")
     _write_json(out / "campaign.json", {"format": STATE_FORMAT, "name": cfg.name, "source": str(cfg.path),
+                                        "data_dir": str(Path(cfg.path).resolve().parent),
                                         "strategies": [s.slug for s in cfg.strategies]})
 
 
@@ -167,7 +197,8 @@ def load_resume(out: Path) -> CampaignConfig:
     """The campaign of a folder written by :func:`prepare_folder` (the copies, not the user's files now)."""
     if not (out / "campaign.json").is_file() or not (out / "config" / "campaign.toml").is_file():
         raise UserError(f"{out}: not a campaign folder (no campaign.json / config/campaign.toml)")
-    return load_campaign(out / "config" / "campaign.toml")
+    meta = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
+    return load_campaign(out / "config" / "campaign.toml", data_dir=meta.get("data_dir"))
 
 
 # ---------------------------------------------------------------------------
@@ -180,7 +211,7 @@ def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = N
     from simstack.planner import NoPathError
 
     t0 = cfg.departure_s
-    truth_lo, truth_hi = field_time_range(cfg.scenario.make_field())
+    truth_lo, truth_hi = field_time_range(truth_factory(cfg)())
     if t0 < truth_lo or t0 + cfg.max_s > truth_hi:
         raise ForecastCoverageError(
             f"{cfg.path}: the truth covers field days {truth_lo / DAY_S:.3f} to {truth_hi / DAY_S:.3f}, but the "
@@ -239,6 +270,7 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     from simstack.control.mission_file import load_mission
     from simstack.glidersim.runner import fly
     from simstack.guidance.lists import DRListFailed
+    from simstack.ocean.cf import CurrentsError
     from simstack.planner import NoPathError
 
     sdir = out / strategy.slug
@@ -252,6 +284,7 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     goal = np.asarray(scn.goal_m, dtype=float)
     tac = vehicle_tactics(cfg)
     vehicle = make_vehicle(cfg.vehicle)
+    truth = truth_factory(cfg)
     every = surfacing_for(strategy, cfg.surface_every_s)
     while not st["done"]:
         leg = len(st["legs"]) + 1
@@ -288,9 +321,10 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
                     memo[dkey] = create_dr_list(fc_field, path, tac, strategy.method, origin=frame)
                 dr = memo[dkey]
             lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
-                           field=fc_field, tactics=tac, surface_every_s=every, dr=dr)
+                           field=fc_field, tactics=tac, surface_every_s=every, dr=dr,
+                           band_m=(cfg.climb_to_m, cfg.dive_to_m))
             list_s = time.perf_counter() - t
-        except (NoPathError, DRListFailed, ForecastCoverageError) as e:
+        except (NoPathError, DRListFailed, ForecastCoverageError, CurrentsError) as e:
             st |= {"done": True, "end_reason": f"leg {leg}: {type(e).__name__}: {e}"}
             shutil.rmtree(ldir)
             _write_json(spath, st)
@@ -300,12 +334,17 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
             if strategy.guidance == "heading-list":
                 lm.dr.heading_list().write(ldir / "heading_list.csv")
         # fly it in the truth from where the glider really is
-        env = Environment(scn.make_field(), frame, field_t0_s=now, water_depth_m=cfg.water_depth_m)
+        env = Environment(truth(), frame, field_t0_s=now, water_depth_m=cfg.water_depth_m)
         start = StartState(time_s=EPOCH_S + st["t_s"], x_m=st["x_m"], y_m=st["y_m"])
         remaining = cfg.max_s - st["t_s"]
         t = time.perf_counter()
-        res = fly(load_mission(lm.mission_path), vehicle=vehicle, environment=env, start=start,
-                  record=RECORD_EVERY, max_mission_s=remaining)
+        try:
+            res = fly(load_mission(lm.mission_path), vehicle=vehicle, environment=env, start=start,
+                      record=RECORD_EVERY, max_mission_s=remaining)
+        except CurrentsError as e:  # e.g. the glider flew out of the truth's files: the leg is lost, say where
+            st |= {"done": True, "end_reason": f"leg {leg}: the truth has no current where the glider went: {e}"}
+            _write_json(spath, st)
+            break
         fly_s = time.perf_counter() - t
         _save_flight(res, frame, st["t_s"], ldir)
         s = res.summary()

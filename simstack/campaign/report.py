@@ -58,7 +58,9 @@ def write_markdown(result: CampaignResult, path: Path, figure: Path | None) -> P
     from simstack.campaign.loop import make_source
 
     lines = [f"# Campaign {cfg.name}", "", cfg.description, "",
-             f"- scenario: {cfg.scenario.name} (truth: `{cfg.scenario.current['model']}`), "
+             f"- scenario: {cfg.scenario.name} (truth: "
+             + (f"{len(cfg.truth_files)} current files from `{Path(cfg.truth_files[0]).name}`" if cfg.truth_files
+                else f"`{cfg.scenario.current['model']}`") + "), "
              f"start ({cfg.scenario.start_m[0] / 1000:g}, {cfg.scenario.start_m[1] / 1000:g}) km, goal "
              f"({cfg.scenario.goal_m[0] / 1000:g}, {cfg.scenario.goal_m[1] / 1000:g}) km, departure field day "
              f"{cfg.departure_s / DAY_S:g}",
@@ -110,7 +112,9 @@ def write_figure(result: CampaignResult, path: Path) -> Path:
     pad = 15_000.0
     extent = (float(np.nanmin(allp[:, 0])) - pad, float(np.nanmax(allp[:, 0])) + pad,
               float(np.nanmin(allp[:, 1])) - pad, float(np.nanmax(allp[:, 1])) + pad)
-    plot_tracks(path, sc.make_field(), extent=extent, t_field=cfg.departure_s, z_field=50.0, layers=layers,
+    from simstack.campaign.loop import truth_factory
+
+    plot_tracks(path, truth_factory(cfg)(), extent=extent, t_field=cfg.departure_s, z_field=50.0, layers=layers,
                 title=f"campaign {cfg.name}: true tracks over the truth's current (day {cfg.departure_s / DAY_S:g}, 50 m)",
                 unit_scale=1000.0, unit_label="(km)", field_label="truth current speed (m/s)",
                 marks=[(sc.start_m[0], sc.start_m[1], "start"), (sc.goal_m[0], sc.goal_m[1], "goal")])

@@ -39,9 +39,6 @@ from simstack.guidance.lists import DRList, create_dr_list
 from simstack.path import PlannedPath
 from simstack.tactics import Tactics
 
-#: the commanded yo band the paper's missions fly (the tactics' 2.52 / 102.48 m are where it turns)
-COMMANDED_CLIMB_TO_M = 5.0
-COMMANDED_DIVE_TO_M = 100.0
 CC_LINE = "sensor: u_use_current_correction(nodim) 0"
 
 
@@ -90,7 +87,8 @@ def adapt_mission(mi: str, *, surface_every_s: float | None, end_action: int, cu
 
 
 def build_leg(strategy: Strategy, *, leg: int, out: Path, frame: LocalFrame, goal_xy, path: PlannedPath | None,
-              field, tactics: Tactics, surface_every_s: float | None, dr: DRList | None = None) -> LegMission:
+              field, tactics: Tactics, surface_every_s: float | None, dr: DRList | None = None,
+              band_m: tuple[float, float] = (5.0, 100.0)) -> LegMission:
     """Write leg ``leg``'s mission (``out/missions/legNN.mi``, ``out/mafiles/*.ma``); return it.
 
     ``frame``: the campaign's LMC origin (the .ma holds lat/lon). ``path``:
@@ -98,13 +96,15 @@ def build_leg(strategy: Strategy, *, leg: int, out: Path, frame: LocalFrame, goa
     forecast the list is built on; ``tactics``: the vehicle's measured data;
     ``surface_every_s``: None for no periodic surfacing. ``dr``: the list if
     it is already built (the same plan, forecast and tactics give the same list).
+    ``band_m``: the commanded (climb-to, dive-to) yo band, m (the paper's [5, 100]).
     """
+    zc, zd = band_m
     name = f"leg{leg:02d}"
     header = f"simstack campaign: strategy {strategy.name!r}, leg {leg}"
     if strategy.guidance == "straight":
         wp = np.asarray([goal_xy], dtype=float)
-        mi, ma = dr_list_mission(wp, frame, name=name, climb_to_m=COMMANDED_CLIMB_TO_M,
-                                 dive_to_m=COMMANDED_DIVE_TO_M, header=header + ": goto the goal")
+        mi, ma = dr_list_mission(wp, frame, name=name, climb_to_m=zc,
+                                 dive_to_m=zd, header=header + ": goto the goal")
         mi = adapt_mission(mi, surface_every_s=surface_every_s, end_action=2,
                            current_correction=strategy.current_correction)
         return LegMission(write_mission(out, name, mi, ma, overwrite=True), "straight", None, wp)
@@ -112,12 +112,12 @@ def build_leg(strategy: Strategy, *, leg: int, out: Path, frame: LocalFrame, goa
         dr = create_dr_list(field, path, tactics, strategy.method, origin=frame)
     end_action = 0
     if strategy.guidance == "dr-list":
-        mi, ma = dr_list_mission(dr.xy_dr[1:], frame, name=name, climb_to_m=COMMANDED_CLIMB_TO_M,
-                                 dive_to_m=COMMANDED_DIVE_TO_M, header=header + f": {strategy.method} DR list")
+        mi, ma = dr_list_mission(dr.xy_dr[1:], frame, name=name, climb_to_m=zc,
+                                 dive_to_m=zd, header=header + f": {strategy.method} DR list")
     else:
         hl = dr.heading_list()
         mi, ma = heading_list_mission(hl.t_s, hl.headings_deg, hl.end_t_s, name=name,
-                                      climb_to_m=COMMANDED_CLIMB_TO_M, dive_to_m=COMMANDED_DIVE_TO_M,
+                                      climb_to_m=zc, dive_to_m=zd,
                                       header=header + f": {strategy.method} heading list")
     mi = adapt_mission(mi, surface_every_s=surface_every_s, end_action=end_action,
                        current_correction=strategy.current_correction)
