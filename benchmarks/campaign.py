@@ -38,12 +38,14 @@ def main() -> int:
     vehicle_tactics(cfg)
     print(f"tactics (6 h flight, once): {time.perf_counter() - t:.1f} s")
     walls: list[float] = []
+    pres: list[float] = []
     rows: dict[str, list[tuple[float, float, float]]] = {}
     for i in range(a.repeat):
         with tempfile.TemporaryDirectory() as d:
             t = time.perf_counter()
             res = run_campaign(cfg, Path(d) / "c")
             walls.append(time.perf_counter() - t)
+            pres.append(res.preflight_s)
         for s in res.strategies:
             rows.setdefault(s.name, []).append((s.planning_s, s.listing_s, s.flying_s))
             if i == 0:
@@ -51,7 +53,8 @@ def main() -> int:
                       f"from the goal, {s.travel_time_d:.3f} d, {s.surfacings} surfacings, {s.replans} re-plans, "
                       f"{s.distance_km:.1f} km")
     print(f"campaign wall time: min {min(walls):.1f} / median {statistics.median(walls):.1f} / max {max(walls):.1f} s "
-          f"over {len(walls)} run(s) (the preflight plan at departure is counted in the wall time only)")
+          f"over {len(walls)} run(s); of it the plan at departure (preflight, reused by every strategy's first "
+          f"leg): median {statistics.median(pres):.1f} s")
     for name, r in rows.items():
         p, li, f = (statistics.median(x) for x in zip(*r))
         tot = p + li + f

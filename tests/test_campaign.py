@@ -280,3 +280,33 @@ def test_forecast_error_is_the_truth_shifted_scaled_and_offset():
     src = IssuedForecasts([Issue(2 * 86400.0, paper_3d_jet, "d2"), Issue(1 * 86400.0, paper_3d_jet, "d1")])
     assert src.at(1.5 * 86400).label == "d1" and src.at(2.0 * 86400).label == "d2"
     assert src.at(2.0 * 86400) is src.at(3.0 * 86400)  # built once, kept
+
+
+def test_mab_truth_is_the_hf_radar_hours_and_the_forecast_the_latest_map(tmp_path, capsys):
+    """missions/campaign_mab.toml: the truth is the 24 MARACOOS HF-radar hours, the pilot's forecast the
+    newest hourly map issued before now, held steady (persistence)."""
+    from simstack.campaign.loop import make_source, truth_factory
+    from simstack.ocean.gridded import open_currents
+
+    cfg = load_campaign(REPO / "missions" / "campaign_mab.toml")
+    truth = truth_factory(cfg)()
+    assert truth.time_span_s == (-3600.0, 22 * 3600.0)  # departure 01:00 UTC is field time 0
+    src = make_source(cfg)
+    fc = src.at(3.5 * 3600.0)
+    assert fc.label == "RU_MARA_20190101T040000Z.nc" and fc.issued_s == 3 * 3600.0
+    hour = open_currents(REPO / "tests/data/currents/hfradar_maracoos_6km_oi_20190101_hourly"
+                         / "RU_MARA_20190101T040000Z.nc", frame=cfg.scenario.origin)
+    x, y = np.array([8e3, 20e3]), np.array([-40e3, -35e3])
+    # the forecast is that hour's map at any time; the truth moves on
+    np.testing.assert_array_equal(fc.field.velocity(x, y, 10.0, 9 * 3600.0)[0], hour.velocity(x, y, 0.0, 0.0)[0])
+    np.testing.assert_array_equal(truth.velocity(x, y, 10.0, 3 * 3600.0)[0], hour.velocity(x, y, 0.0, 0.0)[0])
+    assert not np.array_equal(truth.velocity(x, y, 10.0, 9 * 3600.0)[0], hour.velocity(x, y, 0.0, 0.0)[0])
+    # a campaign longer than the radar hours: a clear error before anything flies
+    text = (REPO / "missions" / "campaign_mab.toml").read_text().replace("max_days = 0.9", "max_days = 1.5")
+    for f in ("mab_nybight.toml",):
+        shutil.copy(REPO / "missions" / f, tmp_path / f)
+    (tmp_path / "c.toml").write_text(text.replace("../tests/", str(REPO / "tests") + "/"))
+    assert main(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "the truth covers field days -0.042 to 0.917, but the campaign needs days 0.000 to 1.500" in err
+    assert not (tmp_path / "o").exists()

@@ -81,6 +81,7 @@ class CampaignResult:
     out: Path
     strategies: list[StrategyResult]
     wall_s: float
+    preflight_s: float = 0.0  # the plan at departure (checks the goal and the forecast; reused by the strategies)
 
     def to_dict(self) -> dict:
         return {"campaign": self.config.name, "out": str(self.out),
@@ -406,12 +407,14 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
     t0 = time.perf_counter()
     source = make_source(cfg)
     memo: dict = {}
+    t = time.perf_counter()
     if not resume:
         preflight(cfg, source, memo)
         prepare_folder(cfg, out)
+    pre = time.perf_counter() - t
     results = []
     for s in cfg.strategies:
         say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
             f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
         results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo))
-    return CampaignResult(cfg, out, results, time.perf_counter() - t0)
+    return CampaignResult(cfg, out, results, time.perf_counter() - t0, pre)
