@@ -69,11 +69,20 @@ def test_every_leg_leaves_its_files_and_the_glider_flew_them(short, short_rows):
             mi = short / leg["mission"]
             assert mi.is_file() and (d / "mission" / "mafiles" / "goto_l10.ma").is_file()
             assert (d / "flight.npz").is_file() and (d / "events.json").is_file()
+            assert list((d / "dbd").glob("campaign-*.dbd"))  # the glider's own logs of the leg
             assert load_mission(mi).behaviors  # the glider's parser reads the pilot's files back
             ev = json.loads((d / "events.json").read_text())
             assert any(e["kind"] == "gps_fix" for e in ev)
             if slug != "straight-goto":
                 assert (d / "plan.csv").is_file() and (d / "drlist.csv").is_file()
+    # the glider's .dbd of a leg, read by the community's reader: its own depth record spans the leg
+    import dbdreader
+
+    leg1 = short / "replanned-opt" / "leg01" / "dbd"
+    m = dbdreader.MultiDBD(pattern=str(leg1 / "*.dbd"), cacheDir=str(leg1 / "cache"))
+    t, depth = m.get("m_depth")
+    assert depth.max() > 90.0 and (t[-1] - t[0]) / 3600 == pytest.approx(
+        short_rows["replanned-opt"]["legs"][0]["leg_time_s"] / 3600, abs=0.1)
     # a re-planned leg surfaced by its periodic surface behaviour (when_secs 8 h), not at the list's end
     leg1 = short_rows["replanned-opt"]["legs"][0]
     assert 8.0 <= leg1["leg_time_s"] / 3600 < 8.5
@@ -119,21 +128,23 @@ def test_perfect_forecast_first_leg_is_simstack_paper(tmp_path):
         shutil.copy(DATA / f, tmp_path / f)
     (tmp_path / "perfect.toml").write_text(
         'format = "simstack-campaign-1"\nname = "perfect"\nscenario = "table11_small.toml"\n'
-        '[campaign]\nmax_days = 0.25\nsurface_every_h = 6.0\n[forecast]\nkind = "error"\n'
+        '[campaign]\nmax_days = 0.25\nsurface_every_h = 6.0\npath = "smoothed"\n[forecast]\nkind = "error"\n'
         '[[strategy]]\nname = "replanned OPT"\nguidance = "dr-list"\n')
     out = tmp_path / "c"
     assert main(["campaign", str(tmp_path / "perfect.toml"), "--out", str(out)]) == 0
     pdir = tmp_path / "paper"
-    assert main(["paper", "--scenario", str(DATA / "table11_small.toml"), "--out", str(pdir), "--no-zenoh",
+    assert main(["paper", "--scenario", str(DATA / "table11_small.toml"), "--path", "smoothed", "--out", str(pdir),
+                 "--no-zenoh",
                  "--mcap", str(tmp_path / "paper.mcap"), "--fix-every", "0"]) == 0
     from simstack.guidance.lists import read_dr_list
     from simstack.path import PlannedPath
 
     leg = out / "replanned-opt" / "leg01"
-    a, b = PlannedPath.read(pdir / "table11_small_unsmoothed.csv"), PlannedPath.read(leg / "plan.csv")
+    a, b = PlannedPath.read(pdir / "table11_small_smoothed.csv"), PlannedPath.read(leg / "plan.csv")
     np.testing.assert_array_equal(a.xy_m, b.xy_m)
     np.testing.assert_array_equal(a.t_s, b.t_s)
-    da, db = read_dr_list(pdir / "table11_small_unsmoothed_opt_glider_drlist.csv"), read_dr_list(leg / "drlist.csv")
+    assert len(a.xy_m) >= 3  # a path with legs to switch between
+    da, db = read_dr_list(pdir / "table11_small_smoothed_opt_glider_drlist.csv"), read_dr_list(leg / "drlist.csv")
     np.testing.assert_array_equal(da.xy_dr, db.xy_dr)
     assert _ma_rows((pdir / "mission" / "mafiles" / "goto_l10.ma").read_text()) == \
         _ma_rows((leg / "mission" / "mafiles" / "goto_l10.ma").read_text())
@@ -310,3 +321,25 @@ def test_mab_truth_is_the_hf_radar_hours_and_the_forecast_the_latest_map(tmp_pat
     err = capsys.readouterr().err
     assert "the truth covers field days -0.042 to 0.917, but the campaign needs days 0.000 to 1.500" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_heading_list_strategy_flies_timed_headings(tmp_path):
+    """guidance = "heading-list": the leg's mission is simstack's heading_list behaviour (timed compass
+    headings from the same OPT run), surfacing by its periodic surface behaviour like a DR list."""
+    shutil.copy(DATA / "table11_small.toml", tmp_path / "s.toml")
+    (tmp_path / "h.toml").write_text(
+        'format = "simstack-campaign-1"\nname = "hl"\nscenario = "s.toml"\n[campaign]\nmax_days = 0.09\n'
+        'surface_every_h = 1.0\npath = "smoothed"\n[[strategy]]\nname = "replanned headings"\n'
+        'guidance = "heading-list"\n')
+    out = tmp_path / "o"
+    assert main(["campaign", str(tmp_path / "h.toml"), "--out", str(out)]) == 0
+    st = json.loads((out / "replanned-headings" / "state.json").read_text())
+    assert len(st["legs"]) >= 2 and st["plans"] == len(st["legs"]) and "out of time" in st["end_reason"]
+    leg = out / "replanned-headings" / "leg01"
+    assert (leg / "mission" / "mafiles" / "headin10.ma").is_file()
+    mi = (out / st["legs"][0]["mission"]).read_text()
+    assert "behavior: heading_list" in mi and "when_secs(s) 3600" in mi
+    assert (leg / "heading_list.csv").is_file()
+    assert st["legs"][1]["start_fix_m"] == st["legs"][0]["fix_m"]
+    # the glider went toward the goal: the fixes close in on it
+    assert st["legs"][1]["fix_to_goal_m"] < st["legs"][0]["fix_to_goal_m"] < 50_000.0

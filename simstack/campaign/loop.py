@@ -13,8 +13,8 @@ until a fix lies within the arrival radius of the goal, the time is up, or
 (the paper's open loop) the single list is done.
 
 Everything a leg produced goes to ``DIR/<strategy>/legNN/`` (plan CSV, DR or
-heading list, mission files, the flight's records ``flight.npz`` and events
-``events.json``); ``DIR/<strategy>/state.json`` is replaced atomically after
+heading list, mission files, the glider's Dinkum logs ``dbd/``, the flight's
+records ``flight.npz`` and events ``events.json``); ``DIR/<strategy>/state.json`` is replaced atomically after
 each completed leg and holds all the loop needs to go on. A killed campaign
 resumes from there (``run_campaign(..., resume=True)``): a leg folder past
 the state is a leg that did not finish and is flown again from its start, so
@@ -271,6 +271,7 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     from simstack.control.mission_file import load_mission
     from simstack.glidersim.runner import fly
     from simstack.guidance.lists import DRListFailed
+    from simstack.dinkum.observer import DinkumLogger
     from simstack.ocean.cf import CurrentsError
     from simstack.planner import NoPathError
 
@@ -340,8 +341,10 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
         remaining = cfg.max_s - st["t_s"]
         t = time.perf_counter()
         try:
+            # the glider's own logs of the leg, as it would send them home: Dinkum .dbd (+ .cac cache)
+            dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg)
             res = fly(load_mission(lm.mission_path), vehicle=vehicle, environment=env, start=start,
-                      record=RECORD_EVERY, max_mission_s=remaining)
+                      record=RECORD_EVERY, max_mission_s=remaining, observers=[dinkum])
         except CurrentsError as e:  # e.g. the glider flew out of the truth's files: the leg is lost, say where
             st |= {"done": True, "end_reason": f"leg {leg}: the truth has no current where the glider went: {e}"}
             _write_json(spath, st)
