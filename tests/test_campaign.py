@@ -314,7 +314,7 @@ def test_mab_truth_is_the_hf_radar_hours_and_the_forecast_the_latest_map(tmp_pat
     assert not np.array_equal(truth.velocity(x, y, 10.0, 9 * 3600.0)[0], hour.velocity(x, y, 0.0, 0.0)[0])
     # a campaign longer than the radar hours: a clear error before anything flies
     text = (REPO / "missions" / "campaign_mab.toml").read_text().replace("max_days = 0.9", "max_days = 1.5")
-    for f in ("mab_nybight.toml",):
+    for f in ("campaign_mab_scenario.toml",):
         shutil.copy(REPO / "missions" / f, tmp_path / f)
     (tmp_path / "c.toml").write_text(text.replace("../tests/", str(REPO / "tests") + "/"))
     assert main(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")]) == 2
