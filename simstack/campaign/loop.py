@@ -82,6 +82,7 @@ class CampaignResult:
     strategies: list[StrategyResult]
     wall_s: float
     preflight_s: float = 0.0  # the plan at departure (checks the goal and the forecast; reused by the strategies)
+    forecast: str = ""        # what the planner saw (ForecastSource.describe())
 
     def to_dict(self) -> dict:
         return {"campaign": self.config.name, "out": str(self.out),
@@ -263,17 +264,16 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     the open loop's plan is the re-planned strategies' first, and the planner
     and list builder are deterministic, so they are made once.
     """
-    from simstack.guidance.lists import create_dr_list
-
-    memo = {} if memo is None else memo
     from drivers.environment import Environment
     from drivers.state import StartState
     from simstack.control.mission_file import load_mission
-    from simstack.glidersim.runner import fly
-    from simstack.guidance.lists import DRListFailed
     from simstack.dinkum.observer import DinkumLogger
+    from simstack.glidersim.runner import fly
+    from simstack.guidance.lists import DRListFailed, create_dr_list
     from simstack.ocean.cf import CurrentsError
     from simstack.planner import NoPathError
+
+    memo = {} if memo is None else memo
 
     sdir = out / strategy.slug
     sdir.mkdir(parents=True, exist_ok=True)
@@ -420,4 +420,4 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
         say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
             f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
         results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo))
-    return CampaignResult(cfg, out, results, time.perf_counter() - t0, pre)
+    return CampaignResult(cfg, out, results, time.perf_counter() - t0, pre, source.describe())

@@ -55,8 +55,6 @@ def _plan_xy(leg_dir: Path) -> np.ndarray | None:
 
 def write_markdown(result: CampaignResult, path: Path, figure: Path | None) -> Path:
     cfg = result.config
-    from simstack.campaign.loop import make_source
-
     lines = [f"# Campaign {cfg.name}", "", cfg.description, "",
              f"- scenario: {cfg.scenario.name} (truth: "
              + (f"{len(cfg.truth_files)} current files from `{Path(cfg.truth_files[0]).name}`" if cfg.truth_files
@@ -64,7 +62,7 @@ def write_markdown(result: CampaignResult, path: Path, figure: Path | None) -> P
              f"start ({cfg.scenario.start_m[0] / 1000:g}, {cfg.scenario.start_m[1] / 1000:g}) km, goal "
              f"({cfg.scenario.goal_m[0] / 1000:g}, {cfg.scenario.goal_m[1] / 1000:g}) km, departure field day "
              f"{cfg.departure_s / DAY_S:g}",
-             f"- forecast: {make_source(cfg).describe()}",
+             f"- forecast: {result.forecast}",
              f"- vehicle {cfg.vehicle}, tactics {cfg.tactics}; surfacing every {cfg.surface_every_s / 3600:g} h "
              f"(re-planned strategies); arrival radius {cfg.arrival_radius_m / 1000:g} km; max {cfg.max_s / DAY_S:g} d",
              "", "| strategy | arrived | arrival error (m) | travel time (d) | surfacings | re-plans | distance (km) "
