@@ -343,3 +343,21 @@ def test_heading_list_strategy_flies_timed_headings(tmp_path):
     assert st["legs"][1]["start_fix_m"] == st["legs"][0]["fix_m"]
     # the glider went toward the goal: the fixes close in on it
     assert st["legs"][1]["fix_to_goal_m"] < st["legs"][0]["fix_to_goal_m"] < 50_000.0
+
+
+def test_forecast_files_that_end_too_soon_fail_before_flying(tmp_path, capsys):
+    """An issued forecast from files (here the radar's first five hours, issued at 00:00 UTC) that ends
+    before the plan at departure does: a clear error naming the forecast, nothing flown."""
+    shutil.copy(REPO / "missions" / "campaign_mab_scenario.toml", tmp_path / "campaign_mab_scenario.toml")
+    radar = REPO / "tests/data/currents/hfradar_maracoos_6km_oi_20190101_hourly"
+    text = (REPO / "missions" / "campaign_mab.toml").read_text().replace("../tests/", str(REPO / "tests") + "/")
+    head, _, rest = text.partition("[forecast]")
+    files = ",".join(str(radar / f"RU_MARA_20190101T0{h}0000Z.nc") for h in range(5))
+    forecast = (f'[forecast]\nkind = "issued"\n[[forecast.issue]]\nissued_d = -0.0417\nlabel = "radar 00-04 UTC"\n'
+                f'files = "{files}"\n\n[[strategy]]' + rest.partition("[[strategy]]")[2])
+    (tmp_path / "c.toml").write_text(head + forecast)
+    assert main(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "forecast radar 00-04 UTC does not cover the plan at departure" in err and "Traceback" not in err
+    assert "2019-01-01T04:00:00" in err  # the reader says where its time span ends
+    assert not (tmp_path / "o").exists()

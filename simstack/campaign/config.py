@@ -33,7 +33,8 @@ Format (``format = "simstack-campaign-1"``; every length carries ``_km`` /
     # [[forecast.issue]]
     # issued_d = 2.0
     # valid_d = [2.0, 4.0]        # field days it covers (optional)
-    # model = "paper_3d_jet"      # any [current] model and its parameters
+    # model = "paper_3d_jet"      # any [current] model and its parameters, or
+    # files = "cmems/run_20240101/*.nc"   # a forecast product's files (simstack.ocean.open_currents)
 
     # kind = "persistence": every file of a series is one steady forecast, issued at its own
     # time -- the pilot plans on the latest observed map (e.g. HF-radar hours)
@@ -255,6 +256,27 @@ def _files(w: _Where, table: str, t: dict, key: str, base: Path) -> tuple[str, .
         raise w.error(table, key, str(e)) from None
 
 
+def _model_spec(w: _Where, tn: str, iss: dict, n: int) -> dict:
+    """A ``[current]``-style model table of a forecast issue, checked by building it."""
+    model = _text(w, tn, iss, "model", None, CURRENT_MODELS, n)
+    if model == "meandering_jet":
+        raise w.error(tn, "model", "meandering_jet is dimensionless; use paper_3d_jet", n)
+    spec: dict = {"model": model}
+    if model == "uniform":
+        spec["u"], spec["v"] = _num(w, tn, iss, "u_mps", nth=n), _num(w, tn, iss, "v_mps", nth=n)
+    else:
+        for k in JET_KEYS:
+            if k in iss:
+                spec[k] = _num(w, tn, iss, k, nth=n)
+        if "W0_mps" in iss:
+            spec["W0_mps"] = _num(w, tn, iss, "W0_mps", nth=n)
+    try:
+        make_current(spec)
+    except (ValueError, TypeError) as e:
+        raise w.error(tn, "model", str(e), n) from None
+    return spec
+
+
 def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = None) -> CampaignConfig:
     w = _Where(path, text)
     data_dir = path.parent if data_dir is None else data_dir
@@ -364,23 +386,15 @@ def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = No
         out = []
         for n, iss in enumerate(issues):
             tn = "forecast.issue"
-            _unknown(w, tn, iss, {"issued_d", "valid_d", "label", "model", *JET_KEYS, "W0_mps", "u_mps", "v_mps"}, n)
-            model = _text(w, tn, iss, "model", None, CURRENT_MODELS, n)
-            if model == "meandering_jet":
-                raise w.error(tn, "model", "meandering_jet is dimensionless; use paper_3d_jet", n)
-            spec: dict = {"model": model}
-            if model == "uniform":
-                spec["u"], spec["v"] = _num(w, tn, iss, "u_mps", nth=n), _num(w, tn, iss, "v_mps", nth=n)
+            _unknown(w, tn, iss, {"issued_d", "valid_d", "label", "model", "files", *JET_KEYS, "W0_mps", "u_mps",
+                                  "v_mps"}, n)
+            if ("files" in iss) == ("model" in iss):
+                raise w.error(tn, None, "give the forecast as model = \"...\" (and its parameters) or as "
+                                        "files = \"...\" (current files), one of them", n)
+            if "files" in iss:  # a forecast product's files: its field times on the truth's clock
+                spec: dict = {"files": _files(w, tn, iss, "files", data_dir)}
             else:
-                for k in JET_KEYS:
-                    if k in iss:
-                        spec[k] = _num(w, tn, iss, k, nth=n)
-                if "W0_mps" in iss:
-                    spec["W0_mps"] = _num(w, tn, iss, "W0_mps", nth=n)
-            try:
-                make_current(spec)
-            except (ValueError, TypeError) as e:
-                raise w.error(tn, "model", str(e), n) from None
+                spec = _model_spec(w, tn, iss, n)
             valid = _pair(w, tn, iss, "valid_d", DAY_S, n) or (-math.inf, math.inf)
             if not valid[1] > valid[0]:
                 raise w.error(tn, "valid_d", f"needs first < last, got {iss['valid_d']!r}", n)

@@ -130,8 +130,16 @@ def make_source(cfg: CampaignConfig) -> ForecastSource:
         return TruthWithError(truth_factory(cfg), time_shift_s=fc.time_shift_s, offset_m=fc.offset_m,
                               speed_factor=fc.speed_factor, noise_mps=fc.noise_mps, noise_scale_m=fc.noise_scale_m,
                               seed=fc.seed)
-    return IssuedForecasts([Issue(i["issued_s"], (lambda s=i["spec"]: make_current(s)), i["label"],
-                                  i["valid_from_s"], i["valid_to_s"]) for i in fc.issues])
+    def factory(spec: dict) -> Callable[[], Any]:
+        if "files" in spec:  # a forecast product's files, on the truth's clock and the campaign's frame
+            from simstack.ocean.gridded import open_currents
+
+            epoch = cfg.truth_epoch or (str(truth_factory(cfg)().epoch) if cfg.truth_files else None)
+            return lambda: open_currents(list(spec["files"]), frame=cfg.scenario.origin, epoch=epoch)
+        return lambda: make_current(spec)
+
+    return IssuedForecasts([Issue(i["issued_s"], factory(i["spec"]), i["label"], i["valid_from_s"], i["valid_to_s"])
+                            for i in fc.issues])
 
 
 def make_vehicle(name: str):
@@ -210,6 +218,7 @@ def load_resume(out: Path) -> CampaignConfig:
 def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = None) -> None:
     """What must hold before anything flies: a forecast at departure that covers the plan, a truth
     that covers the campaign, a goal the planner can reach. Raises ``UserError`` / ``CampaignFailed``."""
+    from simstack.ocean.cf import CurrentsError
     from simstack.planner import NoPathError
 
     t0 = cfg.departure_s
@@ -227,6 +236,9 @@ def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = N
     except NoPathError as e:
         raise CampaignFailed(f"{cfg.path}: no path from the start to the goal on the forecast at departure "
                              f"(unreachable goal): {e}") from None
+    except CurrentsError as e:  # a file forecast asked outside its grid or time span while planning
+        raise ForecastCoverageError(f"{cfg.path}: forecast {fc.label} does not cover the plan at departure: "
+                                    f"{e}") from None
     fc.check_covers(t0, float(lp.path.t_s[-1]), "the plan at departure")
     if memo is not None:
         x, y = cfg.scenario.start_m
