@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "simstack.glidersim.cli",      # run, tactical
     "simstack.telemetry.cli",      # listen, replay, serve
     "simstack.experiments.cli",    # experiments
+    "simstack.campaign.cli",       # campaign
 )
 
 #: command -> (module that registers it, its one-line help), so that
@@ -52,6 +53,8 @@ COMMAND_INDEX: dict[str, tuple[str, str]] = {
     "replay": ("simstack.telemetry.cli", "republish runs' MCAP logs on Zenoh with their original pacing"),
     "serve": ("simstack.telemetry.cli", "a service on Zenoh that flies submitted missions (submit / status "
               "/ cancel)"),
+    "campaign": ("simstack.campaign.cli", "plan on a forecast, fly in the truth, re-plan at every surfacing: "
+                 "strategies side by side"),
     "experiments": ("simstack.experiments.cli", "reproduce the paper's section VI (Tables IX-XII, Figs 4-8) "
                     "with a report"),
 }

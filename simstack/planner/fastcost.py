@@ -142,7 +142,7 @@ def _speed(cu, cv, ex, ey, V):
     if disc < 0.0:
         return -math.inf
     v = cp + math.sqrt(disc)
-    return v if v > SPEED_TOL * V else 0.0  # rounding residue: see traveltime.SPEED_TOL
+    return 0.0 if v <= SPEED_TOL * V else v  # rounding residue (see traveltime.SPEED_TOL); a NaN stays NaN
 
 
 @_jit

@@ -198,7 +198,7 @@ def path_speed(cu: float, cv: float, ex: float, ey: float, v_mps: float) -> floa
     if disc < 0.0:
         return -math.inf
     v = cp + math.sqrt(disc)
-    return v if v > SPEED_TOL * v_mps else 0.0
+    return 0.0 if v <= SPEED_TOL * v_mps else v  # a NaN (outside a current file) stays NaN
 
 
 def _check_accuracy(h0: float, h_min: float, h_max: float, eps: float, tau: float) -> None:
