@@ -236,9 +236,11 @@ def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = N
     except NoPathError as e:
         lo, hi = field_time_range(fc.field)
         if math.isfinite(hi):  # a file forecast: times past its end are impassable to the planner, not "currents"
+            when = getattr(fc.field, "datetime", None)
+            span = f" ({when(lo)}Z to {when(hi)}Z)" if callable(when) else ""
             raise ForecastCoverageError(
                 f"{cfg.path}: forecast {fc.label} does not cover the plan at departure: it covers field days "
-                f"{lo / DAY_S:.3f} to {hi / DAY_S:.3f} and no route from the start reaches the goal inside that span (the planner does not extrapolate a current "
+                f"{lo / DAY_S:.3f} to {hi / DAY_S:.3f}{span} and no route from the start reaches the goal inside that span (the planner does not extrapolate a current "
                 f"file in time): {e}") from None
         raise CampaignFailed(f"{cfg.path}: no path from the start to the goal on the forecast at departure "
                              f"(unreachable goal): {e}") from None
