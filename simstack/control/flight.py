@@ -34,7 +34,8 @@ from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
                                              DeadReckoning)
 from simstack.control.sensors import SENSORS
-from simstack.geo import metres_per_degree
+from simstack.control.vocabulary import INERT_SETTINGS, SETTABLE_PREFIXES, SIMULATOR_SETTINGS, sensor_vocabulary
+from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree  # noqa: F401 (re-exported)
 
 __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to_ddmm_scalar",
            "RUNNING", "COMPLETED", "ABORTED"]
@@ -50,41 +51,44 @@ class MissionConfigError(ValueError):
     """A mission the flight software cannot fly (message names file:line where known)."""
 
 
-def ddmm_to_deg_scalar(v: float) -> float:
-    """Signed DDMM.mmm -> decimal degrees (plain float)."""
-    a = -v if v < 0 else v
-    d = math.floor(a / 100.0)
-    deg = d + (a - 100.0 * d) / 60.0
-    return -deg if v < 0 else deg
+def _settings(overrides: Iterable[tuple[str, float, str]]
+              ) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+    """(modelled, kept, given): u_/f_/c_ defaults from the sensor table with the overrides (name, value,
+    where) applied; the settings of sensors a real glider knows but simstack does not model (kept as
+    set); and every setting given, last one winning (for the logs).
 
-
-def deg_to_ddmm_scalar(deg: float) -> float:
-    """Decimal degrees -> signed DDMM.mmm (plain float)."""
-    a = -deg if deg < 0 else deg
-    w = math.floor(a)
-    v = w * 100.0 + (a - w) * 60.0
-    return -v if deg < 0 else v
-
-
-def _settings(overrides: Iterable[tuple[str, float, str]]) -> dict[str, float]:
-    """u_/f_/c_ defaults from the sensor table, then the overrides (name, value, where)."""
+    Names match case-insensitively, as on the glider. A name no glider knows, or one the glider measures
+    itself (``m_``, ``sci_``), is an error naming where it was set.
+    """
     out = {n: float(s.default) for n, s in SENSORS.items()
            if n[:2] in ("u_", "f_", "c_") and isinstance(s.default, float)}
+    kept: dict[str, float] = {}
+    given: dict[str, float] = {}
     for name, value, where in overrides:
-        s = SENSORS.get(name)
+        low = name.lower()
+        s = SENSORS.get(low)
         if s is None:
-            raise MissionConfigError(f"{where}: sensor {name!r} is not in simstack's sensor table "
-                                     "(simstack.control.sensors.SENSORS)")
-        if name[:2] not in ("u_", "f_", "c_"):
+            voc = sensor_vocabulary()
+            if low not in voc:
+                close = voc.suggest(low)
+                hint = f" (did you mean {close!r}?)" if close else ""
+                raise MissionConfigError(f"{where}: sensor {name!r} is not a sensor any glider knows{hint}")
+        if low[:2] not in SETTABLE_PREFIXES:
             raise MissionConfigError(f"{where}: sensor {name} is measured or computed by the glider; "
-                                     "a mission may set u_, c_ and f_ sensors only")
+                                     f"a mission may set {', '.join(SETTABLE_PREFIXES)} sensors only")
         v = float(value)
         if not math.isfinite(v):
             raise MissionConfigError(f"{where}: sensor {name} must be a finite number, got {value!r}")
-        out[name] = v
+        given[low] = v
+        if low in out:
+            out[low] = v
+            if low in INERT_SETTINGS:
+                kept[low] = v
+        else:
+            kept[low] = v
     if not out["u_cycle_time"] > 0:
         raise MissionConfigError(f"u_cycle_time must be > 0 s, got {out['u_cycle_time']}")
-    return out
+    return out, kept, given
 
 
 class FlightSoftware:
@@ -104,11 +108,16 @@ class FlightSoftware:
         self.name = name
         self.behaviors = list(behaviors)
         self.cycle_list = [b for b in self.behaviors if not b.passive]
-        self.u = _settings(settings)
+        self.u, self.kept_settings, self.given_settings = _settings(settings)
+        #: sensors the mission (or caller) set that simstack keeps but does not model, each once
+        self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
+                                                          if n not in SIMULATOR_SETTINGS))
         u = self.u
         self.u_cycle_time = u["u_cycle_time"]
         self.use_cc = u["u_use_current_correction"] != 0.0
         self.u_reqd_depth_at_surface = u["u_reqd_depth_at_surface"]
+        self.u_iridium_call_secs = max(u["u_iridium_call_secs"], 0.0)
+        self.f_max_working_depth = u["f_max_working_depth"]
         self.u_dive_depth = u["u_dive_depth_underwater"]
         self.pump_max = u["f_ballast_pumped_safety_max"]
         self.batt_lo, self.batt_hi = u["f_battpos_safety_min"], u["f_battpos_safety_max"]
@@ -141,6 +150,8 @@ class FlightSoftware:
         self.m_heading = 0.0
         self.m_roll = 0.0
         self.m_altitude = -1.0
+        self.m_battery = math.nan  # V, and the fuel gauge (%): read each cycle, checked by abend
+        self.m_lithium_battery_relative_charge = math.nan
         self.m_battpos = 0.0
         self.m_oil = 0.0
         self.m_fin = 0.0
@@ -240,6 +251,25 @@ class FlightSoftware:
     @staticmethod
     def idle(me: Behavior, owner: Behavior | None) -> bool:
         return owner is None or owner is me
+
+    def starting_on_idle(self, me: Behavior) -> bool:
+        """Another behaviour starts this cycle because a control went idle (start_when 2-4).
+
+        Why: "stack idle" means no behaviour is active. When prepare_to_dive ends, the yo waiting
+        for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take that
+        cycle for an idle stack (it would end missions at their first dive).
+        """
+        for b in self.cycle_list:
+            if b is not me and b.state == WAITING and 2 <= b.start_when <= 4 and b.ready(self):
+                return True
+        return False
+
+    def lower_starts_on(self, me: Behavior, code: int) -> bool:
+        """A behaviour below ``me`` waiting for the same idle control (start_when ``code``) starts now."""
+        for b in self.cycle_list:
+            if b.index > me.index and b.state == WAITING and b.start_when == code and b.ready(self):
+                return True
+        return False
 
     def want_heading(self, b: Behavior, heading_rad: float) -> None:
         if self.hdg_owner is None or self.hdg_owner is b:
@@ -341,6 +371,8 @@ class FlightSoftware:
         self.m_battpos = s["m_battpos"]
         self.m_oil = s["m_de_oil_vol"]
         self.m_fin = s["m_fin"]
+        self.m_battery = s["m_battery"]
+        self.m_lithium_battery_relative_charge = s["m_lithium_battery_relative_charge"]
         if dt > 0.0:
             d = hd - hd_prev
             if d > math.pi:
@@ -397,6 +429,9 @@ class FlightSoftware:
             self._hold_for_first_fix()
         elif self._abort_phase:
             self._abort_step()
+        elif not self.cycle_list:
+            # a mission of sensor settings only (ctdon.mi): the glider applies them and the mission is done
+            self.end_mission(None, "no behaviour to fly: the mission's sensor settings are applied, mission done")
         else:
             for b in self.cycle_list:
                 st = b.state
@@ -515,6 +550,19 @@ class FlightSoftware:
         self.x_behavior = top.name if top is not None else ("abort" if self._abort_phase else "")
 
     # ------------------------------------------------------------------ reporting
+    def kept_sensors(self) -> dict[str, tuple[float, str, int]]:
+        """Every sensor setting made (vehicle, autoexec, mission, caller): name -> (value, unit, dbd bytes).
+
+        A glider logs every sensor it knows, modelled here or not; the Dinkum logger writes these as
+        sensors that hold their value (those the per-cycle state carries are logged from it instead).
+        """
+        voc = sensor_vocabulary()
+        out = {}
+        for n, v in self.given_settings.items():
+            k = voc[n] if n in voc else None
+            out[n] = (v, k.units[0] if k and k.units else "nodim", k.nbytes if k and k.nbytes in (1, 2, 4, 8) else 4)
+        return out
+
     def position_deg(self) -> tuple[float, float]:
         """The believed position (lat, lon) in decimal degrees."""
         return self.lmc_to_deg(self.dr.x, self.dr.y)

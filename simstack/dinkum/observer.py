@@ -32,14 +32,48 @@ from simstack.dinkum.names import DinkumName
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
 from simstack.observer import NullObserver
 
-__all__ = ["DinkumLogger", "table_sensors"]
+__all__ = ["DinkumLogger", "table_sensors", "mark_updates", "SET_ON_EVENT"]
 
 #: rows per buffer chunk: a segment costs 8 bytes per sensor and cycle, not a Python list per cycle
 _CHUNK = 2048
 
+#: Sensors the glider sets only when something happens, not every cycle: a GPS fix
+#: (``m_gps_*``), a new depth-averaged current estimate (``m_water_vx/vy``), a new
+#: waypoint or dive/climb command (``c_wpt_*``, ``c_pitch``, ``c_de_oil_vol``), an
+#: inflection (``m_tot_num_inflections``). A Dinkum file marks such a sensor updated
+#: only in the cycle it was set -- comet's own files: ``m_gps_lat`` 88 updates in
+#: 6866 cycles, ``m_water_vx`` 6, ``c_wpt_lat`` 1 -- so a dbdreader script finds
+#: the fixes and estimates by their updates. The flight software's state carries
+#: the value it holds; a cycle that sets it is one where it changes (a new fix or
+#: estimate never repeats the last to the bit). Every other sensor -- the measured
+#: ones (depth, attitude, motor positions, time) and the simulation's truth
+#: (``xs_...``) -- is updated every cycle.
+SET_ON_EVENT: frozenset[str] = frozenset({
+    "m_gps_lat", "m_gps_lon", "m_gps_status", "m_water_vx", "m_water_vy",
+    "c_wpt_lat", "c_wpt_lon", "c_wpt_x_lmc", "c_wpt_y_lmc", "c_pitch", "c_de_oil_vol",
+    "m_tot_num_inflections",
+})
+
+
+def mark_updates(columns: Mapping[str, np.ndarray], held: Mapping[str, float],
+                 on_event: frozenset[str] = SET_ON_EVENT) -> dict[str, np.ndarray]:
+    """Per-cycle columns with the :data:`SET_ON_EVENT` sensors NaN (not updated) in every cycle
+    that does not change them; ``held``: what each held before the first row (the file's
+    initial line). Other columns are returned as given."""
+    out = dict(columns)
+    for n in on_event.intersection(columns):
+        col = np.asarray(columns[n], dtype=float)
+        full = np.concatenate(([held.get(n, np.nan)], col))
+        # what the sensor held before each row: the last value it was set to (NaN rows set nothing)
+        idx = np.maximum.accumulate(np.where(np.isfinite(full), np.arange(len(full)), 0))
+        prev = full[idx][:-1]
+        out[n] = np.where(col == prev, np.nan, col)
+    return out
+
 
 def table_sensors() -> tuple[tuple[DinkumSensor, ...], dict[str, float]]:
-    """The flight software's sensor table as Dinkum sensors (the numeric ones), and their numeric defaults."""
+    """The flight software's sensor table and the truth as Dinkum sensors (the numeric ones), and their
+    numeric defaults."""
     from simstack.control.sensors import SENSORS
 
     sensors = []
@@ -50,6 +84,13 @@ def table_sensors() -> tuple[tuple[DinkumSensor, ...], dict[str, float]]:
         sensors.append(DinkumSensor(name, d.unit, d.nbytes))
         if isinstance(d.default, (int, float)) and math.isfinite(float(d.default)):
             defaults[name] = float(d.default)
+    # the simulation's truth beside them (defined on the driver's side, simstack.cycle_schema)
+    from simstack.cycle_schema import truth_dinkum_sensors
+
+    for name, unit, nbytes, _ in truth_dinkum_sensors():
+        sensors.append(DinkumSensor(name, unit, nbytes))
+        if unit not in ("lat", "lon"):
+            defaults[name] = 0.0
     return tuple(sensors), defaults
 
 
@@ -124,6 +165,8 @@ class DinkumLogger(NullObserver):
         self._name: DinkumName | None = None
         self._last: dict[str, float] = {}
         self._segment = 0
+        self._settings: dict[str, Any] = {}
+        self._consts: dict[str, float] = {}
 
     # -- RunObserver ---------------------------------------------------------
     def on_start(self, meta: Mapping[str, Any]) -> None:
@@ -135,6 +178,8 @@ class DinkumLogger(NullObserver):
             m = Path(str(mission)).name
             self.mission_name = m if "." in m else m + ".mi"
         self.mission_name = self.mission_name.upper().replace(" ", "_")
+        # sensors the mission set that the simulation does not model: logged holding their value
+        self._settings = {str(k): v for k, v in dict(meta.get("sensor_settings") or {}).items()}
         if self.glider is None:
             g, v = meta.get("glider"), meta.get("vehicle")
             if isinstance(g, str) and g:
@@ -212,11 +257,17 @@ class DinkumLogger(NullObserver):
                 self.unlisted.append(k)
             except ValueError:
                 self.skipped_non_numeric.add(k)
+        self._consts = {}
+        for k, (v, unit, nb) in getattr(self, "_settings", {}).items():
+            if k not in keys:
+                if k not in known:
+                    base.append(DinkumSensor(k, unit, nb))
+                self._consts[k] = float(v)
         self._sensors = tuple(base)
         present = [s.name for s in base if s.name in keys]
         self._names = present
         self._secs_index = present.index("m_present_secs_into_mission") if self._t_s_as_secs else -1
-        self._full = SensorList(self._sensors, present)
+        self._full = SensorList(self._sensors, [*present, *self._consts])
         self._sbd = SensorList(self._sensors, self.sbd_sensors) if self.sbd_sensors else None
         if self._sbd is not None:
             missing = [n for n in self.sbd_sensors if n not in keys]
@@ -230,23 +281,19 @@ class DinkumLogger(NullObserver):
         Two runs into one directory then never overwrite each other, and a
         ``glider-YYYY-DDD-MM-*`` pattern picks one run.
         """
+        from simstack.logtargets import claim_number
+
         stem = name.padded_filename.rsplit("-", 2)[0]  # glider-YYYY-DDD
-        used = []
-        for d in (self.dbd_dir, self.dba_dir):
-            if d is None or not d.is_dir():
-                continue
-            for p in d.glob(f"{stem}-*-*.*"):
-                parts = p.stem.rsplit("-", 2)
-                if len(parts) == 3 and parts[1].isdigit():
-                    used.append(int(parts[1]))
-        n = self.mission_number
-        return max(n, max(used) + 1) if used else n
+        dirs = [d for d in (self.dbd_dir, self.dba_dir) if d is not None]
+        return claim_number(dirs, stem, self.mission_number)  # O_EXCL: two runs never share a number
 
     def _close_segment(self) -> None:
         parts = self._chunks + ([self._buf[: self._nbuf]] if self._buf is not None else [])
         data = np.concatenate(parts) if parts else np.zeros((0, len(self._names)))
         self._chunks, self._buf, self._nbuf = [], None, 0
         columns = {n: data[:, i] for i, n in enumerate(self._names)}
+        for n, v in self._consts.items():
+            columns[n] = np.full(data.shape[0], v)
         t = columns.get("m_present_time")
         t0 = float(t[0]) if t is not None and np.isfinite(t[0]) else time.time()
         if self._name is None:
@@ -258,6 +305,8 @@ class DinkumLogger(NullObserver):
             self._last = {n: float(columns[n][0]) for n in self._names if np.isfinite(columns[n][0])}
         initial = dict(self._last)
         initial["m_present_time"] = t0
+        # held before this file: the previous segment's last values (the first file: its first cycle)
+        columns = mark_updates(columns, initial if self._name.segment else {})
         if self.dbd_dir is not None:
             cache = self.dbd_dir / "cache"
             self.written.append(

@@ -26,9 +26,10 @@ from typing import Any
 from simstack.errors import UserError
 
 #: Modules that may contribute observer options to ``simstack run``.
-OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks")
+OBSERVER_HOOKS = ("simstack.telemetry.cli_hooks", "simstack.dinkum.cli_hooks", "simstack.telemetry.foxglove")
 
-FIELDS_HELP = "uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, or none (default)"
+FIELDS_HELP = ("uniform:U,V (m/s east, north), paper_3d_jet, dimensional_jet, current file(s) FILE.nc[,FILE...] / "
+               "a glob / a folder (their bottom is the seafloor), or none (default)")
 
 
 def _hooks() -> list[Any]:
@@ -128,8 +129,8 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
     depths = dict(climb_to_m=args.climb_to, dive_to_m=args.dive_to)
     try:
         if suffix == ".mi":
-            from simstack.control.sensors import SENSORS
-            m = load_mission(path, known_sensors=SENSORS)  # sensor: names and units checked at file:line
+            from simstack.control.vocabulary import sensor_vocabulary
+            m = load_mission(path, known_sensors=sensor_vocabulary())  # names and units checked at file:line
             for b in m.behaviors:  # default start: the first waypoint of the first goto_list
                 if b.name == "goto_list" and b.blocks.get("waypoints"):
                     from simstack.geo import ddmm_to_deg
@@ -150,7 +151,8 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
                                                 list_when_wpt_dist_m=args.wpt_dist or _wpt_dist(dr.xy_dr),
                                                 **depths)
                     hints.update(origin=(frame.lat0_deg, frame.lon0_deg), start_xy=tuple(dr.xy_dr[0]),
-                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]))
+                                 field_t0_s=dr.start_time_s, frame=frame, planned_s=float(dr.t_s[-1]),
+                                 list_v_dr_mps=float(dr.v_dr_mps))
                 else:
                     hl = read_heading_list(path)
                     frame = _frame_arg(args) or hl.origin or PAPER_ORIGIN
@@ -217,24 +219,51 @@ def _run(args: argparse.Namespace) -> int:
         _positive(name, v)
     if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
         raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
-    field = _field(args.field)
+    from simstack import limits
+    limits.check_run({"speed": speed, "cycle_s": args.cycle, "cycle_overrun_ms": args.cycle_overrun_ms,
+                      "command_latency_s": args.command_latency, "max_hours": args.max_hours,
+                      "water_depth_m": args.water_depth, "field_t0_days": args.field_t0})
     mission, hints = _mission_from_path(Path(args.mission), args)
+    if args.autoexec is not None:
+        from simstack.control.autoexec import apply_autoexec, read_autoexec
+        from simstack.control.mission_file import MissionFileError
+        if not Path(args.autoexec).is_file():
+            raise UserError(f"--autoexec {args.autoexec}: no such file")
+        try:
+            mission = apply_autoexec(mission, read_autoexec(args.autoexec))
+        except MissionFileError as e:
+            raise UserError(str(e)) from None
+    from simstack.control.sim_settings import simulator_settings
+    sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; options override them
+    if args.field is None and sim.current_east_north() is not None:
+        from simstack.ocean import UniformCurrent
+        field = UniformCurrent(*sim.current_east_north())
+    else:
+        field = _field(args.field or "none")
+    water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
+    if "list_v_dr_mps" in hints:  # a DR list built for another DR speed misses the goal silently
+        from simstack.glidersim.dr_check import dr_speed_warning
+        warn = dr_speed_warning(hints["list_v_dr_mps"], args.vehicle or hints["vehicle"], source=str(args.mission))
+        if warn:
+            print(f"simstack run: {warn}", file=sys.stderr, flush=True)
     if args.flight_model is not None:
         if args.flight_model not in ("steady", "dynamic"):
             raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
         vehicle = vehicle.with_(flight_model=args.flight_model)
-    origin = _origin(args.origin) or hints["origin"]
+    origin = _origin(args.origin) or sim.start or hints["origin"]
     if origin is None:
         if Path(args.mission).suffix.lower() == ".ma":
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
         origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
+    limits.check_run({}, mission, _sets(args.set), (*origin, "--origin" if args.origin else
+                                                    (limits.mission_start(mission) or (0, 0, "the start"))[2]))
     frame = hints.get("frame") or LocalFrame(*origin)
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)
     t0 = args.field_t0 * 86400.0 if args.field_t0 is not None else (hints["field_t0_s"] or 0.0)
     try:
-        env = Environment(field, frame, field_t0_s=t0, water_depth_m=args.water_depth)
+        env = Environment(field, frame, field_t0_s=t0, water_depth_m=water_depth)
         start = StartState(x_m=float(sx), y_m=float(sy))
     except (TypeError, ValueError) as e:
         raise UserError(str(e)) from None
@@ -247,6 +276,9 @@ def _run(args: argparse.Namespace) -> int:
     observers = []
     for h in _hooks():
         observers.extend(h.make_observers(args))
+    from simstack.glidersim import summary as pilot
+    pilot_log = pilot.PilotLog(energy=pilot.energy_integrator(vehicle))
+    observers.append(pilot_log)
     overrun = args.cycle_overrun_ms / 1000.0 if args.cycle_overrun_ms is not None else None
     try:
         planned = hints.get("planned_s")
@@ -258,9 +290,15 @@ def _run(args: argparse.Namespace) -> int:
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     s = res.summary()
+    # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
+    goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
+    ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
+    from simstack.logtargets import log_failures
+    s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
+    rc = 1 if s["log_failures"] else 0
     if args.json:
-        print(json.dumps(s, default=_json_default))
-        return 0
+        print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
+        return rc
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
           f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
     print(f"  ended: {s['end_reason']}" + (f"  ABORT {s['abort']}" if s["abort"] else ""))
@@ -271,7 +309,12 @@ def _run(args: argparse.Namespace) -> int:
     print(f"    DR:   {_fmt_pos(s['end_dr'])}")
     print(f"  DR error: {s['dr_error_m']:.1f} m;  surfacings: {s['surfacings']};  inflections: {s['inflections']}")
     print(f"  current estimate m_water_vx/vy: {s['m_water_vx']:.3f}, {s['m_water_vy']:.3f} m/s")
-    return 0
+    if s.get("not_modelled"):
+        print(f"  sensors set, kept, not modelled: {', '.join(s['not_modelled'])}")
+    print("\n".join(pilot.format_summary(ps)))
+    for f in s["log_failures"]:
+        print(f"  LOG LOST: {f}")
+    return rc
 
 
 def _json_default(o: Any) -> Any:
@@ -321,13 +364,15 @@ def register(sub) -> None:
                "  simstack run nsb3.mi --field uniform:0.1,0 --speed 100",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("mission", help="mission .mi (mafiles/ beside missions/), DR / heading list .csv, or goto_list .ma")
-    p.add_argument("--field", default="none", help=f"current field: {FIELDS_HELP}")
+    p.add_argument("--field", default=None, help=f"current field: {FIELDS_HELP.replace(' (default)', '')} "
+                   "(default: the mission's s_water_speed / s_water_direction if set, else none)")
     p.add_argument("--field-t0", type=float, default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
                    help="start position and LMC origin, decimal degrees (default: a list's origin, else the "
-                        "first waypoint of the mission's first goto_list, else 36.0,-70.0)")
-    p.add_argument("--water-depth", type=float, default=1000.0, metavar="M", help="water depth (m, default 1000)")
+                        "mission's s_ini_lat/s_ini_lon, else the first waypoint of the mission's first goto_list, else 36.0,-70.0)")
+    p.add_argument("--water-depth", type=float, default=None, metavar="M",
+                   help="water depth (m; default the mission's s_water_depth_avg (+- s_water_depth_delta), else 1000)")
     p.add_argument("--max-hours", type=float, default=None, metavar="H",
                    help="stop after this much mission time (default: lists twice their planned time + 6 h; "
                         ".mi / .ma missions 24 h -- a mission like nsb3 never ends by itself)")
@@ -352,6 +397,8 @@ def register(sub) -> None:
     p.add_argument("--set", action="append", metavar="SENSOR=VALUE",
                    help="set a u_/c_/f_ sensor after the mission's own sensor: lines (repeatable), "
                         "e.g. u_angle_of_attack=0.09")
+    p.add_argument("--autoexec", default=None, metavar="FILE",
+                   help="the glider's autoexec.mi: its u_/f_ sensor settings apply before the mission's own")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     for h in _hooks():
         h.add_arguments(p)

@@ -35,11 +35,7 @@ from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, fly_
 from simstack.path import PathFileError, PlannedPath
 from simstack.tactics import PAPER_DIMENSIONLESS, PAPER_TABLE11, Tactics
 
-FIELD_HELP = (
-    "current field: paper_3d_jet (the paper's section VI.C jet with the wind layer, m and s), "
-    "dimensional_jet (the same without wind), meandering_jet (dimensionless, section VI.A), "
-    "or uniform:U,V (east, north m/s)"
-)
+from simstack.ocean.factory import FIELD_HELP, is_file_spec  # noqa: E402  (one field factory)
 
 
 #: Tactics that go with the paper's fields when no option says otherwise.
@@ -49,26 +45,11 @@ _PAPER_BASE = {"paper_3d_jet": PAPER_TABLE11, "dimensional_jet": PAPER_TABLE11, 
 # Shared option handling
 # ---------------------------------------------------------------------------
 
-def make_field(spec: str):
-    """A current field from its command-line name."""
-    from simstack.ocean import DimensionalJet, MeanderingJet, UniformCurrent, paper_3d_jet
+def make_field(spec: str, frame: LocalFrame | None = None):
+    """A current field from its command-line name or file(s) (``simstack.ocean.factory.make_field``)."""
+    from simstack.ocean.factory import make_field as _make
 
-    s = spec.strip()
-    if s == "paper_3d_jet":
-        return paper_3d_jet()
-    if s == "dimensional_jet":
-        return DimensionalJet()
-    if s == "meandering_jet":
-        return MeanderingJet()
-    if s.startswith("uniform:"):
-        try:
-            u, v = (float(p) for p in s[len("uniform:"):].split(","))
-        except ValueError:
-            raise UserError(f"--field uniform:U,V needs two numbers (m/s east, north), got {spec!r}") from None
-        if not (math.isfinite(u) and math.isfinite(v)):
-            raise UserError(f"--field uniform:U,V must be finite, got {spec!r}")
-        return UniformCurrent(u, v)
-    raise UserError(f"unknown --field {spec!r}; {FIELD_HELP}")
+    return _make(spec, frame=frame)
 
 
 def parse_origin(text: str | None) -> LocalFrame | None:
@@ -144,16 +125,25 @@ def field_tactics_origin(args, path_meta: dict | None = None):
     the paper's fields.
     """
     sc = _scenario(args)
+    o = parse_origin(args.origin)
     if sc is not None:
         field, base, origin = sc
         if args.field is not None:
-            field = make_field(args.field)
+            field = make_field(args.field, o or origin)
     else:
         name = args.field or "paper_3d_jet"
-        field = make_field(name)
-        base = _PAPER_BASE.get(name)
-        origin = None
         meta = path_meta or {}
+        origin = None
+        if "origin_lat_deg" in meta and "origin_lon_deg" in meta:  # a path planned on a current file
+            try:
+                origin = LocalFrame(float(meta["origin_lat_deg"]), float(meta["origin_lon_deg"]))
+            except ValueError as e:
+                raise UserError(f"{getattr(args, 'path', 'path')}: '# origin_lat_deg/_lon_deg': {e}") from None
+        if is_file_spec(name) and (o or origin) is None:
+            raise UserError(f"--field {name}: a current file needs the lat/lon of the local x/y origin: "
+                            "add --origin LAT,LON (or a --scenario with one)")
+        field = make_field(name, o or origin)
+        base = _PAPER_BASE.get(name)
         if "v_sim_mps" in meta and "v_dr_mps" in meta:
             try:
                 vs, vd = float(meta["v_sim_mps"]), float(meta["v_dr_mps"])
@@ -161,7 +151,6 @@ def field_tactics_origin(args, path_meta: dict | None = None):
             except ValueError as e:
                 raise UserError(f"{args.path}: the path's '# v_sim_mps' / '# v_dr_mps' lines: {e}") from None
     tactics = _tactics(args, base)
-    o = parse_origin(args.origin)
     return field, tactics, (o if o is not None else origin)
 
 
@@ -243,6 +232,14 @@ def _dr_list(args: argparse.Namespace) -> int:
     except PathFileError as e:
         raise UserError(str(e)) from None
     field, tactics, origin = field_tactics_origin(args, path.meta)
+    if args.vehicle:  # tactics measured on that vehicle (simstack tactical); explicit options still win
+        from simstack.glidersim.dr_check import vehicle_tactics
+        try:
+            vs, vd, zc, zd = vehicle_tactics(args.vehicle)
+        except ValueError as e:
+            raise UserError(f"--vehicle: {e}") from None
+        tactics = Tactics(args.v_sim or vs, args.v_dr or vd, args.climb_to if args.climb_to is not None else zc,
+                          args.dive_to if args.dive_to is not None else zd)
     ctl = step_control(args)
     _check_units(args.path, path.meta, field)
     if args.json and "-" in (args.output, args.heading_list, args.ma):
@@ -323,21 +320,30 @@ def _simple_sim(args: argparse.Namespace) -> int:
     except GuidanceError as e:
         raise UserError(str(e)) from None
     sc = _scenario(args)
+    o = parse_origin(args.origin)
     if sc is not None:
         field, base, origin = sc
+        origin = o or origin or lst.origin
         if args.field is not None:
-            field = make_field(args.field)
+            field = make_field(args.field, origin)
     else:
         # the field the list was made for, if it names one of ours; else the paper's
         name = args.field or lst.meta.get("field", "paper_3d_jet")
         if args.field is None and not (name in _PAPER_BASE or name.startswith("uniform:")):
             made = f"the scenario {lst.meta['scenario']}" if "scenario" in lst.meta else f"the field {name!r}"
             raise UserError(f"{args.list}: made for {made}; pass the same --scenario FILE (or a --field)")
-        field = make_field(name)
+        origin = o or lst.origin
+        if is_file_spec(name) and origin is None:
+            raise UserError(f"--field {name}: a current file needs the list's origin or --origin LAT,LON")
+        try:
+            field = make_field(name, origin)
+        except UserError as e:  # (fuzz) the list's own '# field:' line is at fault, not a --field option
+            if args.field is not None:
+                raise
+            from simstack.guidance.lists import meta_line
+            raise UserError(f"{args.list}:{meta_line(args.list, 'field')}: '# field: {name}': "
+                            f"{str(e).split(': ', 1)[-1]}") from None
         base = _PAPER_BASE.get(name)
-        origin = None
-    o = parse_origin(args.origin)
-    origin = o or origin or lst.origin
     v_sim = args.v_sim
     if v_sim is None:
         v_sim = getattr(lst, "v_sim_mps", None) if kind == "dr" else None
@@ -351,6 +357,8 @@ def _simple_sim(args: argparse.Namespace) -> int:
         v_sim = base.v_sim_mps
     if v_sim is None:
         raise UserError("give the simulation speed --v-sim (m/s): the list does not say it")
+    from simstack.limits import VEHICLE_SPEED_MPS
+    VEHICLE_SPEED_MPS.check(v_sim, "--v-sim")  # 1e6 m/s put the glider at latitude -1174901
     ctl = step_control(args)
     try:
         if kind == "dr":
@@ -470,6 +478,8 @@ def register(sub) -> None:
     p.add_argument("--wpt-dist", type=float, metavar="M",
                    help="list_when_wpt_dist of the .ma (default 1%% of the shortest DR leg, 10-500 m)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--vehicle", metavar="NAME", help="build the list with the tactics measured on this Glider "
+                   "Simulator vehicle (comet or paper: its DR and true speed, turn depths; simstack tactical)")
     _add_field_options(p)
     p.set_defaults(func=_dr_list)
 

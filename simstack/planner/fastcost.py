@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import math
 import os
+import types
 from dataclasses import dataclass
 
 import numpy as np
 
 from simstack.ocean.base import CurrentField, SumField, UniformCurrent
 from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
-from simstack.planner.traveltime import DEFAULT_DEPTH_PROFILE, TIME_PASSES, n_passes
+from simstack.planner.traveltime import DEFAULT_DEPTH_PROFILE, SPEED_TOL, TIME_PASSES, n_passes
 
 _numba = None
 HAVE_NUMBA = False
@@ -41,6 +42,14 @@ if os.environ.get("SIMSTACK_NO_NUMBA", "") in ("", "0"):  # set SIMSTACK_NO_NUMB
 
 PART_UNIFORM, PART_JET, PART_WIND = 0, 1, 2
 
+#: False (the analytic fields): only the last depth-profile pass decides passability (a failed pass hands
+#: L / V on). True for gridded fields (``grid_kernels``): a failed pass makes the edge impassable. Why:
+#: on real data (HYCOM off Cape Hatteras, a 0.56 m/s cross-current below 70 m) the distance-linear
+#: pass fails, the L / V guess then makes the dive too slow to reach that depth and the edge looked
+#: passable although the glider, diving at its real rate, cannot hold the track there (solve_ivp of the
+#: time-linear dive, tests/test_gridded_plan.py). A compile-time constant: the analytic kernels are unchanged.
+EVERY_PASS_DECIDES = False
+
 if HAVE_NUMBA:
     _jit = _numba.njit(cache=True, fastmath=False, error_model="numpy")
 else:  # pragma: no cover
@@ -51,10 +60,12 @@ else:  # pragma: no cover
 
 @dataclass(frozen=True)
 class CompiledField:
-    """A field as a table: ``codes`` (parts,) and ``params`` (parts, 8)."""
+    """A field as a table: ``codes`` (parts,) and ``params`` (parts, 8) -- or, for ``kind`` "grid",
+    the packed grid of :mod:`simstack.ocean.grid_kernel`."""
 
     codes: np.ndarray
     params: np.ndarray
+    kind: str = "analytic"
 
 
 def _jet_row(jet: MeanderingJet, L: float, T: float) -> list[float]:
@@ -63,6 +74,9 @@ def _jet_row(jet: MeanderingJet, L: float, T: float) -> list[float]:
 
 def compile_field(field: CurrentField) -> CompiledField | None:
     """The table form of a known field, or None (then use the generic path)."""
+    grid = getattr(field, "codes", None), getattr(field, "params", None)
+    if getattr(field, "grid_kernel", False) and grid[0] is not None:
+        return CompiledField(grid[0], grid[1], "grid")
     parts = field.parts if isinstance(field, SumField) else (field,)
     codes, rows = [], []
     for p in parts:
@@ -127,7 +141,8 @@ def _speed(cu, cv, ex, ey, V):
     disc = cp * cp + V * V - (cu * cu + cv * cv)
     if disc < 0.0:
         return -math.inf
-    return cp + math.sqrt(disc)
+    v = cp + math.sqrt(disc)
+    return 0.0 if v <= SPEED_TOL * V else v  # rounding residue (see traveltime.SPEED_TOL); a NaN stays NaN
 
 
 @_jit
@@ -202,7 +217,7 @@ def _edge_time(codes, params, x0, y0, x1, y1, t0, V, zc, zd, n, h0, h_min, h_max
                     cv = ev
                     v_start = v_end
             if failed:
-                if p == npass - 1:
+                if p == npass - 1 or EVERY_PASS_DECIDES:
                     return math.inf, calls
                 t_dive = seg_len / V
             else:
@@ -235,6 +250,36 @@ def _python(f):
     return getattr(f, "py_func", f)
 
 
+def _rebind(f, name: str, **swap):
+    """Kernel ``f``'s very source compiled with some globals swapped (e.g. ``_current`` -> the grid's).
+
+    Why: the gridded field runs the same step-size control, accept/reject
+    logic and counts as the analytic one -- one source, not a copy. The new
+    function gets its own name, so numba caches it apart from the original."""
+    py = _python(f)
+    g = dict(py.__globals__)
+    g.update(swap)
+    nf = types.FunctionType(py.__code__, g, name, py.__defaults__, py.__closure__)
+    nf.__qualname__ = name
+    return _jit(nf)
+
+
+_GRID_KERNELS = None
+
+
+def grid_kernels():
+    """(edge_time, edge_time_cfg, edges_from) evaluating a packed grid (compiled on first use)."""
+    global _GRID_KERNELS
+    if _GRID_KERNELS is None:
+        from simstack.ocean.grid_kernel import grid_current
+
+        et = _rebind(_edge_time, "_grid_edge_time", _current=grid_current, EVERY_PASS_DECIDES=True)
+        et_cfg = _rebind(_edge_time_cfg, "_grid_edge_time_cfg", _edge_time=et)
+        many = _rebind(_edges_from, "_grid_edges_from", _edge_time=et)
+        _GRID_KERNELS = (et, et_cfg, many)
+    return _GRID_KERNELS
+
+
 class EdgeCost:
     """TRAVELTIME of planner edges for one field, vehicle and dive band.
 
@@ -260,9 +305,10 @@ class EdgeCost:
                      float(accuracy["h0"]), float(accuracy["h_min"]), float(accuracy["h_max"]),
                      float(accuracy["eps"]), float(accuracy["tau"]), npass)
         self.cfg = np.array(self.args, dtype=np.float64)
-        self._one = _edge_time if compiled else _python(_edge_time)
-        self._one_cfg = _edge_time_cfg if compiled else _python(_edge_time_cfg)
-        self._many = _edges_from if compiled else _python(_edges_from)
+        one, one_cfg, many = grid_kernels() if cf.kind == "grid" else (_edge_time, _edge_time_cfg, _edges_from)
+        self._one = one if compiled else _python(one)
+        self._one_cfg = one_cfg if compiled else _python(one_cfg)
+        self._many = many if compiled else _python(many)
         self.cost_function_calls = 0
         self._warm_up()
 

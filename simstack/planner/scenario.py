@@ -39,10 +39,12 @@ from simstack.planner.traveltime import (
     N_SEGMENTS_EDGE,
     _check_accuracy,
 )
+from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
+from simstack.textio import TextFileError, read_text, split_lines
 
 FORMAT = "simstack-scenario-1"
-CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform")
+CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
 JET_KEYS = tuple(PAPER_JET)  # B0, eps, omega, theta, k, c
 
 LENGTH_UNITS = {"_m": 1.0, "_km": 1000.0}
@@ -84,17 +86,32 @@ class Scenario:
 
     def make_field(self) -> CurrentField:
         """A fresh current field (its own ``calls`` counter) as the file describes."""
-        return make_current(self.current)
+        return make_current(self.current, self.origin)
 
     def make_graph(self, sectors: int | None = None) -> GridGraph:
+        obstacles = Obstacles(polygons=list(self.obstacles))
+        if self.current.get("model") == "file":
+            obstacles = land_obstacles(self.make_field(), self.current.get("min_water_depth_m", 0.0),
+                                       polygons=list(self.obstacles))
         return GridGraph(self.x_range_m, self.y_range_m, self.grid_m,
-                         self.sectors if sectors is None else sectors,
-                         Obstacles(polygons=list(self.obstacles)))
+                         self.sectors if sectors is None else sectors, obstacles)
 
 
-def make_current(spec: dict) -> CurrentField:
+def land_obstacles(field, min_water_depth_m: float = 0.0, polygons=()) -> Obstacles:
+    """Obstacles of a gridded field: land / no data (and water shallower than ``min_water_depth_m``),
+    sampled at an eighth of the field's node spacing along every edge."""
+    return Obstacles(polygons=list(polygons),
+                     blocked_at=lambda x, y: field.not_navigable(x, y, min_water_depth_m),
+                     blocked_step=field.node_spacing_m / 8.0)
+
+
+def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
     """Build a field from a validated ``[current]`` table (model name + parameters)."""
     model = spec["model"]
+    if model == "file":
+        from simstack.ocean.factory import open_field_files
+
+        return open_field_files(spec["file"], frame)
     jet_params = {k: spec[k] for k in JET_KEYS if k in spec}
     if model == "uniform":
         return UniformCurrent(spec["u"], spec["v"])
@@ -116,7 +133,7 @@ class _Reader:
 
     def __init__(self, path: Path, text: str, data: dict, units: str) -> None:
         self.path, self.text, self.data, self.units = path, text, data, units
-        self.lines = text.splitlines()
+        self.lines = split_lines(text)
         self.used: dict[str, set[str]] = {}
 
     # -- locating -----------------------------------------------------------
@@ -261,15 +278,15 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises ``ScenarioError`` naming file, line and key."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read scenario file: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path}: not a UTF-8 text file") from None
+        text = read_text(path)
+    except TextFileError as e:
+        raise ScenarioError(f"cannot read scenario file: {e}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
+        if m is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
+            m = re.match(r"(.*)", str(max(1, len(split_lines(text)))))
         where = f"{path}:{m.group(1)}" if m else str(path)
         raise ScenarioError(f"{where}: not valid TOML: {e}") from None
     return parse_scenario(data, path=path, text=text)
@@ -307,11 +324,18 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     sectors = r.number("area", area, "sectors", integer=True, positive=True)
     if (x_range[1] - x_range[0]) < grid or (y_range[1] - y_range[0]) < grid:
         raise r.error("area", None, f"grid {grid} is coarser than the area")
+    # vertices as GridGraph counts them, refused before anything is allocated (50 m: 82 M, 4.8 GB)
+    nx, ny = (int(math.floor((b - a) / grid * (1 + 1e-12))) + 1 for a, b in (x_range, y_range))
+    if not GRID_VERTICES.ok(nx * ny):
+        raise r.error("area", _key_present(area, "grid"), f"expected {GRID_VERTICES.describe()} "
+                      f"({GRID_VERTICES.why}), got {nx} x {ny} = {nx * ny}")
+    if not SECTORS.ok(sectors):
+        raise r.error("area", "sectors", f"expected {SECTORS.describe()}, got {sectors!r}")
     r.check_unknown("area", area)
 
     # [current]
     cur = r.table("current")
-    model = r.text_value("current", cur, "model")
+    model = r.text_value("current", cur, "model", default="file" if "file" in cur else None)
     if model not in CURRENT_MODELS:
         raise r.error("current", "model", f"unknown current model {model!r} (known: {', '.join(CURRENT_MODELS)})")
     spec: dict = {"model": model}
@@ -340,11 +364,27 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if model == "uniform":
         spec["u"] = float(r.speed("current", cur, "u"))
         spec["v"] = float(r.speed("current", cur, "v"))
+        for k in ("u", "v"):
+            if not CURRENT_MPS.ok(spec[k]):
+                raise r.error("current", _key_present(cur, k), f"expected {CURRENT_MPS.describe()}, got {spec[k]!r}")
+    if model == "file":
+        if dimless:
+            raise r.error("current", "file", "a current file is in m and m/s: needs units = \"m\"")
+        f = cur.get("file")
+        r._mark("current", "file")
+        names = [f] if isinstance(f, str) else f
+        if not (isinstance(names, list) and names and all(isinstance(n, str) and n.strip() for n in names)):
+            raise r.error("current", "file", f"must be a file name, glob or list of them, got {f!r}")
+        spec["file"] = [n if Path(n).is_absolute() else str(path.parent / n) for n in names]
+        v = r.length("current", cur, "min_water_depth", required=False, nonneg=True)
+        if v is not None:
+            spec["min_water_depth_m"] = float(v)
     r.check_unknown("current", cur)
-    try:
-        make_current(spec)
-    except (ValueError, TypeError) as e:
-        raise r.error("current", None, str(e)) from None
+    if model != "file":
+        try:
+            make_current(spec)
+        except (ValueError, TypeError) as e:
+            raise r.error("current", None, str(e)) from None
 
     # [tactics]
     tac = r.table("tactics")
@@ -387,6 +427,17 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
             origin = LocalFrame(float(lat), float(lon))
         except ValueError as e:
             raise r.error("origin", None, str(e)) from None
+
+    if model == "file":
+        if origin is None:
+            raise r.error(None, "current", "a current file needs [origin] lat_deg / lon_deg: the scenario's x/y "
+                          "are metres from it")
+        from simstack.ocean.cf import CurrentsError
+
+        try:
+            make_current(spec, origin)
+        except CurrentsError as e:
+            raise r.error("current", "file", str(e)) from None
 
     # [planner]
     pl = r.table("planner", required=False)

@@ -155,6 +155,14 @@ def listen(
     return {"received": received, "per_key": per_key, "ended_by": ended_by}
 
 
+def _open_error(msg: str, listen_eps) -> str:
+    """One line for a session that could not open: a busy port says who holds it and what to do."""
+    if "Address already in use" in msg or "address in use" in msg.lower():
+        port = next((str(e).rsplit(":", 1)[-1] for e in (listen_eps or ()) if ":" in str(e)), "7447")
+        return f"another listener holds {port}; use --connect"
+    return msg.split(" at /", 1)[0]  # Zenoh appends its Rust source path: not the pilot's business
+
+
 def run_cli(args) -> int:
     from ..errors import UserError
 
@@ -165,7 +173,10 @@ def run_cli(args) -> int:
     fh = None
     try:
         if args.jsonl:
-            fh = sys.stdout if args.jsonl == "-" else open(args.jsonl, "w", encoding="utf-8")
+            try:
+                fh = sys.stdout if args.jsonl == "-" else open(args.jsonl, "w", encoding="utf-8")
+            except OSError as e:  # checked before subscribing: a folder that is not there, a file that is
+                raise UserError(f"--jsonl {args.jsonl}: cannot create ({e.strerror})") from None
         listen_eps = args.listen
         if not args.connect and not listen_eps:
             from .cli_hooks import LOCAL_ENDPOINT
@@ -179,8 +190,8 @@ def run_cli(args) -> int:
                 mode=args.mode, count=args.count, timeout_s=args.timeout, interval_s=args.interval,
                 jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-",
             )
-        except ValueError as e:  # bad endpoint or key expression
-            raise UserError(str(e)) from None
+        except ValueError as e:  # bad endpoint or key expression, or the port is taken
+            raise UserError(_open_error(str(e), listen_eps)) from None
         except KeyboardInterrupt:
             print(f"simstack listen: {progress['received']} samples (interrupted)", file=sys.stderr, flush=True)
             raise

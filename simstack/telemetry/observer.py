@@ -421,6 +421,8 @@ def telemetry_observers(
     logs_dir: str | os.PathLike = "logs",
     match_wait_s: float = 1.0,
     files: Mapping[str, str] | None = None,
+    mcap_claimed: bool = False,
+    usrpwd: tuple[str, str] | None = None,
     **observer_options: Any,
 ) -> TelemetryObservers:
     """Observers that publish a run on Zenoh and/or log it to MCAP.
@@ -445,17 +447,17 @@ def telemetry_observers(
         path = None
     else:
         path = Path(mcap_path)  # type: ignore[arg-type]
-    if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise ValueError(f"cannot write the MCAP log {path}: {e.strerror or e}") from None
-        if not os.access(path.parent, os.W_OK) or path.is_dir():
-            raise ValueError(f"cannot write the MCAP log {path}: {'a directory' if path.is_dir() else 'no write permission'}")
+    if path is not None:  # created exclusively and probed now: never overwritten, never lost after the flight
+        from simstack.logtargets import claim_new_file
+
+        if not mcap_claimed:  # mcap_claimed: the caller created it (empty) with claim_new_file
+            claim_new_file(path, "MCAP log")  # LogTargetError is a ValueError
+        elif not (path.is_file() and path.stat().st_size == 0):
+            raise ValueError(f"MCAP log {path}: expected the empty file claimed for this run")
     if path is None and not zenoh:
         return TelemetryObservers([], None)
     cfg = SinkConfig(
-        glider=glider, zenoh=bool(zenoh), connect=connect, listen=listen, zenoh_mode=zenoh_mode,
+        glider=glider, zenoh=bool(zenoh), connect=connect, listen=listen, zenoh_mode=zenoh_mode, usrpwd=usrpwd,
         mcap_path=str(path) if path else None, fix_every_s=float(fix_every_s), match_wait_s=float(match_wait_s),
     )
     return TelemetryObservers([TelemetryObserver(cfg, files=files, **observer_options)], path)

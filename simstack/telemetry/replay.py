@@ -16,7 +16,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from . import schema as S
 
@@ -44,8 +44,12 @@ def replay(
     wait_subscriber_s: float = 2.0,
     drop: bool = False,
     topics: Sequence[str] | None = None,
+    on_message: Callable[[str, bytes, int], None] | None = None,
 ) -> dict[str, Any]:
-    """Republish the log at ``rate`` x real time; return counts and the wall span."""
+    """Republish the log at ``rate`` x real time; return counts and the wall span.
+
+    ``on_message(topic, payload, log_time_ns)``: also called for each message as it
+    leaves (e.g. the Foxglove live view of ``--foxglove``)."""
     import zenoh
 
     from .mcaplog import read_log
@@ -81,6 +85,8 @@ def replay(
                 if wait > 0:
                     time.sleep(wait)
             pubs[m.topic].put(m.data, attachment=att)
+            if on_message is not None:
+                on_message(m.topic, m.data, m.log_time_ns)
         wall = time.perf_counter() - t0
         time.sleep(0.05)  # let the last batch leave before the session closes
     finally:
@@ -93,39 +99,94 @@ def replay(
     return {"messages": len(msgs), "sim_span_s": span, "wall_s": wall, "complete_log": log.complete}
 
 
+def default_connect(connect: Sequence[str] | None, listen: Sequence[str] | None) -> list[str]:
+    """Like ``simstack run``: connect to where ``simstack listen`` listens unless told otherwise."""
+    from .cli_hooks import LOCAL_ENDPOINT
+
+    if connect:
+        return list(connect)
+    return [] if listen else [LOCAL_ENDPOINT]
+
+
 def run_cli(args) -> int:
+    """Replay each named log in turn (a shell glob may name several), connecting like ``simstack run``."""
     from ..errors import UserError
 
     try:
         rate = parse_rate(args.rate)
     except ValueError as e:
         raise UserError(str(e)) from None
-    path = Path(args.file)
-    if not path.is_file():
-        raise UserError(f"{path}: no such file")
+    paths = [Path(f) for f in args.file]
+    for path in paths:
+        if not path.is_file():
+            raise UserError(f"{path}: no such file")
+    connect = default_connect(args.connect, args.listen)
+    view = None
+    if args.foxglove is not None:
+        from .foxglove import FoxgloveView, parse_address
+
+        try:
+            host, port = parse_address(args.foxglove)
+            view = FoxgloveView("replay", host, port, fix_every_s=0.0)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+        print(f"simstack replay: Foxglove live view on {view.url}", file=sys.stderr, flush=True)
     try:
-        res = replay(
-            path, rate, connect=args.connect or (), listen=args.listen or None, mode=args.mode,
-            wait_subscriber_s=args.wait, drop=args.drop,
-        )
-    except ValueError as e:  # not an MCAP file, bad endpoint
-        raise UserError(str(e)) from None
-    note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
-    print(
-        f"simstack replay: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in {res['wall_s']:.2f} s wall{note}",
-        file=sys.stderr, flush=True,
-    )
+        for path in paths:
+            try:
+                res = replay(
+                    path, rate, connect=connect, listen=args.listen or None, mode=args.mode,
+                    wait_subscriber_s=args.wait, drop=args.drop,
+                    on_message=None if view is None else _to_foxglove(view),
+                )
+            except ValueError as e:  # not an MCAP file, bad endpoint
+                raise UserError(f"{path}: {e}") from None
+            note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
+            print(
+                f"simstack replay: {path}: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in "
+                f"{res['wall_s']:.2f} s wall{note}",
+                file=sys.stderr, flush=True,
+            )
+    finally:
+        if view is not None:
+            time.sleep(0.2)  # the last messages leave before the server stops
+            view.close()
     return 0
+
+
+def _to_foxglove(view: Any) -> Callable[[str, bytes, int], None]:
+    """Forward a log's track points (JSON foxglove.LocationFix) and states to the live view."""
+    import json
+
+    def put(topic: str, data: bytes, log_ns: int) -> None:
+        if topic.endswith("/fix/true") or topic.endswith("/fix/dr"):
+            try:
+                d = json.loads(data)
+                view.fix("true" if topic.endswith("/true") else "dr", float(d["latitude"]), float(d["longitude"]), log_ns)
+            except (ValueError, KeyError, TypeError):
+                pass
+        elif topic.endswith("/state"):
+            try:
+                view.state.log(json.loads(data), log_time=log_ns)
+            except ValueError:
+                pass
+    return put
 
 
 def register(sub) -> None:
     from .listen import add_zenoh_arguments
 
-    p = sub.add_parser("replay", help="republish a run's MCAP log on Zenoh with its original pacing")
-    p.add_argument("file", metavar="FILE.mcap")
+    p = sub.add_parser(
+        "replay", help="republish runs' MCAP logs on Zenoh with their original pacing",
+        description="Republish MCAP logs on Zenoh, one after the other, paced as they flew. Like simstack run it "
+                    "connects to tcp/127.0.0.1:7447 (where simstack listen listens) unless --connect/--listen say "
+                    "otherwise.")
+    p.add_argument("file", metavar="FILE.mcap", nargs="+", help="one or more logs (e.g. logs/paper-*.mcap)")
     p.add_argument("--rate", default="1", metavar="R", help="R x real time, or 'max' (default: %(default)s)")
     add_zenoh_arguments(p)
     p.add_argument("--wait", type=float, default=2.0, metavar="S",
                    help="with --connect: wait up to S s for a subscriber before starting (default: %(default)s)")
     p.add_argument("--drop", action="store_true", help="drop samples a slow subscriber cannot take (default: block)")
+    p.add_argument("--foxglove", nargs="?", const="", default=None, metavar="[HOST:]PORT",
+                   help="also serve the replay to the Foxglove app over WebSocket (default 127.0.0.1:8765)")
     p.set_defaults(func=run_cli)

@@ -33,6 +33,8 @@ from typing import Any, BinaryIO, Mapping, Sequence
 
 import numpy as np
 
+from simstack.geo import ddmm_to_deg
+
 from . import schema as S
 
 _LEN = struct.Struct("<I")
@@ -47,6 +49,8 @@ class SinkConfig:
     connect: tuple[str, ...] = ()
     listen: tuple[str, ...] | None = None  # None: loopback, free port
     zenoh_mode: str = "peer"
+    #: (user, password) for a router with user/password authentication (simstack serve --config)
+    usrpwd: tuple[str, str] | None = None
     mcap_path: str | None = None
     #: seconds of simulation time between LocationFix messages (0 = every cycle);
     #: the map needs the track, not every 4-s cycle, and each message costs ~10 us here
@@ -89,12 +93,6 @@ def read_frame(inp: BinaryIO) -> Any:
     if len(data) < n:
         raise EOFError
     return pickle.loads(data)
-
-
-def _ddmm_to_deg(v: np.ndarray) -> np.ndarray:
-    a = np.abs(v)
-    whole = np.floor(a / 100.0)
-    return np.sign(v) * (whole + (a - whole * 100.0) / 60.0)
 
 
 class Sink:
@@ -157,7 +155,8 @@ class Sink:
 
         from .zsession import open_session
 
-        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode)
+        self.session = open_session(self.cfg.connect, self.cfg.listen, self.cfg.zenoh_mode,
+                                    usrpwd=tuple(self.cfg.usrpwd) if self.cfg.usrpwd else None)
         # DROP: a slow or stalled subscriber loses samples, this process never waits on it
         self.pubs = [
             self.session.declare_publisher(
@@ -253,7 +252,7 @@ class Sink:
         self.log.add_metadata("run", plain)
         if isinstance(files, Mapping):
             for name, text in files.items():
-                data = text.encode() if isinstance(text, str) else bytes(text)
+                data = text.encode("utf-8", "replace") if isinstance(text, str) else bytes(text)  # a lone surrogate lost them all
                 self.log.add_attachment(str(name), data, "text/plain")
         self.log.add_attachment(
             "run_config.json", json.dumps(S.jsonable(plain), indent=1, sort_keys=True).encode(), "application/json"
@@ -314,8 +313,8 @@ class Sink:
             sub = vals[fix_at]
             for ch_i, which, la, lo, de in cols:
                 alt = (-sub[:, de]).tolist() if de is not None else [0.0] * len(fix_at)
-                tracks.append((ch_i, self._fix[which], _ddmm_to_deg(sub[:, la]).tolist(),
-                               _ddmm_to_deg(sub[:, lo]).tolist(), alt))
+                tracks.append((ch_i, self._fix[which], np.asarray(ddmm_to_deg(sub[:, la])).tolist(),
+                               np.asarray(ddmm_to_deg(sub[:, lo])).tolist(), alt))
             nfix = 0
             isfinite = math.isfinite
             for j, i in enumerate(fix_at):
@@ -385,13 +384,17 @@ class Sink:
             if k in stats:
                 self.report[k] = stats[k]
         if self.log is not None:
+            self.report["mcap_messages"] = self.log.messages  # every message is in by now (metadata is not one)
             self.log.add_metadata("summary", dict(summary))
             self.log.add_metadata("telemetry", {k: v for k, v in self.report.items()})
 
     def close(self) -> None:
         if self.log is not None:
             self.report["mcap_messages"] = self.log.messages
-            self.log.close()
+            try:
+                self.log.close()
+            except OSError as e:  # a full disk, a file size limit: the run must hear of it
+                self.report["mcap_error"] = f"{self.cfg.mcap_path}: {e.strerror or e}"
         if self.cfg.zenoh:
             with self._zcv:
                 self._zdeadline = time.monotonic() + self.cfg.drain_s

@@ -3,7 +3,8 @@
 Checked (each only when its argument is > 0):
 
 * ``overtime`` (s): the mission lasts longer -> MS_ABORT_OVERTIME,
-* ``overdepth`` (m), every ``overdepth_sample_time``: deeper -> MS_ABORT_OVERDEPTH,
+* ``overdepth`` (m, clipped to ``f_max_working_depth`` when that is set), every
+  ``overdepth_sample_time``: deeper -> MS_ABORT_OVERDEPTH,
 * ``samedepth_for`` (s), sampled every ``samedepth_for_sample_time``: under
   water and the depth has not changed by more than 0.5 m for that long (stuck
   on the seafloor, hovering by accident) -> MS_ABORT_SAMEDEPTH,
@@ -12,8 +13,12 @@ Checked (each only when its argument is > 0):
   with the depth-rate speed below 0.05 m/s that long -> MS_ABORT_STALLED.
 
 Not modelled, so never triggered (documented, not ignored in silence): the
-battery (``remaining_charge_min``, ``battery_min``), vacuum, leak, heap and
-watchdog checks -- the simulator has no energy, leak or computer model.
+battery (``remaining_charge_min``, ``battery_min``, ``undervolts``), vacuum,
+leak, heap (``reqd_spare_heap``, ``reqd_free_heap``), CPU
+(``max_allowable_busy_cpu_cycles``), GPS (``invalid_gps``) and watchdog checks
+-- the simulator has no energy, leak or computer model. Public missions give
+them (``data/behavior_args_seen.csv``); they are accepted with their units
+checked, and :data:`NOT_MODELLED` names them.
 """
 
 from __future__ import annotations
@@ -22,9 +27,10 @@ from simstack.control.behaviors.base import Behavior
 
 __all__ = ["Abend", "NOT_MODELLED"]
 
-NOT_MODELLED = ("remaining_charge_min", "battery_min", "battery_sample_time", "vacuum_min", "vacuum_max",
+NOT_MODELLED = ("battery_min", "battery_sample_time", "vacuum_min", "vacuum_max",
                 "vacuum_sample_time", "leakdetect_sample_time", "reqd_spare_heap", "no_cop_tickle_for",
-                "no_cop_tickle_percent", "chk_sensor_reasonableness")
+                "no_cop_tickle_percent", "chk_sensor_reasonableness", "reqd_free_heap",
+                "max_allowable_busy_cpu_cycles", "invalid_gps", "samedepth_for_surfacing", "use_thruster_for_ascent")
 
 
 class Abend(Behavior):
@@ -48,6 +54,17 @@ class Abend(Behavior):
         self.t_ref = 0.0
         self.t_next_stall = 0.0
         self.t_moving = 0.0
+        self.undervolts = float(g("undervolts", -1))
+        self.undervolts_dt = float(g("undervolts_sample_time", 60))
+        self.charge_min = float(g("remaining_charge_min", -1))
+        self.charge_dt = float(g("remaining_charge_sample_time", 60))
+        self.t_next_volts = 0.0
+        self.t_next_charge = 0.0
+
+    def on_activate(self, fs) -> None:
+        # as the masterdata says: overdepth (when enabled) is clipped to the glider's F_MAX_WORKING_DEPTH
+        if self.overdepth > 0.0 and fs.f_max_working_depth > 0.0:
+            self.overdepth = min(self.overdepth, fs.f_max_working_depth)
 
     def step(self, fs) -> None:
         t = fs.t
@@ -78,3 +95,15 @@ class Abend(Behavior):
                 self.t_moving = t
             elif t - self.t_moving >= self.stalled:
                 fs.abort(self, "MS_ABORT_STALLED", {"stalled_for_s": self.stalled})
+                return
+        if self.undervolts > 0.0 and t >= self.t_next_volts:
+            self.t_next_volts = t + max(self.undervolts_dt, 0.0)
+            if fs.m_battery < self.undervolts:
+                fs.abort(self, "MS_ABORT_UNDERVOLTS", {"m_battery": fs.m_battery, "undervolts_v": self.undervolts})
+                return
+        if self.charge_min > 0.0 and t >= self.t_next_charge:
+            self.t_next_charge = t + max(self.charge_dt, 0.0)
+            charge = fs.m_lithium_battery_relative_charge
+            if charge < self.charge_min:
+                fs.abort(self, "MS_ABORT_CHARGE_MIN", {"m_lithium_battery_relative_charge": charge,
+                                                       "remaining_charge_min_pct": self.charge_min})

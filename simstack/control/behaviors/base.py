@@ -21,7 +21,7 @@ import time as _time
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 if TYPE_CHECKING:  # pragma: no cover
-    from simstack.control.flight import FlightSoftware
+    from simstack.control.behaviors.interface import FlightInterface as FlightSoftware
 
 __all__ = ["Behavior", "BehaviorConfigError", "WAITING", "ACTIVE", "DONE"]
 
@@ -95,14 +95,18 @@ class Behavior:
         if c <= 4:
             if fs.cycle_index == 0:
                 return False
-            if c == 1:
+            if c == 1:  # no behaviour active: nothing commanded last cycle and none is starting on an idle now
                 return fs.idle(self, fs.prev_hdg_owner) and fs.idle(self, fs.prev_pitch_owner) \
-                    and fs.idle(self, fs.prev_bpump_owner)
+                    and fs.idle(self, fs.prev_bpump_owner) and not fs.starting_on_idle(self)
             if c == 2:
-                return fs.idle(self, fs.prev_pitch_owner)
-            if c == 3:
-                return fs.idle(self, fs.prev_hdg_owner)
-            return fs.idle(self, fs.prev_bpump_owner)
+                idle = fs.idle(self, fs.prev_pitch_owner)
+            elif c == 3:
+                idle = fs.idle(self, fs.prev_hdg_owner)
+            else:
+                idle = fs.idle(self, fs.prev_bpump_owner)
+            # the glider evaluates its stack from the bottom up: of the behaviours waiting for the same
+            # idle control, the lowest starts and takes it (a chain of start_when 3 set_headings flies a box)
+            return idle and not fs.lower_starts_on(self, c)
         if c == 6:
             return fs.t - self.t_ended >= self.when_secs
         if c == 7:
@@ -118,6 +122,25 @@ class Behavior:
             return fs.t - fs.t_last_comms >= self.when_secs
         if c == 13:
             return self._utc_ready(fs)
+        return False
+
+    def stop_condition(self, fs: "FlightSoftware", code: int) -> bool:
+        """A ``stop_when`` code met this cycle (same codes as start_when, timed from this activation).
+
+        0 (complete), 5 (never) and 15 (external control) never stop a hold; 6 and 9 stop
+        ``when_secs`` after the start; 7 within ``when_wpt_dist`` of the waypoint; 8 when a
+        waypoint was hit; 1-4 when the named control was idle in the last cycle.
+        """
+        if code in (6, 9):
+            return fs.t - self.t_started >= self.when_secs
+        if code == 7:
+            return 0.0 <= fs.m_dist_to_wpt < self.when_wpt_dist
+        if code == 8:
+            return fs.x_hit_a_waypoint
+        if 1 <= code <= 4:
+            return self.ready(fs) if code == self.start_when else _idle(self, fs, code)
+        if code == 12:
+            return fs.t - fs.t_last_comms >= self.when_secs
         return False
 
     def _utc_ready(self, fs: "FlightSoftware") -> bool:
@@ -157,3 +180,12 @@ class Behavior:
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "index": self.index, "where": self.where}
+
+
+def _idle(b: Behavior, fs: "FlightSoftware", code: int) -> bool:
+    """BAW_STK/PITCH/HEADING/UPDWN_IDLE (1-4) in the previous cycle, ignoring ``b``'s own requests."""
+    if fs.cycle_index == 0:
+        return False
+    if code == 1:
+        return fs.idle(b, fs.prev_hdg_owner) and fs.idle(b, fs.prev_pitch_owner) and fs.idle(b, fs.prev_bpump_owner)
+    return fs.idle(b, (fs.prev_pitch_owner, fs.prev_hdg_owner, fs.prev_bpump_owner)[code - 2])

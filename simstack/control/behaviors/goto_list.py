@@ -31,12 +31,24 @@ class GotoList(Behavior):
     def __init__(self, *a, **kw) -> None:
         super().__init__(*a, **kw)
         rows = self.blocks.get("waypoints") or []
+        # MIT-LL's inline form: wpt_units_N (0 LMC m, 2 DDMM.mmm), wpt_x_N, wpt_y_N b_args instead of a block
+        self.inline: list[tuple[int, float, float]] = []
+        k = 0
+        while not rows and f"wpt_x_{k}" in self.args:
+            self.inline.append((int(self.args.get(f"wpt_units_{k}", 0)), float(self.args[f"wpt_x_{k}"]),
+                                float(self.args.get(f"wpt_y_{k}", 0.0))))
+            k += 1
+        n_given = int(self.args.get("num_waypoints", 0))
+        if self.inline and 0 < n_given < len(self.inline):
+            del self.inline[n_given:]
+        rows = rows or [(x, y) for _, x, y in self.inline]
         if not rows:
             self.config_error("num_waypoints", "needs a <start:waypoints> block with at least one waypoint")
         self.wpt_ddmm = [(float(r[0]), float(r[1])) for r in rows]  # (lon, lat) DDMM.mmm
         self.xy: list[tuple[float, float]] = []
-        if int(self.args.get("list_stop_when", 7)) != 7:
-            self.config_error("list_stop_when", "simstack flies list_stop_when 7 (within list_when_wpt_dist) only")
+        # 7: within list_when_wpt_dist; 8, 12, 15: within it or past the waypoint along the leg
+        self.passing = int(self.args.get("list_stop_when", 7)) in (8, 12, 15)
+        self.leg_from: tuple[float, float] = (0.0, 0.0)
         self.radius = float(self.args.get("list_when_wpt_dist", 10.0))
         self.num_legs = int(self.args.get("num_legs_to_run", -1))
         self.initial = int(self.args.get("initial_wpt", -2))
@@ -48,6 +60,11 @@ class GotoList(Behavior):
         self.legs = 0
 
     def on_activate(self, fs) -> None:
+        if not self.xy and self.inline:
+            from simstack.control.flight import deg_to_ddmm_scalar
+            self.xy = [fs.ddmm_to_lmc(y, x) if u == 2 else (x, y) for u, x, y in self.inline]
+            self.wpt_ddmm = [(deg_to_ddmm_scalar(lo), deg_to_ddmm_scalar(la))
+                             for la, lo in (fs.lmc_to_deg(x, y) for x, y in self.xy)]
         if not self.xy:
             self.xy = [fs.ddmm_to_lmc(lat, lon) for lon, lat in self.wpt_ddmm]
         n = len(self.xy)
@@ -61,7 +78,13 @@ class GotoList(Behavior):
         self.legs = 0
         self._announce(fs)
 
+    def _passed(self, dx: float, dy: float) -> bool:
+        """Past the line through the waypoint across the leg (the leg from where the glider was sent)."""
+        wx, wy = self.xy[self.i]
+        return (wx - self.leg_from[0]) * dx + (wy - self.leg_from[1]) * dy < 0.0
+
     def _announce(self, fs) -> None:
+        self.leg_from = (fs.dr.x, fs.dr.y)
         wx, wy = self.xy[self.i]
         lon, lat = self.wpt_ddmm[self.i]
         fs.set_waypoint(self.i, wx, wy, lat, lon)
@@ -73,7 +96,7 @@ class GotoList(Behavior):
         dy = wy - dr.y
         dist = math.sqrt(dx * dx + dy * dy)
         fs.m_dist_to_wpt = dist
-        if dist < self.radius:
+        if dist < self.radius or (self.passing and self._passed(dx, dy)):
             fs.x_hit_a_waypoint = True
             fs.event("waypoint", {"index": self.i, "x_lmc": wx, "y_lmc": wy, "dist_m": dist,
                                   "lat": self.wpt_ddmm[self.i][1], "lon": self.wpt_ddmm[self.i][0]})
