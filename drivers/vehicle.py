@@ -108,6 +108,9 @@ class VehicleConfig:
     flight_model: str = "steady"
     added_mass_k1: float = 0.2
     added_mass_k2: float = 0.92
+    #: the glider's own u_/f_ settings for this vehicle (its autoexec.mi): e.g. u_angle_of_attack as its
+    #: firmware estimates it (simstack.glidersim.aoa); the mission's sensor: lines come after and win
+    flight_settings: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         for k in ("mass_kg", "volume_m3", "cd0", "area_m2", "broadside_cd_area_m2", "aspect_ratio", "oswald"):
@@ -244,7 +247,15 @@ def comet() -> VehicleConfig:
         max_depth_m=200.0,
         cycle_overrun_s=0.466,
         command_latency_s=7.5,
+        flight_settings=_firmware_settings("comet"),
     )
+
+
+def _firmware_settings(name: str) -> tuple[tuple[str, float], ...]:
+    """The preset's firmware settings: its DR angle of attack (simstack.glidersim.aoa, fitted on comet's logs)."""
+    from simstack.glidersim.aoa import flight_settings
+
+    return tuple(sorted(flight_settings(name).items()))
 
 
 def paper_glider() -> VehicleConfig:
@@ -293,4 +304,5 @@ def paper_glider() -> VehicleConfig:
         cycle_overrun_s=0.0,
         command_latency_s=0.0,
         flight_model="steady",
+        flight_settings=_firmware_settings("paper_glider"),
     )

@@ -49,11 +49,13 @@ def test_paper_glider_dr_below_truth_with_the_flag():
     from drivers.vehicle import paper_glider
     from simstack.glidersim.tactical import tactical_data
 
-    assert flight_settings("paper") == {}  # off: today's results stay
+    assert flight_settings("paper", enabled=False) == {}  # off: u_angle_of_attack 0, as before
     s = flight_settings("paper", enabled=True)
+    assert flight_settings("paper") == s and dict(paper_glider().flight_settings) == s  # on in the presets
     assert s["u_angle_of_attack"] == pytest.approx(PAPER_DR_AOA_RAD, rel=1e-9)
     assert PAPER_K > COMET_K  # the paper's firmware assumed a steeper path than comet's does
-    off = tactical_data(paper_glider(), climb_to_m=5, dive_to_m=100, hours=6)
+    off = tactical_data(paper_glider(), climb_to_m=5, dive_to_m=100, hours=6,
+                        settings=[("u_angle_of_attack", 0.0, "aoa 0")])
     on = tactical_data(paper_glider(), climb_to_m=5, dive_to_m=100, hours=6,
                        settings=[(k, v, "firmware AoA") for k, v in s.items()])
     assert off.v_dr_mps > off.v_true_mps  # aoa 0: DR ahead of the truth (0.420 vs 0.381)

@@ -55,7 +55,7 @@ def test_commanded_band_is_overshot_by_the_pump_travel(paper_tactics):
 def test_dr_speed_bias_is_the_angle_of_attack(paper_tactics):
     """With u_angle_of_attack 0 the DR speed is off by tan(|pitch| + AoA) / tan(|pitch|) in steady glide;
     telling dead reckoning the true angle of attack removes most of the bias (inflections remain)."""
-    tr = paper_tactics
+    tr = tactical_data(hours=8.0, settings=[("u_angle_of_attack", 0.0, "test")])
     assert tr.v_dr_mps / tr.v_true_mps > 1.05
     fixed = tactical_data(hours=8.0, settings=[("u_angle_of_attack", tr.true_aoa_rad, "test")])
     assert fixed.v_dr_mps / fixed.v_true_mps == pytest.approx(1.0, abs=0.03)

@@ -49,8 +49,8 @@ PAPER_DR_AOA_RAD = 0.0878
 PAPER_PITCH_RAD = math.radians(26.0)
 PAPER_K = math.tan(PAPER_PITCH_RAD + PAPER_DR_AOA_RAD) * PAPER_DR_AOA_RAD
 
-#: Off: presets keep u_angle_of_attack 0 (today's results). The lead turns it on at merge.
-FIRMWARE_AOA = False
+#: On: the presets dead-reckon with their firmware's angle of attack (off: u_angle_of_attack 0, as before).
+FIRMWARE_AOA = True
 
 _K = {"comet": COMET_K, "paper": PAPER_K, "paper_glider": PAPER_K}
 #: Typical glide pitch of each preset (rad): comet's logs (median |m_pitch| 0.445), the paper's 26 deg.

@@ -132,7 +132,7 @@ def _factory_settings(vehicle: Any) -> list[tuple[str, float, str]]:
         ]
     # a preset may carry the flight-software settings of that glider (its autoexec.mi), e.g. the
     # u_angle_of_attack its dead reckoning assumes: {sensor name: value}
-    for k, v in dict(getattr(vehicle, "flight_settings", None) or {}).items():
+    for k, v in dict(getattr(vehicle, "flight_settings", ())).items():
         out.append((str(k), float(v), f"vehicle {name} flight_settings"))
     return out
 

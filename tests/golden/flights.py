@@ -10,6 +10,16 @@ glider through the 3-D meandering jet with its wind layer for the whole
 (``tests/golden/records.npz``), produced by the code *before* a refactor;
 ``tests/test_golden_records.py`` flies them again and compares.
 
+History of the stored records (each regeneration is one deliberate model change, nothing else):
+
+1. stored from the code before the structure / speed / missions / currents / trust / face work of
+   2026-12-16; every one of those changes left them bit-identical (the driver split, the runner
+   pipeline, the cycle schema, the mission vocabulary, the line reader, the battery model);
+2. regenerated when the presets began to dead-reckon with their firmware's angle of attack
+   (``simstack.glidersim.aoa``, issue 15): with ``FIRMWARE_AOA`` off the new code reproduced record 1
+   bit-for-bit (all fields); with it on, comet's DR error at the end of the 6 h goes from 52 to 16 m
+   (max 1048 -> 735 m) and the Table XI list is built for DR 0.342 m/s instead of 0.420.
+
 The stored arrays are a regression reference, not a validation: they say
 "the numbers did not move", never "the numbers are right" (the fidelity,
 convergence and paper-table tests say that).
