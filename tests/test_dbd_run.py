@@ -113,7 +113,9 @@ def test_dba_reads_back(run):
     assert data.shape == (len(a["m_present_time"]), len(names))
     for j, s in enumerate(parts[0].sensors):
         if s.name in inline._consts:  # a mission setting the simulation keeps: every row holds it
-            assert np.all(data[:, j] == inline._consts[s.name]), s.name
+            const = np.full(len(data), float(inline._consts[s.name]))
+            np.testing.assert_allclose(data[:, j], stored(s.name, const), rtol=6e-7 if s.nbytes == 4 else 1e-14,
+                                       err_msg=s.name)  # as its byte size stores it
             continue
         want = a["t_s"] if s.name == "m_present_secs_into_mission" else a[s.name]
         got = data[:, j]

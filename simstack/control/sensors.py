@@ -68,6 +68,8 @@ _TABLE: tuple[tuple[str, str, float | str, int, str], ...] = (
     ("m_gps_status", "enum", 1.0, 1, "0 = valid fix this cycle, else no fix"),
     ("m_vacuum", "inHg", 7.0, 4, "internal vacuum"),
     ("m_battery", "volts", 15.0, 4, "battery voltage"),
+    ("m_coulomb_amphr_total", "amp-hrs", 0.0, 4, "charge drawn from the pack (the coulomb counter)"),
+    ("m_lithium_battery_relative_charge", "%", 100.0, 4, "charge left in the pack (the fuel gauge)"),
     ("m_lat", "lat", _NAN, 8, "position the glider believes, DDMM.mmm (GPS at the surface, DR below)"),
     ("m_lon", "lon", _NAN, 8, "position the glider believes, DDMM.mmm"),
     ("m_x_lmc", "m", 0.0, 4, "believed position east of the LMC origin (the mission start)"),
