@@ -306,7 +306,8 @@ def test_current_correction_reaches_waypoints_after_a_surfacing():
     # the leg ends when DR is inside the circle: the truth is there too, but for the small DR error
     assert max(d for _, d, _ in on_wp) < 1.05 * radius
     assert max(e for _, _, e in on_wp) < 0.1 * radius  # DR with the current estimate tracks the truth
-    assert min(d for _, d, _ in off_wp) > 1.5 * radius  # the control: without correction it misses
+    # the control: without correction every waypoint is missed, by the cross-current drift
+    assert min(d for _, d, _ in off_wp) > 1.25 * radius
     est = on.summary()
     assert est["m_water_vy"] == pytest.approx(0.1, abs=0.02)
     assert on.summary()["end_reason"].startswith("surface end_action 0")

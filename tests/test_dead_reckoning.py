@@ -158,14 +158,16 @@ def test_zero_current_distance_ratio_equals_tactical_speed_ratio(straight_run):
 
 
 def test_steady_dr_speed_is_the_pitch_not_the_path(straight_run):
-    """In steady glide DR speed / true horizontal speed = tan(glide angle) / tan(pitch): the angle of attack."""
+    """In steady glide DR speed / true horizontal speed = tan(glide angle) / tan(|pitch| + u_angle_of_attack):
+    the dead reckoning assumes the firmware's angle of attack, the glide has its own."""
     a = straight_run.arrays
+    aoa_dr = dict(paper_glider().flight_settings)["u_angle_of_attack"]
     gamma, pitch = a["xs_glide_angle"], a["m_pitch"]
     steady = (a["x_dr_state"] == 1) & (a["m_depth"] > 20) & (a["m_depth"] < 85)
     steady[1:] &= np.abs(np.diff(pitch)) < 1e-6
     assert steady.sum() > 100
     u_true = a["xs_speed"][steady] * np.cos(gamma[steady])
-    expected = np.tan(np.abs(gamma[steady])) / np.tan(np.abs(pitch[steady]))
+    expected = np.tan(np.abs(gamma[steady])) / np.tan(np.abs(pitch[steady]) + aoa_dr)
     np.testing.assert_allclose(a["m_speed"][steady] / u_true, expected, rtol=2e-3)
     assert np.all(np.abs(a["xs_aoa"][steady]) > 0.005)  # the bias is there because the AoA is not zero
 

@@ -82,7 +82,7 @@ def test_run_warns_about_a_list_built_for_another_dr_speed(tmp_path):
 
     v_sim, v_dr, _, _ = vehicle_tactics("paper")
     assert dr_speed_warning(v_dr * 1.04, "paper") is None
-    warn = dr_speed_warning(0.342, "paper", "dr.csv")  # the paper's DR speed on our paper glider
+    warn = dr_speed_warning(0.420, "paper", "dr.csv")  # a list built for a DR that takes the body for the path
     assert warn is not None and "dr.csv" in warn and "--vehicle paper" in warn
-    # the paper glider dead-reckons with u_angle_of_attack 0: its DR runs ahead of the truth
-    assert 1.0 < v_dr / v_sim < 1.2
+    # the paper glider dead-reckons with its firmware's angle of attack: DR below the truth, as the paper's
+    assert 0.85 < v_dr / v_sim < 0.95

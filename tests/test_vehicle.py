@@ -162,7 +162,8 @@ def test_paper_glider_overshoot_and_speeds():
     (the flight software's yo and dead reckoning) as the paper measured them; the DR/true gap
     comes from the angle of attack."""
     tactical = pytest.importorskip("simstack.glidersim.tactical")
-    r = tactical.tactical_data(paper_glider(), climb_to_m=5.0, dive_to_m=100.0, hours=8.0)
+    r = tactical.tactical_data(paper_glider(), climb_to_m=5.0, dive_to_m=100.0, hours=8.0,
+                               settings=[("u_angle_of_attack", 0.0, "a DR that takes the body for the path")])
     assert r.dive_to_m == pytest.approx(102.48, abs=0.6)
     assert r.climb_to_m == pytest.approx(2.52, abs=0.6)
     assert r.v_true_mps == pytest.approx(0.382, rel=0.03)
