@@ -129,6 +129,26 @@ behavior: set_heading
     assert np.sqrt(np.mean(e[late] ** 2)) < 1.5 * np.sqrt(np.mean(e[early] ** 2)) + 0.5
 
 
+@pytest.mark.parametrize("fin_rad, sign", [(0.2, 1.0), (-0.2, -1.0)])
+def test_use_heading_4_holds_the_fin_and_turns_to_its_side(fin_rad, sign):
+    """use_heading 4 is C_FIN as the masterdata numbers it (comet's spiral.mi, MIT-LL's backse01.mi:
+    "C_FIN(rad), >0 turns to stbd"): the fin is held at heading_value and the glider circles that way."""
+    mi = f"""
+behavior: set_heading
+    b_arg: start_when(enum) 0
+    b_arg: use_heading(bool) 4
+    b_arg: heading_value(X) {fin_rad}
+    b_arg: stop_when(enum) 5
+""" + _yo(dive=40.0, climb=5.0)
+    res = fly(parse_mission_text(mi, {}, name="fin"), vehicle=paper_glider(), environment=_env(depth=200.0),
+              max_mission_s=1800.0)
+    a = res.arrays
+    under = (a["x_dr_state"] == 1) & (a["t_s"] > 300.0)
+    np.testing.assert_allclose(a["c_fin"][under], fin_rad)
+    turned = np.unwrap(a["m_heading"][under])
+    assert sign * (turned[-1] - turned[0]) > math.pi / 2  # circles to starboard (heading grows) or port
+
+
 # ---------------------------------------------------------------- yo
 
 def test_yo_inflects_at_the_first_cycle_past_the_targets_and_overshoots_by_pump_travel():

@@ -324,8 +324,9 @@ _SAMPLE = {
 _SET_HEADING = {
     **_when(0),
     "stop_when": _enum(5, "when to stop; see START_WHEN (0 = complete, 5 = never)", _START),
-    "use_heading": _enum(1, "1 heading (heading_value in rad, true, autopilot), 2 roll (rad), "
-                            "3 fin (rad), 4 heading rate (rad/s); simstack flies 1 and 3",
+    "use_heading": _enum(1, "1 C_HEADING (heading_value in rad, true, autopilot), 2 C_ROLL (rad), "
+                            "3 C_BATTROLL (rad), 4 C_FIN (rad, > 0 turns to starboard), as the masterdata "
+                            "numbers them; 2 and 3 are flown as the fin angle (no roll battery modelled)",
                          frozenset({1, 2, 3, 4})),
     "heading_value": _a("X", 0.0, "heading in rad, 0 = north, clockwise (use_heading 1)"),
 }

@@ -1,8 +1,10 @@
 """set_heading and heading_list: steer without waypoints.
 
-``set_heading`` holds ``heading_value`` (rad, compass; ``use_heading`` 1), turns
-at a heading rate (4, rad/s), or holds a fin (3, rad; 2, roll, flown as the
-fin) until its ``stop_when`` (see :meth:`Behavior.stop_condition`: 5 and 15
+``set_heading`` holds ``heading_value`` by the firmware's ``use_heading`` modes
+(the masterdata's numbering, as comet's spiral.mi and MIT-LL's backse01.mi
+write it): 1 C_HEADING (rad, compass), 2 C_ROLL (rad, flown as the fin that
+rolls the glider), 3 C_BATTROLL (rad; the vehicle model has no roll battery:
+flown as that fin angle), 4 C_FIN (rad, > 0 turns to starboard) -- until its ``stop_when`` (see :meth:`Behavior.stop_condition`: 5 and 15
 never, 6/9 ``when_secs`` after it started, 0 when complete = never for a
 hold); ``end_action`` 2 waits for the start condition again.
 
@@ -36,22 +38,14 @@ class SetHeading(Behavior):
             self.value %= 2.0 * math.pi
         self.stop_when = int(self.args.get("stop_when", 5))
         self.end_action = int(self.args.get("end_action", 0))
-        self.c_heading = 0.0
-
-    def on_activate(self, fs) -> None:
-        self.c_heading = fs.m_heading
 
     def step(self, fs) -> None:
         if self.stop_condition(fs, self.stop_when):
             self.complete(fs, cycle=self.end_action == 2)
             return
-        u = self.use
-        if u == 1:
+        if self.use == 1:
             fs.want_heading(self, self.value)
-        elif u == 4:  # heading rate (rad/s): the commanded heading turns at that rate
-            self.c_heading = (self.c_heading + self.value * fs.dt) % (2.0 * math.pi)
-            fs.want_heading(self, self.c_heading)
-        else:  # 3 fin (rad); 2 roll (rad) flown as the fin that would roll the glider that far
+        else:  # 4 C_FIN (rad); 2 C_ROLL and 3 C_BATTROLL (rad) flown as the fin that would roll it that far
             fs.want_fin(self, self.value)
 
 
