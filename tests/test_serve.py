@@ -118,3 +118,22 @@ def test_serve_refuses_a_listen_endpoint_without_a_port():
     res = subprocess.run([sys.executable, "-m", "simstack", "serve", "--listen", "tcp/127.0.0.1:0"],
                          capture_output=True, text=True, env=env(), timeout=30)
     assert res.returncode == 2 and "needs a fixed tcp/HOST:PORT" in res.stderr
+
+
+def test_a_served_mission_is_read_as_the_cli_reads_it(tmp_path):
+    """The service reads a mission with the glider's whole sensor vocabulary and honours the shoebox
+    simulator's s_ settings, as `simstack run` does (before, c_science_on was refused at submit)."""
+    from simstack.telemetry.serve_worker import build_run
+
+    comet = Path(__file__).resolve().parents[1] / "missions" / "comet"
+    mi = (comet / "missions" / "nsb3.mi").read_text()
+    mi = "sensor: c_science_on(bool) 1\nsensor: s_ini_lat(deg) 54.2\nsensor: s_ini_lon(deg) 7.3\n" \
+         "sensor: s_water_depth_avg(m) 44\n" + mi
+    mafiles = {p.name: p.read_text() for p in (comet / "mafiles").glob("*.ma")}
+    run = build_run({"mission": mi, "mafiles": mafiles, "name": "nsb3", "options": {}})
+    frame = run["environment"].frame
+    assert (frame.lat0_deg, frame.lon0_deg) == (54.2, 7.3)
+    assert run["environment"].water_depth_at(0.0, 0.0) == 44.0
+    run2 = build_run({"mission": mi, "mafiles": mafiles, "name": "nsb3",
+                      "options": {"water_depth_m": 60.0, "origin": [54.0, 7.0]}})  # options override
+    assert run2["environment"].water_depth_at(0.0, 0.0) == 60.0 and run2["environment"].frame.lat0_deg == 54.0

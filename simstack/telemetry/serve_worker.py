@@ -72,14 +72,19 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     from drivers.vehicle import comet, paper_glider
     from simstack import limits
     from simstack.control.mission_file import parse_mission_text
-    from simstack.control.sensors import SENSORS
+    from simstack.control.sim_settings import simulator_settings
+    from simstack.control.vocabulary import sensor_vocabulary
     from simstack.geo import PAPER_ORIGIN, LocalFrame
 
     opts = spec.get("options") or {}
+    # every sensor a real glider knows, units checked; an unknown one refused at file:line -- as the CLI does
     mission = parse_mission_text(spec["mission"], spec.get("mafiles") or {}, name=spec["name"],
-                                 known_sensors=SENSORS)  # an unknown sensor: refused at file:line, as the CLI does
+                                 known_sensors=sensor_vocabulary())
+    sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; the options override them
     origin = opts.get("origin")
     where = "options.origin (--origin)"
+    if origin is None and sim.start is not None:
+        origin, where = sim.start, "the mission's s_ini_lat / s_ini_lon"
     if origin is None:
         start = limits.mission_start(mission)  # as simstack run: the first waypoint of the first goto_list
         if start is not None:
@@ -89,8 +94,12 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts),
                      (float(origin[0]), float(origin[1]), where), label=limits.service_label)
     frame = LocalFrame(float(origin[0]), float(origin[1]))
-    field_spec = opts.get("field", "none")
-    if field_spec == "none":
+    field_spec = opts.get("field")
+    if field_spec is None and sim.current_east_north() is not None:
+        from simstack.ocean import UniformCurrent
+
+        field = UniformCurrent(*sim.current_east_north())
+    elif field_spec in (None, "none"):
         from simstack.ocean import UniformCurrent
 
         field = UniformCurrent(0.0, 0.0)
@@ -98,8 +107,10 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
         from simstack.ocean.factory import make_field
 
         field = make_field(field_spec, allow_files=False)  # a field named over the network never opens a path
+    depth = opts.get("water_depth_m")
+    depth = float(depth) if depth is not None else (sim.water_depth() or 1000.0)
     env = Environment(field, frame, field_t0_s=float(opts.get("field_t0_days", 0.0)) * 86400.0,
-                      water_depth_m=float(opts.get("water_depth_m", 1000.0)))
+                      water_depth_m=depth)
     vehicle = {"comet": comet, "paper": paper_glider}[opts.get("vehicle", "comet")]()
     return {"mission": mission, "vehicle": vehicle, "environment": env, "start": StartState(x_m=0.0, y_m=0.0)}
 
