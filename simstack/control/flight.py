@@ -29,69 +29,23 @@ import math
 from typing import Any, Iterable, Mapping, Sequence
 
 from simstack.control.autopilot import HeadingAutopilot, PitchServo
-from simstack.control.behaviors import BEHAVIOR_CLASSES, Behavior, BehaviorConfigError
+from simstack.control.behaviors import Behavior
 from simstack.control.behaviors.base import ACTIVE, WAITING
+from simstack.control.flight_api import ABORTED, COMPLETED, RUNNING, BehaviorInterface
 from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
                                              DeadReckoning)
-from simstack.control.sensors import SENSORS
-from simstack.control.vocabulary import INERT_SETTINGS, SETTABLE_PREFIXES, SIMULATOR_SETTINGS, sensor_vocabulary
+from simstack.control.flight_settings import (MissionConfigError, behaviors_from_mission, mission_settings,
+                                              settings_from_overrides)
+from simstack.control.vocabulary import SIMULATOR_SETTINGS, sensor_vocabulary
 from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree  # noqa: F401 (re-exported)
 
 __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to_ddmm_scalar",
            "RUNNING", "COMPLETED", "ABORTED"]
 
-RUNNING = 0
-COMPLETED = 1
-ABORTED = 2
-
 _GPS_INVALID = 69696969.0
 
 
-class MissionConfigError(ValueError):
-    """A mission the flight software cannot fly (message names file:line where known)."""
-
-
-def _settings(overrides: Iterable[tuple[str, float, str]]
-              ) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
-    """(modelled, kept, given): u_/f_/c_ defaults from the sensor table with the overrides (name, value,
-    where) applied; the settings of sensors a real glider knows but simstack does not model (kept as
-    set); and every setting given, last one winning (for the logs).
-
-    Names match case-insensitively, as on the glider. A name no glider knows, or one the glider measures
-    itself (``m_``, ``sci_``), is an error naming where it was set.
-    """
-    out = {n: float(s.default) for n, s in SENSORS.items()
-           if n[:2] in ("u_", "f_", "c_") and isinstance(s.default, float)}
-    kept: dict[str, float] = {}
-    given: dict[str, float] = {}
-    for name, value, where in overrides:
-        low = name.lower()
-        s = SENSORS.get(low)
-        if s is None:
-            voc = sensor_vocabulary()
-            if low not in voc:
-                close = voc.suggest(low)
-                hint = f" (did you mean {close!r}?)" if close else ""
-                raise MissionConfigError(f"{where}: sensor {name!r} is not a sensor any glider knows{hint}")
-        if low[:2] not in SETTABLE_PREFIXES:
-            raise MissionConfigError(f"{where}: sensor {name} is measured or computed by the glider; "
-                                     f"a mission may set {', '.join(SETTABLE_PREFIXES)} sensors only")
-        v = float(value)
-        if not math.isfinite(v):
-            raise MissionConfigError(f"{where}: sensor {name} must be a finite number, got {value!r}")
-        given[low] = v
-        if low in out:
-            out[low] = v
-            if low in INERT_SETTINGS:
-                kept[low] = v
-        else:
-            kept[low] = v
-    if not out["u_cycle_time"] > 0:
-        raise MissionConfigError(f"u_cycle_time must be > 0 s, got {out['u_cycle_time']}")
-    return out, kept, given
-
-
-class FlightSoftware:
+class FlightSoftware(BehaviorInterface):
     """The glider's flight code: sensor table in, motor commands out, one cycle at a time.
 
     ``behaviors``: instances in priority order (use :meth:`from_mission`).
@@ -108,11 +62,19 @@ class FlightSoftware:
         self.name = name
         self.behaviors = list(behaviors)
         self.cycle_list = [b for b in self.behaviors if not b.passive]
-        self.u, self.kept_settings, self.given_settings = _settings(settings)
+        self.u, self.kept_settings, self.given_settings = settings_from_overrides(settings)
         #: sensors the mission (or caller) set that simstack keeps but does not model, each once
         self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
                                                           if n not in SIMULATOR_SETTINGS))
-        u = self.u
+        self._init_controllers(self.u)
+        self._init_origin(initial_fix)
+        self._init_readings()
+        self._init_behavior_interface()
+        self._init_outputs()
+
+    def _init_controllers(self, u: Mapping[str, float]) -> None:
+        """The settings the cycle reads, copied to attributes (the hot path reads no dicts), and the
+        dead reckoning, heading autopilot and pitch servo built from them."""
         self.u_cycle_time = u["u_cycle_time"]
         self.use_cc = u["u_use_current_correction"] != 0.0
         self.u_reqd_depth_at_surface = u["u_reqd_depth_at_surface"]
@@ -131,13 +93,18 @@ class FlightSoftware:
         self._pitch_prev = 0.0
         self.servo = PitchServo(u["u_pitch_ap_gain"], u["u_pitch_ap_deadband"], u["u_pitch_max_delta_battpos"],
                                 self.batt_lo, self.batt_hi)
-        # origin (LMC) and its metres per degree
+
+    def _init_origin(self, initial_fix: tuple[float, float] | None) -> None:
+        """The LMC origin: GliderDOS's fix at mission start, or none until the first GPS fix."""
         self.lat0 = self.lon0 = float("nan")
         self.m_per_lat = self.m_per_lon = 1.0
         self.has_origin = False
         if initial_fix is not None:
             self._set_origin(float(initial_fix[0]), float(initial_fix[1]))
             self.dr.fix(0.0, 0.0, 0.0, self.use_cc)
+
+    def _init_readings(self) -> None:
+        """Clock and last sensor readings, before the first cycle has read any."""
         # time
         self.cycle_index = 0
         self.t0_abs = 0.0
@@ -159,7 +126,9 @@ class FlightSoftware:
         self.m_gps_lat = float("nan")
         self.m_gps_lon = float("nan")
         self.gps_fix = False
-        # behaviour interface
+
+    def _init_behavior_interface(self) -> None:
+        """What the behaviours request each cycle (the control owners) and what they read back."""
         self.m_dist_to_wpt = -1.0
         self.x_hit_a_waypoint = False
         self.t_last_comms = 0.0
@@ -176,7 +145,9 @@ class FlightSoftware:
         self.bpump_value = 0.0
         self.surface_kit = False
         self._servo_key = (0, 0.0)
-        # outputs
+
+    def _init_outputs(self) -> None:
+        """Commands, mission status and the event list; the command dict is built once and reused."""
         self.c_heading = 0.0
         self.c_fin = 0.0
         self.c_pitch = 0.0
@@ -215,21 +186,8 @@ class FlightSoftware:
         for, or an argument it cannot fly, raises :class:`MissionConfigError`
         naming file and line.
         """
-        behs: list[Behavior] = []
-        for spec in mission.behaviors:
-            klass = BEHAVIOR_CLASSES.get(spec.name)
-            where = f"{spec.file}:{spec.line}"
-            if klass is None:
-                raise MissionConfigError(f"{where}: behavior {spec.name!r} is known to the mission parser but "
-                                         f"not flown by simstack (flown: {', '.join(BEHAVIOR_CLASSES)})")
-            args = {k: float(v.value) for k, v in spec.args.items()}
-            arg_where = {k: v.where for k, v in spec.args.items() if getattr(v, "given", False)}
-            try:
-                behs.append(klass(args, spec.blocks, index=spec.index, where=where, arg_where=arg_where))
-            except BehaviorConfigError as e:
-                raise MissionConfigError(str(e)) from None
-        mission_settings = [(s.name, s.value, f"{s.file}:{s.line}") for s in mission.sensors.values()]
-        return cls(behs, [*vehicle_settings, *mission_settings, *settings], initial_fix=initial_fix,
+        behs = behaviors_from_mission(mission)
+        return cls(behs, [*vehicle_settings, *mission_settings(mission), *settings], initial_fix=initial_fix,
                    name=getattr(mission, "name", "mission"))
 
     # ------------------------------------------------------------------ coordinates
@@ -247,105 +205,26 @@ class FlightSoftware:
     def lmc_to_deg(self, x: float, y: float) -> tuple[float, float]:
         return self.lat0 + y / self.m_per_lat, self.lon0 + x / self.m_per_lon
 
-    # ------------------------------------------------------------------ behaviour API
-    @staticmethod
-    def idle(me: Behavior, owner: Behavior | None) -> bool:
-        return owner is None or owner is me
-
-    def starting_on_idle(self, me: Behavior) -> bool:
-        """Another behaviour starts this cycle because a control went idle (start_when 2-4).
-
-        Why: "stack idle" means no behaviour is active. When prepare_to_dive ends, the yo waiting
-        for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take that
-        cycle for an idle stack (it would end missions at their first dive).
-        """
-        for b in self.cycle_list:
-            if b is not me and b.state == WAITING and 2 <= b.start_when <= 4 and b.ready(self):
-                return True
-        return False
-
-    def lower_starts_on(self, me: Behavior, code: int) -> bool:
-        """A behaviour below ``me`` waiting for the same idle control (start_when ``code``) starts now."""
-        for b in self.cycle_list:
-            if b.index > me.index and b.state == WAITING and b.start_when == code and b.ready(self):
-                return True
-        return False
-
-    def want_heading(self, b: Behavior, heading_rad: float) -> None:
-        if self.hdg_owner is None or self.hdg_owner is b:
-            self.hdg_owner = b
-            self.want_c_heading = heading_rad
-            self.want_fin_value = None
-
-    def want_fin(self, b: Behavior, fin_rad: float) -> None:
-        if self.hdg_owner is None or self.hdg_owner is b:
-            self.hdg_owner = b
-            self.want_fin_value = fin_rad
-
-    def want_pitch(self, b: Behavior, mode: int, value: float) -> None:
-        if self.pitch_owner is None or self.pitch_owner is b:
-            self.pitch_owner = b
-            self.pitch_mode = mode
-            self.pitch_value = value
-
-    def want_bpump(self, b: Behavior, cc: float) -> None:
-        if self.bpump_owner is None or self.bpump_owner is b:
-            self.bpump_owner = b
-            self.bpump_value = cc
-
-    def hold_at_surface(self, b: Behavior) -> None:
-        """Buoyant, battery forward, fin centred, GPS and air pump on."""
-        self.want_bpump(b, self.pump_max)
-        self.want_pitch(b, 1, self.surface_battpos)
-        self.want_fin(b, 0.0)
-        self.surface_kit = True
-
-    def event(self, kind: str, detail: dict[str, Any]) -> None:
-        self.events.append((self.t, kind, detail))
-
-    def inflection(self, b: Behavior, depth: float, to: str) -> None:
-        self.m_tot_num_inflections += 1
-        self.x_inflecting = True
-        self.t_inflection = self.t
-        self.event("inflection", {"behavior": b.name, "depth_m": depth, "to": to})
-
-    def set_waypoint(self, i: int, x: float, y: float, lat_ddmm: float, lon_ddmm: float) -> None:
-        self.x_wpt_index = i
-        self.c_wpt_x, self.c_wpt_y = x, y
-        self.c_wpt_lat, self.c_wpt_lon = lat_ddmm, lon_ddmm
-        self.m_dist_to_wpt = math.hypot(x - self.dr.x, y - self.dr.y)
-
-    def clear_waypoint(self) -> None:
-        self.x_wpt_index = -1
-        self.c_wpt_x = self.c_wpt_y = self.c_wpt_lat = self.c_wpt_lon = float("nan")
-        self.m_dist_to_wpt = -1.0
-
-    def surface_reached(self, b: Behavior) -> None:
-        self.surfacings += 1
-        dr = self.dr
-        dr.surfaced(self.t)
-        self.event("surfacing", {"behavior": b.name, "index": b.index, "m_depth": self.m_depth,
-                                 "dr_x_lmc": dr.x, "dr_y_lmc": dr.y, "number": self.surfacings})
-
-    def surface_done(self, b: Behavior) -> None:
-        self.t_last_comms = self.t
-        self.dr.ready_to_dive()
-
-    def end_mission(self, b: Behavior | None, reason: str) -> None:
-        if self.status == RUNNING:
-            self.status = COMPLETED
-            self.end_reason = reason
-
-    def abort(self, b: Behavior | None, reason: str, detail: Mapping[str, Any] | None = None) -> None:
-        """Abort: drop the behaviours, climb to the surface, end after a fix."""
-        if self.abort_reason is None and self.status == RUNNING:
-            self.abort_reason = reason
-            self._abort_phase = 1
-            self.event("abort", {"reason": reason, **(detail or {})})
-
     # ------------------------------------------------------------------ the cycle
     def cycle(self, s: Mapping[str, float]) -> dict[str, float]:
-        """One flight-software cycle on the sensor readings ``s``; returns the actuator commands."""
+        """One flight-software cycle on the sensor readings ``s``; returns the actuator commands.
+
+        The steps are methods so each reads as one job; there are only a handful of them because this
+        runs every glider cycle (the hot path): each Python call costs.
+        """
+        dt, depth_prev, pitch_prev, hd_prev = self._read_sensors(s)
+        self._gps(s)
+        self._dead_reckon(dt, depth_prev, pitch_prev, hd_prev)
+        self._behaviors_step()
+        self._control(dt)
+        return self._commands()
+
+    def _read_sensors(self, s: Mapping[str, float]) -> tuple[float, float, float, float]:
+        """Clock and sensor readings of this cycle; returns (dt, depth, pitch, heading) of the last one.
+
+        On the first cycle the last readings are this cycle's (no motion yet) and the commands start
+        where the actuators are.
+        """
         t_abs = s["m_present_time"]
         first = self.cycle_index == 0
         if first:
@@ -355,7 +234,7 @@ class FlightSoftware:
             dt = t_abs - self.m_present_time
         self.dt = dt
         self.m_present_time = t_abs
-        self.t = t = t_abs - self.t0_abs
+        self.t = t_abs - self.t0_abs
         depth_prev, pitch_prev, hd_prev = self.m_depth, self.m_pitch, self.m_heading
         depth = s["m_depth"]
         pitch = s["m_pitch"]
@@ -385,42 +264,50 @@ class FlightSoftware:
                 self.c_battpos = self.m_battpos
             if self.c_de_oil_vol != self.c_de_oil_vol:
                 self.c_de_oil_vol = self.m_oil
-        dr = self.dr
-        use_cc = self.use_cc
+        return dt, depth_prev, pitch_prev, hd_prev
 
-        # 1. GPS
-        fix = s["m_gps_status"] == 0.0 and self.c_gps_on != 0.0
+    def _gps(self, s: Mapping[str, float]) -> None:
+        """A valid fix while the GPS is on and the glider is not under water resets the DR position
+        (the first fix ever also sets the LMC origin)."""
         self.gps_fix = False
-        if fix:
-            glat, glon = s["m_gps_lat"], s["m_gps_lon"]
-            if glat != _GPS_INVALID and glon != _GPS_INVALID:
-                lat_d, lon_d = ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon)
-                if not self.has_origin:
-                    self._set_origin(lat_d, lon_d)
-                x, y = self.deg_to_lmc(lat_d, lon_d)
-                if dr.state != UNDERWATER:
-                    self.gps_fix = True
-                    self.m_gps_lat, self.m_gps_lon = glat, glon
-                    was_state = dr.state
-                    first_after_dive = dr.fix(t, x, y, use_cc)
-                    if first_after_dive or was_state == MISSION_START:
-                        self.event("gps_fix", {"valid": True, "lat": glat, "lon": glon, "x_lmc": x, "y_lmc": y,
-                                               "dr_error_m": math.hypot(x - dr.surf_x, y - dr.surf_y)
-                                               if first_after_dive else 0.0,
-                                               "m_water_vx": dr.water_vx, "m_water_vy": dr.water_vy,
-                                               "dr_time_s": dr.last_dr_time})
+        if not (s["m_gps_status"] == 0.0 and self.c_gps_on != 0.0):
+            return
+        glat, glon = s["m_gps_lat"], s["m_gps_lon"]
+        if glat == _GPS_INVALID or glon == _GPS_INVALID:
+            return
+        lat_d, lon_d = ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon)
+        if not self.has_origin:
+            self._set_origin(lat_d, lon_d)
+        x, y = self.deg_to_lmc(lat_d, lon_d)
+        dr = self.dr
+        if dr.state != UNDERWATER:
+            self.gps_fix = True
+            self.m_gps_lat, self.m_gps_lon = glat, glon
+            was_state = dr.state
+            first_after_dive = dr.fix(self.t, x, y, self.use_cc)
+            if first_after_dive or was_state == MISSION_START:
+                self.event("gps_fix", {"valid": True, "lat": glat, "lon": glon, "x_lmc": x, "y_lmc": y,
+                                       "dr_error_m": math.hypot(x - dr.surf_x, y - dr.surf_y)
+                                       if first_after_dive else 0.0,
+                                       "m_water_vx": dr.water_vx, "m_water_vy": dr.water_vy,
+                                       "dr_time_s": dr.last_dr_time})
 
-        # 2. dead reckoning
+    def _dead_reckon(self, dt: float, depth_prev: float, pitch_prev: float, hd_prev: float) -> None:
+        """Dead reckoning over the last cycle; below ``u_dive_depth_underwater`` the glider is under water."""
+        dr = self.dr
+        depth = self.m_depth
         if dr.state != UNDERWATER and depth > self.u_dive_depth:
             # left the surface: normally after prepare_to_dive / a surface behaviour (awaiting_dive), but a
             # mission without them, or a glider that sinks while waiting for a fix, is under water too
             dr.ready_to_dive()
             dr.dived()
             self.event("dive", {"m_depth": depth})
-        dr.step(dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, depth <= self.u_reqd_depth_at_surface,
-                use_cc)
+        dr.step(dt, depth_prev, depth, pitch_prev, self.m_pitch, hd_prev, self.m_heading,
+                depth <= self.u_reqd_depth_at_surface, self.use_cc)
 
-        # 3. layered behaviours
+    def _behaviors_step(self) -> None:
+        """The layered behaviours in mission order (or the first-fix wait / the abort sequence); the first
+        request for a control wins it. Three idle cycles in a row end the mission."""
         self.hdg_owner = self.pitch_owner = self.bpump_owner = None
         self.want_fin_value = None
         self.surface_kit = False
@@ -450,8 +337,8 @@ class FlightSoftware:
             else:
                 self._idle_cycles = 0
 
-        # 4. dynamic control
-        self._control(dt)
+    def _commands(self) -> dict[str, float]:
+        """Close the cycle (owners remembered, mission end reported) and fill the reused command dict."""
         self.prev_hdg_owner, self.prev_pitch_owner, self.prev_bpump_owner = (
             self.hdg_owner, self.pitch_owner, self.bpump_owner)
         self.cycle_index += 1

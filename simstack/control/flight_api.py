@@ -1,0 +1,134 @@
+"""What a behaviour may ask of the flight software: the controls it wants, the events it reports.
+
+Why a module of its own: this is the interface every behaviour in
+:mod:`simstack.control.behaviors` calls (``fs.want_heading(self, ...)``,
+``fs.surface_reached(self)``, ...); :class:`simstack.control.flight.FlightSoftware`
+inherits it, so the cycle and this contract can be read apart. The mission status
+constants live here because ending and aborting set them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, Mapping
+
+from simstack.control.behaviors.base import WAITING
+
+if TYPE_CHECKING:
+    from simstack.control.behaviors import Behavior
+    from simstack.control.dead_reckoning import DeadReckoning
+
+__all__ = ["BehaviorInterface", "RUNNING", "COMPLETED", "ABORTED"]
+
+RUNNING = 0
+COMPLETED = 1
+ABORTED = 2
+
+
+class BehaviorInterface:
+    """The calls behaviours make on the flight software; the state they touch is set up by
+    :class:`simstack.control.flight.FlightSoftware`. First request for a control wins it."""
+
+    cycle_list: list[Behavior]
+    hdg_owner: Behavior | None
+    pitch_owner: Behavior | None
+    bpump_owner: Behavior | None
+    dr: DeadReckoning
+    events: list[tuple[float, str, dict[str, Any]]]
+    t: float
+    status: int
+
+    @staticmethod
+    def idle(me: Behavior, owner: Behavior | None) -> bool:
+        return owner is None or owner is me
+
+    def starting_on_idle(self, me: Behavior) -> bool:
+        """Another behaviour starts this cycle because a control went idle (start_when 2-4).
+
+        Why: "stack idle" means no behaviour is active. When prepare_to_dive ends, the yo waiting
+        for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take that
+        cycle for an idle stack (it would end missions at their first dive).
+        """
+        for b in self.cycle_list:
+            if b is not me and b.state == WAITING and 2 <= b.start_when <= 4 and b.ready(self):
+                return True
+        return False
+
+    def lower_starts_on(self, me: Behavior, code: int) -> bool:
+        """A behaviour below ``me`` waiting for the same idle control (start_when ``code``) starts now."""
+        for b in self.cycle_list:
+            if b.index > me.index and b.state == WAITING and b.start_when == code and b.ready(self):
+                return True
+        return False
+
+    def want_heading(self, b: Behavior, heading_rad: float) -> None:
+        if self.hdg_owner is None or self.hdg_owner is b:
+            self.hdg_owner = b
+            self.want_c_heading = heading_rad
+            self.want_fin_value = None
+
+    def want_fin(self, b: Behavior, fin_rad: float) -> None:
+        if self.hdg_owner is None or self.hdg_owner is b:
+            self.hdg_owner = b
+            self.want_fin_value = fin_rad
+
+    def want_pitch(self, b: Behavior, mode: int, value: float) -> None:
+        if self.pitch_owner is None or self.pitch_owner is b:
+            self.pitch_owner = b
+            self.pitch_mode = mode
+            self.pitch_value = value
+
+    def want_bpump(self, b: Behavior, cc: float) -> None:
+        if self.bpump_owner is None or self.bpump_owner is b:
+            self.bpump_owner = b
+            self.bpump_value = cc
+
+    def hold_at_surface(self, b: Behavior) -> None:
+        """Buoyant, battery forward, fin centred, GPS and air pump on."""
+        self.want_bpump(b, self.pump_max)
+        self.want_pitch(b, 1, self.surface_battpos)
+        self.want_fin(b, 0.0)
+        self.surface_kit = True
+
+    def event(self, kind: str, detail: dict[str, Any]) -> None:
+        self.events.append((self.t, kind, detail))
+
+    def inflection(self, b: Behavior, depth: float, to: str) -> None:
+        self.m_tot_num_inflections += 1
+        self.x_inflecting = True
+        self.t_inflection = self.t
+        self.event("inflection", {"behavior": b.name, "depth_m": depth, "to": to})
+
+    def set_waypoint(self, i: int, x: float, y: float, lat_ddmm: float, lon_ddmm: float) -> None:
+        self.x_wpt_index = i
+        self.c_wpt_x, self.c_wpt_y = x, y
+        self.c_wpt_lat, self.c_wpt_lon = lat_ddmm, lon_ddmm
+        self.m_dist_to_wpt = math.hypot(x - self.dr.x, y - self.dr.y)
+
+    def clear_waypoint(self) -> None:
+        self.x_wpt_index = -1
+        self.c_wpt_x = self.c_wpt_y = self.c_wpt_lat = self.c_wpt_lon = float("nan")
+        self.m_dist_to_wpt = -1.0
+
+    def surface_reached(self, b: Behavior) -> None:
+        self.surfacings += 1
+        dr = self.dr
+        dr.surfaced(self.t)
+        self.event("surfacing", {"behavior": b.name, "index": b.index, "m_depth": self.m_depth,
+                                 "dr_x_lmc": dr.x, "dr_y_lmc": dr.y, "number": self.surfacings})
+
+    def surface_done(self, b: Behavior) -> None:
+        self.t_last_comms = self.t
+        self.dr.ready_to_dive()
+
+    def end_mission(self, b: Behavior | None, reason: str) -> None:
+        if self.status == RUNNING:
+            self.status = COMPLETED
+            self.end_reason = reason
+
+    def abort(self, b: Behavior | None, reason: str, detail: Mapping[str, Any] | None = None) -> None:
+        """Abort: drop the behaviours, climb to the surface, end after a fix."""
+        if self.abort_reason is None and self.status == RUNNING:
+            self.abort_reason = reason
+            self._abort_phase = 1
+            self.event("abort", {"reason": reason, **(detail or {})})
