@@ -44,24 +44,16 @@ service), never touching the file system.
 from __future__ import annotations
 
 import difflib
-import math
-import re
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Collection, Mapping
 
-import numpy as np
-
-from simstack.control.behavior_args import (
-    BEHAVIORS,
-    BLOCKS,
-    ArgSpec,
-    ma_file_name,
-    unit_family,
-    units_compatible,
-)
-from simstack.geo import ddmm_to_deg
-from simstack.control.vocabulary import behavior_args_seen
+from simstack.control.behavior_args import BEHAVIORS, ma_file_name, units_compatible
+# the data model, the line grammar and the .ma parser live in their own modules; re-exported here
+# (autoexec imports _assignment, _err, _resolve_sensor and _strip from this module)
+from simstack.control.mission_lines import (_BLOCK_RE, _assignment, _check_arg, _check_value,  # noqa: F401
+                                            _err, _number, _one_of, _strip)
+from simstack.control.mission_ma import _Beh, _check_blocks, _check_row, _ddmm_ok, _parse_ma  # noqa: F401
+from simstack.control.mission_model import ArgValue, BehaviorSpec, Mission, MissionFileError, SensorSetting
 from simstack.textio import split_lines
 
 __all__ = [
@@ -75,190 +67,12 @@ __all__ = [
 ]
 
 
-class MissionFileError(ValueError):
-    """A mission that cannot be used. The message is ``FILE:LINE: expected ..., found ...``."""
-
-
-# ----------------------------------------------------------------------------
-# Data model
-# ----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class SensorSetting:
-    """``sensor: name(unit) value`` -- a sensor the mission sets at its start."""
-
-    name: str
-    unit: str
-    value: float
-    file: str
-    line: int
-
-
-@dataclass(frozen=True)
-class ArgValue:
-    """One behaviour argument: its value and where it came from.
-
-    ``given`` is False for a schema default (then ``file`` is None, ``line`` 0).
-    ``unit`` is the unit as written (or the schema's for a default).
-    """
-
-    value: float
-    unit: str
-    file: str | None
-    line: int
-    given: bool = True
-
-    @property
-    def where(self) -> str:
-        return f"{self.file}:{self.line}" if self.given else "default"
-
-
-@dataclass(frozen=True)
-class BehaviorSpec:
-    """One ``behavior:`` section, with every schema argument filled in.
-
-    ``index`` is its position in the mission (0 = first = highest priority).
-    ``blocks`` maps a block name (``waypoints``, ``headings``) to its rows.
-    ``source_files`` are the files it was read from (.mi, then its .ma).
-    """
-
-    name: str
-    index: int
-    args: dict[str, ArgValue]
-    blocks: dict[str, list[tuple[float, ...]]]
-    file: str
-    line: int
-    source_files: tuple[str, ...]
-
-    def __getitem__(self, arg: str) -> float:
-        """The argument's value: ``beh["d_target_depth"]``."""
-        return self.args[arg].value
-
-    def waypoints_lonlat_deg(self) -> np.ndarray:
-        """The ``waypoints`` block as (N, 2) decimal degrees (lon, lat)."""
-        rows = self.blocks.get("waypoints", [])
-        if not rows:
-            return np.zeros((0, 2))
-        return np.asarray(ddmm_to_deg(np.asarray(rows, dtype=float)), dtype=float).reshape(-1, 2)
-
-
-@dataclass(frozen=True)
-class Mission:
-    """A parsed mission: sensor settings and behaviours in priority order.
-
-    ``notes`` lists what a pilot may want to know but is not an error
-    (an .mi argument overridden by the .ma, a sensor set twice).
-    """
-
-    path: str
-    name: str
-    sensors: dict[str, SensorSetting]
-    behaviors: list[BehaviorSpec]
-    source_files: tuple[str, ...]
-    notes: tuple[str, ...] = field(default=())
-
-    def find(self, name: str) -> list[BehaviorSpec]:
-        """All behaviours called ``name``, in priority order."""
-        return [b for b in self.behaviors if b.name == name]
-
-
-# ----------------------------------------------------------------------------
-# Line grammar
-# ----------------------------------------------------------------------------
-
-_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
-_UNIT = r"[A-Za-z%/^0-9_.\-]+"
-_ASSIGN_RE = re.compile(rf"^({_NAME})\s*\(\s*([^)]*?)\s*\)\s+(\S+)$")
-_UNIT_RE = re.compile(rf"^{_UNIT}$")
-_BLOCK_RE = re.compile(r"^<\s*(start|end)\s*:\s*([A-Za-z_0-9]*)\s*>$", re.IGNORECASE)
-_BEHNAME_RE = re.compile(r"^behavior_name\s*=\s*(\S*)\s*$", re.IGNORECASE)
-
-
-def _strip(raw: str) -> str:
-    return raw.split("#", 1)[0].strip()
-
-
-def _err(label: str, line: int, msg: str) -> MissionFileError:
-    return MissionFileError(f"{label}:{line}: {msg}" if line else f"{label}: {msg}")
-
-
-def _number(label: str, line: int, text: str, what: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise _err(label, line, f"{what}: expected a number, found {text!r}") from None
-    if not math.isfinite(v):
-        raise _err(label, line, f"{what}: expected a finite number, found {text!r}")
-    return v
-
-
-def _assignment(label: str, line: int, body: str, keyword: str) -> tuple[str, str, float]:
-    """``name(unit) value`` after ``keyword:`` -> (name, unit, value)."""
-    m = _ASSIGN_RE.match(body)
-    if not m:
-        raise _err(label, line, f"expected '{keyword}: name(unit) value', found {keyword}: {body!r}")
-    name, unit, value = m.groups()
-    if not _UNIT_RE.match(unit):
-        raise _err(label, line, f"{keyword} {name}: expected a unit like (m), (s), (enum) in the "
-                                f"parentheses, found ({unit})")
-    return name, unit, _number(label, line, value, f"{keyword} {name}")
-
-
 # ----------------------------------------------------------------------------
 # Parsing
 # ----------------------------------------------------------------------------
 
 #: ``read_ma(file_name, mi_label, mi_line, behavior) -> (label, text)``; raises MissionFileError if absent.
 MaReader = Callable[[str, str, int, str], tuple[str, str]]
-
-
-@dataclass
-class _Beh:
-    name: str
-    file: str
-    line: int
-    args: dict[str, ArgValue] = field(default_factory=dict)
-    ma_args: dict[str, ArgValue] = field(default_factory=dict)
-    blocks: dict[str, list[tuple[float, ...]]] = field(default_factory=dict)
-    block_lines: dict[str, int] = field(default_factory=dict)
-    files: list[str] = field(default_factory=list)
-
-
-def _one_of(name: str, known: Collection[str], what: str) -> str:
-    """'a known WHAT (did you mean X?)' for a near miss, else the whole list."""
-    close = difflib.get_close_matches(name.lower(), list(known), n=1, cutoff=0.75)
-    if close:
-        return f"a known {what} (did you mean {close[0]!r}?)"
-    return f"a known {what} (one of {', '.join(sorted(known))})"
-
-
-def _check_arg(beh: str, name: str, unit: str, value: float, label: str, line: int) -> None:
-    schema = BEHAVIORS[beh]
-    spec = schema.get(name)
-    if spec is None:
-        seen = behavior_args_seen().get(beh, {})
-        if name in seen:  # a b_arg real missions give this behaviour, which simstack does not fly
-            if not units_compatible(unit, seen[name]):
-                raise _err(label, line, f"b_arg {name} of {beh}: expected unit ({seen[name]}), found ({unit})")
-            return
-        raise _err(label, line, f"behavior {beh}: expected {_one_of(name, [*schema, *seen], 'b_arg')}, "
-                                f"found unknown b_arg {name!r}")
-    if not units_compatible(unit, spec.unit):
-        accepted = ", ".join(sorted(unit_family(spec.unit)))
-        raise _err(label, line, f"b_arg {name} of {beh}: expected unit ({spec.unit}) "
-                                f"(accepted: {accepted}), found ({unit})")
-    _check_value(spec, beh, name, value, label, line)
-
-
-def _check_value(spec: ArgSpec, beh: str, name: str, value: float, label: str, line: int) -> None:
-    if (spec.integer or spec.choices is not None) and value != int(value):
-        raise _err(label, line, f"b_arg {name} of {beh}: expected a whole number, found {value:g}")
-    if spec.choices is not None and int(value) not in spec.choices:
-        raise _err(label, line, f"b_arg {name} of {beh}: expected one of "
-                                f"{sorted(spec.choices)}, found {value:g}")
-    if spec.minimum is not None and value < spec.minimum:
-        raise _err(label, line, f"b_arg {name} of {beh}: expected >= {spec.minimum:g}, found {value:g}")
 
 
 def _resolve_sensor(known: Collection[str] | None, name: str, label: str, line: int) -> str:
@@ -289,10 +103,32 @@ def _sensor_unit(known: Collection[str] | None, name: str) -> str | None:
 
 def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collection[str] | None,
               path: str, name: str) -> Mission:
+    """Parse a .mi (``label``) and, through ``read_ma``, the .ma files it loads, into a :class:`Mission`.
+
+    In three steps, as the glider reads a mission: the .mi's lines, then each ``args_from_file``'s
+    .ma over its behaviour, then every behaviour's arguments resolved against the schema.
+    """
+    notes: list[str] = []
+    sensors, behs, pending_ma = _read_mi_lines(text, label, known_sensors, notes)
+    files: list[str] = [label]
+    for b, n, lineno in pending_ma:
+        fname = ma_file_name(b.name, n)
+        ma_label, ma_text = read_ma(fname, label, lineno, b.name)
+        _parse_ma(ma_text, ma_label, b)
+        b.files.append(ma_label)
+        files.append(ma_label)
+    out = [_behavior_spec(i, b, notes) for i, b in enumerate(behs)]
+    return Mission(path, name, sensors, out, tuple(dict.fromkeys(files)), tuple(notes))
+
+
+def _read_mi_lines(text: str, label: str, known_sensors: Collection[str] | None, notes: list[str]
+                   ) -> tuple[dict[str, SensorSetting], list[_Beh], list[tuple[_Beh, int, int]]]:
+    """The .mi's ``sensor:``, ``behavior:`` and ``b_arg:`` lines -> (sensors, behaviours, pending .ma loads).
+
+    A pending load is (behaviour, N of ``args_from_file``, line). Notes (a sensor set twice) go to ``notes``.
+    """
     sensors: dict[str, SensorSetting] = {}
     behs: list[_Beh] = []
-    notes: list[str] = []
-    files: list[str] = [label]
     pending_ma: list[tuple[_Beh, int, int]] = []  # (behaviour, N, line)
     for lineno, raw in enumerate(split_lines(text), start=1):
         s = _strip(raw)
@@ -348,167 +184,32 @@ def _parse_mi(text: str, label: str, read_ma: MaReader, known_sensors: Collectio
         last = len(split_lines(text))
         raise _err(label, max(last, 1), "expected at least one 'behavior: NAME' or 'sensor:' line, found none "
                                         f"({'an empty file' if not text.strip() else 'only comments'})")
-    for b, n, lineno in pending_ma:
-        fname = ma_file_name(b.name, n)
-        ma_label, ma_text = read_ma(fname, label, lineno, b.name)
-        _parse_ma(ma_text, ma_label, b)
-        b.files.append(ma_label)
-        files.append(ma_label)
-
-    out: list[BehaviorSpec] = []
-    for i, b in enumerate(behs):
-        args: dict[str, ArgValue] = {}
-        for aname, spec in BEHAVIORS[b.name].items():
-            if aname in b.ma_args:
-                if aname in b.args:
-                    notes.append(f"{b.ma_args[aname].where}: {b.name} {aname} = "
-                                 f"{b.ma_args[aname].value:g} overrides {b.args[aname].value:g} "
-                                 f"at {b.args[aname].where}")
-                args[aname] = b.ma_args[aname]
-            elif aname in b.args:
-                args[aname] = b.args[aname]
-            else:
-                args[aname] = ArgValue(spec.default, spec.unit, None, 0, given=False)
-        # b_args real missions give that simstack does not fly: kept (reported), .ma over .mi as above
-        for aname, v in {**b.args, **b.ma_args}.items():
-            if aname not in args:
-                args[aname] = v
-        _check_blocks(b, args)
-        out.append(BehaviorSpec(b.name, i, args, dict(b.blocks), b.file, b.line, tuple(b.files)))
-    return Mission(path, name, sensors, out, tuple(dict.fromkeys(files)), tuple(notes))
+    return sensors, behs, pending_ma
 
 
-def _parse_ma(text: str, label: str, b: _Beh) -> None:
-    """Read one .ma into behaviour ``b`` (its own b_args and blocks)."""
-    header_seen = False
-    block: str | None = None
-    block_start = 0
-    block_specs = BLOCKS.get(b.name, {})
-    lineno = 0
-    for lineno, raw in enumerate(split_lines(text), start=1):
-        s = _strip(raw)
-        if not s:
-            continue
-        if not header_seen:
-            m = _BEHNAME_RE.match(s)
-            if not m:
-                raise _err(label, lineno, f"expected 'behavior_name={b.name}' as the first line, found {s!r}")
-            if m.group(1).lower() != b.name:
-                raise _err(label, lineno, f"expected behavior_name={b.name} (this file is loaded by "
-                                          f"{b.name} at {b.file}:{b.line}), found behavior_name={m.group(1)}")
-            header_seen = True
-            continue
-        bm = _BLOCK_RE.match(s)
-        if bm:
-            kind, bname = bm.group(1).lower(), bm.group(2).lower()
-            if kind == "start":
-                if block is not None:
-                    raise _err(label, lineno, f"expected <end:{block}> (block opened at line {block_start}) "
-                                              f"before a new block, found {s!r}")
-                if bname != "b_arg" and bname not in block_specs:
-                    known = ", ".join(["b_arg", *block_specs])
-                    raise _err(label, lineno, f"expected a block of {b.name} ({known}), "
-                                              f"found unknown block <start:{bm.group(2)}>")
-                if bname in b.block_lines or (bname == "b_arg" and "b_arg" in b.block_lines):
-                    raise _err(label, lineno, f"expected one <start:{bname}> block, found a second "
-                                              f"(first at line {b.block_lines[bname]})")
-                block, block_start = bname, lineno
-                b.block_lines[bname] = lineno
-                if bname != "b_arg":
-                    b.blocks[bname] = []
-            else:
-                if block is None or bname != block:
-                    opened = f"<start:{block}> at line {block_start}" if block else "no open block"
-                    raise _err(label, lineno, f"expected a matching <end:...> for {opened}, found {s!r}")
-                block = None
-            continue
-        key, sep, body = s.partition(":")
-        if sep and key.strip().lower() == "b_arg":
-            if block != "b_arg":
-                raise _err(label, lineno, f"expected b_arg lines inside <start:b_arg> ... <end:b_arg>, found {s!r}")
-            aname, unit, value = _assignment(label, lineno, body.strip(), "b_arg")
-            aname = aname.lower()
-            if aname == "args_from_file":
-                raise _err(label, lineno, f"expected b_args of {b.name}, found args_from_file inside a .ma file")
-            _check_arg(b.name, aname, unit, value, label, lineno)
-            if aname in b.ma_args:
-                raise _err(label, lineno, f"b_arg {aname} of {b.name}: expected each b_arg once per "
-                                          f"file, found it again (first at line {b.ma_args[aname].line})")
-            b.ma_args[aname] = ArgValue(value, unit, label, lineno)
-            continue
-        if block is not None and block != "b_arg":
-            spec = block_specs[block]
-            cells = s.split()
-            if len(cells) != len(spec.columns):
-                raise _err(label, lineno, f"<{block}> row: expected {len(spec.columns)} numbers "
-                                          f"({' '.join(spec.columns)}), found {s!r}")
-            row = tuple(_number(label, lineno, c, f"<{block}> {col}") for c, col in zip(cells, spec.columns))
-            _check_row(block, row, label, lineno)
-            b.blocks[block].append(row)
-            continue
-        raise _err(label, lineno, f"expected b_arg: lines or <start:...>/<end:...> markers, found {s!r}")
-    if not header_seen:
-        raise _err(label, max(lineno, 1), f"expected 'behavior_name={b.name}', found an empty file")
-    if block is not None:
-        raise _err(label, block_start, f"<start:{block}> is never closed: expected <end:{block}> "
-                                       f"before the end of the file")
+def _behavior_spec(i: int, b: _Beh, notes: list[str]) -> BehaviorSpec:
+    """Behaviour ``b`` (``i``-th in the mission) with every schema argument: .ma over .mi over default.
 
-
-def _ddmm_ok(v: float, max_deg: int) -> str | None:
-    a = abs(v)
-    deg = math.floor(a / 100.0)
-    minutes = a - deg * 100.0
-    if minutes >= 60.0:
-        return f"minutes {minutes:.4g} >= 60"
-    if deg + minutes / 60.0 > max_deg:
-        return f"more than {max_deg} degrees"
-    return None
-
-
-def _check_row(block: str, row: tuple[float, ...], label: str, lineno: int) -> None:
-    if block == "waypoints":
-        for v, what, lim in ((row[0], "longitude", 180), (row[1], "latitude", 90)):
-            bad = _ddmm_ok(v, lim)
-            if bad:
-                raise _err(label, lineno, f"waypoint {what}: expected DDMM.mmm within +-{lim} deg with "
-                                          f"minutes < 60, found {v:g} ({bad})")
-        if abs(row[1]) >= 9000.0:  # the local mission frame has no east at a pole
-            raise _err(label, lineno, f"waypoint latitude: expected DDMM.mmm below 90 deg, found {row[1]:g}")
-    elif block == "headings":
-        t, h = row
-        if t < 0:
-            raise _err(label, lineno, f"<headings> t_s: expected >= 0 s, found {t:g}")
-        if not 0.0 <= h < 360.0:
-            raise _err(label, lineno, f"<headings> heading_deg: expected 0 <= heading < 360, found {h:g}")
-
-
-def _check_blocks(b: _Beh, args: dict[str, ArgValue]) -> None:
-    for bname, spec in BLOCKS.get(b.name, {}).items():
-        rows = b.blocks.get(bname)
-        count = args[spec.count_arg]
-        label = b.files[-1]
-        if not rows and bname == "waypoints" and "wpt_x_0" in args:
-            continue  # waypoints given inline as wpt_x_N / wpt_y_N / wpt_units_N b_args (MIT-LL's form)
-        if not rows:
-            where = f"{label}:{b.block_lines[bname]}" if bname in b.block_lines else f"{b.file}:{b.line}"
-            raise MissionFileError(f"{where}: behavior {b.name}: expected a <start:{bname}> block with at "
-                                   f"least one row (in the .ma its args_from_file loads), found "
-                                   f"{'an empty block' if rows is not None else 'none'}")
-        if count.given and 0 < int(count.value) < len(rows):
-            # the glider reads the first num_waypoints rows (NOC's generated files keep more)
-            del rows[int(count.value):]
-        elif count.given and int(count.value) != len(rows):
-            raise _err(count.file or label, count.line,
-                       f"{spec.count_arg} of {b.name}: expected it to equal the {len(rows)} rows of "
-                       f"<start:{bname}> (line {b.block_lines[bname]}), found {count.value:g}")
-        if not count.given:
-            args[spec.count_arg] = ArgValue(float(len(rows)), count.unit, label, b.block_lines[bname], given=True)
-        if bname == "headings":
-            t = [r[0] for r in rows]
-            for k in range(1, len(t)):
-                if t[k] <= t[k - 1]:
-                    raise _err(label, b.block_lines[bname],
-                               f"<headings>: expected strictly increasing t_s, found {t[k]:g} after {t[k - 1]:g}")
+    An .mi argument the .ma overrides is noted in ``notes``; the data blocks are checked against their counts.
+    """
+    args: dict[str, ArgValue] = {}
+    for aname, spec in BEHAVIORS[b.name].items():
+        if aname in b.ma_args:
+            if aname in b.args:
+                notes.append(f"{b.ma_args[aname].where}: {b.name} {aname} = "
+                             f"{b.ma_args[aname].value:g} overrides {b.args[aname].value:g} "
+                             f"at {b.args[aname].where}")
+            args[aname] = b.ma_args[aname]
+        elif aname in b.args:
+            args[aname] = b.args[aname]
+        else:
+            args[aname] = ArgValue(spec.default, spec.unit, None, 0, given=False)
+    # b_args real missions give that simstack does not fly: kept (reported), .ma over .mi as above
+    for aname, v in {**b.args, **b.ma_args}.items():
+        if aname not in args:
+            args[aname] = v
+    _check_blocks(b, args)
+    return BehaviorSpec(b.name, i, args, dict(b.blocks), b.file, b.line, tuple(b.files))
 
 
 # ----------------------------------------------------------------------------
