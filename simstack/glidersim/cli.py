@@ -208,12 +208,20 @@ def _fmt_pos(p: dict[str, float]) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drivers.environment import Environment
-    from drivers.state import StartState
-    from simstack.control.flight import MissionConfigError
-    from simstack.geo import LocalFrame
-    from simstack.glidersim.runner import RunnerError, fly
+    """``simstack run``: check the options, load the mission, build the world, fly, report.
 
+    Each step is its own function so an error is raised where its input is read; the order of the
+    steps is the order in which errors are reported (an option error before a mission error).
+    """
+    speed = _check_run_options(args)
+    mission, hints = _load_run_mission(args)
+    vehicle, env, start = _build_environment(args, mission, hints)
+    res, pilot_log, observers = _fly_run(args, mission, hints, vehicle, env, start, speed)
+    return _report_run(args, mission, env, res, pilot_log, observers)
+
+
+def _check_run_options(args: argparse.Namespace) -> float | None:
+    """The options that need no mission, checked against :mod:`simstack.limits`; returns the speed."""
     speed = parse_speed(args.speed)
     for name, v in (("--cycle", args.cycle), ("--max-hours", args.max_hours), ("--water-depth", args.water_depth)):
         _positive(name, v)
@@ -223,6 +231,11 @@ def _run(args: argparse.Namespace) -> int:
     limits.check_run({"speed": speed, "cycle_s": args.cycle, "cycle_overrun_ms": args.cycle_overrun_ms,
                       "command_latency_s": args.command_latency, "max_hours": args.max_hours,
                       "water_depth_m": args.water_depth, "field_t0_days": args.field_t0})
+    return speed
+
+
+def _load_run_mission(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
+    """The mission (a .mi, a DR list or a .ma, wrapped) and its hints, with ``--autoexec`` applied."""
     mission, hints = _mission_from_path(Path(args.mission), args)
     if args.autoexec is not None:
         from simstack.control.autoexec import apply_autoexec, read_autoexec
@@ -233,14 +246,11 @@ def _run(args: argparse.Namespace) -> int:
             mission = apply_autoexec(mission, read_autoexec(args.autoexec))
         except MissionFileError as e:
             raise UserError(str(e)) from None
-    from simstack.control.sim_settings import simulator_settings
-    sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; options override them
-    if args.field is None and sim.current_east_north() is not None:
-        from simstack.ocean import UniformCurrent
-        field = UniformCurrent(*sim.current_east_north())
-    else:
-        field = _field(args.field or "none")
-    water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
+    return mission, hints
+
+
+def _run_vehicle(args: argparse.Namespace, hints: dict[str, Any]) -> Any:
+    """The vehicle preset (``--vehicle`` or the mission's), warning when a DR list was built for another."""
     vehicle = _vehicle(args.vehicle or hints["vehicle"])
     if "list_v_dr_mps" in hints:  # a DR list built for another DR speed misses the goal silently
         from simstack.glidersim.dr_check import dr_speed_warning
@@ -251,6 +261,25 @@ def _run(args: argparse.Namespace) -> int:
         if args.flight_model not in ("steady", "dynamic"):
             raise UserError(f"--flight-model must be steady or dynamic, got {args.flight_model!r}")
         vehicle = vehicle.with_(flight_model=args.flight_model)
+    return vehicle
+
+
+def _build_environment(args: argparse.Namespace, mission: Any, hints: dict[str, Any]) -> tuple[Any, Any, Any]:
+    """(vehicle, environment, start state): current field, water depth, origin and frame from the options,
+    else from the mission's shoebox ``s_`` settings, else the defaults."""
+    from drivers.environment import Environment
+    from drivers.state import StartState
+    from simstack import limits
+    from simstack.control.sim_settings import simulator_settings
+    from simstack.geo import LocalFrame
+    sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; options override them
+    if args.field is None and sim.current_east_north() is not None:
+        from simstack.ocean import UniformCurrent
+        field = UniformCurrent(*sim.current_east_north())
+    else:
+        field = _field(args.field or "none")
+    water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
+    vehicle = _run_vehicle(args, hints)
     origin = _origin(args.origin) or sim.start or hints["origin"]
     if origin is None:
         if Path(args.mission).suffix.lower() == ".ma":
@@ -267,6 +296,15 @@ def _run(args: argparse.Namespace) -> int:
         start = StartState(x_m=float(sx), y_m=float(sy))
     except (TypeError, ValueError) as e:
         raise UserError(str(e)) from None
+    return vehicle, env, start
+
+
+def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehicle: Any, env: Any, start: Any,
+             speed: float | None) -> tuple[Any, Any, list[Any]]:
+    """Fly with the command line's settings and observers; returns (result, pilot log, observers)."""
+    from simstack.control.flight import MissionConfigError
+    from simstack.glidersim import summary as pilot
+    from simstack.glidersim.runner import RunnerError, fly
     settings = []
     if args.cycle is not None:
         settings.append(("u_cycle_time", args.cycle, "--cycle"))
@@ -276,7 +314,6 @@ def _run(args: argparse.Namespace) -> int:
     observers = []
     for h in _hooks():
         observers.extend(h.make_observers(args))
-    from simstack.glidersim import summary as pilot
     pilot_log = pilot.PilotLog(energy=pilot.energy_integrator(vehicle))
     observers.append(pilot_log)
     overrun = args.cycle_overrun_ms / 1000.0 if args.cycle_overrun_ms is not None else None
@@ -289,11 +326,18 @@ def _run(args: argparse.Namespace) -> int:
                   record=False, cycle_overrun_s=overrun, command_latency_s=args.command_latency)
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
+    return res, pilot_log, observers
+
+
+def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilot_log: Any,
+                observers: list[Any]) -> int:
+    """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run."""
+    from simstack.glidersim import summary as pilot
+    from simstack.logtargets import log_failures
     s = res.summary()
     # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
     goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
     ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
-    from simstack.logtargets import log_failures
     s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
     rc = 1 if s["log_failures"] else 0
     if args.json:
