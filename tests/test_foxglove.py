@@ -152,3 +152,30 @@ def test_simstack_run_serves_both_tracks_and_the_plan(tmp_path):
     assert plan["features"][0]["geometry"]["type"] in ("LineString", "Point")
     state = json.loads(got["simstack/nsb3/state"][1])
     assert "m_depth" in state and "xs_lat" in state
+
+
+def test_simstack_campaign_serves_each_strategys_legs(tmp_path):
+    """`simstack campaign --foxglove`: each strategy's legs on their own channels, both tracks as
+    LocationFix near the scenario's origin and the leg's waypoints as GeoJSON, from one server."""
+    port = _free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "simstack", "campaign", str(REPO_ROOT / "tests/data/campaign/jet_short.toml"),
+         "--out", str(tmp_path / "c"), "--foxglove", f"127.0.0.1:{port}"],
+        cwd=tmp_path, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    root = "simstack/campaign/straight-goto"
+    try:
+        got = asyncio.run(_first_messages(port, [f"{root}/fix/true", f"{root}/fix/dr", f"{root}/plan"], 120))
+    finally:
+        proc.kill()
+        out, err = proc.communicate()
+    import tomllib
+
+    o = tomllib.loads((REPO_ROOT / "tests/data/campaign/table11_small.toml").read_text())["origin"]
+    lat0, lon0 = o["lat_deg"], o["lon_deg"]
+    for which in ("true", "dr"):
+        ch, payload = got[f"{root}/fix/{which}"]
+        f = _proto_fields(payload)
+        assert ch["schemaName"] == "foxglove.LocationFix"
+        assert abs(f[1][0] - lat0) < 1.0 and abs(f[2][0] - lon0) < 1.5, (f[1], f[2])
+    plan = json.loads(_proto_fields(got[f"{root}/plan"][1])[1][0])
+    assert plan["features"], plan

@@ -29,6 +29,9 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="campaign folder (default logs/campaign/<name>; must be new or empty)")
     p.add_argument("--resume", metavar="DIR", help="go on with the campaign in DIR from its last completed surfacing")
     p.add_argument("--json", action="store_true", help='print {"strategies": [{"name", "arrived", ...}]} on stdout')
+    p.add_argument("--foxglove", nargs="?", const="", default=None, metavar="[HOST:]PORT",
+                   help="serve every leg live to the Foxglove app over WebSocket, each strategy on "
+                        "simstack/campaign/<strategy>/... (default 127.0.0.1:8765)")
     p.set_defaults(func=run)
 
 
@@ -51,11 +54,25 @@ def run(args: argparse.Namespace) -> int:
     def say(msg: str) -> None:
         print(msg, file=sys.stderr if args.json else sys.stdout, flush=True)
 
+    live = None
+    if args.foxglove is not None:
+        from simstack.telemetry.foxglove import FoxgloveView, parse_address
+
+        try:
+            host, port = parse_address(args.foxglove)
+            live = FoxgloveView("campaign", host, port, close_at_end=False)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+        print(f"simstack campaign: Foxglove live view on {live.url} (app: Open connection -> Foxglove WebSocket)",
+              file=sys.stderr, flush=True)
     try:
-        res = run_campaign(cfg, out, resume=args.resume is not None, say=say)
+        res = run_campaign(cfg, out, resume=args.resume is not None, say=say, live=live)
     except CampaignFailed as e:
         print(f"simstack campaign: {e}", file=sys.stderr)
         return 1
+    finally:
+        if live is not None:
+            live.close()
     fig = write_figure(res, out / "tracks.png")
     md = write_markdown(res, out / "report.md", fig)
     mcap = write_mcap(res, out / "campaign.mcap")

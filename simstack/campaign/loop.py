@@ -277,7 +277,7 @@ def _save_flight(res, frame, t0_s: float, leg_dir: Path) -> None:
 
 def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource, out: Path, *,
                  resume: bool = False, say: Callable[[str], None] = lambda s: None,
-                 memo: dict | None = None) -> StrategyResult:
+                 memo: dict | None = None, live: Any = None) -> StrategyResult:
     """Fly one strategy's campaign (or go on with it) in ``out/<slug>/``; return its result.
 
     ``memo``: plans and lists already made in this run, by (forecast, fix, time[, method]):
@@ -363,8 +363,16 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
         try:
             # the glider's own logs of the leg, as it would send them home: Dinkum .dbd (+ .cac cache)
             dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg)
-            res = fly(load_mission(lm.mission_path), vehicle=vehicle, environment=env, start=start,
-                      record=RECORD_EVERY, max_mission_s=remaining, observers=[dinkum])
+            mission = load_mission(lm.mission_path)
+            observers: list[Any] = [dinkum]
+            if live is not None:  # the Foxglove live view: this strategy's channels, this leg's waypoints
+                from simstack.telemetry.foxglove import mission_waypoints
+
+                live.use_glider(f"campaign/{strategy.slug}")
+                live.set_waypoints(mission_waypoints(mission))
+                observers.append(live)
+            res = fly(mission, vehicle=vehicle, environment=env, start=start,
+                      record=RECORD_EVERY, max_mission_s=remaining, observers=observers)
         except CurrentsError as e:  # e.g. the glider flew out of the truth's files: the leg is lost, say where
             st |= {"done": True, "end_reason": f"leg {leg}: the truth has no current where the glider went: {e}"}
             _write_json(spath, st)
@@ -424,8 +432,14 @@ def result_of(strategy: Strategy, st: dict) -> StrategyResult:
 
 
 def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
-                 say: Callable[[str], None] = lambda s: None) -> CampaignResult:
-    """Fly every strategy of ``cfg`` into the campaign folder ``out`` (new, or ``resume`` an old one)."""
+                 say: Callable[[str], None] = lambda s: None, live: Any = None) -> CampaignResult:
+    """Fly every strategy of ``cfg`` into the campaign folder ``out`` (new, or ``resume`` an old one).
+
+    ``live``: a :class:`simstack.telemetry.foxglove.FoxgloveView` (``--foxglove``) that every leg of
+    every strategy is served to, each strategy on ``simstack/campaign/<strategy>/...``."""
+    if live is not None:  # every strategy's channels advertised at once: an app subscribes before they fly
+        for s in cfg.strategies:
+            live.use_glider(f"campaign/{s.slug}")
     out = Path(out)
     t0 = time.perf_counter()
     source = make_source(cfg)
@@ -439,5 +453,5 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
     for s in cfg.strategies:
         say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
             f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
-        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo))
+        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo, live=live))
     return CampaignResult(cfg, out, results, time.perf_counter() - t0, pre, source.describe())

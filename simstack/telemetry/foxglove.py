@@ -1,4 +1,4 @@
-"""Live view in the Foxglove app: ``--foxglove [HOST:]PORT`` on ``simstack run`` and ``simstack replay``.
+"""Live view in the Foxglove app: ``--foxglove [HOST:]PORT`` on ``simstack run``, ``replay`` and ``campaign``.
 
 Starts a Foxglove WebSocket server (the ``foxglove-sdk`` package; default
 ``127.0.0.1:8765``, loopback only) with typed channels, so the app's Map
@@ -89,7 +89,7 @@ class FoxgloveView(NullObserver):
 
     def __init__(self, glider: str, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, *,
                  waypoints: Sequence[tuple[float, float]] = (), fix_every_s: float = 20.0,
-                 plan_every_wall_s: float = 2.0) -> None:
+                 plan_every_wall_s: float = 2.0, close_at_end: bool = True) -> None:
         import foxglove
         from foxglove.channels import GeoJsonChannel, LocationFixChannel
 
@@ -104,15 +104,32 @@ class FoxgloveView(NullObserver):
             raise ValueError(f"--foxglove {host}:{port}: cannot start the WebSocket server: {msg}") from None
         self.port = self.server.port
         self.host = host
-        root = f"simstack/{glider}"
-        self.fix_true = LocationFixChannel(f"{root}/fix/true", context=self.ctx)
-        self.fix_dr = LocationFixChannel(f"{root}/fix/dr", context=self.ctx)
-        self.plan = GeoJsonChannel(f"{root}/plan", context=self.ctx)
-        self.state = foxglove.Channel(f"{root}/state", schema=_STATE_SCHEMA, message_encoding="json", context=self.ctx)
+        self.close_at_end = bool(close_at_end)
+        self._channels: dict[str, tuple] = {}
+        self.use_glider(glider)
         self._plan_text = plan_geojson(waypoints, name=f"{glider} plan") if waypoints else None
         self._t_next = -math.inf
         self._plan_wall = -math.inf
         self.sent_fixes = 0
+
+    def use_glider(self, glider: str) -> None:
+        """Publish on ``simstack/<glider>/...`` from now on (channels made once per name, on the same server).
+
+        Why: a campaign flies several strategies, one after another, through
+        one live view; each gets its own tracks and plan in the app."""
+        if glider not in self._channels:
+            import foxglove
+            from foxglove.channels import GeoJsonChannel, LocationFixChannel
+
+            root = f"simstack/{glider}"
+            self._channels[glider] = (
+                LocationFixChannel(f"{root}/fix/true", context=self.ctx),
+                LocationFixChannel(f"{root}/fix/dr", context=self.ctx),
+                GeoJsonChannel(f"{root}/plan", context=self.ctx),
+                foxglove.Channel(f"{root}/state", schema=_STATE_SCHEMA, message_encoding="json", context=self.ctx))
+        self.glider = glider
+        self.fix_true, self.fix_dr, self.plan, self.state = self._channels[glider]
+        self._t_next = -math.inf
 
     @property
     def url(self) -> str:
@@ -163,8 +180,9 @@ class FoxgloveView(NullObserver):
         """The run is over: the last messages leave, then the server stops (the app shows it disconnected)."""
         self._plan_wall = -math.inf
         self._send_plan(None)
-        time.sleep(0.2)
-        self.close()
+        if self.close_at_end:  # a campaign's view stays up across its legs; the campaign closes it
+            time.sleep(0.2)
+            self.close()
 
     def close(self) -> None:
         try:
