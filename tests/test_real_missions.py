@@ -380,3 +380,17 @@ def test_surface_when_wpt_dist_starts_on_the_first_cycle_closer_than_it():
     t, d = r["t_s"], r["m_dist_to_wpt"]
     first = int(np.flatnonzero((d >= 0.0) & (d < 300.0))[0])
     assert t[first + 1] == t_act
+
+
+@pytest.mark.parametrize("auto", sorted(str(p.relative_to(Path(__file__).parent / "data" / "missions"))
+                                         for p in (Path(__file__).parent / "data" / "missions").rglob("*.mi")
+                                         if "autoexec" in p.name.lower()))
+def test_an_autoexec_given_as_the_mission_is_applied_as_at_boot(auto, capsys):
+    """A glider's autoexec.mi named as the mission (``ORIGNIAL_autoexec.mi`` in a deployment folder):
+    its settings applied, no behaviour to fly, exit 0, and the output says what the file is."""
+    path = Path(__file__).parent / "data" / "missions" / auto
+    assert cli_main(["run", str(path), "--json", "--no-zenoh", "--no-mcap", "--max-hours", "0.5"]) == 0
+    cap = capsys.readouterr()
+    s = json.loads(cap.out)
+    assert s["mission_hours"] * 3600.0 <= 8.0 and "sensor settings" in s["end_reason"]
+    assert "an autoexec.mi (glider" in cap.err and "--autoexec" in cap.err

@@ -19,7 +19,7 @@ from simstack.control.vocabulary import sensor_vocabulary
 from simstack.control.behavior_args import units_compatible
 from simstack.textio import TextFileError, read_text, split_lines
 
-__all__ = ["Autoexec", "read_autoexec", "apply_autoexec"]
+__all__ = ["Autoexec", "read_autoexec", "apply_autoexec", "looks_like_autoexec", "autoexec_as_mission"]
 
 
 @dataclass(frozen=True)
@@ -72,3 +72,24 @@ def apply_autoexec(mission: Any, auto: Autoexec) -> Any:
     """The mission with the autoexec's sensor settings first (the mission's own lines win)."""
     return dataclasses.replace(mission, sensors={**auto.sensors, **mission.sensors},
                                source_files=(*mission.source_files, auto.path))
+
+
+def looks_like_autoexec(text: str) -> bool:
+    """True if ``text`` is a glider's autoexec.mi (its first line that says something is ``name`` or
+    ``installed``), whatever the file is called (``ORIGNIAL_autoexec.mi`` in a deployment folder)."""
+    for raw in split_lines(text):
+        s = _strip(raw)
+        if s:
+            return s.split(None, 1)[0].lower() in ("name", "installed")
+    return False
+
+
+def autoexec_as_mission(auto: Autoexec) -> Any:
+    """The autoexec flown as the glider runs it at boot: its settings applied, no behaviour -- a mission
+    of sensor settings only, which completes at once (as ctdon.mi does)."""
+    from simstack.control.mission_model import Mission
+
+    return Mission(path=auto.path, name=Path(auto.path).stem, sensors=dict(auto.sensors), behaviors=[],
+                   source_files=(auto.path,),
+                   notes=(f"{auto.path}: an autoexec.mi (glider {auto.name or 'unnamed'}, {len(auto.sensors)} "
+                          "settings): applied, no mission in it; give it to a mission with --autoexec FILE",))

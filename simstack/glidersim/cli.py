@@ -130,6 +130,16 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
     try:
         if suffix == ".mi":
             from simstack.control.vocabulary import sensor_vocabulary
+            from simstack.control.autoexec import autoexec_as_mission, looks_like_autoexec, read_autoexec
+            from simstack.textio import TextFileError, read_text
+            try:
+                is_autoexec = looks_like_autoexec(read_text(path))
+            except TextFileError:  # not UTF-8: the mission reader says where
+                is_autoexec = False
+            if is_autoexec:  # a glider's configuration named as a mission: applied, as at boot
+                m = autoexec_as_mission(read_autoexec(path))
+                print(f"simstack run: {m.notes[0]}", file=sys.stderr, flush=True)
+                return m, hints
             m = load_mission(path, known_sensors=sensor_vocabulary())  # names and units checked at file:line
             for b in m.behaviors:  # default start: the first waypoint of the first goto_list
                 if b.name == "goto_list" and b.blocks.get("waypoints"):
