@@ -1,4 +1,5 @@
-"""The files simstack ships (``missions/``: scenarios and comet's real mission), found from any folder.
+"""The files simstack ships (``missions/``: scenarios, comet's real missions, campaign and ensemble specs;
+``tests/data/``: the sample forecast files and public missions), found from any folder.
 
 Why: the README's commands name ``missions/table11.toml`` and
 ``missions/comet/missions/nsb3.mi``; a pilot who installed simstack with
@@ -8,7 +9,9 @@ repository simstack was installed from (the folder above the ``simstack``
 package: an editable install or a source checkout; the Docker image's
 ``/app``), is taken from there. A path that exists as given always wins, and
 nothing outside the repository's own ``missions/`` folder is ever opened
-this way.
+this way. The same holds for ``tests/data/`` (the README's forecast-file
+examples) and for every file-naming option: a scenario, mission or spec, a
+``--field`` list (each comma-separated part), the ``currents`` files.
 """
 
 from __future__ import annotations
@@ -20,17 +23,19 @@ from pathlib import Path
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 #: Where shipped files are looked up, relative to :data:`REPO_ROOT`.
-SHIPPED_DIRS = ("missions",)
+SHIPPED_DIRS = ("missions", "tests/data")
 
-#: ``argparse`` attributes that name a shipped file when the user gives one of ours.
-PATH_ARGS = ("scenario", "mission")
+#: ``argparse`` attributes that name a shipped file when the user gives one of ours (a string, a
+#: comma-separated list of files for ``field``, or a list of strings for ``files``).
+PATH_ARGS = ("scenario", "mission", "spec", "field", "files")
 
 
 def shipped(path: str | Path) -> Path:
     """``path`` as given if it exists (or is absolute); else the repository's own copy under
     ``missions/`` if there is one; else ``path`` unchanged (the caller reports it missing)."""
     p = Path(path)
-    if p.exists() or p.is_absolute() or not p.parts or p.parts[0] not in SHIPPED_DIRS or ".." in p.parts:
+    ours = any(p.parts[:len(Path(d).parts)] == Path(d).parts for d in SHIPPED_DIRS)
+    if p.exists() or p.is_absolute() or not ours or ".." in p.parts:
         return p
     cand = REPO_ROOT / p
     return cand if cand.exists() else p
@@ -41,7 +46,13 @@ def resolve_args(args: argparse.Namespace) -> argparse.Namespace:
     for name in PATH_ARGS:
         v = getattr(args, name, None)
         if isinstance(v, str) and v:
-            p = shipped(v)
-            if str(p) != v and p.is_absolute():
-                setattr(args, name, str(p))
+            setattr(args, name, ",".join(_one(part) for part in v.split(",")) if name == "field" else _one(v))
+        elif isinstance(v, list):
+            setattr(args, name, [_one(x) if isinstance(x, str) else x for x in v])
     return args
+
+
+def _one(v: str) -> str:
+    """``v`` itself, or the full path of the repository's copy when ``v`` names one of ours."""
+    p = shipped(v)
+    return str(p) if str(p) != v and p.is_absolute() else v

@@ -86,3 +86,22 @@ def test_run_warns_about_a_list_built_for_another_dr_speed(tmp_path):
     assert warn is not None and "dr.csv" in warn and "--vehicle paper" in warn
     # the paper glider dead-reckons with its firmware's angle of attack: DR below the truth, as the paper's
     assert 0.85 < v_dr / v_sim < 0.95
+
+
+def test_the_readmes_sample_files_and_specs_are_found_from_any_folder(tmp_path, monkeypatch, capsys):
+    """The README's table names tests/data/currents/... and missions/ensemble_*.toml: from another
+    folder they are the repository's copies -- in a --field list each part, in `currents` each file."""
+    import argparse
+
+    from simstack.cli import main
+    from simstack.resources import resolve_args
+
+    monkeypatch.chdir(tmp_path)
+    hycom = "tests/data/currents/hycom_glby0.08_expt93.0_2019030712_t003_uv3z_capehatteras.nc"
+    a = resolve_args(argparse.Namespace(field=f"{hycom},paper_3d_jet", files=[hycom, "nope.nc"],
+                                        spec="missions/ensemble_table11.toml"))
+    assert a.field == f"{REPO_ROOT / hycom},paper_3d_jet" and a.files == [str(REPO_ROOT / hycom), "nope.nc"]
+    assert a.spec == str(REPO_ROOT / "missions/ensemble_table11.toml")
+    assert shipped("tests/../pyproject.toml") == Path("tests/../pyproject.toml")  # nothing outside ours
+    assert main(["currents", hycom, "--json"]) == 0
+    assert "water_u" in capsys.readouterr().out
