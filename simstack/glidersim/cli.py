@@ -226,8 +226,8 @@ def _run(args: argparse.Namespace) -> int:
     speed = _check_run_options(args)
     mission, hints = _load_run_mission(args)
     vehicle, env, start = _build_environment(args, mission, hints)
-    res, pilot_log, observers = _fly_run(args, mission, hints, vehicle, env, start, speed)
-    return _report_run(args, mission, env, res, pilot_log, observers)
+    res, pilot_log, observers, battery = _fly_run(args, mission, hints, vehicle, env, start, speed)
+    return _report_run(args, mission, env, res, pilot_log, observers, battery)
 
 
 def _check_run_options(args: argparse.Namespace) -> float | None:
@@ -310,11 +310,12 @@ def _build_environment(args: argparse.Namespace, mission: Any, hints: dict[str, 
 
 
 def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehicle: Any, env: Any, start: Any,
-             speed: float | None) -> tuple[Any, Any, list[Any]]:
-    """Fly with the command line's settings and observers; returns (result, pilot log, observers)."""
+             speed: float | None) -> tuple[Any, Any, list[Any], Any]:
+    """Fly with the command line's settings and observers; returns (result, pilot log, observers, the
+    driver's battery: the summary's energy is the pack the driver charged, not a second integration)."""
     from simstack.control.flight import MissionConfigError
     from simstack.glidersim import summary as pilot
-    from simstack.glidersim.runner import RunnerError, fly
+    from simstack.glidersim.runner import RunnerError, fly, make_driver
     settings = []
     if args.cycle is not None:
         settings.append(("u_cycle_time", args.cycle, "--cycle"))
@@ -324,30 +325,31 @@ def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehi
     observers = []
     for h in _hooks():
         observers.extend(h.make_observers(args))
-    pilot_log = pilot.PilotLog(energy=pilot.energy_integrator(vehicle))
+    pilot_log = pilot.PilotLog()
     observers.append(pilot_log)
     overrun = args.cycle_overrun_ms / 1000.0 if args.cycle_overrun_ms is not None else None
     try:
         planned = hints.get("planned_s")
         max_s = (args.max_hours * 3600.0 if args.max_hours is not None
                  else (2.0 * planned + 6 * 3600.0 if planned else 24 * 3600.0))
-        res = fly(mission, vehicle=vehicle, environment=env, start=start, observers=observers, speed=speed,
+        drv = make_driver(vehicle, env, start)
+        res = fly(mission, driver=drv, observers=observers, speed=speed,
                   max_mission_s=max_s, settings=settings,
                   record=False, cycle_overrun_s=overrun, command_latency_s=args.command_latency)
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
-    return res, pilot_log, observers
+    return res, pilot_log, observers, getattr(drv, "battery", None)
 
 
 def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilot_log: Any,
-                observers: list[Any]) -> int:
+                observers: list[Any], battery: Any) -> int:
     """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run."""
     from simstack.glidersim import summary as pilot
     from simstack.logtargets import log_failures
     s = res.summary()
     # a .mi's last waypoint is its goal; a DR list's last waypoint is only where the glider will *believe* it is
     goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
-    ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers))
+    ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers), battery=battery)
     s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
     rc = 1 if s["log_failures"] else 0
     if args.json:

@@ -10,10 +10,12 @@ logs went.
 Why an observer: ``simstack run`` records no per-cycle arrays (a multi-day
 run would hold hundreds of MB), so :class:`PilotLog` gathers, as the run
 flies, the few aggregates the summary needs (the true water velocity
-averaged over each dead-reckoned segment, the end position, the energy
-integrator's state). :func:`pilot_summary` turns it, the run's events and the
-environment into the summary; a run recorded with ``record=True`` can be
-replayed through a fresh :class:`PilotLog` (:func:`log_from_arrays`) instead.
+averaged over each dead-reckoned segment, the end position).
+:func:`pilot_summary` turns it, the run's events, the environment and the
+driver's battery (its coulomb counter, ``SimDriver.battery``: the pack the
+sensors ``m_coulomb_amphr_total`` / ``m_battery`` read, not a second
+integration of it) into the summary; a run recorded with ``record=True`` can
+be replayed through a fresh :class:`PilotLog` (:func:`log_from_arrays`) instead.
 
 Units: s since mission start, decimal degrees, m, m/s, Wh.
 """
@@ -35,12 +37,9 @@ class PilotLog(NullObserver):
     Between two GPS fixes the glider dead-reckons; the current it estimates
     at the next fix is the mean water velocity over that span, so the truth
     to compare it with is the mean of ``xs_water_vx/vy`` over the same cycles.
-    ``energy``: an optional integrator (``drivers.energy.EnergyIntegrator``)
-    stepped with each cycle's state.
     """
 
-    def __init__(self, energy: Any = None) -> None:
-        self.energy = energy
+    def __init__(self) -> None:
         self._sx = self._sy = 0.0
         self._n = 0
         self.fixes: list[dict[str, Any]] = []
@@ -58,8 +57,6 @@ class PilotLog(NullObserver):
             self._n += 1
         self.end_true_xy = (state["xs_x_lmc"], state["xs_y_lmc"])
         self.end_t_s = t_s
-        if self.energy is not None:
-            self.energy.step(t_s, state)
 
     def on_event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
         if kind == "waypoint":
@@ -71,13 +68,12 @@ class PilotLog(NullObserver):
             self._n = 0
 
 
-def log_from_arrays(arrays: Mapping[str, Any], events: Sequence[tuple[float, str, Mapping[str, Any]]],
-                    energy: Any = None) -> PilotLog:
+def log_from_arrays(arrays: Mapping[str, Any], events: Sequence[tuple[float, str, Mapping[str, Any]]]) -> PilotLog:
     """A :class:`PilotLog` rebuilt from a recorded run (``fly(..., record=True)``): cycles and events
     fed in time order (an event at time t after the cycles up to t, as the runner does)."""
     import numpy as np
 
-    log = PilotLog(energy)
+    log = PilotLog()
     t = np.asarray(arrays["t_s"])
     names = list(arrays.keys())
     ev = sorted(events, key=lambda e: e[0])
@@ -129,12 +125,13 @@ def _nan_none(v: float) -> float | None:
 
 
 def pilot_summary(log: PilotLog, environment: Any, *, goal: tuple[float, float] | None = None,
-                  files: Sequence[str] = ()) -> PilotSummary:
+                  files: Sequence[str] = (), battery: Any = None) -> PilotSummary:
     """The pilot's summary of a run from its :class:`PilotLog` and the environment it flew in.
 
     ``goal``: (lat, lon) decimal degrees to measure the true end against (e.g.
     :func:`goal_latlon` of the mission: its last waypoint). ``files``: the
-    logs the run wrote. The surfacing table has one row per valid GPS fix
+    logs the run wrote. ``battery``: the driver's pack (``SimDriver.battery``, a
+    ``drivers.energy.EnergyIntegrator``) for the energy lines. The surfacing table has one row per valid GPS fix
     after a dead-reckoned segment: the fix (lat, lon), the DR error at the
     fix (m), the glider's current estimate and the true mean current of the
     segment (speed, m/s; components as ``*_vx/vy``).
@@ -161,7 +158,7 @@ def pilot_summary(log: PilotLog, environment: Any, *, goal: tuple[float, float] 
         gx, gy = frame.to_xy(goal[0], goal[1])
         dist = float(math.hypot(log.end_true_xy[0] - float(gx), log.end_true_xy[1] - float(gy)))
         goal_d = {"lat": goal[0], "lon": goal[1]}
-    e = log.energy
+    e = battery
     used = left = days = None
     if e is not None:
         used, left = float(e.used_wh), float(e.remaining_wh)
@@ -216,12 +213,3 @@ def format_summary(s: PilotSummary, max_rows: int = 20) -> list[str]:
         lines.append("  files: " + (", ".join(s.files) if s.files else "none"))
     return lines
 
-
-
-def energy_integrator(vehicle: Any) -> Any:
-    """The battery integrator for ``vehicle`` (``drivers.energy``), or None if this installation has none."""
-    try:
-        from drivers.energy import EnergyIntegrator
-    except ImportError:
-        return None
-    return EnergyIntegrator.for_vehicle(vehicle)
