@@ -51,7 +51,8 @@ class VehicleConfig:
 
     Instruments: ``altimeter_range_m`` (beyond it m_altitude = -1),
     ``altimeter_min_depth_m`` (the altimeter is off above it), ``gps_max_depth_m``
-    (antenna above water), ``battery_v``, ``vacuum_inhg``.
+    (antenna above water), ``vacuum_inhg``. The battery (``m_battery``,
+    the coulomb counter) is :mod:`drivers.energy`'s pack, charged by the driver.
 
     Flight model: ``flight_model`` "steady" (default: the steady glide at
     every instant, the cheap one: the simulator's speed budget) or "dynamic"
@@ -100,7 +101,6 @@ class VehicleConfig:
     altimeter_range_m: float = 30.0
     altimeter_min_depth_m: float = 2.0
     gps_max_depth_m: float = 0.5
-    battery_v: float = 15.0
     vacuum_inhg: float = 7.0
     max_depth_m: float = 200.0
     cycle_overrun_s: float = 0.0
