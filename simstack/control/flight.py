@@ -100,7 +100,7 @@ class FlightSoftware(BehaviorInterface):
         self.m_per_lat = self.m_per_lon = 1.0
         self.has_origin = False
         if initial_fix is not None:
-            self._set_origin(float(initial_fix[0]), float(initial_fix[1]))
+            self.set_origin(float(initial_fix[0]), float(initial_fix[1]))
             self.dr.fix(0.0, 0.0, 0.0, self.use_cc)
 
     def _init_readings(self) -> None:
@@ -191,7 +191,9 @@ class FlightSoftware(BehaviorInterface):
                    name=getattr(mission, "name", "mission"))
 
     # ------------------------------------------------------------------ coordinates
-    def _set_origin(self, lat_deg: float, lon_deg: float) -> None:
+    def set_origin(self, lat_deg: float, lon_deg: float) -> None:
+        """Set the LMC origin (decimal degrees) without touching the dead reckoning: what the
+        first GPS fix does, or the runner for a FlightSoftware handed to it without one."""
         self.lat0, self.lon0 = lat_deg, lon_deg
         self.m_per_lat, self.m_per_lon = metres_per_degree(lat_deg)
         self.has_origin = True
@@ -277,7 +279,7 @@ class FlightSoftware(BehaviorInterface):
             return
         lat_d, lon_d = ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon)
         if not self.has_origin:
-            self._set_origin(lat_d, lon_d)
+            self.set_origin(lat_d, lon_d)
         x, y = self.deg_to_lmc(lat_d, lon_d)
         dr = self.dr
         if dr.state != UNDERWATER:

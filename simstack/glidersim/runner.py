@@ -175,7 +175,7 @@ def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, st
     if isinstance(mission, FlightSoftware):
         fs = mission
         if not fs.has_origin:
-            fs._set_origin(lat0, lon0)
+            fs.set_origin(lat0, lon0)
         return fs
     return FlightSoftware.from_mission(mission, settings, initial_fix=(lat0, lon0),
                                        vehicle_settings=_factory_settings(drv.vehicle))
