@@ -103,11 +103,11 @@ def _sets(items: list[str] | None) -> list[tuple[str, float, str]]:
 
 
 def _vehicle(name: str):
-    from drivers.vehicle import comet, paper_glider
-    presets = {"comet": comet, "paper": paper_glider, "paper_glider": paper_glider}
-    if name not in presets:
-        raise UserError(f"--vehicle must be one of comet, paper; got {name!r}")
-    return presets[name]()
+    from simstack.glidersim.dr_check import vehicle_preset
+    try:
+        return vehicle_preset(name)
+    except ValueError:
+        raise UserError(f"--vehicle must be one of comet, paper; got {name!r}") from None
 
 
 # ---------------------------------------------------------------------------- missions
