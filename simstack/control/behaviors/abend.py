@@ -10,13 +10,17 @@ Checked (each only when its argument is > 0):
   on the seafloor, hovering by accident) -> MS_ABORT_SAMEDEPTH,
 * ``max_wpt_distance`` (m): the active waypoint is farther -> MS_ABORT_WPT_TOOFAR,
 * ``stalled_for`` (s), sampled every ``stalled_for_sample_time``: under water
-  with the depth-rate speed below 0.05 m/s that long -> MS_ABORT_STALLED.
+  with the depth-rate speed below 0.05 m/s that long -> MS_ABORT_STALLED,
+* ``undervolts`` (V), every ``undervolts_sample_time``: ``m_battery`` below it
+  -> MS_ABORT_UNDERVOLTS,
+* ``remaining_charge_min`` (%), every ``remaining_charge_sample_time``:
+  ``m_lithium_battery_relative_charge`` below it -> MS_ABORT_CHARGE_MIN
+  (both read from the driver's battery model, ``drivers.energy``).
 
-Not modelled, so never triggered (documented, not ignored in silence): the
-battery (``remaining_charge_min``, ``battery_min``, ``undervolts``), vacuum,
-leak, heap (``reqd_spare_heap``, ``reqd_free_heap``), CPU
-(``max_allowable_busy_cpu_cycles``), GPS (``invalid_gps``) and watchdog checks
--- the simulator has no energy, leak or computer model. Public missions give
+Not modelled, so never triggered (documented, not ignored in silence):
+``battery_min``, vacuum, leak, heap (``reqd_spare_heap``, ``reqd_free_heap``),
+CPU (``max_allowable_busy_cpu_cycles``), GPS (``invalid_gps``) and watchdog
+checks -- the simulator has no leak or computer model. Public missions give
 them (``data/behavior_args_seen.csv``); they are accepted with their units
 checked, and :data:`NOT_MODELLED` names them.
 """
