@@ -61,7 +61,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from simstack.errors import UserError
-from simstack.planner.scenario import CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current
+from simstack.planner.scenario import (CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current,
+                                       toml_line)
 from simstack.textio import TextFileError, read_text, split_lines
 
 FORMAT = "simstack-campaign-1"
@@ -141,28 +142,7 @@ class _Where:
         self.path, self.lines = path, split_lines(text)
 
     def line(self, table: str | None, key: str | None, nth: int = 0) -> int | None:
-        start, seen = 0, -1
-        if table is not None:
-            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
-            for i, ln in enumerate(self.lines):
-                if hdr.match(ln):
-                    seen += 1
-                    if seen == nth:
-                        start = i
-                        break
-            else:
-                return None
-            if key is None:
-                return start + 1
-        kre = re.compile(r"^\s*" + re.escape(key or "") + r"\s*=")
-        for i in range(start, len(self.lines)):
-            if i > start and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if table is None and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if kre.match(self.lines[i]):
-                return i + 1
-        return start + 1 if table is not None else None
+        return toml_line(self.lines, table, key, nth)
 
     def error(self, table: str | None, key: str | None, msg: str, nth: int = 0) -> CampaignError:
         ln = self.line(table, key, nth)

@@ -128,6 +128,41 @@ def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
     raise AssertionError(model)  # validated before
 
 
+def toml_line(lines: list[str], table: str | None, key: str | None, nth: int = 0) -> int | None:
+    """1-based line of ``key`` in the ``nth`` ``[table]`` / ``[[table]]`` of a TOML file's ``lines``.
+
+    ``table`` None: a top-level key, or the header of a top-level table ``[key]``.
+    ``key`` None: the table's header line. A key not found in its table: the header line.
+    """
+    start, seen = 0, -1
+    if table is None and key is not None:  # a top-level table header [key] or [[key]]
+        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(key) + r"\s*\]\]?\s*(#.*)?$")
+        for i, ln in enumerate(lines):
+            if hdr.match(ln):
+                return i + 1
+    if table is not None:
+        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
+        for i, ln in enumerate(lines):
+            if hdr.match(ln):
+                seen += 1
+                if seen == nth:
+                    start = i
+                    break
+        else:
+            return None
+        if key is None:
+            return start + 1
+    if key is None:
+        return None
+    kre = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+    for i in range(start, len(lines)):
+        if re.match(r"^\s*\[", lines[i]) and (i > start or table is None):
+            break
+        if kre.match(lines[i]):
+            return i + 1
+    return start + 1 if table is not None else None
+
+
 class _Reader:
     """Typed, located access to one TOML file's tables; errors name file:line [table] key."""
 
@@ -138,33 +173,7 @@ class _Reader:
 
     # -- locating -----------------------------------------------------------
     def line_of(self, table: str | None, key: str | None) -> int | None:
-        start = 0
-        if table is None and key is not None:  # a top-level table header [key] or [[key]]
-            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(key) + r"\s*\]\]?\s*(#.*)?$")
-            for i, ln in enumerate(self.lines):
-                if hdr.match(ln):
-                    return i + 1
-        if table is not None:
-            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
-            for i, ln in enumerate(self.lines):
-                if hdr.match(ln):
-                    start = i
-                    break
-            else:
-                return None
-            if key is None:
-                return start + 1
-        if key is None:
-            return None
-        kre = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
-        for i in range(start, len(self.lines)):
-            if i > start and table is not None and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if table is None and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if kre.match(self.lines[i]):
-                return i + 1
-        return start + 1 if table is not None else None
+        return toml_line(self.lines, table, key)
 
     def error(self, table: str | None, key: str | None, msg: str) -> ScenarioError:
         line = self.line_of(table, key)
