@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["split_lines", "read_text", "read_lines", "TextFileError", "BOM"]
+__all__ = ["split_lines", "read_text", "read_lines", "toml_line", "TextFileError", "BOM"]
 
 BOM = "\ufeff"
 _EOL = re.compile(r"\r\n|\r|\n")
@@ -60,3 +60,38 @@ def read_text(path: str | Path, encoding: str = "utf-8") -> str:
 def read_lines(path: str | Path, encoding: str = "utf-8") -> list[str]:
     """``split_lines(read_text(path))``."""
     return split_lines(read_text(path, encoding))
+
+
+def toml_line(lines: list[str], table: str | None, key: str | None, nth: int = 0) -> int | None:
+    """1-based line of ``key`` in the ``nth`` ``[table]`` / ``[[table]]`` of a TOML file's ``lines``.
+
+    ``table`` None: a top-level key, or the header of a top-level table ``[key]``.
+    ``key`` None: the table's header line. A key not found in its table: the header line.
+    """
+    start, seen = 0, -1
+    if table is None and key is not None:  # a top-level table header [key] or [[key]]
+        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(key) + r"\s*\]\]?\s*(#.*)?$")
+        for i, ln in enumerate(lines):
+            if hdr.match(ln):
+                return i + 1
+    if table is not None:
+        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
+        for i, ln in enumerate(lines):
+            if hdr.match(ln):
+                seen += 1
+                if seen == nth:
+                    start = i
+                    break
+        else:
+            return None
+        if key is None:
+            return start + 1
+    if key is None:
+        return None
+    kre = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+    for i in range(start, len(lines)):
+        if re.match(r"^\s*\[", lines[i]) and (i > start or table is None):
+            break
+        if kre.match(lines[i]):
+            return i + 1
+    return start + 1 if table is not None else None

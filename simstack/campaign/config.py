@@ -61,9 +61,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from simstack.errors import UserError
-from simstack.planner.scenario import (CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current,
-                                       toml_line)
-from simstack.textio import TextFileError, read_text, split_lines
+from simstack.planner.scenario import CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current
+from simstack.textio import TextFileError, read_text, split_lines, toml_line
 
 FORMAT = "simstack-campaign-1"
 GUIDANCE = ("straight", "dr-list", "heading-list")

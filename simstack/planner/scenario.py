@@ -41,7 +41,7 @@ from simstack.planner.traveltime import (
 )
 from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
-from simstack.textio import TextFileError, read_text, split_lines
+from simstack.textio import TextFileError, read_text, split_lines, toml_line
 
 FORMAT = "simstack-scenario-1"
 CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
@@ -126,41 +126,6 @@ def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
                                 time_scale_s=jet.time_scale_s)
         return SumField(jet, wind)
     raise AssertionError(model)  # validated before
-
-
-def toml_line(lines: list[str], table: str | None, key: str | None, nth: int = 0) -> int | None:
-    """1-based line of ``key`` in the ``nth`` ``[table]`` / ``[[table]]`` of a TOML file's ``lines``.
-
-    ``table`` None: a top-level key, or the header of a top-level table ``[key]``.
-    ``key`` None: the table's header line. A key not found in its table: the header line.
-    """
-    start, seen = 0, -1
-    if table is None and key is not None:  # a top-level table header [key] or [[key]]
-        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(key) + r"\s*\]\]?\s*(#.*)?$")
-        for i, ln in enumerate(lines):
-            if hdr.match(ln):
-                return i + 1
-    if table is not None:
-        hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
-        for i, ln in enumerate(lines):
-            if hdr.match(ln):
-                seen += 1
-                if seen == nth:
-                    start = i
-                    break
-        else:
-            return None
-        if key is None:
-            return start + 1
-    if key is None:
-        return None
-    kre = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
-    for i in range(start, len(lines)):
-        if re.match(r"^\s*\[", lines[i]) and (i > start or table is None):
-            break
-        if kre.match(lines[i]):
-            return i + 1
-    return start + 1 if table is not None else None
 
 
 class _Reader:
