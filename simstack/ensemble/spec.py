@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from simstack.errors import UserError
-from simstack.textio import TextFileError, read_text, split_lines
+from simstack.textio import TextFileError, read_text, split_lines, toml_line
 
 FORMAT = "simstack-ensemble-1"
 SIMULATORS = ("glider", "simple")
@@ -175,19 +175,7 @@ class _Reader:
         self.path, self.lines = path, split_lines(text)
 
     def line_of(self, table: str | None, key: str) -> int | None:
-        start, in_table = 0, table is None
-        for i, ln in enumerate(self.lines):
-            s = ln.strip()
-            if s.startswith("["):
-                if in_table and table is None:
-                    break
-                in_table = table is not None and re.match(r"^\[\s*" + re.escape(table) + r"\s*\]", s) is not None
-                if in_table:
-                    start = i
-                continue
-            if in_table and re.match(r"^" + re.escape(key) + r"\s*=", s):
-                return i + 1
-        return start + 1 if table is not None and start else None
+        return toml_line(self.lines, table, key)
 
     def error(self, table: str | None, key: str, msg: str) -> SpecError:
         line = self.line_of(table, key)
