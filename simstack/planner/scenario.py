@@ -259,9 +259,10 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
-        if m is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
-            m = re.match(r"(.*)", str(max(1, len(split_lines(text)))))
-        where = f"{path}:{m.group(1)}" if m else str(path)
+        line = m.group(1) if m else None
+        if line is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
+            line = max(1, len(split_lines(text)))
+        where = f"{path}:{line}" if line else str(path)
         raise ScenarioError(f"{where}: not valid TOML: {e}") from None
     return parse_scenario(data, path=path, text=text)
 
