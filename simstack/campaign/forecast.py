@@ -69,8 +69,8 @@ class Forecast:
 
     def check_covers(self, t0_s: float, t1_s: float, what: str) -> None:
         """Raise :class:`ForecastCoverageError` unless [t0_s, t1_s] lies in the covered span."""
-        lo = max(self.valid_from_s, field_time_range(self.field)[0])
-        hi = min(self.valid_to_s, field_time_range(self.field)[1])
+        f_lo, f_hi = field_time_range(self.field)
+        lo, hi = max(self.valid_from_s, f_lo), min(self.valid_to_s, f_hi)
         if t0_s < lo or t1_s > hi:
             raise ForecastCoverageError(
                 f"forecast {self.label} (issued day {self.issued_s / DAY_S:.3f}) covers field days "
