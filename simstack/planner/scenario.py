@@ -41,7 +41,7 @@ from simstack.planner.traveltime import (
 )
 from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
-from simstack.textio import TextFileError, read_text, split_lines
+from simstack.textio import TextFileError, read_text, split_lines, toml_line
 
 FORMAT = "simstack-scenario-1"
 CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
@@ -138,33 +138,7 @@ class _Reader:
 
     # -- locating -----------------------------------------------------------
     def line_of(self, table: str | None, key: str | None) -> int | None:
-        start = 0
-        if table is None and key is not None:  # a top-level table header [key] or [[key]]
-            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(key) + r"\s*\]\]?\s*(#.*)?$")
-            for i, ln in enumerate(self.lines):
-                if hdr.match(ln):
-                    return i + 1
-        if table is not None:
-            hdr = re.compile(r"^\s*\[\[?\s*" + re.escape(table) + r"\s*\]\]?\s*(#.*)?$")
-            for i, ln in enumerate(self.lines):
-                if hdr.match(ln):
-                    start = i
-                    break
-            else:
-                return None
-            if key is None:
-                return start + 1
-        if key is None:
-            return None
-        kre = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
-        for i in range(start, len(self.lines)):
-            if i > start and table is not None and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if table is None and re.match(r"^\s*\[", self.lines[i]):
-                break
-            if kre.match(self.lines[i]):
-                return i + 1
-        return start + 1 if table is not None else None
+        return toml_line(self.lines, table, key)
 
     def error(self, table: str | None, key: str | None, msg: str) -> ScenarioError:
         line = self.line_of(table, key)
@@ -285,9 +259,10 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         m = re.search(r"line (\d+)", str(e))
-        if m is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
-            m = re.match(r"(.*)", str(max(1, len(split_lines(text)))))
-        where = f"{path}:{m.group(1)}" if m else str(path)
+        line = m.group(1) if m else None
+        if line is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
+            line = max(1, len(split_lines(text)))
+        where = f"{path}:{line}" if line else str(path)
         raise ScenarioError(f"{where}: not valid TOML: {e}") from None
     return parse_scenario(data, path=path, text=text)
 
