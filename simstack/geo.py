@@ -119,3 +119,16 @@ class LocalFrame:
 #: The origin we place the paper's (otherwise abstract) scenario at: open
 #: water south of the Gulf Stream's separation point, deep enough for 100 m dives.
 PAPER_ORIGIN = LocalFrame(lat0_deg=36.0, lon0_deg=-70.0)
+
+
+def parse_latlon(text: str, what: str, example: str = "35.0,-74.9") -> tuple[float, float]:
+    """``LAT,LON`` in decimal degrees from a command-line option ``what``; a one-line UserError otherwise."""
+    from simstack.errors import UserError
+
+    try:
+        lat, lon = (float(p) for p in text.split(","))
+    except ValueError:
+        raise UserError(f"{what} must be LAT,LON in decimal degrees (e.g. {example}), got {text!r}") from None
+    if not (-90 < lat < 90 and -180 <= lon <= 180):
+        raise UserError(f"{what} {text}: latitude must be in (-90, 90), longitude in [-180, 180]")
+    return lat, lon

@@ -58,15 +58,9 @@ def _field(spec: str):
 
 
 def _origin(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
-    try:
-        lat, lon = (float(p) for p in text.split(","))
-    except ValueError:
-        raise UserError(f"--origin must be LAT,LON in decimal degrees (e.g. 54.3161,7.4098), got {text!r}") from None
-    if not (-90 < lat < 90 and -180 <= lon <= 180):
-        raise UserError(f"--origin {text}: latitude must be in (-90, 90), longitude in [-180, 180]")
-    return lat, lon
+    from simstack.geo import parse_latlon
+
+    return None if text is None else parse_latlon(text, "--origin", example="54.3161,7.4098")
 
 
 def parse_speed(text: str) -> float | None:

@@ -25,16 +25,6 @@ from simstack.planner.scenario import Scenario
 from simstack.tactics import PAPER_TABLE11, Tactics
 
 
-def parse_latlon(text: str, what: str) -> tuple[float, float]:
-    try:
-        lat, lon = (float(p) for p in text.split(","))
-    except ValueError:
-        raise UserError(f"{what} must be LAT,LON in decimal degrees (e.g. 35.0,-74.9), got {text!r}") from None
-    if not (-90 < lat < 90 and -180 <= lon <= 180):
-        raise UserError(f"{what} {text}: latitude must be in (-90, 90), longitude in [-180, 180]")
-    return lat, lon
-
-
 @dataclass
 class FieldPlan:
     """A plan on a current file: the plan, its frame, field and the files written."""
