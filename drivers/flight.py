@@ -97,6 +97,9 @@ class GlideTable:
         # factor f = sin(|pitch| + alpha) / (Cd0 + Cd1 alpha^2): U^2 = 2 |B| f / (rho S)
         self.factor = [math.sin(p + a) / (cd0 + cd1 * a * a) for p, a in zip(self.pitch, self.alpha)]
         self.gamma = [p + a for p, a in zip(self.pitch, self.alpha)]
+        #: (|pitch|, alpha, factor, gamma, sin gamma, cos gamma) of glide_tuple's last steady
+        #: lookup, which it reuses for the same pitch (NaN: none yet; NaN equals nothing)
+        self.last_node = (math.nan,) * 6
 
     def residual(self, alpha: float, pitch: float) -> float:
         """alpha tan(pitch + alpha) (a_w + a_h) - (Cd0 + Cd1 alpha^2) (zero at the solution)."""
@@ -166,22 +169,30 @@ def glide_tuple(table: GlideTable, net_buoyancy_n: float, pitch_rad: float, rho:
     bb = b if up else -b
     pmin = table.min_pitch_rad
     if ps >= pmin:
-        # table.lookup(ps) inlined (same arithmetic): this is the hot path, ~4 calls per cycle
-        ts = (ps - table.pitch[0]) * table.inv_step
-        if ts >= table.n - 1:
-            alpha, factor = table.alpha[-1], table.factor[-1]
+        node = table.last_node
+        if node[0] == ps:
+            # the pitch of the last call (steady flight: every call): its table values and trig
+            # are those computed then, from the same pitch (a pure function of it: exact)
+            alpha, factor, gamma, sin_g, cos_g = node[1], node[2], node[3], node[4], node[5]
         else:
-            i = int(ts)
-            f = ts - i
-            al, fa = table.alpha, table.factor
-            a0 = al[i]
-            f0 = fa[i]
-            alpha, factor = a0 + f * (al[i + 1] - a0), f0 + f * (fa[i + 1] - f0)
+            # table.lookup(ps) inlined (same arithmetic): this is the hot path, ~4 calls per cycle
+            ts = (ps - table.pitch[0]) * table.inv_step
+            if ts >= table.n - 1:
+                alpha, factor = table.alpha[-1], table.factor[-1]
+            else:
+                i = int(ts)
+                f = ts - i
+                al, fa = table.alpha, table.factor
+                a0 = al[i]
+                f0 = fa[i]
+                alpha, factor = a0 + f * (al[i + 1] - a0), f0 + f * (fa[i + 1] - f0)
+            gamma = ps + alpha
+            sin_g, cos_g = math.sin(gamma), math.cos(gamma)
+            table.last_node = (ps, alpha, factor, gamma, sin_g, cos_g)  # one object: safe across threads
         u = math.sqrt(2.0 * bb * factor / (rho * area_m2))
-        gamma = ps + alpha
         if up:
-            return u, gamma, alpha, -u * math.sin(gamma), u * math.cos(gamma), False
-        return u, -gamma, -alpha, u * math.sin(gamma), u * math.cos(gamma), False
+            return u, gamma, alpha, -u * sin_g, u * cos_g, False
+        return u, -gamma, -alpha, u * sin_g, u * cos_g, False
     # stalled: from the flattest steady glide (at pmin) to sinking or rising broadside,
     # linearly in the pitch down to 0 (and broadside beyond): continuous, as the flow is
     u0 = math.sqrt(2.0 * bb * table.factor[0] / (rho * area_m2))

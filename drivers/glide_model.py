@@ -77,7 +77,13 @@ class GlideModel:
             U = sp if sp < U else U
         r = self._k_turn * fin
         if self._k_roll != 0.0:
-            r += self._k_roll * math.sin(self._roll0 + self._roll_fin * fin) * (1.0 if gamma > 0 else -1.0)
+            # the heel's gain K_roll sin(roll) of this fin angle: the fin holds still for most sub-steps,
+            # so it is kept for the last angle (a nonzero float equal to the key is the key, bit for bit;
+            # a zero fin, whose sign could differ, is taken afresh)
+            c = self._roll_turn
+            if fin != c[0] or fin == 0.0:
+                c = self._roll_turn = (fin, self._k_roll * math.sin(self._roll0 + self._roll_fin * fin))
+            r += c[1] * (1.0 if gamma > 0 else -1.0)
         return U * r
 
     def _turn_rate(self, fin: float | None = None) -> float:
@@ -216,6 +222,21 @@ class GlideModel:
         self.w = -wu
         self.uh = u
         self.stalled = abs(self.alpha) > self._alin
+
+    def _dyn_substep(self, h: float, moving: bool, pump0: float, pump_mid: float, p0: float, pm: float,
+                     p1: float) -> tuple[float, float]:
+        """:meth:`_dyn_step` over a sub-step of ``h`` s whose glide :meth:`_flight` just took at its
+        middle (pitch ``pm``, pump ``pump_mid`` cc), the buoyancy at its start and end from the pumped
+        volume (``pump0`` cc at the start, the pump's position at the end) and hull compression."""
+        rho_g = self._rho_g
+        bm = self.net_buoyancy_n
+        dbz = rho_g * self._vg_eff * self._eps * rho_g * (0.5 * h) * self.w
+        if moving:
+            b0 = bm + rho_g * (pump0 - pump_mid) * 1e-6 + dbz
+            b1 = bm + rho_g * (self.pump.position - pump_mid) * 1e-6 - dbz
+        else:
+            b0, b1 = bm + dbz, bm - dbz
+        return self._dyn_step(h, p0, pm, p1, b0, bm, b1)
 
     def _dyn_step(self, h: float, p0: float, pm: float, p1: float, b0: float, bm: float,
                   b1: float) -> tuple[float, float]:

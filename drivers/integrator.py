@@ -35,9 +35,14 @@ class SubStepIntegrator:
     def _integrate(self, h_total: float) -> None:
         """Sub-steps over ``h_total`` s (current from the plan at each sub-step's midpoint)."""
         pump, batt, fin = self.pump, self.batt, self.fin
+        max_steady = self.max_steady_step_s
         rem = h_total
         while rem > 1e-9:
             moving = pump.moving or batt.moving or fin.moving
+            if not (moving or self.pitch_settling or self.dyn_active):
+                # steady flight, the usual sub-step: no motor, pitch swing or dynamic glide to end at
+                rem -= self._steady_substep(rem if rem < max_steady else max_steady)
+                continue
             # the glide itself changes only while the pump or battery move or the pitch swings (a
             # fin-only move turns the glider but leaves the glide constant: the cheap path is exact)
             transient = pump.moving or batt.moving or self.pitch_settling
@@ -66,25 +71,17 @@ class SubStepIntegrator:
         """The sub-step (s, <= ``h``) ending at the next event; the pump's pressure (bar) at its middle;
         the pitch nodes at its middle and end if the stall-kink search computed them."""
         pump, batt = self.pump, self.batt
-        floor_m = self.water_depth_m
         rho_g = self._rho_g
-        # end the sub-step where the glider reaches the surface or the seafloor
-        w0 = self.w
-        if w0 < 0.0 and self.z > 0.0:
-            th = self.z / -w0
-            if 1e-3 < th < h:
-                h = th
-        elif w0 > 0.0 and self.z < floor_m:
-            th = (floor_m - self.z) / w0
-            if 1e-3 < th < h:
-                h = th
+        h = self._until_surface_or_floor(h)
         p_bar = 0.0
         if moving:
             h = self._motor_event(h, dyn)
         if self.pitch_settling and self._wn_pos and not (pump.moving or batt.moving):
             # end the sub-step where the pitch swing's envelope falls below the snap
             # tolerances: the snap then happens at the same instant whatever the sub-step
-            ts = self.osc.time_to_snap(self.pitch_end - self.pitch_static, self.pitch_rate)
+            pe, qe, ps = self.pitch_end, self.pitch_rate, self.pitch_static
+            c = self._envelope_cache  # the envelope _settle_pitch found for this very swing, if it did
+            ts = self.osc.time_to_snap(pe - ps, qe, c[3] if c[0] == pe and c[1] == qe and c[2] == ps else None)
             if ts <= 1e-9:
                 # already within them when the motors stopped (an instant the stop events fix):
                 # snap now, not at the end of a sub-step whose length depends on the step size
@@ -109,6 +106,42 @@ class SubStepIntegrator:
                     zp = self.z + 0.5 * h * self.w
                     p_bar = rho_g * (zp if zp > 0.0 else 0.0) * 1e-5
         return h, p_bar, pitch_nodes
+
+    def _until_surface_or_floor(self, h: float) -> float:
+        """``h`` (s) shortened to where the glider reaches the surface or the seafloor at its present
+        vertical speed (not below 1 ms: a glider already there is not stopped by it)."""
+        w0, z = self.w, self.z
+        if w0 < 0.0 and z > 0.0:
+            th = z / -w0
+            if 1e-3 < th < h:
+                h = th
+        elif w0 > 0.0 and z < self.water_depth_m:
+            th = (self.water_depth_m - z) / w0
+            if 1e-3 < th < h:
+                h = th
+        return h
+
+    def _steady_substep(self, h: float) -> float:
+        """One sub-step of steady flight, at most ``h`` s; returns its length (s).
+
+        Steady: no motor moves, the pitch rests on the static pitch, the steady glide (no
+        dynamic one). :meth:`_substep_length` and :meth:`_substep` then only end the sub-step at
+        the surface or seafloor and fly the glide at the midpoint depth; this is that, without
+        their branches for events that cannot happen (the same arithmetic: the records are
+        bit for bit those of the general path)."""
+        h = self._until_surface_or_floor(h)
+        hh = 0.5 * h
+        floor_m = self.water_depth_m
+        z_mid = self.z + hh * self.w
+        if z_mid < 0.0:
+            z_mid = 0.0
+        elif z_mid > floor_m:
+            z_mid = floor_m
+        ps = self.pitch_static
+        self._flight(ps, z_mid, self.pump.position)
+        self._move(h, self.fin.position, None, self.uh, self.w, False)
+        self.pitch_end, self.pitch_rate = ps, 0.0
+        return h
 
     def _motor_event(self, h: float, dyn: bool) -> float:
         """``h`` (s) shortened to where a moving motor stops or the net buoyancy crosses zero."""
@@ -146,12 +179,10 @@ class SubStepIntegrator:
         if ramp:
             Tm = self._static_pitch_in(hh, p_bar)
             T1 = self._static_pitch_in(h, p_bar)
-            pm, qm = self.osc.after_parabola(p0, q0, T0, Tm, T1, h, hh)
-            p1, q1 = self.osc.after_parabola(p0, q0, T0, Tm, T1, h, h)
+            nodes = self.osc.parabola_nodes(p0, q0, T0, Tm, T1, h)
         else:
-            pm, qm = self.osc.after_ramp(p0, q0, T0, T0, hh)
-            p1, q1 = self.osc.after_ramp(pm, qm, T0, T0, hh)
-        nodes = (pm, qm, p1, q1)
+            nodes = self.osc.free_swing(p0, q0, T0, hh)
+        pm, qm, p1, q1 = nodes
         lo_p = p0 if p0 < pm else pm
         lo_p = lo_p if lo_p < p1 else p1
         hi_p = p0 if p0 > pm else pm
@@ -203,17 +234,21 @@ class SubStepIntegrator:
         fin0 = fin.position
         t_start = self.pitch_static
         tr = None
+        # the static pitch moves with the pump and battery only (a fin-only move leaves it, and
+        # the positions it is the atan of, exactly as they were: no need to take it again)
+        ramp = pump.moving or batt.moving
+        settle = moving or self.pitch_settling or pitch_nodes is not None
         if moving:
             pump.step(hh, p_bar)
             batt.step(hh, p_bar)
             fin.step(hh, p_bar)
             pump_mid = pump.position
             fin_mid = fin.position
-            t_mid = self._static_pitch()
+            t_mid = self._static_pitch() if ramp else t_start
             pump.step(hh, p_bar)
             batt.step(hh, p_bar)
             fin.step(hh, p_bar)
-            t_end = self.pitch_static = self._static_pitch()
+            t_end = self.pitch_static = self._static_pitch() if ramp else t_start
         else:
             pump_mid = pump0
             fin_mid = fin.position
@@ -230,35 +265,30 @@ class SubStepIntegrator:
             p_mid, q_mid, p_end, q_end = pitch_nodes
         elif self._wn_pos and (self.pitch_settling or moving):
             p_start = self.pitch_end
-            osc = self.osc
-            if moving:
-                p_mid, q_mid = osc.after_parabola(p_start, self.pitch_rate, t_start, t_mid, t_end, h, hh)
-                p_end, q_end = osc.after_parabola(p_start, self.pitch_rate, t_start, t_mid, t_end, h, h)
+            if not (ramp or self.pitch_settling) and p_start == t_end and self.pitch_rate == 0.0:
+                # only the fin moves and the pitch rests on its constant static pitch: it stays there
+                # (after_parabola's arithmetic gives exactly t_end + 0.0 and a zero rate; settled)
+                p_mid = p_end = t_end + 0.0
+                q_end = 0.0
+                settle = False
+            elif moving:
+                p_mid, q_mid, p_end, q_end = self.osc.parabola_nodes(p_start, self.pitch_rate, t_start, t_mid,
+                                                                     t_end, h)
             else:
-                p_mid, q_mid = osc.after_ramp(p_start, self.pitch_rate, t_start, t_mid, hh)
-                p_end, q_end = osc.after_ramp(p_mid, q_mid, t_mid, t_end, hh)
+                p_mid, q_mid, p_end, q_end = self.osc.free_swing(p_start, self.pitch_rate, t_start, hh)
         else:
             p_start = p_mid = p_end = t_end
             q_end = 0.0
         self._flight(p_mid, z_mid, pump_mid)
         if dyn:
-            rho_g = self._rho_g
-            bm = self.net_buoyancy_n
-            # buoyancy at the step's start and end: pumped volume and hull compression
-            dbz = rho_g * self._vg_eff * self._eps * rho_g * hh * self.w
-            if moving:
-                b0 = bm + rho_g * (pump0 - pump_mid) * 1e-6 + dbz
-                b1 = bm + rho_g * (pump.position - pump_mid) * 1e-6 - dbz
-            else:
-                b0, b1 = bm + dbz, bm - dbz
-            uh_step, w_step = self._dyn_step(h, p_start, p_mid, p_end, b0, bm, b1)
+            uh_step, w_step = self._dyn_substep(h, moving, pump0, pump_mid, p_start, p_mid, p_end)
         else:
             uh_step, w_step = self.uh, self.w
             if (transient and not (self.at_surface or self.on_bottom) and self.net_buoyancy_n != 0.0
                     and self._lag_u == 0.0 and self._lag_w == 0.0):
                 tr = self._steady_transient(h, z_mid, pump0, pump_mid, p_start, p_mid, p_end, fin0, fin_mid)
                 uh_step, w_step = tr[0], tr[1]
-        if moving or self.pitch_settling or pitch_nodes is not None:
+        if settle:
             p_end, q_end = self._settle_pitch(p_end, q_end)
         else:  # steady: the pitch sits on the static pitch (what _settle_pitch finds, without the call)
             p_end, q_end = self.pitch_static, 0.0
@@ -271,9 +301,14 @@ class SubStepIntegrator:
         if self._wn_pos:
             # (at rest on the static pitch the envelope is 0: the usual steady sub-step skips it)
             ps_ = self.pitch_static
-            settling = (self.pump.moving or self.batt.moving
-                        or (not (p_end == ps_ and q_end == 0.0)
-                            and self.osc.snap_envelope(p_end - ps_, q_end) > 1.0 + 1e-9))
+            if self.pump.moving or self.batt.moving:
+                settling = True
+            elif p_end == ps_ and q_end == 0.0:
+                settling = False
+            else:
+                env = self.osc.snap_envelope(p_end - ps_, q_end)
+                self._envelope_cache = (p_end, q_end, ps_, env)  # the next _substep_length's, if it settles on
+                settling = env > 1.0 + 1e-9
             if not settling:
                 p_end, q_end = self.pitch_static, 0.0
             self.pitch_settling = settling

@@ -87,6 +87,56 @@ class PitchOscillator:
         q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
         return A + B * tau + c2 * tau * tau + e, B + 2.0 * c2 * tau + q
 
+    def free_swing(self, pitch: float, rate: float, t: float, h: float) -> tuple[float, float, float, float]:
+        """(pitch, rate) after ``h`` and after ``2 h`` s about a constant static pitch ``t`` (rad):
+        ``after_ramp(pitch, rate, t, t, h)`` and then ``after_ramp`` on from there, bit for bit.
+
+        Why: the integrator takes a settling swing's middle and end node this way; both halves have
+        the same length, so exp, cos and sin are taken once. The arithmetic is after_ramp's with
+        its ramp c = (t - t) / h = 0.0 and lag ramp_k c = 0.0, term for term (subtracting 0.0
+        included: it keeps the signs of zeros as after_ramp does).
+        """
+        c = off = 0.0
+        sig, wd, iwd, wn2 = self.sigma, self.omega_d, self.inv_omega_d, self.wn2
+        ex = math.exp(-sig * h)
+        co = math.cos(wd * h)
+        sn = math.sin(wd * h)
+        e0 = pitch - (t - off)
+        q0 = rate - c
+        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
+        q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
+        pm, qm = t - off + e, c + q
+        e0 = pm - (t - off)
+        q0 = qm - c
+        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
+        q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
+        return pm, qm, t - off + e, c + q
+
+    def parabola_nodes(self, pitch: float, rate: float, t0: float, tm: float, t1: float,
+                       h: float) -> tuple[float, float, float, float]:
+        """(pitch, rate) at ``h / 2`` and at ``h``: ``after_parabola(..., h, 0.5 * h)`` and
+        ``after_parabola(..., h, h)`` bit for bit, the parabola's coefficients computed once."""
+        c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
+        c1 = (t1 - t0) / h - c2 * h
+        sig, wn2 = self.sigma, self.wn2
+        B = c1 - 4.0 * sig * c2 / wn2
+        A = t0 - 2.0 * (c2 + sig * B) / wn2
+        e0 = pitch - A
+        q0 = rate - B
+        wd, iwd = self.omega_d, self.inv_omega_d
+        ke, kq = (q0 + sig * e0) * iwd, (wn2 * e0 + sig * q0) * iwd
+        tau = 0.5 * h
+        ex = math.exp(-sig * tau)
+        co = math.cos(wd * tau)
+        sn = math.sin(wd * tau)
+        pm = A + B * tau + c2 * tau * tau + ex * (e0 * co + ke * sn)
+        qm = B + 2.0 * c2 * tau + ex * (q0 * co - kq * sn)
+        ex = math.exp(-sig * h)
+        co = math.cos(wd * h)
+        sn = math.sin(wd * h)
+        return (pm, qm, A + B * h + c2 * h * h + ex * (e0 * co + ke * sn),
+                B + 2.0 * c2 * h + ex * (q0 * co - kq * sn))
+
     def snap_envelope(self, e: float, q: float) -> float:
         """The free swing's envelope over the snap tolerances (> 1: keep integrating it), for the
         rest ``e`` = pitch - static pitch (rad) and its rate ``q`` (rad/s).
@@ -102,7 +152,10 @@ class PitchOscillator:
         b = (q * q + ((self.wn2 * e + sig * q) * iwd) ** 2) / (sq * sq)
         return math.sqrt(a if a > b else b)
 
-    def time_to_snap(self, e: float, q: float) -> float:
-        """Seconds until the free swing's envelope is within the snap tolerances (0: now)."""
-        env = self.snap_envelope(e, q)
+    def time_to_snap(self, e: float, q: float, envelope: float | None = None) -> float:
+        """Seconds until the free swing's envelope is within the snap tolerances (0: now).
+
+        ``envelope``: :meth:`snap_envelope` of (e, q) if the caller already has it (the integrator
+        keeps the one it computed at the end of the previous sub-step for the same swing)."""
+        env = self.snap_envelope(e, q) if envelope is None else envelope
         return math.log(env) / self.sigma if env > 1.0 else 0.0
