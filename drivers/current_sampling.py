@@ -110,11 +110,10 @@ class CurrentSampling:
         if i > n2:
             i = n2
         f = s - i
-        u, v, pz = self._plan_u, self._plan_v, self._plan_z
+        pz = self._plan_z
         pzi = pz[i]
         ez = z_mid - (pzi + f * (pz[i + 1] - pzi))  # true minus planned depth
-        uz, vz = self._plan_uz, self._plan_vz
+        u, v, uz, vz = self._plan_u, self._plan_v, self._plan_uz, self._plan_vz
         ui, vi, uzi, vzi = u[i], v[i], uz[i], vz[i]
         self.uc = ui + f * (u[i + 1] - ui) + ez * (uzi + f * (uz[i + 1] - uzi))
         self.vc = vi + f * (v[i + 1] - vi) + ez * (vzi + f * (vz[i + 1] - vzi))
-

@@ -113,12 +113,9 @@ class GlideModel:
         integrates the nodes' turn rates (quadratic); the horizontal velocity is weighted
         by sin / cos of the heading at each node. Fourth order where the glide is smooth.
         """
-        z0 = self.z
+        z0, floor_m = self.z, self.water_depth_m
         z1 = z0 + h * self.w
-        if z1 < 0.0:
-            z1 = 0.0
-        elif z1 > self.water_depth_m:
-            z1 = self.water_depth_m
+        z1 = 0.0 if z1 < 0.0 else (floor_m if z1 > floor_m else z1)
         bm = self.net_buoyancy_n
         # _buoyancy(z0, pump0) and _buoyancy(z1, pump position), inlined (same arithmetic)
         rg, vg, eps, fg = self._rho_g, self._vg_eff, self._eps, self._fg
@@ -132,22 +129,23 @@ class GlideModel:
             g0 = c[3]
         else:
             g0 = glide_tuple(tab, sg, p0, rho, S, Sv)
-        # the middle node: the glide _flight just computed at (pm, bm), per sqrt(N)
-        ss = self._ss
-        qi = 1.0 / math.sqrt(bm * sg)
-        gm = (ss[0] * qi, ss[1], ss[2], ss[3] * qi, ss[4] * qi, ss[5])
         g1 = glide_tuple(tab, sg, p1, rho, S, Sv)
         self._node_cache = (self.t + h, p1, sg, g1)
         # a node just across a zero of B (the crossing's rounding) counts as 0
         a0 = b0 * sg if b0 * sg > 0.0 else 0.0
         a1 = b1 * sg if b1 * sg > 0.0 else 0.0
         am = bm * sg
+        q0, qm, q1 = math.sqrt(a0), math.sqrt(am), math.sqrt(a1)  # sqrt|B| at the nodes, each taken once
+        # the middle node: the glide _flight just computed at (pm, bm), per sqrt(N)
+        ss = self._ss
+        qi = 1.0 / qm
+        U_m, w_m, uh_m = ss[0] * qi, ss[3] * qi, ss[4] * qi
         d = a1 - a0
         big = a1 if a1 > a0 else a0
         if d * d > 0.0025 * big * big:
             # moments m_j = int_0^1 sqrt(a0 + d tau) tau^j dtau (exact), then the weights of
             # the parabola through the nodes (Lagrange basis at 0, 1/2, 1)
-            r0, r1 = math.sqrt(a0), math.sqrt(a1)
+            r0, r1 = q0, q1
             s3 = (a1 * r1 - a0 * r0) / 1.5
             s5 = (a1 * a1 * r1 - a0 * a0 * r0) / 2.5
             s7 = (a1 * a1 * a1 * r1 - a0 * a0 * a0 * r0) / 3.5
@@ -158,20 +156,27 @@ class GlideModel:
             wm = 4.0 * (m1 - m2)
             w1 = 2.0 * m2 - m1
         else:
-            w0 = math.sqrt(a0) / 6.0
-            wm = 4.0 * math.sqrt(am) / 6.0
-            w1 = math.sqrt(a1) / 6.0
-        q0, qm, q1 = math.sqrt(a0), math.sqrt(am), math.sqrt(a1)
+            w0 = q0 / 6.0
+            wm = 4.0 * qm / 6.0
+            w1 = q1 / 6.0
         r0 = self._node_turn_rate(q0 * g0[0], q0 * g0[4], g0[1], g0[5], fin0)
-        rm = self._node_turn_rate(qm * gm[0], qm * gm[4], gm[1], gm[5], fin_mid)
+        rm = self._node_turn_rate(qm * U_m, qm * uh_m, ss[1], ss[5], fin_mid)
         r1 = self._node_turn_rate(q1 * g1[0], q1 * g1[4], g1[1], g1[5], self.fin.position)
         psi0 = self.psi
         psim = psi0 + h * (5.0 * r0 + 8.0 * rm - r1) / 24.0
         psi1 = psi0 + h * (r0 + 4.0 * rm + r1) / 6.0
-        u0, um, u1 = w0 * g0[4], wm * gm[4], w1 * g1[4]
-        return (u0 + um + u1, w0 * g0[3] + wm * gm[3] + w1 * g1[3],
-                u0 * math.sin(psi0) + um * math.sin(psim) + u1 * math.sin(psi1),
-                u0 * math.cos(psi0) + um * math.cos(psim) + u1 * math.cos(psi1), psi1)
+        u0, um, u1 = w0 * g0[4], wm * uh_m, w1 * g1[4]
+        # sin / cos of the start heading: those of the previous transient's end heading when the
+        # heading has not moved since (the same nonzero float: the same values)
+        c = self._psi_trig
+        if psi0 == c[0] and psi0 != 0.0:
+            s0, c0 = c[1], c[2]
+        else:
+            s0, c0 = math.sin(psi0), math.cos(psi0)
+        s1, c1 = math.sin(psi1), math.cos(psi1)
+        self._psi_trig = (psi1, s1, c1)
+        return (u0 + um + u1, w0 * g0[3] + wm * w_m + w1 * g1[3],
+                u0 * s0 + um * math.sin(psim) + u1 * s1, u0 * c0 + um * math.cos(psim) + u1 * c1, psi1)
 
     def _flight(self, pitch: float, z_buoyancy: float | None = None, pumped_cc: float | None = None) -> None:
         """Steady glide at ``pitch`` (rad), pump volume ``pumped_cc`` (None: the present one), hull

@@ -323,8 +323,9 @@ class SubStepIntegrator:
         the midpoint; stopped at the surface, resting (no drift) on the seafloor."""
         hh = 0.5 * h
         floor_m = self.water_depth_m
-        zm = self.z + hh * w_step
-        self._current_at(self.t + hh, self.t, 0.0 if zm < 0.0 else (floor_m if zm > floor_m else zm))
+        z, t = self.z, self.t
+        zm = z + hh * w_step
+        self._current_at(t + hh, t, 0.0 if zm < 0.0 else (floor_m if zm > floor_m else zm))
         if tr is None:
             if dyn:
                 r = self._k_turn * fin_mid * self._dyn_fin_speed
@@ -332,19 +333,28 @@ class SubStepIntegrator:
                     r += self._k_roll * math.sin(self._roll0 + self._roll_fin * fin_mid) * self._dyn_fin_speed_signed
             else:
                 r = self._node_turn_rate(self.U, self.uh, self.gamma, self.stalled, fin_mid)  # _turn_rate(fin_mid)
-            psi_mid = self.psi + r * hh
-            self.psi = (self.psi + r * h) % TWO_PI
+            psi = self.psi
+            rh = r * hh
+            psi_mid = psi + rh
+            self.psi = (psi + r * h) % TWO_PI
             # a constant turn rate over the sub-step: the chord of the arc is the midpoint
             # heading times sinc(r h / 2) (exact; without it second order on long steady turns)
-            a2 = (r * hh) ** 2
-            uc_ = uh_step * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)) if a2 < 1e-2 else \
-                uh_step * math.sin(r * hh) / (r * hh)
+            a2 = rh ** 2
+            uc_ = uh_step * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)) if a2 < 1e-2 else uh_step * math.sin(rh) / rh
             sx, cy = uc_ * math.sin(psi_mid), uc_ * math.cos(psi_mid)
         else:
             sx, cy = tr[2], tr[3]
             self.psi = tr[4] % TWO_PI
-        z, w = self.z, w_step
+        w = w_step
         z_new = z + w * h
+        if 0.0 <= z_new <= floor_m and not self.on_bottom:
+            # in mid-water (the usual case): the whole sub-step flown and drifted (frac = drift = 1,
+            # by which the general case below multiplies exactly)
+            self.z = z_new
+            self.x += (sx + self.uc) * h
+            self.y += (cy + self.vc) * h
+            self.t = t + h
+            return
         frac = 1.0
         drift = 0.0 if self.on_bottom else 1.0
         if z_new < 0.0:
@@ -357,7 +367,7 @@ class SubStepIntegrator:
         self.z = z_new
         self.x += (sx * frac + self.uc * drift) * h
         self.y += (cy * frac + self.vc * drift) * h
-        self.t += h
+        self.t = t + h
 
     def _settle_dynamic_glide(self, h: float) -> None:
         """After a dynamic sub-step: once the transient has died out (the gap to the steady glide no

@@ -73,7 +73,9 @@ class Motor:
         v = float(value)
         if v != v:
             raise ValueError(f"motor {cfg.name}: command is NaN")
-        v = min(max(v, cfg.minimum), cfg.maximum)
+        lo, hi = cfg.minimum, cfg.maximum
+        v = lo if lo > v else v  # min(max(v, lo), hi) without the two builtin calls (the same picks)
+        v = hi if hi < v else v
         self.target = v
         if abs(v - self.position) > cfg.deadband:
             self.moving = True

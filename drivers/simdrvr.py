@@ -157,6 +157,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.dyn_active = False
         pm_ = self.table.min_pitch_rad
         self._kinks = (-pm_, 0.0, pm_)  # pitch (rad) of the steady glide's stall kinks
+        self._psi_trig = (math.nan, 0.0, 0.0)  # (heading, its sin, cos) at the last Simpson end node
         self._roll_turn = (math.nan, 0.0)  # (fin rad, K_roll sin(roll)) of the last fin angle turned with
         self._envelope_cache = (math.nan,) * 4  # (pitch, rate, static pitch, snap envelope) of the last swing
         self._node_cache = None  # (t, pitch, sign B, glide per sqrt(N)) of the last Simpson end node
