@@ -247,7 +247,7 @@ def lift_drag_coefficients(alpha: float, lift_slope: float, cd0: float, cd1: flo
     linearly to 0 at 90 deg and C_D rises smoothly to the broadside value
     ``cd_broadside`` (= C_dv S_v / S) at 90 deg.
     """
-    aa = -alpha if alpha < 0 else alpha
+    aa = -alpha if alpha < 0.0 else alpha
     if aa <= alpha_lin:
         return lift_slope * alpha, cd0 + cd1 * alpha * alpha
     x = (aa - alpha_lin) / (0.5 * math.pi - alpha_lin)
@@ -256,7 +256,7 @@ def lift_drag_coefficients(alpha: float, lift_slope: float, cd0: float, cd1: flo
     cl = lift_slope * alpha_lin * (1.0 - x)
     cdl = cd0 + cd1 * alpha_lin * alpha_lin
     sx = math.sin(0.5 * math.pi * x)
-    return (cl if alpha > 0 else -cl), cdl + (cd_broadside - cdl) * sx * sx
+    return (cl if alpha > 0.0 else -cl), cdl + (cd_broadside - cdl) * sx * sx
 
 
 def dynamic_accel(u: float, w_up: float, pitch: float, net_buoyancy_n: float, rho: float, area_m2: float,

@@ -61,7 +61,7 @@ class GlideModel:
                 dist = abs(err) - m.cfg.stop_distance  # as Motor.step: it stops there
                 if r > dist:
                     r = dist if dist > 0.0 else 0.0
-                pos = pos + r if err > 0 else pos - r
+                pos = pos + r if err > 0.0 else pos - r
             if j == 0:
                 v0 = pos
             else:
@@ -83,7 +83,7 @@ class GlideModel:
             c = self._roll_turn
             if fin != c[0] or fin == 0.0:
                 c = self._roll_turn = (fin, self._k_roll * math.sin(self._roll0 + self._roll_fin * fin))
-            r += c[1] * (1.0 if gamma > 0 else -1.0)
+            r += c[1] if gamma > 0.0 else -c[1]  # K_roll sin(roll) sign(gamma): x * -1.0 is -x exactly
         return U * r
 
     def _turn_rate(self, fin: float | None = None) -> float:

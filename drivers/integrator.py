@@ -160,7 +160,7 @@ class SubStepIntegrator:
             # (not smooth there) and turns round; split, each side is integrated exactly
             b_now = self._buoyancy(self.z, pump.position)
             err = pump.target - pump.position
-            bdot = (rho_g * 1e-6 * (pump.rate_at(err, p_bar) if err > 0 else -pump.rate_at(err, p_bar))
+            bdot = (rho_g * 1e-6 * (pump.rate_at(err, p_bar) if err > 0.0 else -pump.rate_at(err, p_bar))
                     - self._db_dz * self.w)
             if b_now * bdot < 0.0:
                 tb = -b_now / bdot
@@ -358,10 +358,10 @@ class SubStepIntegrator:
         frac = 1.0
         drift = 0.0 if self.on_bottom else 1.0
         if z_new < 0.0:
-            frac = z / (-w * h) if w < 0 else 0.0
+            frac = z / (-w * h) if w < 0.0 else 0.0
             z_new = 0.0
         elif z_new > floor_m:
-            frac = (floor_m - z) / (w * h) if w > 0 else 0.0
+            frac = (floor_m - z) / (w * h) if w > 0.0 else 0.0
             drift = frac
             z_new = floor_m
         self.z = z_new

@@ -84,7 +84,7 @@ class Motor:
 
     def rate_at(self, direction: float, p_bar: float) -> float:
         """Speed (units/s) for a move in ``direction`` (+1/-1) at pressure ``p_bar``."""
-        if direction > 0:
+        if direction > 0.0:  # (a float against 0.0: CPython compares float with int more slowly)
             r = self._rp
             if self._ph > 0.0 and p_bar > 0.0:
                 r = r / (1.0 + p_bar / self._ph)
@@ -108,8 +108,8 @@ class Motor:
         dist = abs(err) - self._stop
         if move >= dist:
             if dist > 0.0:
-                self.position += dist if err > 0 else -dist
+                self.position += dist if err > 0.0 else -dist
             self.moving = False
             return (dist if dist > 0.0 else 0.0) / r
-        self.position += move if err > 0 else -move
+        self.position += move if err > 0.0 else -move
         return dt

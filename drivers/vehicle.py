@@ -9,6 +9,7 @@ Simulator runs. How each value was chosen is written next to it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -145,8 +146,14 @@ class VehicleConfig:
         return induced_drag_coefficient(self.aw, self.oswald, self.aspect_ratio, self.cd1_hull)
 
     def glide_table(self) -> GlideTable:
-        """The angle-of-attack table for this hull (solve once, reuse)."""
-        return GlideTable(self.cd0, self.cd1_value, self.aw + self.ah, stall_aoa_rad=self.stall_aoa_rad)
+        """The angle-of-attack table for this hull (solve once, reuse).
+
+        Solved once per distinct (Cd0, Cd1, a_w + a_h, stall angle) and shared: solving takes
+        ~16 ms, a driver is made per flight (ensembles, campaigns, tests fly hundreds) and the
+        table is a pure function of those four numbers, read-only but for
+        :func:`drivers.flight.glide_tuple`'s memo of its last lookup (itself exact)."""
+        return _solved_glide_table(tuple(float(x).hex() for x in (self.cd0, self.cd1_value, self.aw + self.ah,
+                                                                  self.stall_aoa_rad)))
 
     def pitch_rad(self, pumped_cc: float, battpos_in: float) -> float:
         """Pitch from the trim relation (rad, + nose up)."""
@@ -155,6 +162,14 @@ class VehicleConfig:
     def with_(self, **changes) -> "VehicleConfig":
         """A copy with some parameters changed (dataclasses.replace)."""
         return replace(self, **changes)
+
+
+@functools.lru_cache(maxsize=64)
+def _solved_glide_table(key: tuple[str, str, str, str]) -> GlideTable:
+    """The GlideTable of (Cd0, Cd1, lift slope, stall angle), each as float.hex() (the key is the
+    numbers bit for bit, the sign of a zero included)."""
+    cd0, cd1, lift_slope, stall = (float.fromhex(k) for k in key)
+    return GlideTable(cd0, cd1, lift_slope, stall_aoa_rad=stall)
 
 
 # ---------------------------------------------------------------- presets
