@@ -20,13 +20,14 @@ from drivers.motors import Motor
 #: The commands the actuators take (glider names): c_fin (rad), c_battpos (in), c_de_oil_vol or
 #: c_ballast_pumped (cc, the same pump), c_gps_on (0/1), c_air_pump (0/1).
 ACTUATORS = ("c_fin", "c_battpos", "c_de_oil_vol", "c_ballast_pumped", "c_gps_on", "c_air_pump")
+_KNOWN = frozenset(ACTUATORS)
 
 
 def check_commands(commands: Mapping[str, float]) -> dict[str, float]:
     """``commands`` as floats, or ValueError naming the unknown or non-finite command."""
     out: dict[str, float] = {}
     for k, val in commands.items():
-        if k not in ACTUATORS:
+        if k not in _KNOWN:
             raise ValueError(f"actuate: unknown actuator command {k!r}; known: {', '.join(ACTUATORS)}")
         v = float(val)
         if not math.isfinite(v):

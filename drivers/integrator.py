@@ -187,17 +187,28 @@ class SubStepIntegrator:
         lo_p = lo_p if lo_p < p1 else p1
         hi_p = p0 if p0 > pm else pm
         hi_p = hi_p if hi_p > p1 else p1
-        kinks = self._kinks
-        reach = kinks[-1]
+        reach = self._kinks[-1]
         if not (lo_p < reach and hi_p > -reach):
             return h, nodes  # no kink in reach (the usual case: a swing at +-26 deg)
+        return self._first_kink_crossing(h, p0, q0, T0, (Tm, T1) if ramp else None, nodes, lo_p, hi_p), nodes
+
+    def _first_kink_crossing(self, h: float, p0: float, q0: float, T0: float, ramp_to: tuple[float, float] | None,
+                             nodes: tuple[float, float, float, float], lo_p: float, hi_p: float) -> float:
+        """Seconds (<= h) until the pitch (from ``p0``, ``q0``; static pitch ``T0`` constant, or the
+        parabola through T0 and ``ramp_to``'s two at h/2 and h) first crosses a stall kink within
+        [lo_p, hi_p]: regula falsi (Illinois) in the half sub-step that brackets it. (Apart from
+        :meth:`_time_to_stall_kink` so that its closure does not make that hot function's locals
+        cells.)"""
+        osc = self.osc
+        hh = 0.5 * h
+        pm, p1 = nodes[0], nodes[2]
 
         def pitch(tau: float) -> float:
-            if ramp:
-                return self.osc.after_parabola(p0, q0, T0, Tm, T1, h, tau)[0]
-            return self.osc.after_ramp(p0, q0, T0, T0, tau)[0]
+            if ramp_to is not None:
+                return osc.after_parabola(p0, q0, T0, ramp_to[0], ramp_to[1], h, tau)[0]
+            return osc.after_ramp(p0, q0, T0, T0, tau)[0]
         best = h
-        for k in kinks:
+        for k in self._kinks:
             if not lo_p < k < hi_p:
                 continue
             for ta, fa, tb, fb in ((0.0, p0 - k, hh, pm - k), (hh, pm - k, h, p1 - k)):
@@ -222,7 +233,7 @@ class SubStepIntegrator:
                             break
                     best = tc if tc < best else best
                     break
-        return best, nodes
+        return best
 
 
     def _substep(self, h: float, p_bar: float, pitch_nodes: tuple[float, float, float, float] | None,
@@ -239,15 +250,23 @@ class SubStepIntegrator:
         ramp = pump.moving or batt.moving
         settle = moving or self.pitch_settling or pitch_nodes is not None
         if moving:
-            pump.step(hh, p_bar)
-            batt.step(hh, p_bar)
-            fin.step(hh, p_bar)
+            # (Motor.step does nothing for a motor at rest: the calls are skipped for those)
+            pump_on, batt_on, fin_on = pump.moving, batt.moving, fin.moving
+            if pump_on:
+                pump.step(hh, p_bar)
+            if batt_on:
+                batt.step(hh, p_bar)
+            if fin_on:
+                fin.step(hh, p_bar)
             pump_mid = pump.position
             fin_mid = fin.position
             t_mid = self._static_pitch() if ramp else t_start
-            pump.step(hh, p_bar)
-            batt.step(hh, p_bar)
-            fin.step(hh, p_bar)
+            if pump_on:
+                pump.step(hh, p_bar)
+            if batt_on:
+                batt.step(hh, p_bar)
+            if fin_on:
+                fin.step(hh, p_bar)
             t_end = self.pitch_static = self._static_pitch() if ramp else t_start
         else:
             pump_mid = pump0

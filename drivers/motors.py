@@ -96,7 +96,8 @@ class Motor:
         if not self.moving:
             return 0.0
         err = self.target - self.position
-        return max(abs(err) - self._stop, 0.0) / self.rate_at(err, p_bar)
+        d = abs(err) - self._stop
+        return (0.0 if 0.0 > d else d) / self.rate_at(err, p_bar)  # max(d, 0.0) without the call
 
     def step(self, dt: float, p_bar: float) -> float:
         """Move for ``dt`` s at pressure ``p_bar``; return the time spent moving."""

@@ -178,6 +178,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._lat0 = environment.frame.lat0_deg
         self._lon0 = environment.frame.lon0_deg
         self._field = environment.field
+        self._depth_varies = callable(environment.water_depth_m)  # a seafloor that varies (frozen Environment)
 
     def _init_truth(self, start: StartState) -> None:
         """The true state at the start: position, heading, the glide at the trim pitch, the current."""
@@ -261,7 +262,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
 
     def _end_of_step(self, t_end: float, dt: float) -> None:
         """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up."""
-        if callable(self.env.water_depth_m):
+        if self._depth_varies:
             self.water_depth_m = self.env.water_depth_at(self.x, self.y)
             if self.z > self.water_depth_m:  # moved over shoaling ground: pushed up the slope
                 self.z = self.water_depth_m
