@@ -97,13 +97,16 @@ class CurrentSampling:
             f = s - i
             pz = self._plan_z
             pzi = pz[i]
-            if abs(self.z - (pzi + f * (pz[i + 1] - pzi))) > self.current_tol_z_m:
+            # |e| > tol as e > tol or e < -tol, |e| as e or -e: the same decisions without abs() calls
+            ez, tol = self.z - (pzi + f * (pz[i + 1] - pzi)), self.current_tol_z_m
+            if ez > tol or ez < -tol:
                 self._plan_current()
             else:
                 px, py = self._plan_x, self._plan_y
                 pxi, pyi = px[i], py[i]
-                if (abs(self.x - (pxi + f * (px[i + 1] - pxi)))
-                        + abs(self.y - (pyi + f * (py[i + 1] - pyi))) > self.current_tol_xy_m):
+                ex = self.x - (pxi + f * (px[i + 1] - pxi))
+                ey = self.y - (pyi + f * (py[i + 1] - pyi))
+                if (ex if ex >= 0.0 else -ex) + (ey if ey >= 0.0 else -ey) > self.current_tol_xy_m:
                     self._plan_current()
         s = (t_mid - self._plan_t0) * self._plan_inv_dt
         i = int(s)

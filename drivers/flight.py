@@ -173,7 +173,7 @@ def glide_tuple(table: GlideTable, net_buoyancy_n: float, pitch_rad: float, rho:
         if node[0] == ps:
             # the pitch of the last call (steady flight: every call): its table values and trig
             # are those computed then, from the same pitch (a pure function of it: exact)
-            alpha, factor, gamma, sin_g, cos_g = node[1], node[2], node[3], node[4], node[5]
+            _, alpha, factor, gamma, sin_g, cos_g = node
         else:
             # table.lookup(ps) inlined (same arithmetic): this is the hot path, ~4 calls per cycle
             ts = (ps - table.pitch[0]) * table.inv_step
