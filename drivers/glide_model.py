@@ -98,10 +98,11 @@ class GlideModel:
         return self._node_turn_rate(self.U, self.uh, self.gamma, self.stalled,
                                     self.fin.position if fin is None else fin)
 
-    def _steady_transient(self, h: float, z_mid: float, pump0: float, pump_mid: float, p0: float, pm: float,
-                          p1: float, fin0: float, fin_mid: float) -> tuple[float, float, float, float, float]:
+    def _steady_transient(self, h: float, pump0: float, p0: float, p1: float, fin0: float,
+                          fin_mid: float) -> tuple[float, float, float, float, float]:
         """Mean (uh, w, uh sin(psi), uh cos(psi)) over a sub-step of the steady glide in a transient, and
-        the heading at its end: Simpson's rule on the glide at the sub-step's start, middle and end.
+        the heading at its end: Simpson's rule on the glide at the sub-step's start (pitch ``p0``, pump
+        ``pump0``, fin ``fin0``), middle (:meth:`_flight`'s glide, fin ``fin_mid``) and end (``p1``, now).
 
         While motors move or the pitch swings, the glide changes within the sub-step and
         the midpoint rule is only second order; the pitch is exact at the three nodes (the

@@ -305,7 +305,7 @@ class SubStepIntegrator:
             uh_step, w_step = self.uh, self.w
             if (transient and not (self.at_surface or self.on_bottom) and self.net_buoyancy_n != 0.0
                     and self._lag_u == 0.0 and self._lag_w == 0.0):
-                tr = self._steady_transient(h, z_mid, pump0, pump_mid, p_start, p_mid, p_end, fin0, fin_mid)
+                tr = self._steady_transient(h, pump0, p_start, p_end, fin0, fin_mid)
                 uh_step, w_step = tr[0], tr[1]
         if settle:
             p_end, q_end = self._settle_pitch(p_end, q_end)
