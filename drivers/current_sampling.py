@@ -97,24 +97,26 @@ class CurrentSampling:
             f = s - i
             pz = self._plan_z
             pzi = pz[i]
-            if abs(self.z - (pzi + f * (pz[i + 1] - pzi))) > self.current_tol_z_m:
+            # |e| > tol as e > tol or e < -tol, |e| as e or -e: the same decisions without abs() calls
+            ez, tol = self.z - (pzi + f * (pz[i + 1] - pzi)), self.current_tol_z_m
+            if ez > tol or ez < -tol:
                 self._plan_current()
             else:
                 px, py = self._plan_x, self._plan_y
                 pxi, pyi = px[i], py[i]
-                if (abs(self.x - (pxi + f * (px[i + 1] - pxi)))
-                        + abs(self.y - (pyi + f * (py[i + 1] - pyi))) > self.current_tol_xy_m):
+                ex = self.x - (pxi + f * (px[i + 1] - pxi))
+                ey = self.y - (pyi + f * (py[i + 1] - pyi))
+                if (ex if ex >= 0.0 else -ex) + (ey if ey >= 0.0 else -ey) > self.current_tol_xy_m:
                     self._plan_current()
         s = (t_mid - self._plan_t0) * self._plan_inv_dt
         i = int(s)
         if i > n2:
             i = n2
         f = s - i
-        u, v, pz = self._plan_u, self._plan_v, self._plan_z
+        pz = self._plan_z
         pzi = pz[i]
         ez = z_mid - (pzi + f * (pz[i + 1] - pzi))  # true minus planned depth
-        uz, vz = self._plan_uz, self._plan_vz
+        u, v, uz, vz = self._plan_u, self._plan_v, self._plan_uz, self._plan_vz
         ui, vi, uzi, vzi = u[i], v[i], uz[i], vz[i]
         self.uc = ui + f * (u[i + 1] - ui) + ez * (uzi + f * (uz[i + 1] - uzi))
         self.vc = vi + f * (v[i + 1] - vi) + ez * (vzi + f * (vz[i + 1] - vzi))
-

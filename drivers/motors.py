@@ -73,7 +73,9 @@ class Motor:
         v = float(value)
         if v != v:
             raise ValueError(f"motor {cfg.name}: command is NaN")
-        v = min(max(v, cfg.minimum), cfg.maximum)
+        lo, hi = cfg.minimum, cfg.maximum
+        v = lo if lo > v else v  # min(max(v, lo), hi) without the two builtin calls (the same picks)
+        v = hi if hi < v else v
         self.target = v
         if abs(v - self.position) > cfg.deadband:
             self.moving = True
@@ -82,7 +84,7 @@ class Motor:
 
     def rate_at(self, direction: float, p_bar: float) -> float:
         """Speed (units/s) for a move in ``direction`` (+1/-1) at pressure ``p_bar``."""
-        if direction > 0:
+        if direction > 0.0:  # (a float against 0.0: CPython compares float with int more slowly)
             r = self._rp
             if self._ph > 0.0 and p_bar > 0.0:
                 r = r / (1.0 + p_bar / self._ph)
@@ -94,7 +96,8 @@ class Motor:
         if not self.moving:
             return 0.0
         err = self.target - self.position
-        return max(abs(err) - self._stop, 0.0) / self.rate_at(err, p_bar)
+        d = abs(err) - self._stop
+        return (0.0 if 0.0 > d else d) / self.rate_at(err, p_bar)  # max(d, 0.0) without the call
 
     def step(self, dt: float, p_bar: float) -> float:
         """Move for ``dt`` s at pressure ``p_bar``; return the time spent moving."""
@@ -106,8 +109,8 @@ class Motor:
         dist = abs(err) - self._stop
         if move >= dist:
             if dist > 0.0:
-                self.position += dist if err > 0 else -dist
+                self.position += dist if err > 0.0 else -dist
             self.moving = False
             return (dist if dist > 0.0 else 0.0) / r
-        self.position += move if err > 0 else -move
+        self.position += move if err > 0.0 else -move
         return dt

@@ -157,6 +157,9 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.dyn_active = False
         pm_ = self.table.min_pitch_rad
         self._kinks = (-pm_, 0.0, pm_)  # pitch (rad) of the steady glide's stall kinks
+        self._psi_trig = (math.nan, 0.0, 0.0)  # (heading, its sin, cos) at the last Simpson end node
+        self._roll_turn = (math.nan, 0.0)  # (fin rad, K_roll sin(roll)) of the last fin angle turned with
+        self._envelope_cache = (math.nan,) * 4  # (pitch, rate, static pitch, snap envelope) of the last swing
         self._node_cache = None  # (t, pitch, sign B, glide per sqrt(N)) of the last Simpson end node
         self._db_dz = self._rho_g * self._vg_eff * self._eps * self._rho_g  # N/m: hull compression
         # The dynamic glide is replaced by the steady one plus a constant lag once the gap
@@ -175,6 +178,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._lat0 = environment.frame.lat0_deg
         self._lon0 = environment.frame.lon0_deg
         self._field = environment.field
+        self._depth_varies = callable(environment.water_depth_m)  # a seafloor that varies (frozen Environment)
 
     def _init_truth(self, start: StartState) -> None:
         """The true state at the start: position, heading, the glide at the trim pitch, the current."""
@@ -258,7 +262,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
 
     def _end_of_step(self, t_end: float, dt: float) -> None:
         """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up."""
-        if callable(self.env.water_depth_m):
+        if self._depth_varies:
             self.water_depth_m = self.env.water_depth_at(self.x, self.y)
             if self.z > self.water_depth_m:  # moved over shoaling ground: pushed up the slope
                 self.z = self.water_depth_m
