@@ -40,6 +40,11 @@ __all__ = ["EnergyParams", "COMET_ENERGY", "EnergyIntegrator", "fit_energy", "cy
 
 G = 9.81  # m/s^2
 
+#: The battery sensors the pack reports, in the order :meth:`EnergyIntegrator.step_values` returns them.
+READINGS = ("m_battery", "m_coulomb_amphr_total", "m_coulomb_current", "m_lithium_battery_relative_charge")
+
+_isfinite = math.isfinite
+
 
 @dataclass(frozen=True)
 class EnergyParams:
@@ -162,8 +167,9 @@ class EnergyIntegrator:
         self._i_avg = 0.0
         self.used_j = 0.0
         self.t0: float | None = None
-        self.t_last: float | None = None
-        self._prev: tuple[float, float, float] | None = None
+        self.t_last: float | None = None  # None: not started (the first step only starts the clock)
+        # the motors' positions at the last step (three floats, not a tuple: this runs every cycle)
+        self._prev_pumped = self._prev_battpos = self._prev_fin = 0.0
 
     @classmethod
     def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0) -> "EnergyIntegrator":
@@ -201,48 +207,64 @@ class EnergyIntegrator:
         self.step_values(t_s, float(state["m_ballast_pumped"]), float(state["m_battpos"]), float(state["m_fin"]),
                          float(state["m_depth"]))
 
-    def step_values(self, t_s: float, pumped_cc: float, battpos_in: float, fin_rad: float, depth_m: float) -> None:
-        """Charge the interval since the previous call (the first call only starts the clock).
+    def step_values(self, t_s: float, pumped_cc: float, battpos_in: float, fin_rad: float,
+                    depth_m: float) -> tuple[float, float, float, float]:
+        """Charge the interval since the previous call (the first call only starts the clock); returns
+        the readings after it, in :data:`READINGS` order (m_battery V, m_coulomb_amphr_total Ah,
+        m_coulomb_current A, m_lithium_battery_relative_charge %).
 
         The driver calls this once per sensor reading with the motors' positions
         and the depth, so the battery sensors the flight software reads are the
-        hardware's, as on a glider; plain floats, no mapping (it runs every cycle).
+        hardware's, as on a glider; plain floats in and out, no mapping, the
+        parameters read into locals once (it runs every cycle). The arithmetic is
+        that of :attr:`m_battery` and :attr:`m_lithium_battery_relative_charge`,
+        term for term, so the readings are the same bits.
         """
         t_s = float(t_s)
-        if self._prev is None or self.t_last is None:
+        t_last = self.t_last
+        if t_last is None:
             self.t0 = self.t_last = t_s
-            self._prev = (pumped_cc, battpos_in, fin_rad)
-            return
-        dt = t_s - self.t_last
+            self._prev_pumped, self._prev_battpos, self._prev_fin = pumped_cc, battpos_in, fin_rad
+            return self._readings()
+        dt = t_s - t_last
         if dt <= 0:
-            return
+            return self._readings()
         p = self.p
-        prev = self._prev
-        dv = pumped_cc - prev[0]
+        dv = pumped_cc - self._prev_pumped
         z = depth_m if depth_m > 0.0 else 0.0
         e = dt * (p.hotel_w + (p.surface_w if z < p.surface_depth_m else 0.0))
         if dv > 0:
             e += dv * (p.pump_out_j_per_cc + 1e-6 * p.density_kg_m3 * G * z / p.pump_efficiency)
         elif dv < 0:
             e += -dv * p.pump_in_j_per_cc
-        e += abs(battpos_in - prev[1]) * p.battpos_j_per_in + abs(fin_rad - prev[2]) * p.fin_j_per_rad
-        if not math.isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
+        e += (abs(battpos_in - self._prev_battpos) * p.battpos_j_per_in
+              + abs(fin_rad - self._prev_fin) * p.fin_j_per_rad)
+        if not _isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
             e = dt * p.hotel_w
-        v = self.m_battery
-        i = e / (v * dt)
+        v_open, r_int = p.v_open_v, p.r_internal_ohm
+        i_avg = self._i_avg
+        i = e / ((v_open - r_int * i_avg) * dt)  # the voltage before this interval's current
         self.m_coulomb_current = i
-        a = min(1.0, dt / p.tau_v_s)
-        self._i_avg += a * (i - self._i_avg)
-        self.m_coulomb_amphr_total += i * dt / 3600.0
+        a = dt / p.tau_v_s
+        if not a < 1.0:  # min(1.0, dt / tau)
+            a = 1.0
+        i_avg += a * (i - i_avg)
+        self._i_avg = i_avg
+        amphr = self.m_coulomb_amphr_total + i * dt / 3600.0
+        self.m_coulomb_amphr_total = amphr
         self.used_j += e
         self.t_last = t_s
-        self._prev = (pumped_cc, battpos_in, fin_rad)
+        self._prev_pumped, self._prev_battpos, self._prev_fin = pumped_cc, battpos_in, fin_rad
+        return v_open - r_int * i_avg, amphr, i, 100.0 * (1.0 - amphr / p.capacity_ah)
+
+    def _readings(self) -> tuple[float, float, float, float]:
+        """The readings now, in :data:`READINGS` order."""
+        return (self.m_battery, self.m_coulomb_amphr_total, self.m_coulomb_current,
+                self.m_lithium_battery_relative_charge)
 
     def readings(self) -> dict[str, float]:
         """The battery sensors as the glider names them, for the sensor table."""
-        return {"m_battery": self.m_battery, "m_coulomb_amphr_total": self.m_coulomb_amphr_total,
-                "m_coulomb_current": self.m_coulomb_current,
-                "m_lithium_battery_relative_charge": self.m_lithium_battery_relative_charge}
+        return dict(zip(READINGS, self._readings()))
 
 
 def low_battery_reason(readings: Mapping[str, float], battery_min_v: float | None = None,

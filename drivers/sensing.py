@@ -72,26 +72,13 @@ TRUTH_ROW_FIELDS: tuple[str, ...] = (
 
 
 class Sensing:
-    """``sense()``, the GPS and altimeter models, ``truth()`` / ``truth_row()``."""
+    """``sense()`` (with the altimeter and GPS models), ``truth()`` / ``truth_row()``."""
 
     TRUTH_ROW_FIELDS = TRUTH_ROW_FIELDS
 
     def _latlon_deg(self, x: float, y: float) -> tuple[float, float]:
         """Decimal degrees of the environment-frame position (x, y) m."""
         return self._lat0 + y / self._m_lat, self._lon0 + x / self._m_lon
-
-    def altitude(self) -> float:
-        """The altimeter: height above the seafloor (m), -1 when out of range or too shallow."""
-        v = self.vehicle
-        alt = self.water_depth_m - self.z
-        if self.z < v.altimeter_min_depth_m or alt > v.altimeter_range_m:
-            return -1.0
-        return alt
-
-    def gps_valid(self) -> bool:
-        """A fix this cycle: GPS on, antenna above water for gps_acquire_s."""
-        a = self.actuators
-        return a.gps_on and self.z < self.vehicle.gps_max_depth_m and a.gps_up_s >= self.env.gps_acquire_s
 
     def _gps_fix_deg(self) -> tuple[float, float]:
         """A GPS fix of the true position (decimal degrees), with the GPS noise if any."""
@@ -108,11 +95,22 @@ class Sensing:
         return deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon)
 
     def sense(self) -> dict[str, float]:
-        """What the sensors read now (glider names and units; never the true position)."""
-        depth, pitch, heading = self.z, self.pitch, self.psi
+        """What the sensors read now (glider names and units; never the true position).
+
+        The altimeter (height above the seafloor, -1 when out of range or too shallow), the GPS (a fix
+        while it is on with its antenna above water for ``gps_acquire_s``) and the battery
+        (:meth:`drivers.energy.EnergyIntegrator.step_values`) are read here in plain floats, with no
+        helper call each: this runs every cycle.
+        """
+        z = self.z
+        depth, pitch, heading = z, self.pitch, self.psi
+        v = self.vehicle
+        a = self.actuators
         fin_pos = self.fin.position
         roll = self._roll0 + self._roll_fin * fin_pos
-        alt = self.altitude()
+        alt = self.water_depth_m - z
+        if z < v.altimeter_min_depth_m or alt > v.altimeter_range_m:
+            alt = -1.0
         if self._noisy:
             n, g = self.noise, self._rng.gauss
             if n.depth_m:
@@ -125,16 +123,16 @@ class Sensing:
                 heading = (heading + g(0.0, n.heading_rad)) % TWO_PI
             if n.altitude_m and alt >= 0:
                 alt = max(alt + g(0.0, n.altitude_m), 0.0)
-        if self.gps_valid():
+        gps_on = a.gps_on
+        if gps_on and z < v.gps_max_depth_m and a.gps_up_s >= self.env.gps_acquire_s:
             lat, lon = self._gps_fix_deg()
             self._gps_lat, self._gps_lon = deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon)
             status = GPS_STATUS_VALID
         else:
             status = GPS_STATUS_NO_FIX
         pumped = self.pump.position
-        v = self.vehicle
-        bat = self.battery
-        bat.step_values(self.t, pumped, self.batt.position, fin_pos, self.z)
+        battpos = self.batt.position
+        volts, amphr, amps, charge = self.battery.step_values(self.t, pumped, battpos, fin_pos, z)
         return {
             "m_present_time": self.t,
             "m_depth": depth,
@@ -143,7 +141,7 @@ class Sensing:
             "m_roll": roll,
             "m_heading": heading,
             "m_fin": fin_pos,
-            "m_battpos": self.batt.position,
+            "m_battpos": battpos,
             "m_de_oil_vol": pumped,
             "m_ballast_pumped": pumped,
             "m_altitude": alt,
@@ -151,13 +149,13 @@ class Sensing:
             "m_gps_lat": self._gps_lat,
             "m_gps_lon": self._gps_lon,
             "m_gps_status": status,
-            "m_gps_on": 1.0 if self.actuators.gps_on else 0.0,
-            "m_air_pump": 1.0 if self.actuators.air_pump else 0.0,
+            "m_gps_on": 1.0 if gps_on else 0.0,
+            "m_air_pump": 1.0 if a.air_pump else 0.0,
             "m_vacuum": v.vacuum_inhg,
-            "m_battery": bat.m_battery,
-            "m_coulomb_amphr_total": bat.m_coulomb_amphr_total,
-            "m_coulomb_current": bat.m_coulomb_current,
-            "m_lithium_battery_relative_charge": bat.m_lithium_battery_relative_charge,
+            "m_battery": volts,
+            "m_coulomb_amphr_total": amphr,
+            "m_coulomb_current": amps,
+            "m_lithium_battery_relative_charge": charge,
         }
 
     def truth_row(self) -> tuple[float, ...]:

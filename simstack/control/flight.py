@@ -157,7 +157,6 @@ class FlightSoftware(BehaviorInterface):
         self.c_air_pump = 0.0
         self.x_inflecting = False
         self.t_inflection = -1e30
-        self.x_behavior = ""
         self.x_wpt_index = -1
         self.c_wpt_x = self.c_wpt_y = float("nan")
         self.c_wpt_lat = self.c_wpt_lon = float("nan")
@@ -211,21 +210,13 @@ class FlightSoftware(BehaviorInterface):
     def cycle(self, s: Mapping[str, float]) -> dict[str, float]:
         """One flight-software cycle on the sensor readings ``s``; returns the actuator commands.
 
-        The steps are methods so each reads as one job; there are only a handful of them because this
-        runs every glider cycle (the hot path): each Python call costs.
-        """
-        dt, depth_prev, pitch_prev, hd_prev = self._read_sensors(s)
-        self._gps(s)
-        self._dead_reckon(dt, depth_prev, pitch_prev, hd_prev)
-        self._behaviors_step()
-        self._control(dt)
-        return self._commands()
-
-    def _read_sensors(self, s: Mapping[str, float]) -> tuple[float, float, float, float]:
-        """Clock and sensor readings of this cycle; returns (dt, depth, pitch, heading) of the last one.
-
-        On the first cycle the last readings are this cycle's (no motion yet) and the commands start
-        where the actuators are.
+        Steps: the clock and sensor readings, the GPS (:meth:`_gps`, only when the receiver reports a
+        fix with the GPS on), dead reckoning over the last cycle, the behaviours
+        (:meth:`_behaviors_step`), control (:meth:`_control`), the commands (:meth:`_commands`).
+        The readings and dead reckoning are written out here rather than as methods of their own
+        because this runs every glider cycle (the hot path) and each Python call costs. On the first
+        cycle the last readings are this cycle's (no motion yet) and the commands start where the
+        actuators are.
         """
         t_abs = s["m_present_time"]
         first = self.cycle_index == 0
@@ -266,14 +257,28 @@ class FlightSoftware(BehaviorInterface):
                 self.c_battpos = self.m_battpos
             if self.c_de_oil_vol != self.c_de_oil_vol:
                 self.c_de_oil_vol = self.m_oil
-        return dt, depth_prev, pitch_prev, hd_prev
+        if s["m_gps_status"] == 0.0 and self.c_gps_on != 0.0:
+            self._gps(s)
+        else:
+            self.gps_fix = False
+        # dead reckoning; below u_dive_depth_underwater the glider is under water: normally after
+        # prepare_to_dive / a surface behaviour (awaiting_dive), but a mission without them, or a glider
+        # that sinks while waiting for a fix, is under water too
+        dr = self.dr
+        if dr.state != UNDERWATER and depth > self.u_dive_depth:
+            dr.ready_to_dive()
+            dr.dived()
+            self.event("dive", {"m_depth": depth})
+        dr.step(dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, depth <= self.u_reqd_depth_at_surface,
+                self.use_cc)
+        self._behaviors_step()
+        self._control(dt)
+        return self._commands()
 
     def _gps(self, s: Mapping[str, float]) -> None:
-        """A valid fix while the GPS is on and the glider is not under water resets the DR position
-        (the first fix ever also sets the LMC origin)."""
+        """The receiver reports a fix and the GPS is on (the cycle checks that): a valid fix while the
+        glider is not under water resets the DR position (the first fix ever also sets the LMC origin)."""
         self.gps_fix = False
-        if not (s["m_gps_status"] == 0.0 and self.c_gps_on != 0.0):
-            return
         glat, glon = s["m_gps_lat"], s["m_gps_lon"]
         if glat == _GPS_INVALID or glon == _GPS_INVALID:
             return
@@ -293,19 +298,6 @@ class FlightSoftware(BehaviorInterface):
                                        if first_after_dive else 0.0,
                                        "m_water_vx": dr.water_vx, "m_water_vy": dr.water_vy,
                                        "dr_time_s": dr.last_dr_time})
-
-    def _dead_reckon(self, dt: float, depth_prev: float, pitch_prev: float, hd_prev: float) -> None:
-        """Dead reckoning over the last cycle; below ``u_dive_depth_underwater`` the glider is under water."""
-        dr = self.dr
-        depth = self.m_depth
-        if dr.state != UNDERWATER and depth > self.u_dive_depth:
-            # left the surface: normally after prepare_to_dive / a surface behaviour (awaiting_dive), but a
-            # mission without them, or a glider that sinks while waiting for a fix, is under water too
-            dr.ready_to_dive()
-            dr.dived()
-            self.event("dive", {"m_depth": depth})
-        dr.step(dt, depth_prev, depth, pitch_prev, self.m_pitch, hd_prev, self.m_heading,
-                depth <= self.u_reqd_depth_at_surface, self.use_cc)
 
     def _behaviors_step(self) -> None:
         """The layered behaviours in mission order (or the first-fix wait / the abort sequence); the first
@@ -330,8 +322,8 @@ class FlightSoftware(BehaviorInterface):
                         st = ACTIVE
                 if st == ACTIVE:
                     b.step(self)
-                if self.status != RUNNING:
-                    break
+                    if self.status != RUNNING:  # only a step can end or abort the mission
+                        break
             if self.hdg_owner is None and self.pitch_owner is None and self.bpump_owner is None:
                 self._idle_cycles += 1
                 if self._idle_cycles >= 3 and self.status == RUNNING:
@@ -384,25 +376,23 @@ class FlightSoftware(BehaviorInterface):
             self.status = ABORTED
 
     def _control(self, dt: float) -> None:
-        # heading on the fin
+        """Heading on the fin (PID, or the fin a behaviour set), buoyancy on the pump, pitch on the
+        battery (direct or servo), GPS and air pump at the surface: the commands in force."""
         ho = self.hdg_owner
-        if ho is None:
-            self.c_fin = 0.0
-            self.ap.owner = None
-            self.ap.reset()
-        elif self.want_fin_value is not None:
-            self.c_fin = self.want_fin_value
-            self.ap.owner = None
-            self.ap.reset()
+        ap = self.ap
+        if ho is None or self.want_fin_value is not None:
+            self.c_fin = 0.0 if ho is None else self.want_fin_value
+            ap.owner = None
+            ap.reset()
         else:
-            if self.ap.owner is not ho:
-                self.ap.owner = ho
-                self.ap.reset()
-            self.c_heading = self.want_c_heading
+            if ap.owner is not ho:
+                ap.owner = ho
+                ap.reset()
+            self.c_heading = c_heading = self.want_c_heading
             # no integration at the surface (the glider cannot turn without way on) or while inflecting
             freeze = (self.x_inflecting or self.t - self.t_inflection < self.holdoff
                       or self.m_depth <= self.u_reqd_depth_at_surface)
-            self.c_fin = self.ap.fin(self.c_heading, self.m_heading, self.m_hdg_rate, dt, freeze, self.m_pitch > 0.0)
+            self.c_fin = ap.fin(c_heading, self.m_heading, self.m_hdg_rate, dt, freeze, self.m_pitch > 0.0)
         # buoyancy on the pump
         if self.bpump_owner is not None:
             v = self.bpump_value
@@ -431,12 +421,20 @@ class FlightSoftware(BehaviorInterface):
         on = 1.0 if self.surface_kit else 0.0
         self.c_gps_on = on
         self.c_air_pump = on
-        # the behaviour on top of the stack
+
+    @property
+    def x_behavior(self) -> str:
+        """The behaviour on top of the stack: of those that won a control in the last cycle, the one
+        first in the mission ("abort" in the abort sequence, "" when none did).
+
+        Why a property: only the record and the observers read it, so it is found when read, not built
+        every cycle; the last cycle's owners are kept (``prev_*_owner``) until the next one.
+        """
         top = None
-        for o in (self.hdg_owner, self.pitch_owner, self.bpump_owner):
+        for o in (self.prev_hdg_owner, self.prev_pitch_owner, self.prev_bpump_owner):
             if o is not None and o is not _Holder and (top is None or o.index < top.index):
                 top = o
-        self.x_behavior = top.name if top is not None else ("abort" if self._abort_phase else "")
+        return top.name if top is not None else ("abort" if self._abort_phase else "")
 
     # ------------------------------------------------------------------ reporting
     def kept_sensors(self) -> dict[str, tuple[float, str, int]]:
