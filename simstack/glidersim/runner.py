@@ -275,55 +275,62 @@ class _Flight:
             return "cancelled"
         return None
 
-    def _step(self, cmds: Mapping[str, float], wall0: float) -> None:
-        """Only the commands that differ from the last ones sent (re-sending a target changes nothing)
-        to the driver; the truth advanced one cycle; the clock paced."""
-        sent = self.sent
-        changed = {}
-        for k, v in cmds.items():
-            if sent.get(k) != v:
-                changed[k] = sent[k] = v
-        if changed:
-            self._actuate(changed)
-        self._advance(self.step_s)
-        if self.speed is not None:
-            ahead = (self.fs.t + self.step_s) / self.speed - (time.perf_counter() - wall0)
-            if ahead > 0:
-                # a cancel reaches a paced run at once (the service's cancel sets it)
-                self.cancel.wait(ahead) if hasattr(self.cancel, "wait") else time.sleep(ahead)
+    def _pace(self, wall0: float) -> None:
+        """A paced run (``speed``): wait until the wall clock catches up with the simulated one."""
+        ahead = (self.fs.t + self.step_s) / self.speed - (time.perf_counter() - wall0)
+        if ahead > 0:
+            # a cancel reaches a paced run at once (the service's cancel sets it)
+            self.cancel.wait(ahead) if hasattr(self.cancel, "wait") else time.sleep(ahead)
 
     def fly(self, wall0: float) -> None:
-        """Cycle until the mission ends, the time is up or the run is cancelled."""
+        """Cycle until the mission ends, the time is up or the run is cancelled.
+
+        Each cycle: sense, the flight software's cycle, (the truth observed), the commands that differ
+        from the last ones sent to the driver (re-sending a target changes nothing), the truth advanced
+        one cycle, the clock paced. Written as one loop with its names bound once: it runs every cycle.
+        """
         fs, trk = self.fs, self.track
-        sense = self.drv.sense
+        sense, cycle, actuate, advance = self.drv.sense, fs.cycle, self._actuate, self._advance
+        dr = fs.dr
+        sent = self.sent
+        sent_get = sent.get
+        step_s = self.step_s
+        paced = self.speed is not None
         full = self.every > 0 or bool(self.obs.observers)
         hypot = math.hypot
         t_max = math.inf if self.max_mission_s is None else self.max_mission_s
         cancel = self.cancel
+        truth_every, running = TRUTH_EVERY, RUNNING
         n = 0
         try:
             while True:
                 s = sense()
-                cmds = fs.cycle(s)
+                cmds = cycle(s)
                 t = self.t = fs.t
-                dr = fs.dr
-                if not (full or fs.events or n % TRUTH_EVERY == 0 or fs.status != RUNNING or t >= t_max
+                if not (full or fs.events or n % truth_every == 0 or fs.status != running or t >= t_max
                         or (cancel is not None and cancel.is_set())):
                     # nothing records or watches: the truth is sampled (distance, end position), not built every cycle
                     n += 1
                     if not fs.gps_fix:
                         trk.dist_dr += hypot(dr.x - trk.prev_dx, dr.y - trk.prev_dy)
                     trk.prev_dx, trk.prev_dy = dr.x, dr.y
-                    self._step(cmds, wall0)
-                    continue
-                self.n = n
-                self._observe(s)
-                n = self.n = n + 1
-                reason = self._ending()
-                if reason is not None:
-                    self.end_reason = reason
-                    return
-                self._step(cmds, wall0)
+                else:
+                    self.n = n
+                    self._observe(s)
+                    n = self.n = n + 1
+                    reason = self._ending()
+                    if reason is not None:
+                        self.end_reason = reason
+                        return
+                changed = {}
+                for k, v in cmds.items():
+                    if sent_get(k) != v:
+                        changed[k] = sent[k] = v
+                if changed:
+                    actuate(changed)
+                advance(step_s)
+                if paced:
+                    self._pace(wall0)
         finally:
             self.n = n  # also when interrupted: the cycles flown
 
