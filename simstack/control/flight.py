@@ -212,7 +212,7 @@ class FlightSoftware(BehaviorInterface):
 
         Steps: the clock and sensor readings, the GPS (:meth:`_gps`, only when the receiver reports a
         fix with the GPS on), dead reckoning over the last cycle, the behaviours
-        (:meth:`_behaviors_step`), control (:meth:`_control`), the commands (:meth:`_commands`).
+        (:meth:`_behaviors_step`), control and the commands (:meth:`_control`).
         The readings and dead reckoning are written out here rather than as methods of their own
         because this runs every glider cycle (the hot path) and each Python call costs. On the first
         cycle the last readings are this cycle's (no motion yet) and the commands start where the
@@ -272,8 +272,7 @@ class FlightSoftware(BehaviorInterface):
         dr.step(dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, depth <= self.u_reqd_depth_at_surface,
                 self.use_cc)
         self._behaviors_step()
-        self._control(dt)
-        return self._commands()
+        return self._control(dt)
 
     def _gps(self, s: Mapping[str, float]) -> None:
         """The receiver reports a fix and the GPS is on (the cycle checks that): a valid fix while the
@@ -331,22 +330,6 @@ class FlightSoftware(BehaviorInterface):
             else:
                 self._idle_cycles = 0
 
-    def _commands(self) -> dict[str, float]:
-        """Close the cycle (owners remembered, mission end reported) and fill the reused command dict."""
-        self.prev_hdg_owner, self.prev_pitch_owner, self.prev_bpump_owner = (
-            self.hdg_owner, self.pitch_owner, self.bpump_owner)
-        self.cycle_index += 1
-        if self.status != RUNNING:
-            self.event("mission_end", {"reason": self.abort_reason or self.end_reason,
-                                       "aborted": self.status == ABORTED})
-        c = self.commands
-        c["c_fin"] = self.c_fin
-        c["c_battpos"] = self.c_battpos
-        c["c_de_oil_vol"] = self.c_de_oil_vol
-        c["c_gps_on"] = self.c_gps_on
-        c["c_air_pump"] = self.c_air_pump
-        return c
-
     def _hold_for_first_fix(self) -> None:
         self.hdg_owner = self.pitch_owner = self.bpump_owner = None
         self.c_heading = self.m_heading
@@ -375,9 +358,10 @@ class FlightSoftware(BehaviorInterface):
         if self.gps_fix or self.t - self._abort_t_surface >= 300.0:
             self.status = ABORTED
 
-    def _control(self, dt: float) -> None:
+    def _control(self, dt: float) -> dict[str, float]:
         """Heading on the fin (PID, or the fin a behaviour set), buoyancy on the pump, pitch on the
-        battery (direct or servo), GPS and air pump at the surface: the commands in force."""
+        battery (direct or servo), GPS and air pump at the surface; returns the commands in force (the
+        command dict, built once and reused), the cycle closed."""
         ho = self.hdg_owner
         ap = self.ap
         if ho is None or self.want_fin_value is not None:
@@ -421,6 +405,20 @@ class FlightSoftware(BehaviorInterface):
         on = 1.0 if self.surface_kit else 0.0
         self.c_gps_on = on
         self.c_air_pump = on
+        # close the cycle: owners remembered, mission end reported, the reused command dict filled
+        self.prev_hdg_owner, self.prev_pitch_owner, self.prev_bpump_owner = (
+            self.hdg_owner, self.pitch_owner, self.bpump_owner)
+        self.cycle_index += 1
+        if self.status != RUNNING:
+            self.event("mission_end", {"reason": self.abort_reason or self.end_reason,
+                                       "aborted": self.status == ABORTED})
+        c = self.commands
+        c["c_fin"] = self.c_fin
+        c["c_battpos"] = self.c_battpos
+        c["c_de_oil_vol"] = self.c_de_oil_vol
+        c["c_gps_on"] = on
+        c["c_air_pump"] = on
+        return c
 
     @property
     def x_behavior(self) -> str:

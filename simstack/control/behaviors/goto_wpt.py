@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from simstack.control.behaviors.base import Behavior
-from simstack.control.behaviors.goto_list import _crab
+from simstack.control.behaviors.goto_list import heading_to
 
 __all__ = ["GotoWpt"]
 
@@ -59,7 +59,5 @@ class GotoWpt(Behavior):
             fs.clear_waypoint()
             self.complete(fs, cycle=self.end_action == 2)
             return
-        hd = math.atan2(dx, dy)
-        if fs.use_cc and dist > 0.0:
-            hd = _crab(dx / dist, dy / dist, dr.water_vx, dr.water_vy, dr.avg_speed, hd)
+        hd = heading_to(dx, dy, dist, dr, fs.use_cc)
         fs.want_heading(self, hd % (2.0 * math.pi))
