@@ -86,12 +86,18 @@ class Behavior:
 
     # ------------------------------------------------------------ life cycle
     def ready(self, fs: "FlightSoftware") -> bool:
-        """Is the start condition met this cycle?"""
+        """Is the start condition met this cycle?
+
+        Asked every cycle of every waiting behaviour: the codes missions use most (0, the timers 12 and
+        9, the idles 1-4) are tested first; 5, 11, 14 and unknown codes never start.
+        """
         c = self.start_when
         if c == 0:
             return True
-        if c == 5 or c == 11 or c == 14:
-            return False
+        if c == 12:
+            return fs.t - fs.t_last_comms >= self.when_secs
+        if c == 9:
+            return fs.t - self.t_prior_start >= self.when_secs
         if c <= 4:
             if fs.cycle_index == 0:
                 return False
@@ -113,13 +119,9 @@ class Behavior:
             return 0.0 <= fs.m_dist_to_wpt < self.when_wpt_dist
         if c == 8:
             return fs.x_hit_a_waypoint
-        if c == 9:
-            return fs.t - self.t_prior_start >= self.when_secs
         if c == 10:
             return fs.t - self.t_prior_start >= self.when_secs and fs.cycle_index > 0 \
                 and fs.idle(self, fs.prev_bpump_owner)
-        if c == 12:
-            return fs.t - fs.t_last_comms >= self.when_secs
         if c == 13:
             return self._utc_ready(fs)
         return False
