@@ -7,6 +7,7 @@ import math
 import pytest
 
 from drivers.environment import Environment
+from drivers.sensing import SENSED
 from drivers.simdrvr import SimDriver
 from drivers.state import StartState
 from drivers.vehicle import comet, paper_glider
@@ -44,6 +45,25 @@ def test_interface_names():
               "xs_water_vy", "xs_speed", "xs_w", "xs_glide_angle", "xs_aoa", "xs_water_depth"):
         assert k in t, k
     assert t["xs_lat"] == pytest.approx(5400.0) and t["xs_lon"] == pytest.approx(700.0)
+
+
+def test_sense_gives_the_sensed_names_fresh_each_call_with_the_battery_it_charged():
+    """sense() fills a copy of a template: the keys are SENSED in order, every call a new mapping (a caller
+    may keep one), and its battery readings are the pack's own (the properties, an independent formula)."""
+    d = SimDriver(comet(), Environment(UniformCurrent(0, 0), FRAME, water_depth_m=100.0), StartState())
+    d.actuate({"c_de_oil_vol": -230.0, "c_battpos": 0.42, "c_fin": 0.2})
+    kept = []
+    for _ in range(30):
+        s = d.sense()
+        assert tuple(s) == SENSED
+        b = d.battery
+        assert (s["m_battery"], s["m_coulomb_amphr_total"], s["m_coulomb_current"],
+                s["m_lithium_battery_relative_charge"]) == (b.m_battery, b.m_coulomb_amphr_total,
+                                                           b.m_coulomb_current, b.m_lithium_battery_relative_charge)
+        kept.append((s, dict(s)))
+        d.advance(4.0)
+    assert all(s == copy for s, copy in kept) and len({id(s) for s, _ in kept}) == len(kept)
+    assert kept[-1][0]["m_coulomb_amphr_total"] > kept[1][0]["m_coulomb_amphr_total"] > 0.0
 
 
 def test_uniform_current_closed_form():
