@@ -14,6 +14,7 @@ RSS), ``record=N`` keeps every Nth cycle (30 days, N = 15: ~66 MB),
 
 from __future__ import annotations
 
+from itertools import chain
 from operator import attrgetter, itemgetter
 from typing import Any, Mapping
 
@@ -77,19 +78,26 @@ class Recorder:
             code = self.beh_names[behavior] = len(self.beh_names)
         self.beh_codes.append(code)
         if len(self.rows) >= CHUNK:
-            self.chunks.append(np.array(self.rows, dtype=np.float64))
+            self.chunks.append(_chunk(self.rows))
             self.rows = []
 
     def arrays(self) -> dict[str, np.ndarray]:
         """One array per field (RECORD_FIELDS, numeric) plus ``x_behavior`` (strings)."""
         if self.rows:
-            self.chunks.append(np.array(self.rows, dtype=np.float64))
+            self.chunks.append(_chunk(self.rows))
             self.rows = []
         arrays = _columns(self.chunks)
         names = np.array(sorted(self.beh_names, key=self.beh_names.get) or [""], dtype=str)
         arrays["x_behavior"] = (names[np.asarray(self.beh_codes, dtype=int)] if self.beh_codes
                                 else np.zeros(0, dtype=str))
         return arrays
+
+
+def _chunk(rows: list[tuple[float, ...]]) -> np.ndarray:
+    """Rows -> one (rows, fields) float64 array: numpy reads the floats as one flat stream, which is
+    cheaper than ``np.array(rows)`` finding the nesting first (~0.8 against ~0.9 us a row of 52)."""
+    return np.fromiter(chain.from_iterable(rows), dtype=np.float64,
+                       count=len(rows) * len(RECORD_FIELDS)).reshape(len(rows), len(RECORD_FIELDS))
 
 
 def _columns(chunks: list[np.ndarray]) -> dict[str, np.ndarray]:
