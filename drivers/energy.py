@@ -215,10 +215,10 @@ class EnergyIntegrator:
 
         The driver calls this once per sensor reading with the motors' positions
         and the depth, so the battery sensors the flight software reads are the
-        hardware's, as on a glider; plain floats in and out, no mapping, the
-        parameters read into locals once (it runs every cycle). The arithmetic is
-        that of :attr:`m_battery` and :attr:`m_lithium_battery_relative_charge`,
-        term for term, so the readings are the same bits.
+        hardware's, as on a glider; plain floats in and out, no mapping (it
+        runs every cycle). The readings are
+        :attr:`m_battery` and :attr:`m_lithium_battery_relative_charge` themselves
+        (one definition of the pack's voltage and charge laws).
         """
         t_s = float(t_s)
         t_last = self.t_last
@@ -241,10 +241,9 @@ class EnergyIntegrator:
               + abs(fin_rad - self._prev_fin) * p.fin_j_per_rad)
         if not _isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
             e = dt * p.hotel_w
-        v_open, r_int = p.v_open_v, p.r_internal_ohm
-        i_avg = self._i_avg
-        i = e / ((v_open - r_int * i_avg) * dt)  # the voltage before this interval's current
+        i = e / (self.m_battery * dt)  # at the voltage before this interval's current
         self.m_coulomb_current = i
+        i_avg = self._i_avg
         a = dt / p.tau_v_s
         if not a < 1.0:  # min(1.0, dt / tau)
             a = 1.0
@@ -255,7 +254,7 @@ class EnergyIntegrator:
         self.used_j += e
         self.t_last = t_s
         self._prev_pumped, self._prev_battpos, self._prev_fin = pumped_cc, battpos_in, fin_rad
-        return v_open - r_int * i_avg, amphr, i, 100.0 * (1.0 - amphr / p.capacity_ah)
+        return self._readings()
 
     def _readings(self) -> tuple[float, float, float, float]:
         """The readings now, in :data:`READINGS` order."""

@@ -62,6 +62,17 @@ class PitchOscillator:
         q = ex * (q0 * co - (self.wn2 * e0 + sig * q0) * iwd * sn)
         return t1 - off + e, c + q
 
+    def _particular(self, t0: float, tm: float, t1: float, h: float) -> tuple[float, float, float]:
+        """(A, B, c2) of the particular solution P = A + B t + c2 t^2 for the static pitch T(t) =
+        t0 + c1 t + c2 t^2 through t0, tm, t1 at 0, h/2, h (rad): B = c1 - 4 s c2 / wn^2,
+        A = t0 - 2 (c2 + s B) / wn^2 (s = zeta wn). One definition for :meth:`after_parabola` and
+        :meth:`parabola_nodes`."""
+        c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
+        c1 = (t1 - t0) / h - c2 * h
+        sig, wn2 = self.sigma, self.wn2
+        B = c1 - 4.0 * sig * c2 / wn2
+        return t0 - 2.0 * (c2 + sig * B) / wn2, B, c2
+
     def after_parabola(self, pitch: float, rate: float, t0: float, tm: float, t1: float, h: float,
                        tau: float) -> tuple[float, float]:
         """(pitch, rate) after ``tau`` s, the static pitch a parabola through t0, tm, t1 at 0, h/2, h
@@ -72,11 +83,8 @@ class PitchOscillator:
         B = c1 - 4 s c2 / wn^2, A = t0 - 2 (c2 + s B) / wn^2 (s = zeta wn); the rest
         obeys the free oscillator (see :meth:`after_ramp`).
         """
-        c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
-        c1 = (t1 - t0) / h - c2 * h
+        A, B, c2 = self._particular(t0, tm, t1, h)
         sig, wn2 = self.sigma, self.wn2
-        B = c1 - 4.0 * sig * c2 / wn2
-        A = t0 - 2.0 * (c2 + sig * B) / wn2
         e0 = pitch - A
         q0 = rate - B
         ex = math.exp(-sig * tau)
@@ -116,11 +124,8 @@ class PitchOscillator:
                        h: float) -> tuple[float, float, float, float]:
         """(pitch, rate) at ``h / 2`` and at ``h``: ``after_parabola(..., h, 0.5 * h)`` and
         ``after_parabola(..., h, h)`` bit for bit, the parabola's coefficients computed once."""
-        c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
-        c1 = (t1 - t0) / h - c2 * h
+        A, B, c2 = self._particular(t0, tm, t1, h)
         sig, wn2 = self.sigma, self.wn2
-        B = c1 - 4.0 * sig * c2 / wn2
-        A = t0 - 2.0 * (c2 + sig * B) / wn2
         e0 = pitch - A
         q0 = rate - B
         wd, iwd = self.omega_d, self.inv_omega_d
