@@ -282,8 +282,9 @@ class _Flight:
             # a cancel reaches a paced run at once (the service's cancel sets it)
             self.cancel.wait(ahead) if hasattr(self.cancel, "wait") else time.sleep(ahead)
 
-    def fly(self, wall0: float) -> None:
-        """Cycle until the mission ends, the time is up or the run is cancelled.
+    def fly(self, wall0: float, max_cycles: int | None = None) -> bool:
+        """Cycle until the mission ends, the time is up or the run is cancelled (True), or until
+        ``max_cycles`` more cycles have been flown (False: the compiled engine hands back one cycle).
 
         Each cycle: sense, the flight software's cycle, (the truth observed), the commands that differ
         from the last ones sent to the driver (re-sending a target changes nothing), the truth advanced
@@ -301,7 +302,8 @@ class _Flight:
         t_max = math.inf if self.max_mission_s is None else self.max_mission_s
         cancel = self.cancel
         truth_every, running = TRUTH_EVERY, RUNNING
-        n = 0
+        n = self.n
+        n_stop = math.inf if max_cycles is None else n + max_cycles
         try:
             while True:
                 s = sense()
@@ -321,7 +323,7 @@ class _Flight:
                     reason = self._ending()
                     if reason is not None:
                         self.end_reason = reason
-                        return
+                        return True
                 changed = {}
                 for k, v in cmds.items():
                     if sent_get(k) != v:
@@ -331,6 +333,8 @@ class _Flight:
                 advance(step_s)
                 if paced:
                     self._pace(wall0)
+                if n >= n_stop:
+                    return False
         finally:
             self.n = n  # also when interrupted: the cycles flown
 
@@ -382,6 +386,16 @@ class _Flight:
             self.obs.cycle(self.t, CycleState(row, fs.x_behavior))
 
 
+def _compiled_loop(flight: _Flight, engine: str, meta: dict[str, Any]) -> Any:
+    """The compiled loop for ``flight`` if ``engine`` allows and it can fly it, else None; ``meta`` told which."""
+    from simstack.glidersim.compiled import CompiledLoop, why_not
+
+    why = why_not(flight, engine)
+    meta["engine"] = "python" if why else "compiled"
+    meta["engine_why"] = why
+    return None if why else CompiledLoop(flight)
+
+
 def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str, Any]:
     """Where it ended (at the final surfacing: belief before the fix corrected it; else now), distances."""
     fs, trk, t = flight.fs, flight.track, flight.t
@@ -416,7 +430,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         observers: Sequence[Any] = (), speed: float | None = None, max_mission_s: float | None = None,
         cancel: Any = None, record: bool | int = True, settings: Sequence[tuple[str, float, str]] = (),
         driver: Any = None, cycle_overrun_s: float | None = None,
-        command_latency_s: float | None = None) -> RunResult:
+        command_latency_s: float | None = None, engine: str = "auto") -> RunResult:
     """Fly ``mission`` (a parsed Mission, or a path to a .mi) and return the :class:`RunResult`.
 
     ``vehicle`` / ``environment`` / ``start``: the driver's
@@ -439,8 +453,13 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     long after the cycle's sensor reading its commands reach the motors (s,
     may be longer than a cycle: they then act in a later one; None: the
     vehicle's ``command_latency_s`` if it has one, else 0; comet 7.5 s).
+    ``engine``: "auto" (default), "python" or "compiled": which loop flies a run that records
+    nothing and has no observers (:mod:`simstack.glidersim.compiled`; the same numbers bit for bit;
+    ``RunResult.meta["engine"]`` says which flew, ``meta["engine_why"]`` why not compiled).
     """
     every = _check_options(speed, max_mission_s, record)
+    if engine not in ("auto", "python", "compiled"):
+        raise RunnerError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     mission = _load(mission)
     drv = driver if driver is not None else make_driver(vehicle, environment, start)
     latency_s, overrun_s = _latency_and_overrun(drv, cycle_overrun_s, command_latency_s)
@@ -449,10 +468,14 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     obs = _Observers(observers)
     obs.notify("on_start", meta)
     flight = _Flight(fs, drv, obs, every, overrun_s, speed, max_mission_s, cancel)
+    loop = _compiled_loop(flight, engine, meta)
     wall0 = time.perf_counter()
     interrupted = False
     try:
-        flight.fly(wall0)
+        if loop is not None:
+            loop.fly(wall0)
+        else:
+            flight.fly(wall0)
     except KeyboardInterrupt:  # Ctrl-C: finish the record and tell the observers, then re-raise
         interrupted = True
         flight.end_reason = "interrupted"
@@ -461,6 +484,8 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
         flight.events.append((flight.fs.t, "environment_limit", {"reason": str(e)}))
         obs.notify("on_event", flight.fs.t, "environment_limit", {"reason": str(e)})
     wall = time.perf_counter() - wall0
+    if loop is not None:
+        meta.update(loop.meta())
     arrays = flight.recorder.arrays()
     summary = _summary(flight, meta, wall)
     obs.notify("on_end", summary)

@@ -1,0 +1,167 @@
+"""The compiled cycle loop: many glider cycles in one call, the runner's record-off loop over flat arrays.
+
+Why: a cycle of the Python runner costs ~50 us, almost all of it the interpreter's. This loop does
+what :meth:`simstack.glidersim.runner._Flight.fly` does for a run that records nothing and has no
+observers -- sense, the flight software's cycle, the commands that changed to the actuators,
+``advance`` one cycle, the distances sampled every ``TRUTH_EVERY`` cycles -- calling the compiled
+driver (:mod:`drivers.kernel`) and flight software (:mod:`simstack.control.kernel`), which do the
+Python code's floating-point operations bit for bit. It holds no state of its own: everything is in
+the arrays the caller packed (:mod:`simstack.glidersim.compiled`).
+
+A cycle that a kernel function cannot fly (``WAKE``: an event, a behaviour starting, a fix, a
+re-plan in a gridded field ...) is undone -- every array is restored to the cycle's start -- and the
+loop returns; the Python runner flies that cycle and calls the loop again.
+
+``RN`` (float64, the ``RN_*`` names below): the runner's own numbers -- the cycle count, the
+distances flown, the last positions, the end time, the frames.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drivers.kernel import layout as L
+from drivers.kernel.advance_k import advance, send
+from drivers.kernel.sense_k import sense
+from simstack.control.kernel import fs_layout as FL
+from simstack.control.kernel.cycle_k import fs_cycle
+from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
+from simstack.jit import njit
+
+__all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME"]
+
+# -- RN: the runner's numbers
+RN_N = 0  #: cycles flown (the runner's n)
+RN_STEP_S = 1  #: s: u_cycle_time + the computer's overrun
+RN_T_MAX = 2  #: s: max_mission_s (inf: none)
+RN_TRUTH_EVERY = 3  #: the truth is sampled every this many cycles
+RN_DIST_TRUE = 4  #: m
+RN_DIST_DR = 5  #: m
+RN_HAVE_PREV_T = 6  #: 0/1: a true position has been sampled (the runner's prev_tx is not None)
+RN_PREV_TX = 7  #: m, in the flight software's frame
+RN_PREV_TY = 8
+RN_PREV_DX = 9  #: m: the believed position at the last cycle
+RN_PREV_DY = 10
+RN_DR_ERR = 11  #: m
+RN_SAME_FRAME = 12  #: 0/1: the driver's frame is the flight software's LMC frame
+RN_FS_LAT0 = 13  #: deg: the flight software's origin
+RN_FS_LON0 = 14
+RN_FS_MLAT = 15  #: m per degree there
+RN_FS_MLON = 16
+RN_KERNEL_CYCLES = 17  #: cycles flown here (for the run's meta)
+RN_SIZE = 24
+
+# -- what fly_cycles returns
+LIMIT = 0  #: n_max cycles flown
+WAKE = 1  #: the next cycle is the Python runner's (nothing of it was kept)
+END_TIME = 2  #: max_mission_s reached after the last cycle's reading (the runner's _ending)
+
+
+@njit
+def _ddmm(deg: float) -> float:
+    """simstack.geo.deg_to_ddmm_scalar (the same operations)."""
+    a = -deg if deg < 0 else deg
+    w = math.floor(a)
+    v = w * 100.0 + (a - w) * 60.0
+    return -v if deg < 0 else v
+
+
+@njit
+def _deg(v: float) -> float:
+    """simstack.geo.ddmm_to_deg_scalar (the same operations)."""
+    a = -v if v < 0 else v
+    d = math.floor(a / 100.0)
+    deg = d + (a - 100.0 * d) / 60.0
+    return -deg if v < 0 else deg
+
+
+@njit
+def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -> None:
+    """The runner's ``_observe`` for a run that records nothing: the true distance, the DR error.
+
+    The true position in the flight software's frame: the driver's x, y when the frames are the same,
+    else through the DDMM lat / lon the truth row reports, as the runner converts it."""
+    tx, ty = D[L.X], D[L.Y]
+    if RN[RN_SAME_FRAME] == 0.0:
+        lat = P[L.LAT0] + ty / P[L.M_LAT]
+        lon = P[L.LON0] + tx / P[L.M_LON]
+        tx = (_deg(_ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
+        ty = (_deg(_ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
+    if RN[RN_HAVE_PREV_T] != 0.0:
+        RN[RN_DIST_TRUE] += math.hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
+    RN[RN_PREV_TX] = tx
+    RN[RN_PREV_TY] = ty
+    RN[RN_HAVE_PREV_T] = 1.0
+    dx, dy = F[FL.DR_X], F[FL.DR_Y]
+    if F[FL.GPS_FIX] == 0.0:
+        RN[RN_DIST_DR] += math.hypot(dx - RN[RN_PREV_DX], dy - RN[RN_PREV_DY])
+    RN[RN_PREV_DX] = dx
+    RN[RN_PREV_DY] = dy
+    RN[RN_DR_ERR] = math.hypot(dx - tx, dy - ty)
+
+
+@njit
+def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, Q: np.ndarray,
+               F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, RN: np.ndarray, SENT: np.ndarray,
+               n_max: int) -> int:
+    """Fly up to ``n_max`` cycles; returns LIMIT, WAKE or END_TIME (see the module docstring).
+
+    ``SENT`` (C_SIZE): the command values last sent to the driver (nan: never), as the runner's
+    ``sent`` dict: only the commands that differ are sent (re-sending a target changes nothing)."""
+    R = np.empty(R_SIZE)
+    C = np.empty(C_SIZE)
+    changed = np.zeros(C_SIZE, dtype=np.bool_)
+    D0, Q0, PLAN0, F0, BS0, RN0, SENT0 = D.copy(), Q.copy(), PLAN.copy(), F.copy(), BS.copy(), RN.copy(), SENT.copy()
+    step_s, t_max, every = RN[RN_STEP_S], RN[RN_T_MAX], int(RN[RN_TRUTH_EVERY])
+    for _ in range(n_max):
+        D0[:] = D
+        Q0[:] = Q
+        PLAN0[:] = PLAN
+        F0[:] = F
+        BS0[:] = BS
+        RN0[:] = RN
+        SENT0[:] = SENT
+        sense(D, P, R)
+        status = fs_cycle(F, R, C, BK, BS, BD)
+        ended = False
+        if status == L.OK:
+            n = int(RN[RN_N])
+            t = F[FL.T]
+            if n % every == 0 or t >= t_max:
+                _sample_truth(D, P, F, RN)
+                ended = t >= t_max
+            else:
+                if F[FL.GPS_FIX] == 0.0:
+                    RN[RN_DIST_DR] += math.hypot(F[FL.DR_X] - RN[RN_PREV_DX], F[FL.DR_Y] - RN[RN_PREV_DY])
+                RN[RN_PREV_DX] = F[FL.DR_X]
+                RN[RN_PREV_DY] = F[FL.DR_Y]
+            RN[RN_N] = n + 1
+            RN[RN_KERNEL_CYCLES] += 1.0
+            if ended:
+                return END_TIME
+            any_changed = False
+            for j in range(C_SIZE):
+                c = C[j]
+                ch = not (SENT[j] == c)
+                changed[j] = ch
+                if ch:
+                    SENT[j] = c
+                    any_changed = True
+                    if not math.isfinite(c):
+                        status = L.WAKE  # the Python driver refuses it, naming the command
+            if status == L.OK and any_changed:
+                status = send(D, P, Q, C, changed)
+            if status == L.OK:
+                status = advance(D, P, TA, TF, PLAN, Q, step_s)
+        if status != L.OK:
+            D[:] = D0
+            Q[:] = Q0
+            PLAN[:] = PLAN0
+            F[:] = F0
+            BS[:] = BS0
+            RN[:] = RN0
+            SENT[:] = SENT0
+            return WAKE
+    return LIMIT
