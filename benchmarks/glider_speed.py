@@ -33,7 +33,11 @@ glidersim, the closest Python peer: about 25). 1000 h/min is 15 000 cycles of
    process that writes the MCAP), min / median / max, and each variant's
    ratio to "off". Issue 14's goal: >= 10 000 mission-h/min per core with logging off.
 
-Run: ``python benchmarks/glider_speed.py [--days 5] [--memory] [--checks] [--quick] [--rates 3 [--rates-only]]``.
+7. with ``--compile``: the compiled engine's first-run cost: two fresh processes fly nsb3 for 6 h
+   with ``engine="compiled"`` on one new, empty numba cache (``NUMBA_CACHE_DIR``): the first compiles
+   the kernels and stores them, the second loads them; their CPU times and the difference.
+
+Run: ``python benchmarks/glider_speed.py [--days 5] [--memory] [--checks] [--quick] [--rates 3 [--rates-only]] [--compile]``.
 """
 
 from __future__ import annotations
@@ -310,6 +314,33 @@ def rates(repeats: int) -> None:
     print("   goal (issue 14): >= 10000 mission-h/min per core with logging off")
 
 
+def _compile_child() -> None:
+    """A whole process's CPU for 6 h of nsb3 compiled (imports, compile or cache load, the flight)."""
+    s = fly(load_mission(NSB3), vehicle=comet(), environment=nsb3_env(), max_mission_s=6 * 3600.0, record=False,
+            engine="compiled")
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    print("%.3f %s" % (r.ru_utime + r.ru_stime, s.meta["engine"]))
+
+
+def compile_cost() -> None:
+    """First run (compile into an empty cache) against the second (load it), each a fresh process."""
+    import os
+    import subprocess
+    import tempfile
+
+    print(f"\n7. compiled engine, first run vs cached, nsb3 6 h, whole-process CPU s; {load()}")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        got = []
+        for label in ("first run (compiles, fills the cache)", "second run (loads the cache)"):
+            out = subprocess.run([sys.executable, __file__, "--compile-child"], capture_output=True, text=True,
+                                 check=True, env=env)
+            cpu, engine = out.stdout.split()[-2:]
+            got.append(float(cpu))
+            print(f"   {label:40}: {float(cpu):6.2f} s  (engine {engine})")
+        print(f"   compile time: {got[0] - got[1]:.2f} s CPU, paid once per machine (cache on disk)")
+
+
 def load() -> str:
     try:
         return "load average %.2f %.2f %.2f" % __import__("os").getloadavg()
@@ -328,12 +359,19 @@ def main() -> int:
     ap.add_argument("--rates-only", action="store_true", help="only the --rates section")
     ap.add_argument("--memory-child", nargs=2, metavar=("DAYS", "RECORD"), help=argparse.SUPPRESS)
     ap.add_argument("--rate-child", help=argparse.SUPPRESS)
+    ap.add_argument("--compile", action="store_true", help="also the compiled engine's first-run compile time")
+    ap.add_argument("--compile-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.compile_child:
+        _compile_child()
+        return 0
     if args.rate_child:
         print("%.3f %.3f" % _rate_once(args.rate_child))
         return 0
     if args.rates_only:
         rates(max(args.rates, 1))
+        if args.compile:
+            compile_cost()
         return 0
     if args.memory_child:
         r = int(args.memory_child[1])
@@ -349,6 +387,8 @@ def main() -> int:
         memory()
     if args.rates:
         rates(args.rates)
+    if args.compile:
+        compile_cost()
     return 0
 
 

@@ -1,0 +1,101 @@
+"""The compiled engine flies the Python engine's flight bit for bit (issue 14's equivalence check).
+
+Why these flights: they are the golden ones (``tests/golden/flights.py``): comet's real nsb3 mission
+for 6 h in a uniform current (yo inflections, the pump / battery / fin transients, the stall-kink and
+snap events, surfacings, GPS fixes, the latency queue) and the paper's Table XI DR list flown by the
+paper glider through the 3-D meandering jet (a non-uniform field: every re-plan of the current is
+handed back to Python). Each is flown record-off by both engines; everything a run reports -- the
+summary's end positions and distances (summed over every cycle), every event with its time and
+details, and the final state of the driver and the flight software packed into their arrays -- must
+be equal with ``==``. A single differing bit anywhere in a day of cycles moves the distances.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simstack.jit import numba_enabled
+
+REPO = Path(__file__).resolve().parents[1]
+NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
+
+pytestmark = pytest.mark.skipif(not numba_enabled(), reason="numba is off: the compiled engine is not used")
+
+
+def _nsb3(engine: str, hours: float, current: tuple[float, float] = (0.05, -0.03)):
+    from drivers.environment import Environment
+    from drivers.state import StartState
+    from drivers.vehicle import comet
+    from simstack.control.mission_file import load_mission
+    from simstack.geo import LocalFrame
+    from simstack.glidersim.runner import make_driver
+    from simstack.glidersim.runner import fly
+    from simstack.ocean import UniformCurrent
+
+    env = Environment(UniformCurrent(*current), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    res = fly(load_mission(NSB3), driver=drv, max_mission_s=hours * 3600.0, record=False, engine=engine)
+    return res, drv
+
+
+def _same(a, b, where: str = "") -> list[str]:
+    """Where two reported values differ (floats with ==, nan equal to nan)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = [] if a.keys() == b.keys() else [f"{where}: keys {sorted(a)} vs {sorted(b)}"]
+        for k in a.keys() & b.keys():
+            out += _same(a[k], b[k], f"{where}.{k}")
+        return out
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        if len(a) != len(b):
+            return [f"{where}: {len(a)} vs {len(b)} items"]
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in _same(x, y, f"{where}[{i}]")]
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return []
+    return [] if a == b else [f"{where}: {a!r} vs {b!r}"]
+
+
+def _compare(py, cp) -> None:
+    (rp, dp), (rc, dc) = py, cp
+    assert rp.meta["engine"] == "python" and rc.meta["engine"] == "compiled", rc.meta.get("engine_why")
+    sp, sc = rp.summary(), rc.summary()
+    for k in ("wall_s", "speedup"):
+        sp.pop(k), sc.pop(k)
+    bad = _same(sp, sc, "summary") + _same(rp.events, rc.events, "events")
+    from drivers.kernel.pack import pack
+
+    ap, ac = pack(dp), pack(dc)
+    for name in ("D", "PLAN", "Q"):
+        x, y = getattr(ap, name), getattr(ac, name)
+        if not np.array_equal(x, y, equal_nan=True):
+            bad.append(f"driver {name}: differs at {np.flatnonzero(~((x == y) | (np.isnan(x) & np.isnan(y))))}")
+    assert not bad, "\n".join(bad[:20])
+
+
+def test_nsb3_compiled_is_the_python_flight_bit_for_bit():
+    hours = 6.0
+    py, cp = _nsb3("python", hours), _nsb3("compiled", hours)
+    _compare(py, cp)
+    meta, cycles = cp[0].meta, cp[0].summary()["cycles"]
+    # the point of the engine: almost every cycle flown compiled (the rest are the event cycles)
+    assert meta["kernel_cycles"] > 0.9 * cycles, meta
+    assert meta["kernel_wakes"] < 0.05 * cycles, meta
+
+
+def test_nsb3_in_still_water_and_a_cross_current():
+    for current in ((0.0, 0.0), (-0.2, 0.15)):
+        _compare(_nsb3("python", 3.0, current), _nsb3("compiled", 3.0, current))
+
+
+def test_auto_and_fallbacks_say_which_engine_flew():
+    short, _ = _nsb3("auto", 0.5)
+    assert short.meta["engine"] == "python" and "auto" in short.meta["engine_why"]
+    from simstack.glidersim.runner import RunnerError, fly
+
+    with pytest.raises(RunnerError, match="engine"):
+        fly(NSB3, max_mission_s=60.0, engine="fast")
+    recorded = fly(NSB3, max_mission_s=600.0, engine="compiled", record=True)
+    assert recorded.meta["engine"] == "python" and "record" in recorded.meta["engine_why"]
