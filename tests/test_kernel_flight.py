@@ -13,6 +13,7 @@ be equal with ``==``. A single differing bit anywhere in a day of cycles moves t
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -75,14 +76,32 @@ def _compare(py, cp) -> None:
     assert not bad, "\n".join(bad[:20])
 
 
-def test_nsb3_compiled_is_the_python_flight_bit_for_bit():
-    hours = 6.0
-    py, cp = _nsb3("python", hours), _nsb3("compiled", hours)
+def _golden(which: str, engine: str, tmp: Path):
+    sys.path.insert(0, str(REPO / "tests" / "golden"))
+    import flights
+
+    drivers: list = []
+    if which == "nsb3":
+        res = flights.fly_nsb3(record=False, engine=engine, driver_out=drivers)
+    else:
+        res = flights.fly_table11(tmp, record=False, engine=engine, driver_out=drivers)[0]
+    return res, drivers[0]
+
+
+def test_golden_nsb3_compiled_is_the_python_flight_bit_for_bit(tmp_path):
+    py, cp = _golden("nsb3", "python", tmp_path), _golden("nsb3", "compiled", tmp_path)
     _compare(py, cp)
     meta, cycles = cp[0].meta, cp[0].summary()["cycles"]
     # the point of the engine: almost every cycle flown compiled (the rest are the event cycles)
     assert meta["kernel_cycles"] > 0.9 * cycles, meta
     assert meta["kernel_wakes"] < 0.05 * cycles, meta
+
+
+def test_golden_table11_compiled_is_the_python_flight_bit_for_bit(tmp_path):
+    """The jet is not a uniform field: each re-plan of the current is a Python cycle, the rest compiled."""
+    py, cp = _golden("table11", "python", tmp_path), _golden("table11", "compiled", tmp_path)
+    _compare(py, cp)
+    assert cp[0].meta["kernel_cycles"] > 0.5 * cp[0].summary()["cycles"], cp[0].meta
 
 
 def test_nsb3_in_still_water_and_a_cross_current():

@@ -43,8 +43,11 @@ NSB3_HOURS = 6.0
 TABLE11_EVERY = 10
 
 
-def fly_nsb3():
-    """comet's nsb3 for NSB3_HOURS from its first logged fix, as tests/test_glider_comet.py flies it."""
+def fly_nsb3(record: bool = True, engine: str = "auto", driver_out: list | None = None):
+    """comet's nsb3 for NSB3_HOURS from its first logged fix, as tests/test_glider_comet.py flies it.
+
+    ``record`` / ``engine``: as ``fly`` takes them (the compiled engine's test flies it record-off with
+    both engines); ``driver_out``: a list the driver is appended to (its final state)."""
     from drivers.environment import Environment
     from drivers.state import StartState
     from drivers.vehicle import comet
@@ -53,14 +56,19 @@ def fly_nsb3():
     from simstack.glidersim.runner import fly
     from simstack.ocean import UniformCurrent
 
+    from simstack.glidersim.runner import make_driver
+
     env = Environment(UniformCurrent(0.05, -0.03), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    return fly(load_mission(REPO / "missions" / "comet" / "missions" / "nsb3.mi"), vehicle=comet(),
-               environment=env, start=StartState(battpos_in=1.21), max_mission_s=NSB3_HOURS * 3600.0,
-               record=True)
+    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    if driver_out is not None:
+        driver_out.append(drv)
+    return fly(load_mission(REPO / "missions" / "comet" / "missions" / "nsb3.mi"), driver=drv,
+               max_mission_s=NSB3_HOURS * 3600.0, record=record, engine=engine)
 
 
-def fly_table11(tmp: Path):
-    """The paper's Table XI unsmoothed path, OPT DR list (measured tactics), paper glider, 3-D jet."""
+def fly_table11(tmp: Path, record: bool = True, engine: str = "auto", driver_out: list | None = None):
+    """The paper's Table XI unsmoothed path, OPT DR list (measured tactics), paper glider, 3-D jet
+    (``record``, ``engine``, ``driver_out``: as :func:`fly_nsb3`)."""
     from drivers.environment import Environment
     from drivers.vehicle import paper_glider
     from simstack.control.mission_file import load_mission
@@ -77,8 +85,13 @@ def fly_table11(tmp: Path):
     dr = create_dr_list(scn.make_field(), path, tac, "OPT", origin=scn.origin)
     mi, ma = dr_list_mission(dr.xy_dr[1:], scn.origin, name="golden", header="golden Table XI flight")
     mpath = write_mission(tmp / "mission", "golden", mi, ma, overwrite=True)
+    from simstack.glidersim.runner import make_driver
+
     env = Environment(scn.make_field(), scn.origin, field_t0_s=scn.start_time_s, water_depth_m=4000.0)
-    res = fly(load_mission(mpath), vehicle=paper_glider(), environment=env, record=True,
+    drv = make_driver(paper_glider(), env)
+    if driver_out is not None:
+        driver_out.append(drv)
+    res = fly(load_mission(mpath), driver=drv, record=record, engine=engine,
               max_mission_s=2.0 * path.travel_time_s + 6 * 3600.0)
     extra = {"plan_travel_time_s": np.array([path.travel_time_s]),
              "plan_xy_m": np.asarray(path.xy_m, float), "dr_xy_m": np.asarray(dr.xy_dr, float),
