@@ -366,6 +366,9 @@ def test_pack_round_trip(cycles: int) -> None:
     for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
         assert _same(getattr(a, name), getattr(b, name)), name
     assert rt.actuators.queue == drv.actuators.queue and rt._field.calls == drv._field.calls
+    c = pack(drv, into=pack(SimDriver(comet(), _env(), StartState(battpos_in=1.0))))  # another state's arrays
+    for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
+        assert _same(getattr(a, name), getattr(c, name)), name
     ref = _fly_truths(drv, *copy.deepcopy((fs, step, sent)), 100)
     assert _fly_truths(rt, *copy.deepcopy((fs, step, sent)), 100) == ref
     if old is not None:

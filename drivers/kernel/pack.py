@@ -52,6 +52,7 @@ _BATTERY_FLOATS: tuple[tuple[int, str], ...] = (
 _PLAN_ROWS: tuple[tuple[int, str], ...] = (
     (L.PLAN_X, "_plan_x"), (L.PLAN_Y, "_plan_y"), (L.PLAN_Z, "_plan_z"), (L.PLAN_U, "_plan_u"),
     (L.PLAN_V, "_plan_v"), (L.PLAN_UZ, "_plan_uz"), (L.PLAN_VZ, "_plan_vz"))
+assert [r for r, _ in _PLAN_ROWS] == list(range(L.PLAN_ROWS))  # pack fills PLAN's rows in this order at once
 
 
 @dataclass
@@ -150,9 +151,12 @@ def _constants(drv: SimDriver) -> np.ndarray:
     return P
 
 
-def _state(drv: SimDriver) -> np.ndarray:
-    """D: the truth, the motors and switches, the battery (see the layout)."""
-    D = np.zeros(L.D_SIZE)
+def _state(drv: SimDriver, D: np.ndarray | None = None) -> np.ndarray:
+    """D (new, or ``D`` overwritten): the truth, the motors and switches, the battery (see the layout)."""
+    if D is None:
+        D = np.zeros(L.D_SIZE)
+    else:
+        D.fill(0.0)
     for i, name in _TRUTH_FLOATS:
         D[i] = getattr(drv, name)
     for i, name in _TRUTH_BOOLS:
@@ -175,9 +179,13 @@ def _state(drv: SimDriver) -> np.ndarray:
     return D
 
 
-def _queue(drv: SimDriver) -> np.ndarray:
-    """Q: the latency queue, one row per [due s, {command: value}] (nan: not in that entry)."""
-    Q = np.full((L.Q_CAP, L.Q_COLS), math.nan)
+def _queue(drv: SimDriver, Q: np.ndarray | None = None) -> np.ndarray:
+    """Q (new, or ``Q`` overwritten): the latency queue, one row per [due s, {command: value}] (nan: not
+    in that entry)."""
+    if Q is None:
+        Q = np.full((L.Q_CAP, L.Q_COLS), math.nan)
+    else:
+        Q.fill(math.nan)
     for r, (due, cmds) in enumerate(drv.actuators.queue):
         Q[r, L.Q_DUE] = due
         for k, val in cmds.items():  # c_de_oil_vol and c_ballast_pumped: the later one acts, as in apply()
@@ -185,16 +193,40 @@ def _queue(drv: SimDriver) -> np.ndarray:
     return Q
 
 
-def pack(drv: SimDriver) -> DriverArrays:
-    """The driver as :class:`DriverArrays` (``supported(drv)`` must be None)."""
+_CONSTANTS: "weakref.WeakKeyDictionary[SimDriver, np.ndarray]" = weakref.WeakKeyDictionary()
+
+
+def _constants_of(drv: SimDriver) -> np.ndarray:
+    """P of ``drv``, built at its first pack and shared by the later ones (the kernel only reads P);
+    the command latency, the one constant the driver's API changes (``set_command_latency``), re-read."""
+    P = _CONSTANTS.get(drv)
+    if P is None:
+        P = _CONSTANTS[drv] = _constants(drv)
+    P[L.COMMAND_LATENCY] = drv.actuators.command_latency_s
+    return P
+
+
+def pack(drv: SimDriver, into: DriverArrays | None = None) -> DriverArrays:
+    """The driver as :class:`DriverArrays` (``supported(drv)`` must be None).
+
+    ``into``: arrays of an earlier pack of this driver to overwrite (no new arrays: the compiled loop
+    packs again after each cycle Python flies). P, TA, TF are made once per driver and shared:
+    read them, never write them."""
     why = supported(drv)
     if why is not None:
         raise ValueError(f"drivers.kernel.pack: the kernel cannot fly this driver: {why}")
-    PLAN = np.empty((L.PLAN_ROWS, drv.current_plan_points))
-    for row, name in _PLAN_ROWS:
-        PLAN[row] = getattr(drv, name)
+    P = _constants_of(drv)
     TA, TF = _table_columns(drv.table)
-    return DriverArrays(_state(drv), _constants(drv), TA, TF, PLAN, _queue(drv))
+    if into is not None and into.PLAN.shape == (L.PLAN_ROWS, drv.current_plan_points):
+        PLAN = into.PLAN
+        D, Q = _state(drv, into.D), _queue(drv, into.Q)
+        into.P, into.TA, into.TF = P, TA, TF
+    else:
+        PLAN = np.empty((L.PLAN_ROWS, drv.current_plan_points))
+        D, Q = _state(drv), _queue(drv)
+        into = DriverArrays(D, P, TA, TF, PLAN, Q)
+    PLAN[:] = [getattr(drv, name) for _, name in _PLAN_ROWS]  # one conversion of the seven lists
+    return into
 
 
 def _unpack_truth(d: list[float], drv: SimDriver) -> None:
