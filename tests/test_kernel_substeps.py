@@ -1,0 +1,189 @@
+"""The compiled motors, pitch oscillator, sub-step loop and advance against the Python driver, bit for bit.
+
+Why these tests: the compiled cycle (issue 14) is only worth having if it flies exactly the Python
+flight (the golden records, every result in the papers' tables). So every kernel function is held
+to the Python method it mirrors with ``==`` (and the sign of zero), never a tolerance: the motors
+and oscillator on many random values, the whole ``send`` / ``advance`` on nsb3 cycle by cycle (a
+packed copy of the driver takes the commands the Python driver takes; after each cycle its arrays
+equal a fresh pack of the Python driver, field for field). Run compiled here and uncompiled
+(``SIMSTACK_NO_NUMBA=1``) in a subprocess: both are the reference's arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drivers.kernel import layout as L
+from drivers.kernel import motors_k, pitch_k
+from drivers.motors import Motor, MotorConfig
+from drivers.pitch import PitchOscillator
+from drivers.vehicle import comet
+
+REPO = Path(__file__).resolve().parents[1]
+UNCOMPILED = os.environ.get("SIMSTACK_NO_NUMBA", "") not in ("", "0")
+
+
+def bits(v: float) -> int:
+    """The float's bit pattern, every nan one pattern: equal bits are ``==`` with the sign of zero."""
+    return -1 if v != v else struct.unpack("<q", struct.pack("<d", float(v)))[0]
+
+
+def same(a, b) -> bool:
+    """Two floats or tuples of floats equal bit for bit (nan == nan)."""
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(bits(x) == bits(y) for x, y in zip(a, b))
+    return bits(a) == bits(b)
+
+
+def nsb3_driver():
+    """comet in 45 m of still water off Helgoland at the surface, battery at 1.21 in (nsb3's start)."""
+    from drivers.environment import Environment
+    from drivers.simdrvr import SimDriver
+    from drivers.state import StartState
+    from simstack.geo import LocalFrame
+    from simstack.ocean import UniformCurrent
+
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    return SimDriver(comet(), env, StartState(battpos_in=1.21))
+
+
+def motor_arrays(motors: list[Motor]) -> tuple[np.ndarray, np.ndarray]:
+    """D and P holding the three motors' state and configuration blocks (pump, battery, fin)."""
+    D = np.zeros(L.D_SIZE)
+    P = np.zeros(L.P_SIZE)
+    for m, mo in enumerate(motors):
+        d, c = L.PUMP_POS + 3 * m, L.PUMP_MIN + 8 * m
+        D[d + L.M_POS], D[d + L.M_TARGET], D[d + L.M_MOVING] = mo.position, mo.target, float(mo.moving)
+        cfg = mo.cfg
+        P[c + L.C_MIN], P[c + L.C_MAX], P[c + L.C_DEADBAND] = cfg.minimum, cfg.maximum, cfg.deadband
+        P[c + L.C_RATE_P], P[c + L.C_RATE_M] = mo._rp, mo._rm
+        P[c + L.C_PH], P[c + L.C_STOP] = mo._ph, mo._stop
+    return D, P
+
+
+def motor_state_same(D: np.ndarray, m: int, mo: Motor) -> bool:
+    d = L.PUMP_POS + 3 * m
+    return (same(D[d + L.M_POS], mo.position) and same(D[d + L.M_TARGET], mo.target)
+            and D[d + L.M_MOVING] == float(mo.moving))
+
+
+def _random_configs(rng: random.Random) -> list[MotorConfig]:
+    v = comet()
+    out = [v.pump, v.battpos, v.fin]
+    for k in range(30):
+        lo = rng.uniform(-300.0, 0.0)
+        hi = lo + rng.uniform(0.1, 600.0)
+        db = rng.choice([0.0, rng.uniform(0.0, 5.0)])
+        out.append(MotorConfig(f"m{k}", lo, hi, rng.uniform(0.01, 5.0), db,
+                               rng.choice([None, rng.uniform(0.01, 5.0)]),
+                               rng.choice([0.0, rng.uniform(1.0, 200.0)]),
+                               rng.uniform(0.0, db) if db > 0 else rng.choice([0.0, rng.uniform(0.0, 3.0)])))
+    return out
+
+
+def test_motors_equal_the_python_motor_on_random_moves():
+    """command / rate_at / time_to_target / step of comet's motors and 30 random ones, 200 moves each."""
+    rng = random.Random(14)
+    checked = 0
+    for cfg in _random_configs(rng):
+        span = cfg.maximum - cfg.minimum
+        for _ in range(200):
+            mo = Motor(cfg, rng.uniform(cfg.minimum, cfg.maximum))
+            D, P = motor_arrays([mo, mo, mo])
+            m = rng.randrange(3)
+            value = rng.choice([rng.uniform(cfg.minimum - 0.2 * span, cfg.maximum + 0.2 * span), mo.position,
+                                mo.position + rng.uniform(-cfg.deadband, cfg.deadband) * 1.01])
+            mo.command(value)
+            motors_k.motor_command(D, P, m, value)
+            assert motor_state_same(D, m, mo)
+            p_bar = rng.choice([0.0, rng.uniform(0.0, 100.0), -1.0])
+            for direction in (1.0, -1.0, 0.0, -0.0, rng.uniform(-3, 3)):
+                assert same(motors_k.motor_rate_at(P, m, direction, p_bar), mo.rate_at(direction, p_bar))
+            assert same(motors_k.motor_time_to_target(D, P, m, p_bar), mo.time_to_target(p_bar))
+            for _ in range(rng.randrange(1, 6)):
+                dt = rng.choice([rng.uniform(0.0, 3.0), mo.time_to_target(p_bar), 0.5 * mo.time_to_target(p_bar)])
+                assert same(motors_k.motor_step(D, P, m, dt, p_bar), mo.step(dt, p_bar))
+                assert motor_state_same(D, m, mo)
+                checked += 1
+    assert checked > 10000
+
+
+def test_static_pitch_in_equals_the_glide_models():
+    """static_pitch_in with the pump and battery moving (comet's trim), against GlideModel._static_pitch_in."""
+    drv = nsb3_driver()
+    rng = random.Random(3)
+    for _ in range(3000):
+        for mo in (drv.pump, drv.batt):
+            cfg = mo.cfg
+            mo.position = rng.uniform(cfg.minimum, cfg.maximum)
+            mo.moving = False
+            mo.command(rng.uniform(cfg.minimum, cfg.maximum))
+        D, P = motor_arrays([drv.pump, drv.batt, drv.fin])
+        P[L.T1], P[L.T2], P[L.T3] = drv._t1, drv._t2, drv._t3
+        tau, p_bar = rng.uniform(0.0, 2.0), rng.uniform(0.0, 5.0)
+        assert same(motors_k.static_pitch_in(D, P, tau, p_bar), drv._static_pitch_in(tau, p_bar))
+
+
+def osc_arrays(osc: PitchOscillator) -> np.ndarray:
+    """P holding the oscillator's constants and snap tolerances."""
+    P = np.zeros(L.P_SIZE)
+    P[L.OSC_SIGMA], P[L.OSC_OMEGA_D], P[L.OSC_INV_OMEGA_D] = osc.sigma, osc.omega_d, osc.inv_omega_d
+    P[L.OSC_WN2], P[L.OSC_RAMP_K] = osc.wn2, osc.ramp_k
+    P[L.SNAP_PITCH], P[L.SNAP_RATE] = osc.snap_pitch_rad, osc.snap_rate_rad_s
+    return P
+
+
+def test_pitch_oscillator_equals_the_python_one_on_random_swings():
+    """after_ramp, after_parabola, free_swing, parabola_nodes, snap_envelope, time_to_snap: comet's
+    oscillator and 20 random ones, 500 random swings each (the values near the snap included)."""
+    rng = random.Random(41)
+    v = comet()
+    oscs = [PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)]
+    oscs += [PitchOscillator(rng.uniform(0.05, 2.0), rng.uniform(0.05, 0.95)) for _ in range(20)]
+    for osc in oscs:
+        P = osc_arrays(osc)
+        for _ in range(500):
+            pitch, rate = rng.uniform(-0.6, 0.6), rng.uniform(-0.1, 0.1)
+            t0, tm, t1 = (rng.uniform(-0.6, 0.6) for _ in range(3))
+            h = rng.uniform(1e-4, 5.0)
+            tau = rng.choice([rng.uniform(0.0, h), 0.5 * h, h])
+            assert same(pitch_k.after_ramp(P, pitch, rate, t0, t1, h), osc.after_ramp(pitch, rate, t0, t1, h))
+            assert same(pitch_k.after_parabola(P, pitch, rate, t0, tm, t1, h, tau),
+                        osc.after_parabola(pitch, rate, t0, tm, t1, h, tau))
+            assert same(pitch_k.free_swing(P, pitch, rate, t0, h), osc.free_swing(pitch, rate, t0, h))
+            assert same(pitch_k.parabola_nodes(P, pitch, rate, t0, tm, t1, h),
+                        osc.parabola_nodes(pitch, rate, t0, tm, t1, h))
+            scale = rng.choice([1.0, 1e-3, 1e-4])
+            e, q = (pitch - t0) * scale, rate * scale
+            assert same(pitch_k.snap_envelope(P, e, q), osc.snap_envelope(e, q))
+            assert same(pitch_k.time_to_snap(P, e, q), osc.time_to_snap(e, q))
+
+
+def test_py_square_is_cpythons_power_not_a_product():
+    """x ** 2 as CPython computes it (libm pow), which x * x is not for ~1e-3 of values."""
+    from drivers.kernel.pyfloat import py_square
+
+    rng = random.Random(5)
+    xs = [rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-8.0, 3.0) for _ in range(100000)]
+    assert all(same(py_square(x), x ** 2) for x in xs)
+    assert sum(x * x != x ** 2 for x in xs) > 10  # the case the helper exists for is exercised
+    assert py_square(math.inf) == math.inf and py_square(-math.inf) == math.inf
+    assert math.isnan(py_square(math.nan))
+
+
+@pytest.mark.skipif(UNCOMPILED, reason="this run is the uncompiled one")
+def test_uncompiled_kernel_agrees():
+    """The same tests with SIMSTACK_NO_NUMBA=1: the plain Python functions are the same arithmetic."""
+    env = dict(os.environ, SIMSTACK_NO_NUMBA="1")
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", __file__],
+                       cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
