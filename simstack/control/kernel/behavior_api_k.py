@@ -1,0 +1,92 @@
+"""The behaviour interface compiled: the want_* requests of BehaviorInterface over the array F.
+
+Why a module of its own: every compiled behaviour (:mod:`simstack.control.kernel.behavior_kinds_k`)
+makes its requests through these, as every Python behaviour calls
+:class:`simstack.control.flight_api.BehaviorInterface`; the first request of a cycle wins the control.
+``me`` is the behaviour's position in ``fs.cycle_list`` as a float (the owner code of
+:mod:`simstack.control.kernel.fs_layout`); None is -1, ``want_fin_value`` None is nan.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel import fs_layout as FL
+from simstack.jit import njit
+
+__all__ = ["want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to"]
+
+_NONE = -1.0
+
+
+@njit
+def want_heading(F: np.ndarray, me: float, heading_rad: float) -> None:
+    """BehaviorInterface.want_heading: steer to ``heading_rad`` (the heading autopilot on the fin)."""
+    o = F[FL.HDG_OWNER]
+    if o == _NONE or o == me:
+        F[FL.HDG_OWNER] = me
+        F[FL.WANT_C_HEADING] = heading_rad
+        F[FL.WANT_FIN_VALUE] = math.nan
+
+
+@njit
+def want_fin(F: np.ndarray, me: float, fin_rad: float) -> None:
+    """BehaviorInterface.want_fin: the fin at ``fin_rad`` (no autopilot)."""
+    o = F[FL.HDG_OWNER]
+    if o == _NONE or o == me:
+        F[FL.HDG_OWNER] = me
+        F[FL.WANT_FIN_VALUE] = fin_rad
+
+
+@njit
+def want_pitch(F: np.ndarray, me: float, mode: float, value: float) -> None:
+    """BehaviorInterface.want_pitch: ``mode`` 1 battery position (in), 2/3 servo on a pitch (rad)."""
+    o = F[FL.PITCH_OWNER]
+    if o == _NONE or o == me:
+        F[FL.PITCH_OWNER] = me
+        F[FL.PITCH_MODE] = mode
+        F[FL.PITCH_VALUE] = value
+
+
+@njit
+def want_bpump(F: np.ndarray, me: float, cc: float) -> None:
+    """BehaviorInterface.want_bpump: the pump at ``cc``."""
+    o = F[FL.BPUMP_OWNER]
+    if o == _NONE or o == me:
+        F[FL.BPUMP_OWNER] = me
+        F[FL.BPUMP_VALUE] = cc
+
+
+@njit
+def hold_at_surface(F: np.ndarray, me: float) -> None:
+    """BehaviorInterface.hold_at_surface: buoyant, battery forward, fin centred, GPS and air pump on."""
+    want_bpump(F, me, F[FL.PUMP_MAX])
+    want_pitch(F, me, 1.0, F[FL.SURFACE_BATTPOS])
+    want_fin(F, me, 0.0)
+    F[FL.SURFACE_KIT] = 1.0
+
+
+@njit
+def heading_to(F: np.ndarray, dx: float, dy: float, dist: float) -> float:
+    """goto_list.heading_to (rad, atan2 range) toward a point ``dx`` east, ``dy`` north (m), crabbed
+    into the estimated current when u_use_current_correction is on and a mean speed is known."""
+    if not (F[FL.USE_CC] != 0.0 and dist > 0.0):
+        return math.atan2(dx, dy)
+    v = F[B.DR_AVG_SPEED]
+    if v <= 0.0:
+        return math.atan2(dx, dy)
+    ex, ey = dx / dist, dy / dist
+    nx, ny = ey, -ex
+    w_across = F[B.DR_WATER_VX] * nx + F[B.DR_WATER_VY] * ny
+    s = -w_across / v
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    c = math.sqrt(1.0 - s * s)
+    hx = c * ex + s * nx
+    hy = c * ey + s * ny
+    return math.atan2(hx, hy)

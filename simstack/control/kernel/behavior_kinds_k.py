@@ -1,0 +1,309 @@
+"""Each behaviour's step compiled, over its row ``BS[j]`` of the behaviour state (and ``BD[j]``).
+
+Why: these are the ``step`` methods of :mod:`simstack.control.behaviors` for a cycle without an event,
+operation for operation. Each returns OK (0), or WAKE (1) at the point where the Python step would
+report an event, complete, set or clear a waypoint, abort or end the mission: the caller then
+discards the cycle and the Python flight software flies it. ``j`` is the behaviour's position in
+``fs.cycle_list``, its owner code ``float(j)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel import fs_layout as FL
+from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, want_bpump, want_fin,
+                                                    want_heading, want_pitch)
+from simstack.jit import njit
+
+__all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_step", "goto_wpt_step",
+           "set_heading_step", "heading_list_step", "drift_step", "nop_step", "leg_once_step"]
+
+_OK = 0
+_WAKE = 1
+_TWO_PI = 2.0 * math.pi
+_UNDERWATER = 1.0  # DeadReckoning UNDERWATER
+_DIVING = 1.0
+_CLIMBING = -1.0
+_PROGRESS_M = 0.5  # yo: depth progress that counts as "not hovering"
+_KP = 40.0  # drift_at_depth gains (cc per m, cc per m/s, cc per m s)
+_KD = 1500.0
+_KI = 0.2
+
+
+@njit
+def _next_sample(t: float, dt: float) -> float:
+    """``t + max(dt, 0.0)`` as Python's max picks (the first argument unless 0.0 is greater)."""
+    return t + (0.0 if 0.0 > dt else dt)
+
+
+@njit
+def abend_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """Abend.step: the sampling clocks move; any check that fails would abort (WAKE)."""
+    t = F[FL.T]
+    if BS[j, B.AB_OVERTIME] > 0.0 and t > BS[j, B.AB_OVERTIME]:
+        return _WAKE
+    if BS[j, B.AB_OVERDEPTH] > 0.0 and t >= BS[j, B.AB_T_NEXT_DEPTH]:
+        BS[j, B.AB_T_NEXT_DEPTH] = t + BS[j, B.AB_OVERDEPTH_DT]
+        if F[FL.M_DEPTH] > BS[j, B.AB_OVERDEPTH]:
+            return _WAKE
+    if BS[j, B.AB_MAX_WPT] > 0.0 and F[FL.M_DIST_TO_WPT] > BS[j, B.AB_MAX_WPT]:
+        return _WAKE
+    under = F[B.DR_STATE] == _UNDERWATER
+    if BS[j, B.AB_SAMEDEPTH] > 0.0 and t >= BS[j, B.AB_T_NEXT_SAME]:
+        BS[j, B.AB_T_NEXT_SAME] = t + BS[j, B.AB_SAMEDEPTH_DT]
+        z = F[FL.M_DEPTH]
+        if not under or abs(z - BS[j, B.AB_Z_REF]) > 0.5:
+            BS[j, B.AB_Z_REF] = z
+            BS[j, B.AB_T_REF] = t
+        elif t - BS[j, B.AB_T_REF] >= BS[j, B.AB_SAMEDEPTH]:
+            return _WAKE
+    if BS[j, B.AB_STALLED] > 0.0 and t >= BS[j, B.AB_T_NEXT_STALL]:
+        BS[j, B.AB_T_NEXT_STALL] = t + BS[j, B.AB_STALLED_DT]
+        if not under or F[B.DR_SPEED] >= 0.05:
+            BS[j, B.AB_T_MOVING] = t
+        elif t - BS[j, B.AB_T_MOVING] >= BS[j, B.AB_STALLED]:
+            return _WAKE
+    if BS[j, B.AB_UNDERVOLTS] > 0.0 and t >= BS[j, B.AB_T_NEXT_VOLTS]:
+        BS[j, B.AB_T_NEXT_VOLTS] = _next_sample(t, BS[j, B.AB_UNDERVOLTS_DT])
+        if F[FL.M_BATTERY] < BS[j, B.AB_UNDERVOLTS]:
+            return _WAKE
+    if BS[j, B.AB_CHARGE_MIN] > 0.0 and t >= BS[j, B.AB_T_NEXT_CHARGE]:
+        BS[j, B.AB_T_NEXT_CHARGE] = _next_sample(t, BS[j, B.AB_CHARGE_DT])
+        if F[FL.M_CHARGE] < BS[j, B.AB_CHARGE_MIN]:
+            return _WAKE
+    return _OK
+
+
+@njit
+def surface_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """Surface.step: the climb's requests, the hold at the surface and its timers."""
+    me = float(j)
+    t = F[FL.T]
+    if BS[j, B.SU_PHASE] == 0.0:
+        if F[FL.M_DEPTH] > F[FL.U_REQD_DEPTH_AT_SURFACE]:
+            if BS[j, B.SU_USE_BPUMP] != 0.0:
+                want_bpump(F, me, BS[j, B.SU_BPUMP])
+            want_pitch(F, me, BS[j, B.SU_USE_PITCH], BS[j, B.SU_PITCH])
+            return _OK
+        return _WAKE  # surface_reached: an event
+    hold_at_surface(F, me)
+    if BS[j, B.SU_T_FIX] < 0.0:
+        if F[FL.GPS_FIX] != 0.0:
+            BS[j, B.SU_T_FIX] = t
+        elif t - BS[j, B.SU_T_SURFACE] < BS[j, B.SU_GPS_WAIT]:
+            return _OK
+        else:
+            return _WAKE  # gave up waiting: an event
+    ea = BS[j, B.SU_END_ACTION]
+    waited = t - BS[j, B.SU_T_FIX] - F[FL.U_IRIDIUM_CALL_SECS]
+    if waited < 0.0:
+        return _OK
+    if ea == 0.0 or ea == 2.0:
+        return _WAKE  # quit, or resume
+    if ea == 1.0 or ea == 4.0 or ea == 5.0:
+        return _WAKE if waited >= BS[j, B.SU_KEY_WAIT] else _OK
+    if ea == 3.0:
+        d = F[FL.M_DIST_TO_WPT]
+        if 0.0 <= d < BS[j, B.SU_END_WPT_DIST] or d < 0.0:
+            return _WAKE
+    return _OK
+
+
+@njit
+def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int:
+    """GotoList.step: the distance to the active waypoint and the heading to it (reaching it: WAKE)."""
+    i = int(BS[j, B.GL_I])
+    wx = BD[j, i, B.GL_COL_X]
+    wy = BD[j, i, B.GL_COL_Y]
+    dx = wx - F[B.DR_X]
+    dy = wy - F[B.DR_Y]
+    dist = math.sqrt(dx * dx + dy * dy)
+    F[FL.M_DIST_TO_WPT] = dist
+    if dist < BS[j, B.GL_RADIUS]:
+        return _WAKE
+    if BS[j, B.GL_PASSING] != 0.0 and \
+            (wx - BS[j, B.GL_LEG_FROM_X]) * dx + (wy - BS[j, B.GL_LEG_FROM_Y]) * dy < 0.0:
+        return _WAKE
+    hd = heading_to(F, dx, dy, dist)
+    if hd < 0.0:
+        hd += _TWO_PI
+    want_heading(F, float(j), hd)
+    return _OK
+
+
+@njit
+def _start_leg(F: np.ndarray, BS: np.ndarray, j: int, direction: float) -> None:
+    """_Legs._start_leg: the leg's arguments become the current ones; depth progress timed from now."""
+    BS[j, B.LG_DIR] = direction
+    BS[j, B.LG_HAS_DIR] = 1.0
+    BS[j, B.LG_HAS_LEG] = 1.0
+    BS[j, B.LG_T_LEG] = F[FL.T]
+    BS[j, B.LG_Z_REF] = F[FL.M_DEPTH]
+    BS[j, B.LG_T_REF] = F[FL.T]
+    src = B.LG_DIVE if direction == _DIVING else B.LG_CLIMB
+    for k in range(B.LEG_N):
+        BS[j, B.LG_CUR + k] = BS[j, src + k]
+
+
+@njit
+def _leg_step(F: np.ndarray, BS: np.ndarray, j: int) -> bool:
+    """_Legs._leg_step: the leg's requests; True when the leg's end is reached this cycle."""
+    me = float(j)
+    c = B.LG_CUR
+    if BS[j, c + B.LEG_USE_BPUMP] != 0.0:
+        want_bpump(F, me, BS[j, c + B.LEG_BPUMP])
+    want_pitch(F, me, BS[j, c + B.LEG_USE_PITCH], BS[j, c + B.LEG_PITCH])
+    z = F[FL.M_DEPTH]
+    t = F[FL.T]
+    if BS[j, B.LG_DIR] == _DIVING:
+        if z >= BS[j, c + B.LEG_TARGET]:
+            return True
+        alt = F[FL.M_ALTITUDE]
+        ta = BS[j, c + B.LEG_TARGET_ALT]
+        if ta > 0.0 and 0.0 <= alt <= ta:
+            return True
+        if z - BS[j, B.LG_Z_REF] >= _PROGRESS_M:
+            BS[j, B.LG_Z_REF] = z
+            BS[j, B.LG_T_REF] = t
+    else:
+        if z <= BS[j, c + B.LEG_TARGET]:
+            return True
+        if BS[j, B.LG_Z_REF] - z >= _PROGRESS_M:
+            BS[j, B.LG_Z_REF] = z
+            BS[j, B.LG_T_REF] = t
+    hover = BS[j, c + B.LEG_HOVER]
+    if hover > 0.0 and t - BS[j, B.LG_T_REF] >= hover:
+        return True
+    return False
+
+
+@njit
+def yo_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """Yo.step: the leg's requests and hover timing; an inflection or the yo's end: WAKE.
+
+    A leg that ends while another behaviour held the pump is neither counted nor reported: the
+    next leg starts in this cycle without an event, as in Python.
+    """
+    owned = F[FL.PREV_BPUMP_OWNER] == float(j) or F[FL.CYCLE_INDEX] == 0.0
+    if not owned:
+        BS[j, B.LG_Z_REF] = F[FL.M_DEPTH]
+        BS[j, B.LG_T_REF] = F[FL.T]
+    if _leg_step(F, BS, j):
+        if owned:
+            return _WAKE  # the inflection event
+        new = _CLIMBING if BS[j, B.LG_DIR] == _DIVING else _DIVING
+        n_half = BS[j, B.LG_N_HALF]
+        if 0.0 < n_half <= BS[j, B.LG_HALF_DONE]:
+            if BS[j, B.LG_END_ACTION] == 2.0:
+                BS[j, B.LG_HALF_DONE] = 0.0
+            else:
+                return _WAKE  # complete
+        _start_leg(F, BS, j, new)
+        _leg_step(F, BS, j)
+    return _OK
+
+
+@njit
+def leg_once_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """DiveTo.step / ClimbTo.step: the leg's requests; its end (an inflection, complete): WAKE."""
+    return _WAKE if _leg_step(F, BS, j) else _OK
+
+
+@njit
+def prepare_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """PrepareToDive.step: hold at the surface; the fix or the wait's end completes it (WAKE)."""
+    hold_at_surface(F, float(j))
+    if F[FL.GPS_FIX] != 0.0 or F[FL.T] - BS[j, B.T_STARTED] >= BS[j, B.PD_WAIT_TIME]:
+        return _WAKE
+    return _OK
+
+
+@njit
+def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """GotoWpt.step: the distance and heading to the waypoint (reaching or passing it: WAKE)."""
+    wx = BS[j, B.GW_WX]
+    wy = BS[j, B.GW_WY]
+    dx = wx - F[B.DR_X]
+    dy = wy - F[B.DR_Y]
+    dist = math.hypot(dx, dy)
+    F[FL.M_DIST_TO_WPT] = dist
+    sw = BS[j, B.GW_STOP_WHEN]
+    passed = False
+    if sw == 8.0 or sw == 12.0 or sw == 15.0:
+        lx = wx - BS[j, B.GW_START_X]
+        ly = wy - BS[j, B.GW_START_Y]
+        passed = lx * dx + ly * dy < 0.0
+    if (sw == 7.0 or sw == 8.0 or sw == 12.0 or sw == 15.0) and (dist < BS[j, B.GW_RADIUS] or passed):
+        return _WAKE
+    hd = heading_to(F, dx, dy, dist)
+    want_heading(F, float(j), hd % _TWO_PI)
+    return _OK
+
+
+@njit
+def set_heading_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """SetHeading.step after its stop condition (checked by the caller): the heading or the fin."""
+    if BS[j, B.SH_USE] == 1.0:
+        want_heading(F, float(j), BS[j, B.SH_VALUE])
+    else:
+        want_fin(F, float(j), BS[j, B.SH_VALUE])
+    return _OK
+
+
+@njit
+def heading_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int:
+    """HeadingList.step: the heading of the row in force (the end, or a new row -- an event: WAKE)."""
+    tb = F[FL.T] if BS[j, B.HL_TIME_BASE] == 0.0 else F[FL.T] - BS[j, B.T_STARTED]
+    end = BS[j, B.HL_END_SECS]
+    if 0.0 <= end <= tb:
+        return _WAKE
+    k = int(BS[j, B.HL_K])
+    n = int(BS[j, B.N_ROWS])
+    while k + 1 < n and BD[j, k + 1, B.HL_COL_T] <= tb:
+        k += 1
+    if k != int(BS[j, B.HL_K]):
+        return _WAKE
+    want_heading(F, float(j), BD[j, k if k >= 0 else 0, B.HL_COL_HEADING])
+    return _OK
+
+
+@njit
+def drift_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """DriftAtDepth.step: the pump PID on the depth (reaching the band, or its end: WAKE)."""
+    z = F[FL.M_DEPTH]
+    dt = F[FL.DT]
+    w = (z - BS[j, B.DD_Z_PREV]) / dt if dt > 0.0 else 0.0
+    BS[j, B.DD_Z_PREV] = z
+    err = z - BS[j, B.DD_TARGET]
+    if abs(err) <= BS[j, B.DD_BAND]:
+        if BS[j, B.DD_T_IN] < 0.0:
+            return _WAKE  # the at_depth event
+        BS[j, B.DD_NEUTRAL] += _KI * err * dt
+        if 0.0 <= BS[j, B.DD_HOVER_FOR] <= F[FL.T] - BS[j, B.DD_T_IN]:
+            return _WAKE
+    me = float(j)
+    want_bpump(F, me, BS[j, B.DD_NEUTRAL] + _KP * err + _KD * w)
+    up = BS[j, B.DD_USE_PITCH]
+    want_pitch(F, me, up if (up == 1.0 or up == 2.0 or up == 3.0) else 3.0, BS[j, B.DD_PITCH])
+    want_fin(F, me, 0.0)
+    return _OK
+
+
+@njit
+def nop_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """NopCmds.step: hold the controls at their commands in force (its end: WAKE)."""
+    secs = BS[j, B.NC_SECS]
+    if 0.0 <= secs <= F[FL.T] - BS[j, B.T_STARTED]:
+        return _WAKE
+    me = float(j)
+    if BS[j, B.NC_HEADING] != 0.0:
+        want_fin(F, me, 0.0)
+    if BS[j, B.NC_PITCH] != 0.0:
+        want_pitch(F, me, 1.0, F[FL.C_BATTPOS])
+    if BS[j, B.NC_BPUMP] != 0.0:
+        want_bpump(F, me, F[FL.C_DE_OIL_VOL])
+    return _OK
