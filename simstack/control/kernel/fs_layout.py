@@ -90,7 +90,49 @@ IDLE_CYCLES = 71  #: _idle_cycles
 ABORT_PHASE = 72  #: _abort_phase
 ABORT_T_SURFACE = 73  #: s
 
-# -- dead reckoning (DR_*), heading autopilot (AP_*), pitch servo (SV_*): fsA adds these below
+# -- dead reckoning (DR_*), heading autopilot (AP_*), pitch servo (SV_*) follow CORE_END
 CORE_END = 74  #: the first index after the fields above
+
+# -- dead reckoning (fs.dr, simstack.control.dead_reckoning.DeadReckoning; LMC metres)
+DR_X = 74  #: m: dr.x
+DR_Y = 75  #: m: dr.y
+DR_STATE = 76  #: x_dr_state (0 mission_start, 1 underwater, 2 awaiting_fix, 3 awaiting_postfix, 4 awaiting_dive)
+DR_SPEED = 77  #: m/s: dr.speed (m_speed)
+DR_AVG_SPEED = 78  #: m/s: dr.avg_speed (m_avg_speed)
+DR_WATER_VX = 79  #: m/s: dr.water_vx (m_water_vx)
+DR_WATER_VY = 80  #: m/s: dr.water_vy
+DR_T_LAST_FIX = 81  #: s
+DR_SURF_X = 82  #: m
+DR_SURF_Y = 83  #: m
+DR_T_SURF = 84  #: s
+DR_FIX_X = 85  #: m
+DR_FIX_Y = 86  #: m
+DR_MIN_PITCH = 87  #: rad: u_min_pitch_for_speed
+DR_MAX_SPEED = 88  #: m/s: u_max_dr_speed
+DR_AVG_ALPHA = 89  #: u_avg_speed_alpha
+DR_FIXES = 90  #: count
+DR_WATER_ESTIMATES = 91  #: count
+DR_LAST_DR_TIME = 92  #: s
+DR_AOA = 93  #: rad: |u_angle_of_attack|
+
+# -- heading autopilot (fs.ap, simstack.control.autopilot.HeadingAutopilot)
+AP_KP = 94  #: rad/rad: u_hd_fin_ap_gain
+AP_KI = 95  #: rad/(rad s): u_hd_fin_ap_igain
+AP_KD = 96  #: rad/(rad/s): u_hd_fin_ap_dgain
+AP_FIN_MAX = 97  #: rad: f_fin_safety_max
+AP_DEADBAND = 98  #: rad: u_heading_deadband
+AP_INT_DIVE = 99  #: rad s: ap.ints[0]
+AP_INT_CLIMB = 100  #: rad s: ap.ints[1]
+AP_OWNER = 101  #: owner position of ap.owner (-1 none, -2 the flight software's holder)
+
+# -- pitch servo (fs.servo, simstack.control.autopilot.PitchServo)
+SV_GAIN = 102  #: in/rad: u_pitch_ap_gain
+SV_DEADBAND = 103  #: rad: u_pitch_ap_deadband
+SV_MAX_STEP = 104  #: in: u_pitch_max_delta_battpos
+SV_LO = 105  #: in
+SV_HI = 106  #: in
+SV_SETTLED = 107  #: 0/1
+
+FS_END = 108  #: the first index after the DR / AP / SV fields
 
 F_SIZE = 160  #: length of F (room for the DR / AP / SV fields)
