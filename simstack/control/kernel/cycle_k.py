@@ -1,0 +1,188 @@
+"""The flight software's cycle compiled: :meth:`simstack.control.flight.FlightSoftware.cycle` over arrays.
+
+Why: the Python cycle costs ~9 us, more than a whole cycle's budget at 10,000 mission-h per CPU-minute.
+:func:`fs_cycle` does the same floating-point operations on the same values over ``F`` / ``R`` / ``C``
+(:mod:`simstack.control.kernel.fs_layout`, :mod:`simstack.control.kernel.io_layout`) and the behaviours'
+``BK`` / ``BS`` / ``BD``, so numba can compile it. It flies only cycles in which Python reports no
+event; on anything else (the first cycle, a GPS fix, the dive, no origin yet, the abort sequence, a
+behaviour's WAKE, the mission's end) it returns ``WAKE`` and the caller, which restores the arrays,
+lets the Python flight software fly that cycle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from simstack.control.dead_reckoning import AWAITING_FIX, MISSION_START, UNDERWATER
+from simstack.control.flight_api import RUNNING
+from simstack.control.kernel import fs_layout as L
+from simstack.control.kernel import io_layout as IO
+from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
+from simstack.control.kernel.dr_k import dr_step
+from simstack.jit import njit
+
+__all__ = ["OK", "WAKE", "ddmm_to_deg", "fs_gps", "fs_readings", "fs_control"]
+
+OK = 0  #: the cycle was flown
+WAKE = 1  #: the Python flight software must fly this cycle (the caller restores the arrays first)
+NO_OWNER = -1.0
+GPS_INVALID = 69696969.0  #: DDMM: what the receiver reports without a fix (flight._GPS_INVALID)
+
+
+@njit
+def ddmm_to_deg(v: float) -> float:
+    """simstack.geo.ddmm_to_deg_scalar: signed DDMM.mmm -> decimal degrees."""
+    a = -v if v < 0 else v
+    d = math.floor(a / 100.0)
+    deg = d + (a - 100.0 * d) / 60.0
+    return -deg if v < 0 else deg
+
+
+@njit
+def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
+    """FlightSoftware._gps (the receiver reports a fix and the GPS is on) for the fixes that are no
+    event: at the surface after the first fix, DeadReckoning.fix puts the position on the fix. WAKE
+    for the first fix after a dive or of the mission (events) and without an origin (it sets one)."""
+    F[L.GPS_FIX] = 0.0
+    glat, glon = R[IO.R_GPS_LAT], R[IO.R_GPS_LON]
+    if glat == GPS_INVALID or glon == GPS_INVALID:
+        return OK
+    if F[L.HAS_ORIGIN] == 0.0:
+        return WAKE
+    lat_d, lon_d = ddmm_to_deg(glat), ddmm_to_deg(glon)
+    x, y = (lon_d - F[L.LON0]) * F[L.M_PER_LON], (lat_d - F[L.LAT0]) * F[L.M_PER_LAT]
+    st = F[L.DR_STATE]
+    if st != UNDERWATER:
+        if st == AWAITING_FIX or st == MISSION_START:
+            return WAKE
+        F[L.GPS_FIX] = 1.0
+        F[L.M_GPS_LAT], F[L.M_GPS_LON] = glat, glon
+        F[L.DR_X], F[L.DR_Y] = x, y
+        F[L.DR_T_LAST_FIX] = F[L.T]
+        F[L.DR_FIXES] += 1.0
+    return OK
+
+
+@njit
+def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
+    """The first part of FlightSoftware.cycle: the clock and readings ``R``, the heading rate (rad/s),
+    the GPS (:func:`fs_gps`), the dive check (WAKE: an event) and the dead reckoning over the last
+    cycle. WAKE on the first cycle (it sets the clock's zero and the commands from the actuators) and
+    where Python's behaviours step would not run the behaviours (no origin yet: the first-fix wait;
+    the abort sequence; a mission already over)."""
+    if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.ABORT_PHASE] != 0.0 or F[L.STATUS] != RUNNING:
+        return WAKE
+    depth = R[IO.R_DEPTH]
+    if F[L.DR_STATE] != UNDERWATER and depth > F[L.U_DIVE_DEPTH]:
+        return WAKE
+    t_abs = R[IO.R_PRESENT_TIME]
+    dt = t_abs - F[L.M_PRESENT_TIME]
+    F[L.DT] = dt
+    F[L.M_PRESENT_TIME] = t_abs
+    F[L.T] = t_abs - F[L.T0_ABS]
+    depth_prev, pitch_prev, hd_prev = F[L.M_DEPTH], F[L.M_PITCH], F[L.M_HEADING]
+    pitch = R[IO.R_PITCH]
+    hd = R[IO.R_HEADING]
+    F[L.M_DEPTH] = depth
+    F[L.PITCH_PREV] = pitch_prev
+    F[L.M_PITCH] = pitch
+    F[L.M_HEADING] = hd
+    F[L.M_ROLL] = R[IO.R_ROLL]
+    F[L.M_ALTITUDE] = R[IO.R_ALTITUDE]
+    F[L.M_BATTPOS] = R[IO.R_BATTPOS]
+    F[L.M_OIL] = R[IO.R_DE_OIL_VOL]
+    F[L.M_FIN] = R[IO.R_FIN]
+    F[L.M_BATTERY] = R[IO.R_BATTERY]
+    F[L.M_CHARGE] = R[IO.R_LITHIUM_BATTERY_RELATIVE_CHARGE]
+    if dt > 0.0:
+        d = hd - hd_prev
+        if d > math.pi:
+            d -= 2.0 * math.pi
+        elif d < -math.pi:
+            d += 2.0 * math.pi
+        F[L.M_HDG_RATE] = d / dt
+    if R[IO.R_GPS_STATUS] == 0.0 and F[L.C_GPS_ON] != 0.0:
+        if fs_gps(F, R) == WAKE:
+            return WAKE
+    else:
+        F[L.GPS_FIX] = 0.0
+    dr_step(F, dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, F[L.USE_CC] != 0.0)
+    return OK
+
+
+@njit
+def _heading(F: np.ndarray, dt: float) -> None:
+    """_control's heading: the fin a behaviour set (or 0 with no owner), else the autopilot's PID
+    (integrals cleared when the owner changes, held at the surface and while inflecting)."""
+    ho = F[L.HDG_OWNER]
+    w = F[L.WANT_FIN_VALUE]
+    if ho == NO_OWNER or w == w:
+        F[L.C_FIN] = 0.0 if ho == NO_OWNER else w
+        F[L.AP_OWNER] = NO_OWNER
+        ap_reset(F)
+    else:
+        if F[L.AP_OWNER] != ho:
+            F[L.AP_OWNER] = ho
+            ap_reset(F)
+        c_heading = F[L.WANT_C_HEADING]
+        F[L.C_HEADING] = c_heading
+        t = F[L.T]
+        freeze = (F[L.X_INFLECTING] != 0.0 or t - F[L.T_INFLECTION] < F[L.HOLDOFF]
+                  or F[L.M_DEPTH] <= F[L.U_REQD_DEPTH_AT_SURFACE])
+        F[L.C_FIN] = ap_fin(F, c_heading, F[L.M_HEADING], F[L.M_HDG_RATE], dt, freeze, F[L.M_PITCH] > 0.0)
+
+
+@njit
+def _pitch(F: np.ndarray) -> None:
+    """_control's pitch on the battery: the position itself (mode 1, clipped) or the servo (2 / 3),
+    which is told it is unsettled whenever the (mode, value) asked for changes."""
+    mode, val = F[L.PITCH_MODE], F[L.PITCH_VALUE]
+    if mode == 1.0:
+        b = val
+        hi, lo = F[L.BATT_HI], F[L.BATT_LO]
+        F[L.C_BATTPOS] = hi if b > hi else (lo if b < lo else b)
+    else:
+        if not (mode == F[L.SERVO_KEY_MODE] and val == F[L.SERVO_KEY_VALUE]):
+            F[L.SERVO_KEY_MODE] = mode
+            F[L.SERVO_KEY_VALUE] = val
+            F[L.SV_SETTLED] = 0.0
+        F[L.C_PITCH] = val
+        c_battpos = F[L.C_BATTPOS]
+        m_pitch = F[L.M_PITCH]
+        idle = (abs(F[L.M_BATTPOS] - c_battpos) < 0.05 and abs(F[L.M_OIL] - F[L.C_DE_OIL_VOL]) < 15.0
+                and abs(m_pitch - F[L.PITCH_PREV]) < F[L.PITCH_STEADY])
+        F[L.C_BATTPOS] = servo_battpos(F, val, m_pitch, F[L.M_BATTPOS], c_battpos, idle, mode == 2.0)
+
+
+@njit
+def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
+    """FlightSoftware._control: heading, buoyancy, the end of an inflection, pitch, the surface kit,
+    the cycle closed (owners remembered, cycle counted) and the commands into ``C``. WAKE when the
+    mission is no longer running (Python reports its end)."""
+    _heading(F, dt)
+    if F[L.BPUMP_OWNER] != NO_OWNER:
+        v = F[L.BPUMP_VALUE]
+        pm = F[L.PUMP_MAX]
+        F[L.C_DE_OIL_VOL] = pm if v > pm else (-pm if v < -pm else v)
+    if F[L.X_INFLECTING] != 0.0 and F[L.T] - F[L.T_INFLECTION] > 3.0 * F[L.U_CYCLE_TIME] \
+            and abs(F[L.M_OIL] - F[L.C_DE_OIL_VOL]) < 15.0:
+        F[L.X_INFLECTING] = 0.0
+    if F[L.PITCH_OWNER] != NO_OWNER:
+        _pitch(F)
+    on = 1.0 if F[L.SURFACE_KIT] != 0.0 else 0.0
+    F[L.C_GPS_ON] = on
+    F[L.C_AIR_PUMP] = on
+    F[L.PREV_HDG_OWNER] = F[L.HDG_OWNER]
+    F[L.PREV_PITCH_OWNER] = F[L.PITCH_OWNER]
+    F[L.PREV_BPUMP_OWNER] = F[L.BPUMP_OWNER]
+    F[L.CYCLE_INDEX] += 1.0
+    if F[L.STATUS] != RUNNING:
+        return WAKE
+    C[IO.C_FIN] = F[L.C_FIN]
+    C[IO.C_BATTPOS] = F[L.C_BATTPOS]
+    C[IO.C_DE_OIL_VOL] = F[L.C_DE_OIL_VOL]
+    C[IO.C_GPS_ON] = on
+    C[IO.C_AIR_PUMP] = on
+    return OK

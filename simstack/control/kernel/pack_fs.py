@@ -1,0 +1,195 @@
+"""Pack a :class:`~simstack.control.flight.FlightSoftware` into the compiled cycle's arrays, and back.
+
+Why: the Python objects stay the source of truth between compiled runs. ``pack_fs`` copies the
+flight software, its dead reckoning, heading autopilot and pitch servo into ``F``
+(:mod:`simstack.control.kernel.fs_layout`) and its behaviours into ``BK`` / ``BS`` / ``BD``
+(:mod:`simstack.control.kernel.pack_behaviors`); ``unpack_fs`` copies everything back, so the
+Python flight software can fly the next cycle (an event) as if it had flown them all.
+Owners (of a control, of the autopilot) are positions in ``fs.cycle_list``, -1 for None and -2
+for the flight software's own holder; booleans are 0.0 / 1.0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from simstack.control import flight as _flight
+from simstack.control.autopilot import HeadingAutopilot, PitchServo
+from simstack.control.dead_reckoning import DeadReckoning
+from simstack.control.kernel import fs_layout as L
+
+__all__ = ["FSArrays", "supported_fs", "pack_fs", "unpack_fs"]
+
+NO_OWNER = -1.0  #: None
+HOLDER = -2.0  #: the flight software's own requests (first-fix wait, abort)
+
+#: (F index, attribute of the FlightSoftware): plain numbers and booleans
+FS_ATTRS: tuple[tuple[int, str], ...] = (
+    (L.U_CYCLE_TIME, "u_cycle_time"), (L.USE_CC, "use_cc"), (L.U_REQD_DEPTH_AT_SURFACE, "u_reqd_depth_at_surface"),
+    (L.U_IRIDIUM_CALL_SECS, "u_iridium_call_secs"), (L.F_MAX_WORKING_DEPTH, "f_max_working_depth"),
+    (L.U_DIVE_DEPTH, "u_dive_depth"), (L.PUMP_MAX, "pump_max"), (L.BATT_LO, "batt_lo"), (L.BATT_HI, "batt_hi"),
+    (L.SURFACE_BATTPOS, "surface_battpos"), (L.HOLDOFF, "holdoff"), (L.PITCH_STEADY, "pitch_steady"),
+    (L.CYCLE_INDEX, "cycle_index"), (L.T0_ABS, "t0_abs"), (L.M_PRESENT_TIME, "m_present_time"), (L.T, "t"),
+    (L.DT, "dt"), (L.M_DEPTH, "m_depth"), (L.M_PITCH, "m_pitch"), (L.M_HEADING, "m_heading"), (L.M_ROLL, "m_roll"),
+    (L.M_ALTITUDE, "m_altitude"), (L.M_BATTERY, "m_battery"), (L.M_CHARGE, "m_lithium_battery_relative_charge"),
+    (L.M_BATTPOS, "m_battpos"), (L.M_OIL, "m_oil"), (L.M_FIN, "m_fin"), (L.M_HDG_RATE, "m_hdg_rate"),
+    (L.M_GPS_LAT, "m_gps_lat"), (L.M_GPS_LON, "m_gps_lon"), (L.GPS_FIX, "gps_fix"), (L.PITCH_PREV, "_pitch_prev"),
+    (L.HAS_ORIGIN, "has_origin"), (L.LAT0, "lat0"), (L.LON0, "lon0"), (L.M_PER_LAT, "m_per_lat"),
+    (L.M_PER_LON, "m_per_lon"), (L.M_DIST_TO_WPT, "m_dist_to_wpt"), (L.X_HIT_A_WAYPOINT, "x_hit_a_waypoint"),
+    (L.T_LAST_COMMS, "t_last_comms"), (L.WANT_C_HEADING, "want_c_heading"), (L.PITCH_MODE, "pitch_mode"),
+    (L.PITCH_VALUE, "pitch_value"), (L.BPUMP_VALUE, "bpump_value"), (L.SURFACE_KIT, "surface_kit"),
+    (L.C_HEADING, "c_heading"), (L.C_FIN, "c_fin"), (L.C_PITCH, "c_pitch"), (L.C_BATTPOS, "c_battpos"),
+    (L.C_DE_OIL_VOL, "c_de_oil_vol"), (L.C_GPS_ON, "c_gps_on"), (L.C_AIR_PUMP, "c_air_pump"),
+    (L.X_INFLECTING, "x_inflecting"), (L.T_INFLECTION, "t_inflection"), (L.X_WPT_INDEX, "x_wpt_index"),
+    (L.C_WPT_X, "c_wpt_x"), (L.C_WPT_Y, "c_wpt_y"), (L.C_WPT_LAT, "c_wpt_lat"), (L.C_WPT_LON, "c_wpt_lon"),
+    (L.M_TOT_NUM_INFLECTIONS, "m_tot_num_inflections"), (L.STATUS, "status"), (L.SURFACINGS, "surfacings"),
+    (L.IDLE_CYCLES, "_idle_cycles"), (L.ABORT_PHASE, "_abort_phase"), (L.ABORT_T_SURFACE, "_abort_t_surface"),
+)
+#: (F index, attribute of the FlightSoftware) holding a behaviour, the holder or None
+OWNER_ATTRS: tuple[tuple[int, str], ...] = (
+    (L.HDG_OWNER, "hdg_owner"), (L.PITCH_OWNER, "pitch_owner"), (L.BPUMP_OWNER, "bpump_owner"),
+    (L.PREV_HDG_OWNER, "prev_hdg_owner"), (L.PREV_PITCH_OWNER, "prev_pitch_owner"),
+    (L.PREV_BPUMP_OWNER, "prev_bpump_owner"),
+)
+#: (F index, attribute of fs.dr)
+DR_ATTRS: tuple[tuple[int, str], ...] = (
+    (L.DR_X, "x"), (L.DR_Y, "y"), (L.DR_STATE, "state"), (L.DR_SPEED, "speed"), (L.DR_AVG_SPEED, "avg_speed"),
+    (L.DR_WATER_VX, "water_vx"), (L.DR_WATER_VY, "water_vy"), (L.DR_T_LAST_FIX, "t_last_fix"),
+    (L.DR_SURF_X, "surf_x"), (L.DR_SURF_Y, "surf_y"), (L.DR_T_SURF, "t_surf"), (L.DR_FIX_X, "fix_x"),
+    (L.DR_FIX_Y, "fix_y"), (L.DR_MIN_PITCH, "min_pitch"), (L.DR_MAX_SPEED, "max_speed"),
+    (L.DR_AVG_ALPHA, "avg_alpha"), (L.DR_FIXES, "fixes"), (L.DR_WATER_ESTIMATES, "water_estimates"),
+    (L.DR_LAST_DR_TIME, "last_dr_time"), (L.DR_AOA, "aoa"),
+)
+#: (F index, attribute of fs.ap) (its integrals and owner are handled apart)
+AP_ATTRS: tuple[tuple[int, str], ...] = (
+    (L.AP_KP, "kp"), (L.AP_KI, "ki"), (L.AP_KD, "kd"), (L.AP_FIN_MAX, "fin_max"), (L.AP_DEADBAND, "deadband"),
+)
+#: (F index, attribute of fs.servo)
+SV_ATTRS: tuple[tuple[int, str], ...] = (
+    (L.SV_GAIN, "gain"), (L.SV_DEADBAND, "deadband"), (L.SV_MAX_STEP, "max_step"), (L.SV_LO, "lo"),
+    (L.SV_HI, "hi"), (L.SV_SETTLED, "settled"),
+)
+
+
+@dataclass
+class FSArrays:
+    """The compiled cycle's flight-software arrays: ``F`` (float64 [F_SIZE]) and the behaviours'
+    ``BK`` (int64 kind per entry of ``fs.cycle_list``), ``BS`` (float64 state rows), ``BD`` (float64 data)."""
+
+    F: np.ndarray
+    BK: np.ndarray
+    BS: np.ndarray
+    BD: np.ndarray
+
+
+def _owner_pos(fs: Any, b: Any) -> float:
+    """``b`` as an owner number: its position in ``fs.cycle_list`` (by identity), -1 None, -2 the holder."""
+    if b is None:
+        return NO_OWNER
+    if b is _flight._Holder:
+        return HOLDER
+    for i, c in enumerate(fs.cycle_list):
+        if c is b:
+            return float(i)
+    raise ValueError(f"owner {b!r} is not in the flight software's cycle list")
+
+
+def _owner_obj(fs: Any, v: float) -> Any:
+    """The owner number ``v`` back as the object (None, the holder, a behaviour of ``fs.cycle_list``)."""
+    if v == NO_OWNER:
+        return None
+    if v == HOLDER:
+        return _flight._Holder
+    return fs.cycle_list[int(v)]
+
+
+def _owners(fs: Any) -> list[Any]:
+    return [getattr(fs, a) for _, a in OWNER_ATTRS] + [fs.ap.owner]
+
+
+def supported_fs(fs: Any) -> str | None:
+    """None when the compiled cycle can fly ``fs``, else why not (one line).
+
+    The kernel mirrors :class:`FlightSoftware` itself with its own dead reckoning, autopilot and
+    servo; a subclass or replaced part may fly differently, so it is refused.
+    """
+    if type(fs) is not _flight.FlightSoftware:
+        return f"the flight software is a {type(fs).__name__}, not a FlightSoftware"
+    for part, cls in (("dr", DeadReckoning), ("ap", HeadingAutopilot), ("servo", PitchServo)):
+        if type(getattr(fs, part)) is not cls:
+            return f"fs.{part} is a {type(getattr(fs, part)).__name__}, not a {cls.__name__}"
+    holder_or_listed = [_flight._Holder, None, *fs.cycle_list]
+    for o in _owners(fs):
+        if not any(o is c for c in holder_or_listed):
+            return f"a control owner ({o!r}) is neither a behaviour of the cycle list nor the flight software"
+    w = fs.want_fin_value
+    if w is not None and w != w:
+        return "want_fin_value is nan (the kernel's nan stands for None)"
+    return _behaviors_supported(fs)
+
+
+def _behaviors_supported(fs: Any) -> str | None:
+    """The behaviours' own check (kfsb's pack_behaviors), when it is there."""
+    return None
+
+
+def _pack_behaviors(fs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """BK, BS, BD of the behaviours (kfsb's pack_behaviors)."""
+    return np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0, 0))
+
+
+def _unpack_behaviors(arrays: FSArrays, fs: Any) -> None:
+    """The behaviours' state back from BK, BS, BD (kfsb's unpack_behaviors)."""
+
+
+def pack_fs(fs: Any) -> FSArrays:
+    """``fs`` (a :class:`FlightSoftware` that :func:`supported_fs` accepts) as the kernel's arrays."""
+    F = np.zeros(L.F_SIZE)
+    for i, a in FS_ATTRS:
+        F[i] = float(getattr(fs, a))
+    for i, a in OWNER_ATTRS:
+        F[i] = _owner_pos(fs, getattr(fs, a))
+    F[L.WANT_FIN_VALUE] = math.nan if fs.want_fin_value is None else float(fs.want_fin_value)
+    F[L.SERVO_KEY_MODE], F[L.SERVO_KEY_VALUE] = float(fs._servo_key[0]), float(fs._servo_key[1])
+    for part, attrs in ((fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)):
+        for i, a in attrs:
+            F[i] = float(getattr(part, a))
+    F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB] = float(fs.ap.ints[0]), float(fs.ap.ints[1])
+    F[L.AP_OWNER] = _owner_pos(fs, fs.ap.owner)
+    BK, BS, BD = _pack_behaviors(fs)
+    return FSArrays(F, BK, BS, BD)
+
+
+def _set(obj: Any, a: str, v: float) -> None:
+    """obj.a = v as the attribute's own type (bool, int or float), so the Python code sees what it wrote."""
+    old = getattr(obj, a)
+    if isinstance(old, bool):
+        setattr(obj, a, v != 0.0)
+    elif isinstance(old, int):
+        setattr(obj, a, int(v))
+    else:
+        setattr(obj, a, float(v))
+
+
+def unpack_fs(arrays: FSArrays, fs: Any) -> None:
+    """Everything of ``arrays`` back into ``fs``, its parts and its behaviours (the inverse of pack_fs)."""
+    F = arrays.F
+    for i, a in FS_ATTRS:
+        _set(fs, a, F[i])
+    for i, a in OWNER_ATTRS:
+        setattr(fs, a, _owner_obj(fs, F[i]))
+    w = F[L.WANT_FIN_VALUE]
+    fs.want_fin_value = None if w != w else float(w)
+    m0 = fs._servo_key[0]
+    mode = F[L.SERVO_KEY_MODE]
+    fs._servo_key = (int(mode) if isinstance(m0, int) else float(mode), float(F[L.SERVO_KEY_VALUE]))
+    for part, attrs in ((fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)):
+        for i, a in attrs:
+            _set(part, a, F[i])
+    fs.ap.ints[0], fs.ap.ints[1] = float(F[L.AP_INT_DIVE]), float(F[L.AP_INT_CLIMB])
+    fs.ap.owner = _owner_obj(fs, F[L.AP_OWNER])
+    _unpack_behaviors(arrays, fs)

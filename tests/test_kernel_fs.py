@@ -1,0 +1,159 @@
+"""The compiled flight-software cycle against the Python one, cycle by cycle, on a real mission.
+
+Why: the kernel (:mod:`simstack.control.kernel.cycle_k`) must be the Python
+:meth:`FlightSoftware.cycle` bit for bit wherever it does not wake the Python code. nsb3 is flown by the
+Python runner; at every cycle the flight software is packed, the kernel flies the cycle on a copy with
+the same readings, the Python cycle flies it, and then: if the kernel did not WAKE, Python must have
+reported no event, and the packed Python flight software must equal the kernel's ``F`` (``==``, nan ==
+nan) and the commands the kernel's ``C``. Both compiled and uncompiled (``SIMSTACK_NO_NUMBA=1``, in a
+subprocess: the switch is read when the kernels are defined).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run as a script (the uncompiled subprocess)
+    sys.path.insert(0, str(REPO))
+
+from drivers.environment import Environment  # noqa: E402
+from drivers.state import StartState  # noqa: E402
+from drivers.vehicle import comet  # noqa: E402
+from simstack.control.kernel import fs_layout as L  # noqa: E402
+from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS  # noqa: E402
+from simstack.control.kernel.pack_fs import pack_fs, unpack_fs, supported_fs  # noqa: E402
+from simstack.control.kernel import cycle_k  # noqa: E402
+from simstack.control.mission_file import load_mission  # noqa: E402
+from simstack.geo import LocalFrame  # noqa: E402
+from simstack.glidersim.runner import _start_flight_software, fly, make_driver  # noqa: E402
+from simstack.ocean import UniformCurrent  # noqa: E402
+
+NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
+HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the surface and the next dive
+
+#: the fields the behaviours write (the stand-in for behaviors_step copies them from the Python cycle)
+BEHAVIOR_FIELDS = (L.M_DIST_TO_WPT, L.X_HIT_A_WAYPOINT, L.T_LAST_COMMS, L.HDG_OWNER, L.PITCH_OWNER, L.BPUMP_OWNER,
+                   L.WANT_C_HEADING, L.WANT_FIN_VALUE, L.PITCH_MODE, L.PITCH_VALUE, L.BPUMP_VALUE, L.SURFACE_KIT,
+                   L.IDLE_CYCLES)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal element by element, nan equal to nan (and -0.0 to 0.0, as ``==`` has it)."""
+    return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+
+
+def _nsb3_flight(hours: float, check: Any) -> None:
+    """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) with the Python runner, ``check(fs, s, cycle)``
+    called in place of every flight-software cycle (it must call ``cycle(s)`` and return its commands)."""
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    fs = _start_flight_software(load_mission(str(NSB3)), (), drv)
+    assert supported_fs(fs) is None
+    py_cycle = fs.cycle
+    fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
+    fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=False)
+
+
+def compare_cycles(hours: float) -> dict[str, int]:
+    """The kernel and the Python cycle side by side over ``hours`` of nsb3; returns the counts."""
+    full = hasattr(cycle_k, "fs_cycle")
+    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0, "full_cycle": int(full),
+         "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
+
+    def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
+        a = pack_fs(fs)
+        F = a.F.copy()
+        R = np.array([s[k] for k in READINGS])
+        C = np.full(C_SIZE, -7.0)
+        n_ev = len(fs.events)
+        if full:
+            rc = cycle_k.fs_cycle(F, R, C, a.BK.copy(), a.BS.copy(), a.BD.copy())
+        cmds = py_cycle(s)
+        events = fs.events[n_ev:]
+        post = pack_fs(fs)
+        if not full:  # kfsb's behaviors_step not merged yet: the behaviours' outputs from the Python cycle
+            rc = cycle_k.fs_readings(F, R)
+            if rc == cycle_k.OK:
+                F[list(BEHAVIOR_FIELDS)] = post.F[list(BEHAVIOR_FIELDS)]
+                rc = cycle_k.fs_control(F, C, F[L.DT])
+        n["cycles"] += 1
+        n["event_cycles"] += bool(events)
+        if rc == cycle_k.WAKE:
+            n["wakes"] += 1
+            return cmds
+        assert rc == cycle_k.OK
+        assert not events or not full, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
+        if events:  # the stand-in cannot know a behaviour's event
+            return cmds
+        bad = [i for i in range(L.F_SIZE) if not _same(F[i:i + 1], post.F[i:i + 1])]
+        assert not bad, f"cycle {n['cycles']}: F differs at {bad}: kernel {F[bad]}, python {post.F[bad]}"
+        assert list(C) == [cmds[k] for k in COMMANDS], f"cycle {n['cycles']}: {C} vs {cmds}"
+        n["compared"] += 1
+        n["pid"] += F[L.HDG_OWNER] != -1.0 and F[L.WANT_FIN_VALUE] != F[L.WANT_FIN_VALUE]
+        n["servo"] += F[L.PITCH_OWNER] != -1.0 and F[L.PITCH_MODE] != 1.0
+        n["dr_underwater"] += F[L.DR_STATE] == 1.0
+        n["gps"] += F[L.GPS_FIX] == 1.0
+        return cmds
+
+    _nsb3_flight(hours, check)
+    return n
+
+
+def test_pack_unpack_pack_is_the_identity_on_every_cycle():
+    """pack -> unpack into the same flight software -> pack gives the same arrays, and the unpacked
+    flight software flies on exactly as before (the flight below is the Python one, unpacked every cycle)."""
+    n = [0]
+
+    def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
+        a = pack_fs(fs)
+        unpack_fs(a, fs)
+        b = pack_fs(fs)
+        assert _same(a.F, b.F) and _same(a.BS, b.BS) and _same(a.BD, b.BD) and np.array_equal(a.BK, b.BK)
+        n[0] += 1
+        return py_cycle(s)
+
+    _nsb3_flight(0.5, check)
+    assert n[0] > 300
+
+
+def _report(n: dict[str, int], how: str) -> None:
+    print(f"\n{how}: {n['cycles']} cycles, {n['compared']} compared bit for bit, {n['wakes']} WAKEs "
+          f"({100.0 * n['wakes'] / n['cycles']:.2f} %), {n['event_cycles']} with Python events; compared: "
+          f"{n['pid']} on the heading PID, {n['servo']} on the pitch servo, {n['dr_underwater']} dead reckoning, "
+          f"{n['gps']} GPS fixes")
+
+
+def _check_counts(n: dict[str, int]) -> None:
+    assert n["cycles"] > 2000
+    assert n["compared"] > 0.9 * n["cycles"]
+    # every branch is crossed: the PID and dead reckoning nearly always, the servo in the climb to the surface
+    assert min(n["pid"], n["dr_underwater"]) > 0.5 * n["cycles"] and n["servo"] > 10 and n["gps"] > 10
+    assert n["wakes"] >= n["event_cycles"] if n["full_cycle"] else True
+
+
+def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
+    n = compare_cycles(HOURS)
+    _report(n, "compiled")
+    _check_counts(n)
+
+
+def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3():
+    env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
+    r = subprocess.run([sys.executable, __file__, str(HOURS)], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    n = json.loads(r.stdout.strip().splitlines()[-1])
+    _report(n, "uncompiled")
+    _check_counts(n)
+
+
+if __name__ == "__main__":
+    print(json.dumps({k: int(v) for k, v in compare_cycles(float(sys.argv[1])).items()}))
