@@ -21,50 +21,19 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
-from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
-from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
-                                                    unpack_behaviors)
+from simstack.control.kernel.pack_behaviors import kind_of, pack_behaviors, supported_behaviors, unpack_behaviors
+from simstack.control.kernel.pack_fs import pack_fs
 from simstack.control.mission_file import load_mission
 from simstack.geo import LocalFrame
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
 
 ROOT = Path(__file__).resolve().parents[1]
-NAN = float("nan")
-
-#: the flight software's attributes the behaviours read or write, with their F index
-_ATTRS = (
-    ("use_cc", FL.USE_CC), ("u_reqd_depth_at_surface", FL.U_REQD_DEPTH_AT_SURFACE),
-    ("u_iridium_call_secs", FL.U_IRIDIUM_CALL_SECS), ("f_max_working_depth", FL.F_MAX_WORKING_DEPTH),
-    ("pump_max", FL.PUMP_MAX), ("surface_battpos", FL.SURFACE_BATTPOS), ("cycle_index", FL.CYCLE_INDEX),
-    ("m_present_time", FL.M_PRESENT_TIME), ("t", FL.T), ("dt", FL.DT), ("m_depth", FL.M_DEPTH),
-    ("m_altitude", FL.M_ALTITUDE), ("m_battery", FL.M_BATTERY), ("m_lithium_battery_relative_charge", FL.M_CHARGE),
-    ("gps_fix", FL.GPS_FIX), ("has_origin", FL.HAS_ORIGIN), ("m_dist_to_wpt", FL.M_DIST_TO_WPT),
-    ("x_hit_a_waypoint", FL.X_HIT_A_WAYPOINT), ("t_last_comms", FL.T_LAST_COMMS),
-    ("want_c_heading", FL.WANT_C_HEADING), ("pitch_mode", FL.PITCH_MODE), ("pitch_value", FL.PITCH_VALUE),
-    ("bpump_value", FL.BPUMP_VALUE), ("surface_kit", FL.SURFACE_KIT), ("c_battpos", FL.C_BATTPOS),
-    ("c_de_oil_vol", FL.C_DE_OIL_VOL), ("status", FL.STATUS), ("_idle_cycles", FL.IDLE_CYCLES),
-    ("_abort_phase", FL.ABORT_PHASE))
-_OWNERS = (("hdg_owner", FL.HDG_OWNER), ("pitch_owner", FL.PITCH_OWNER), ("bpump_owner", FL.BPUMP_OWNER),
-           ("prev_hdg_owner", FL.PREV_HDG_OWNER), ("prev_pitch_owner", FL.PREV_PITCH_OWNER),
-           ("prev_bpump_owner", FL.PREV_BPUMP_OWNER))
-_DR = (("x", B.DR_X), ("y", B.DR_Y), ("state", B.DR_STATE), ("speed", B.DR_SPEED), ("avg_speed", B.DR_AVG_SPEED),
-       ("water_vx", B.DR_WATER_VX), ("water_vy", B.DR_WATER_VY))
-
 
 def pack_f(fs: FlightSoftware) -> np.ndarray:
-    """The F fields the behaviours use (the rest nan), from the flight software's attributes."""
-    F = np.full(FL.F_SIZE, NAN)
-    for attr, i in _ATTRS:
-        F[i] = float(getattr(fs, attr))
-    wf = fs.want_fin_value
-    F[FL.WANT_FIN_VALUE] = NAN if wf is None else float(wf)
-    for attr, i in _OWNERS:
-        F[i] = owner_code(fs.cycle_list, getattr(fs, attr))
-    for attr, i in _DR:
-        F[i] = float(getattr(fs.dr, attr))
-    return F
+    """F of the flight software (kfsa's pack_fs: every field, so a stray write of the kernel shows)."""
+    return pack_fs(fs).F
 
 
 def _bits(a: np.ndarray) -> np.ndarray:
@@ -120,11 +89,11 @@ def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: str, hours: float) -
 
 
 def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyPatch) -> None:
-    """4 h of nsb3: a 3-hourly surfacing, the waypoint list, ~70 inflections; every quiet cycle equal."""
-    cmp = _fly_compared(monkeypatch, "missions/comet/missions/nsb3.mi", 4.0)
+    """24 h of nsb3: the 3- and 12-hourly surfacings, the waypoint list, ~270 inflections; every quiet cycle equal."""
+    cmp = _fly_compared(monkeypatch, "missions/comet/missions/nsb3.mi", 24.0)
     print(f"nsb3: {cmp.cycles} cycles, {cmp.wakes} wakes ({100.0 * cmp.wakes / cmp.cycles:.2f} %), "
           f"{cmp.event_cycles} with events or state changes, {cmp.quiet_wakes} wakes without")
-    assert cmp.cycles > 3000
+    assert cmp.cycles > 19000
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
     # every wake is a cycle Python reports on (or the first cycle, before any origin)
     assert cmp.quiet_wakes <= 1
@@ -144,6 +113,5 @@ def test_pack_unpack_pack_is_identity() -> None:
         BK2, BS2, BD2 = pack_behaviors(fs)
         assert np.array_equal(BK, BK2) and np.array_equal(_bits(BS), _bits(BS2)) and np.array_equal(BD, BD2)
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
-        for j, b in enumerate(fs.cycle_list):
-            assert owner_from_code(fs.cycle_list, owner_code(fs.cycle_list, b)) is b
-            assert kind_of(b) == BK[j]
+        assert supported_behaviors(fs) is None
+        assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()

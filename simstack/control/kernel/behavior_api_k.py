@@ -75,12 +75,12 @@ def heading_to(F: np.ndarray, dx: float, dy: float, dist: float) -> float:
     into the estimated current when u_use_current_correction is on and a mean speed is known."""
     if not (F[FL.USE_CC] != 0.0 and dist > 0.0):
         return math.atan2(dx, dy)
-    v = F[B.DR_AVG_SPEED]
+    v = F[FL.DR_AVG_SPEED]
     if v <= 0.0:
         return math.atan2(dx, dy)
     ex, ey = dx / dist, dy / dist
     nx, ny = ey, -ex
-    w_across = F[B.DR_WATER_VX] * nx + F[B.DR_WATER_VY] * ny
+    w_across = F[FL.DR_WATER_VX] * nx + F[FL.DR_WATER_VY] * ny
     s = -w_across / v
     if s > 1.0:
         s = 1.0

@@ -52,7 +52,7 @@ def abend_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
             return _WAKE
     if BS[j, B.AB_MAX_WPT] > 0.0 and F[FL.M_DIST_TO_WPT] > BS[j, B.AB_MAX_WPT]:
         return _WAKE
-    under = F[B.DR_STATE] == _UNDERWATER
+    under = F[FL.DR_STATE] == _UNDERWATER
     if BS[j, B.AB_SAMEDEPTH] > 0.0 and t >= BS[j, B.AB_T_NEXT_SAME]:
         BS[j, B.AB_T_NEXT_SAME] = t + BS[j, B.AB_SAMEDEPTH_DT]
         z = F[FL.M_DEPTH]
@@ -63,7 +63,7 @@ def abend_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
             return _WAKE
     if BS[j, B.AB_STALLED] > 0.0 and t >= BS[j, B.AB_T_NEXT_STALL]:
         BS[j, B.AB_T_NEXT_STALL] = t + BS[j, B.AB_STALLED_DT]
-        if not under or F[B.DR_SPEED] >= 0.05:
+        if not under or F[FL.DR_SPEED] >= 0.05:
             BS[j, B.AB_T_MOVING] = t
         elif t - BS[j, B.AB_T_MOVING] >= BS[j, B.AB_STALLED]:
             return _WAKE
@@ -119,8 +119,8 @@ def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int
     i = int(BS[j, B.GL_I])
     wx = BD[j, i, B.GL_COL_X]
     wy = BD[j, i, B.GL_COL_Y]
-    dx = wx - F[B.DR_X]
-    dy = wy - F[B.DR_Y]
+    dx = wx - F[FL.DR_X]
+    dy = wy - F[FL.DR_Y]
     dist = math.sqrt(dx * dx + dy * dy)
     F[FL.M_DIST_TO_WPT] = dist
     if dist < BS[j, B.GL_RADIUS]:
@@ -227,8 +227,8 @@ def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
     """GotoWpt.step: the distance and heading to the waypoint (reaching or passing it: WAKE)."""
     wx = BS[j, B.GW_WX]
     wy = BS[j, B.GW_WY]
-    dx = wx - F[B.DR_X]
-    dy = wy - F[B.DR_Y]
+    dx = wx - F[FL.DR_X]
+    dy = wy - F[FL.DR_Y]
     dist = math.hypot(dx, dy)
     F[FL.M_DIST_TO_WPT] = dist
     sw = BS[j, B.GW_STOP_WHEN]

@@ -171,11 +171,3 @@ NC_SECS = K0 + 3  #: s (< 0 for ever)
 
 NB = K0 + 32  #: columns of BS
 BD_COLS = 4  #: columns of BD
-
-# -- what the behaviours read of the dead reckoning: kfsa's DR_* fields of fs_layout
-try:
-    from simstack.control.kernel.fs_layout import (DR_AVG_SPEED, DR_SPEED, DR_STATE, DR_WATER_VX,  # noqa: F401
-                                                   DR_WATER_VY, DR_X, DR_Y)
-except ImportError:  # TODO(kfsa): drop once kfsa's DR_* section of fs_layout is merged
-    from simstack.control.kernel.fs_layout import CORE_END as _E
-    DR_X, DR_Y, DR_STATE, DR_SPEED, DR_AVG_SPEED, DR_WATER_VX, DR_WATER_VY = range(_E, _E + 7)

@@ -5,13 +5,12 @@ Python objects of ``fs.cycle_list`` stay the reference and hold the state betwee
 :func:`pack_behaviors` copies every number a behaviour carries between cycles into its row of ``BS``
 (the columns of :mod:`simstack.control.kernel.behaviors_layout`) and its lists into ``BD``;
 :func:`unpack_behaviors` writes the numbers back (the lists the kernel only reads). ``pack -> unpack ->
-pack`` gives the same arrays. :func:`owner_code` / :func:`owner_from_code` map a control's owner to
-the position code the arrays use (-1 None, -2 the flight software's own holder).
+pack`` gives the same arrays.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from simstack.control.behaviors import (Abend, ClimbTo, DiveTo, DriftAtDepth, Go
                                         NopCmds, PrepareToDive, SetHeading, Surface, Yo)
 from simstack.control.kernel import behaviors_layout as B
 
-__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "owner_code", "owner_from_code"]
+__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors"]
 
 _KINDS: dict[type, int] = {Abend: B.KIND_ABEND, Surface: B.KIND_SURFACE, GotoList: B.KIND_GOTO_LIST, Yo: B.KIND_YO,
                            PrepareToDive: B.KIND_PREPARE_TO_DIVE, GotoWpt: B.KIND_GOTO_WPT,
@@ -83,25 +82,18 @@ def kind_of(b: Any) -> int:
     return _KINDS.get(type(b), B.KIND_UNKNOWN)
 
 
-def owner_code(cycle_list: Sequence[Any], owner: Any) -> float:
-    """A control's owner as the arrays hold it: its position in ``cycle_list``, -1 None, -2 any other
-    (the flight software's own holder)."""
-    if owner is None:
-        return -1.0
-    for j, b in enumerate(cycle_list):
-        if b is owner:
-            return float(j)
-    return -2.0
+def supported_behaviors(fs: Any) -> str | None:
+    """None: :func:`pack_behaviors` can hold every behaviour of ``fs.cycle_list``; else why not.
 
-
-def owner_from_code(cycle_list: Sequence[Any], code: float) -> Any:
-    """The owner object of a position code (the inverse of :func:`owner_code`)."""
-    if code == -1.0:
-        return None
-    if code == -2.0:
-        from simstack.control.flight import _Holder  # the flight software's own requests (first fix, abort)
-        return _Holder
-    return cycle_list[int(code)]
+    A class without a kernel kind is held (kind -1): the kernel wakes the Python flight software in
+    every cycle it is not done, so it flies correctly, only slower. Refused: a behaviour whose
+    numbers are not numbers (a subclass or a hand-made object the pack would misread).
+    """
+    try:
+        pack_behaviors(fs)
+    except (TypeError, ValueError, AttributeError) as e:
+        return f"a behaviour cannot be packed for the compiled cycle: {e}"
+    return None
 
 
 def _rows(b: Any, kind: int) -> list[tuple[float, ...]]:
