@@ -24,7 +24,9 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
 from simstack.control.kernel.pack_behaviors import kind_of, pack_behaviors, supported_behaviors, unpack_behaviors
 from simstack.control.kernel.pack_fs import pack_fs
-from simstack.control.mission_file import load_mission
+from simstack.control.mission_file import load_mission, parse_mission_text
+from simstack.control.mission_writer import heading_list_mission
+from simstack.control.vocabulary import sensor_vocabulary
 from simstack.geo import LocalFrame
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
@@ -77,12 +79,14 @@ class _Compare:
         assert np.array_equal(_bits(BD), _bits(BD2))
 
 
-def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: str, hours: float) -> _Compare:
+def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> _Compare:
+    """Fly ``mission`` (a path under the repository, or a parsed Mission) ``hours`` with the Python
+    runner, every behaviours step compared with the kernel's."""
     cmp = _Compare()
     python_step = FlightSoftware._behaviors_step
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", lambda fs: cmp.step(fs, python_step))
     env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    m = load_mission(str(ROOT / mission))
+    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
     fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
         record=False)
     return cmp
@@ -95,9 +99,70 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
           f"{cmp.event_cycles} with events or state changes, {cmp.quiet_wakes} wakes without")
     assert cmp.cycles > 19000
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
-    # every wake is a cycle Python reports on (or the first cycle, before any origin)
-    assert cmp.quiet_wakes <= 1
+    assert cmp.quiet_wakes == 0  # every wake is a cycle in which Python reports or a behaviour changes state
     assert cmp.wakes < 0.05 * cmp.cycles
+
+
+PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
+LEG = ("    b_arg: {p}target_depth(m) {z}\n    b_arg: {p}target_altitude(m) -1\n    b_arg: {p}use_bpump(enum) 2\n"
+       "    b_arg: {p}bpump_value(X) {cc}\n    b_arg: {p}use_pitch(enum) 3\n    b_arg: {p}pitch_value(X) {rad}\n"
+       "    b_arg: {p}stop_when_hover_for(sec) 180\n    b_arg: {p}stop_when_stalled_for(sec) 240\n")
+YO = ("behavior: yo\n    b_arg: start_when(enum) 4\n    b_arg: num_half_cycles_to_do(nodim) -1\n"
+      "    b_arg: end_action(enum) 2\n" + LEG.format(p="d_", z=30, cc=-1000, rad=-0.4363)
+      + LEG.format(p="c_", z=5, cc=1000, rad=0.4363))
+MISSIONS = {  # name: (.mi text, hours, the kinds that must have been stepped by the kernel)
+    "goto_wpt": ("behavior: goto_wpt\n    b_arg: start_when(enum) 0\n    b_arg: stop_when(enum) 7\n"
+                 "    b_arg: when_wpt_dist(m) 25\n    b_arg: wpt_units(enum) 0\n    b_arg: wpt_x(X) 300\n"
+                 "    b_arg: wpt_y(X) 400\n    b_arg: end_action(enum) 0\n" + PTD + YO,
+                 4.0, {B.KIND_GOTO_WPT, B.KIND_YO, B.KIND_PREPARE_TO_DIVE}),
+    "nop_cmds+set_heading": ("behavior: nop_cmds\n    b_arg: start_when(enum) 0\n    b_arg: nop_heading(bool) 1\n"
+                             "    b_arg: nop_pitch(bool) 1\n    b_arg: nop_bpump(bool) 0\n    b_arg: secs_to_run(s) 600\n"
+                             "behavior: set_heading\n    b_arg: start_when(enum) 0\n    b_arg: use_heading(bool) 1\n"
+                             "    b_arg: heading_value(X) 1.5708\n" + PTD + YO, 2.0, {B.KIND_NOP_CMDS, B.KIND_SET_HEADING}),
+    "drift_at_depth": ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 15\n"
+                       "    b_arg: target_deadband(m) 2\n    b_arg: stop_when_hover_for(sec) 600\n"
+                       "    b_arg: end_action(enum) 0\n", 3.0, {B.KIND_DRIFT_AT_DEPTH}),
+    "climb_to+dive_to": ("behavior: surface\n    b_arg: start_when(enum) 1\n    b_arg: end_action(enum) 0\n"
+                         "    b_arg: gps_wait_time(s) 60\nbehavior: climb_to\n    b_arg: start_when(enum) 9\n"
+                         "    b_arg: when_secs(sec) 400\n" + LEG.format(p="", z=3, cc=1000, rad=0.4363)
+                         + "behavior: dive_to\n    b_arg: start_when(enum) 2\n"
+                         + LEG.format(p="", z=40, cc=-1000, rad=-0.4363) + PTD, 2.0,
+                         {B.KIND_CLIMB_TO, B.KIND_DIVE_TO, B.KIND_SURFACE}),
+}
+FILES = {  # name: (mission file, hours, kinds stepped)
+    "spiral_simstack": ("missions/comet/spiral/missions/spiral_simstack.mi", 3.0, {B.KIND_SET_HEADING, B.KIND_YO}),
+    "od5": ("tests/data/missions/SWFSC+glider-lab/deployment-prep/calanus-202608xx-prep/deployment-files/Glider/"
+            "Missions/od5.mi", 3.0, {B.KIND_ABEND, B.KIND_NOP_CMDS, B.KIND_DIVE_TO}),
+}
+
+
+def _check(name: str, cmp: _Compare, kinds: set[int]) -> None:
+    print(f"{name}: {cmp.cycles} cycles, {cmp.wakes} wakes, {cmp.event_cycles} with events, "
+          f"kinds stepped {sorted(cmp.kinds_stepped)}")
+    assert cmp.cycles > 50 and cmp.quiet_wakes == 0 and kinds <= cmp.kinds_stepped
+
+
+@pytest.mark.parametrize("name", sorted(MISSIONS))
+def test_other_behaviours_match_python(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    """goto_wpt, set_heading, nop_cmds, drift_at_depth, dive_to, climb_to in small missions (45 m of water)."""
+    mi, hours, kinds = MISSIONS[name]
+    _check(name, _fly_compared(monkeypatch, parse_mission_text(mi, {}, name="k", known_sensors=sensor_vocabulary()),
+                               hours), kinds)
+
+
+@pytest.mark.parametrize("name", sorted(FILES))
+def test_mission_files_match_python(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    """The repository's spiral (set_heading on the fin) and a public mission with dive_to / nop_cmds."""
+    path, hours, kinds = FILES[name]
+    _check(name, _fly_compared(monkeypatch, path, hours), kinds)
+
+
+def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
+    """simstack's heading_list (the mission writer's timed headings, then a surfacing)."""
+    mi, ma = heading_list_mission([0.0, 1000.0, 2300.0, 3100.0], [90.0, 180.0, 45.0, 300.0], 4000.0,
+                                  dive_to_m=30.0, climb_to_m=5.0)
+    _check("heading_list", _fly_compared(monkeypatch, parse_mission_text(mi, ma, name="hdg"), 2.0),
+           {B.KIND_HEADING_LIST, B.KIND_SURFACE})
 
 
 def test_pack_unpack_pack_is_identity() -> None:
