@@ -125,6 +125,90 @@ def test_pack_unpack_pack_is_the_identity_on_every_cycle():
     assert n[0] > 300
 
 
+def test_the_autopilot_and_servo_kernels_are_the_python_ones_over_their_branches():
+    """Headings across the +-pi wrap, inside the deadband and saturating the fin; servo errors inside and
+    outside the deadband, moving or resting motors, clipped steps and limits: all as the Python objects."""
+    from simstack.control.autopilot import HeadingAutopilot, PitchServo
+    from simstack.control.kernel.autopilot_k import ap_fin, servo_battpos
+
+    rng = np.random.default_rng(14)
+    ap = HeadingAutopilot(0.8, 0.002, 1.5, 0.47, 0.02)
+    sv = PitchServo(0.6, 0.05, 0.2, -0.6, 0.9)
+    F = pack_fs(_fs_for(ap, sv)).F
+    kinds = {"wrap": 0, "deadband": 0, "saturated": 0, "servo_moves": 0, "servo_settles": 0}
+    for _ in range(4000):
+        ch, mh = rng.uniform(-4.0, 10.0), rng.uniform(0.0, 2.0 * np.pi)
+        if rng.random() < 0.1:
+            mh = ch + rng.uniform(-0.03, 0.03)
+        rate, dt = rng.normal(0.0, 0.05), rng.choice([0.0, 4.0, 4.47])
+        freeze, climbing = bool(rng.random() < 0.2), bool(rng.random() < 0.5)
+        kinds["wrap"] += not -np.pi < ch - mh <= np.pi
+        kinds["deadband"] += abs(ch - mh) < 0.02
+        want = ap.fin(ch, mh, rate, dt, freeze, climbing)
+        kinds["saturated"] += abs(want) == 0.47
+        assert ap_fin(F, ch, mh, rate, dt, freeze, climbing) == want
+        assert (F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB]) == (ap.ints[0], ap.ints[1])
+        cp, mp, mb, cb = rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7), rng.uniform(-0.6, 0.9), rng.uniform(-0.6, 0.9)
+        if rng.random() < 0.2:
+            mp = cp + rng.uniform(-0.06, 0.06)
+        idle, once = bool(rng.random() < 0.7), bool(rng.random() < 0.3)
+        if rng.random() < 0.1:
+            sv.settled = False
+            F[L.SV_SETTLED] = 0.0
+        want = sv.battpos(cp, mp, mb, cb, idle, once)
+        kinds["servo_moves"] += want != cb
+        kinds["servo_settles"] += sv.settled
+        assert servo_battpos(F, cp, mp, mb, cb, idle, once) == want
+        assert F[L.SV_SETTLED] == float(sv.settled)
+    assert min(kinds.values()) > 50, kinds
+
+
+def test_the_dead_reckoning_kernel_is_the_python_one_over_its_branches():
+    """Every state, the speed cap, too-flat pitch, pitch against depth rate, heading across north,
+    the first speed of the running mean, current correction on and off: DeadReckoning.step's floats."""
+    from simstack.control.dead_reckoning import DeadReckoning
+    from simstack.control.kernel.dr_k import dr_step
+    from simstack.control.kernel.pack_fs import DR_ATTRS
+
+    rng = np.random.default_rng(41)
+    dr = DeadReckoning(0.05, 0.4, 0.05, -0.045)
+    dr.water_vx, dr.water_vy = 0.03, -0.02
+    fs = _fs_for(None, None)
+    fs.dr = dr
+    F = pack_fs(fs).F
+    kinds = {"capped": 0, "zero": 0, "moving": 0, "still_state": 0}
+    for i in range(4000):
+        if rng.random() < 0.05:
+            dr.state = int(rng.integers(0, 5))
+            dr.avg_speed = 0.0 if rng.random() < 0.5 else dr.avg_speed
+            F[L.DR_STATE], F[L.DR_AVG_SPEED] = float(dr.state), dr.avg_speed
+        dt = float(rng.choice([0.0, 4.47, rng.uniform(0.1, 30.0)]))
+        z0 = rng.uniform(0.0, 40.0)
+        z1 = z0 + rng.normal(0.0, 1.5) * (rng.random() < 0.9)
+        p0, p1 = rng.normal(0.0, 0.4), rng.normal(0.0, 0.4)
+        h0, h1 = rng.uniform(0.0, 2.0 * np.pi), rng.uniform(0.0, 2.0 * np.pi)
+        cc = bool(rng.random() < 0.5)
+        dr.step(dt, z0, z1, p0, p1, h0, h1, False, cc)
+        dr_step(F, dt, z0, z1, p0, p1, h0, h1, cc)
+        moved = dr.state in (1, 4) and dt > 0.0
+        kinds["still_state"] += not moved
+        kinds["capped"] += moved and dr.speed == 0.4
+        kinds["zero"] += moved and dr.speed == 0.0
+        kinds["moving"] += moved and 0.0 < dr.speed < 0.4
+        got = [F[j] for j, _ in DR_ATTRS]
+        assert got == [float(getattr(dr, a)) for _, a in DR_ATTRS], f"step {i}"
+    assert min(kinds.values()) > 50, kinds
+
+
+def _fs_for(ap: Any, sv: Any) -> Any:
+    """A flight software of nsb3 with the given autopilot and servo (for their F fields)."""
+    from simstack.control.flight import FlightSoftware
+
+    fs = FlightSoftware.from_mission(load_mission(str(NSB3)), initial_fix=(54.3, 7.4))
+    fs.ap, fs.servo = ap or fs.ap, sv or fs.servo
+    return fs
+
+
 def _report(n: dict[str, int], how: str) -> None:
     print(f"\n{how}: {n['cycles']} cycles, {n['compared']} compared bit for bit, {n['wakes']} WAKEs "
           f"({100.0 * n['wakes'] / n['cycles']:.2f} %), {n['event_cycles']} with Python events; compared: "
