@@ -39,11 +39,8 @@ from simstack.ocean import UniformCurrent  # noqa: E402
 
 NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
 HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the surface and the next dive
+HOURS_COMPILED = 6.5  #: compiled it is cheap: the second surfacing too (dead reckoning with a current estimate)
 
-#: the fields the behaviours write (the stand-in for behaviors_step copies them from the Python cycle)
-BEHAVIOR_FIELDS = (L.M_DIST_TO_WPT, L.X_HIT_A_WAYPOINT, L.T_LAST_COMMS, L.HDG_OWNER, L.PITCH_OWNER, L.BPUMP_OWNER,
-                   L.WANT_C_HEADING, L.WANT_FIN_VALUE, L.PITCH_MODE, L.PITCH_VALUE, L.BPUMP_VALUE, L.SURFACE_KIT,
-                   L.IDLE_CYCLES)
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
@@ -65,8 +62,7 @@ def _nsb3_flight(hours: float, check: Any) -> None:
 
 def compare_cycles(hours: float) -> dict[str, int]:
     """The kernel and the Python cycle side by side over ``hours`` of nsb3; returns the counts."""
-    full = hasattr(cycle_k, "fs_cycle")
-    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0, "full_cycle": int(full),
+    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0,
          "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
 
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
@@ -74,29 +70,24 @@ def compare_cycles(hours: float) -> dict[str, int]:
         F = a.F.copy()
         R = np.array([s[k] for k in READINGS])
         C = np.full(C_SIZE, -7.0)
+        BS = a.BS.copy()
         n_ev = len(fs.events)
-        if full:
-            rc = cycle_k.fs_cycle(F, R, C, a.BK.copy(), a.BS.copy(), a.BD.copy())
+        rc = cycle_k.fs_cycle(F, R, C, a.BK, BS, a.BD)
         cmds = py_cycle(s)
         events = fs.events[n_ev:]
         post = pack_fs(fs)
-        if not full:  # kfsb's behaviors_step not merged yet: the behaviours' outputs from the Python cycle
-            rc = cycle_k.fs_readings(F, R)
-            if rc == cycle_k.OK:
-                F[list(BEHAVIOR_FIELDS)] = post.F[list(BEHAVIOR_FIELDS)]
-                rc = cycle_k.fs_control(F, C, F[L.DT])
         n["cycles"] += 1
         n["event_cycles"] += bool(events)
         if rc == cycle_k.WAKE:
             n["wakes"] += 1
             return cmds
         assert rc == cycle_k.OK
-        assert not events or not full, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
-        if events:  # the stand-in cannot know a behaviour's event
-            return cmds
+        assert not events, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
         bad = [i for i in range(L.F_SIZE) if not _same(F[i:i + 1], post.F[i:i + 1])]
         assert not bad, f"cycle {n['cycles']}: F differs at {bad}: kernel {F[bad]}, python {post.F[bad]}"
         assert list(C) == [cmds[k] for k in COMMANDS], f"cycle {n['cycles']}: {C} vs {cmds}"
+        assert _same(BS, post.BS) and np.array_equal(a.BK, post.BK) and _same(a.BD, post.BD), \
+            f"cycle {n['cycles']}: the behaviours' state differs"
         n["compared"] += 1
         n["pid"] += F[L.HDG_OWNER] != -1.0 and F[L.WANT_FIN_VALUE] != F[L.WANT_FIN_VALUE]
         n["servo"] += F[L.PITCH_OWNER] != -1.0 and F[L.PITCH_MODE] != 1.0
@@ -221,11 +212,12 @@ def _check_counts(n: dict[str, int]) -> None:
     assert n["compared"] > 0.9 * n["cycles"]
     # every branch is crossed: the PID and dead reckoning nearly always, the servo in the climb to the surface
     assert min(n["pid"], n["dr_underwater"]) > 0.5 * n["cycles"] and n["servo"] > 10 and n["gps"] > 10
-    assert n["wakes"] >= n["event_cycles"] if n["full_cycle"] else True
+    assert n["wakes"] >= n["event_cycles"]  # every event cycle woke (the kernel flew none, checked above)
+    assert n["wakes"] < 0.03 * n["cycles"]  # and little else did
 
 
 def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
-    n = compare_cycles(HOURS)
+    n = compare_cycles(HOURS_COMPILED)
     _report(n, "compiled")
     _check_counts(n)
 

@@ -20,10 +20,11 @@ from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel import io_layout as IO
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
+from simstack.control.kernel.behaviors_k import behaviors_step
 from simstack.control.kernel.dr_k import dr_step
 from simstack.jit import njit
 
-__all__ = ["OK", "WAKE", "ddmm_to_deg", "fs_gps", "fs_readings", "fs_control"]
+__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "fs_control"]
 
 OK = 0  #: the cycle was flown
 WAKE = 1  #: the Python flight software must fly this cycle (the caller restores the arrays first)
@@ -186,3 +187,16 @@ def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
     C[IO.C_GPS_ON] = on
     C[IO.C_AIR_PUMP] = on
     return OK
+
+
+@njit
+def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray) -> int:
+    """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event: the
+    readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``), control
+    and the commands into ``C`` (:func:`fs_control`). OK, or WAKE: the caller restores ``F``, ``BS``
+    (they may be half written; ``C`` is written only on OK) and lets Python fly the cycle."""
+    if fs_readings(F, R) == WAKE:
+        return WAKE
+    if behaviors_step(F, BK, BS, BD) == WAKE:
+        return WAKE
+    return fs_control(F, C, F[L.DT])

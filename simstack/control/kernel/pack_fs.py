@@ -21,11 +21,9 @@ from simstack.control import flight as _flight
 from simstack.control.autopilot import HeadingAutopilot, PitchServo
 from simstack.control.dead_reckoning import DeadReckoning
 from simstack.control.kernel import fs_layout as L
+from simstack.control.kernel.pack_behaviors import owner_code, owner_from_code, pack_behaviors, unpack_behaviors
 
 __all__ = ["FSArrays", "supported_fs", "pack_fs", "unpack_fs"]
-
-NO_OWNER = -1.0  #: None
-HOLDER = -2.0  #: the flight software's own requests (first-fix wait, abort)
 
 #: (F index, attribute of the FlightSoftware): plain numbers and booleans
 FS_ATTRS: tuple[tuple[int, str], ...] = (
@@ -86,27 +84,6 @@ class FSArrays:
     BD: np.ndarray
 
 
-def _owner_pos(fs: Any, b: Any) -> float:
-    """``b`` as an owner number: its position in ``fs.cycle_list`` (by identity), -1 None, -2 the holder."""
-    if b is None:
-        return NO_OWNER
-    if b is _flight._Holder:
-        return HOLDER
-    for i, c in enumerate(fs.cycle_list):
-        if c is b:
-            return float(i)
-    raise ValueError(f"owner {b!r} is not in the flight software's cycle list")
-
-
-def _owner_obj(fs: Any, v: float) -> Any:
-    """The owner number ``v`` back as the object (None, the holder, a behaviour of ``fs.cycle_list``)."""
-    if v == NO_OWNER:
-        return None
-    if v == HOLDER:
-        return _flight._Holder
-    return fs.cycle_list[int(v)]
-
-
 def _owners(fs: Any) -> list[Any]:
     return [getattr(fs, a) for _, a in OWNER_ATTRS] + [fs.ap.owner]
 
@@ -129,21 +106,7 @@ def supported_fs(fs: Any) -> str | None:
     w = fs.want_fin_value
     if w is not None and w != w:
         return "want_fin_value is nan (the kernel's nan stands for None)"
-    return _behaviors_supported(fs)
-
-
-def _behaviors_supported(fs: Any) -> str | None:
-    """The behaviours' own check (kfsb's pack_behaviors), when it is there."""
-    return None
-
-
-def _pack_behaviors(fs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """BK, BS, BD of the behaviours (kfsb's pack_behaviors)."""
-    return np.zeros(0, np.int64), np.zeros((0, 0)), np.zeros((0, 0, 0))
-
-
-def _unpack_behaviors(arrays: FSArrays, fs: Any) -> None:
-    """The behaviours' state back from BK, BS, BD (kfsb's unpack_behaviors)."""
+    return None  # a behaviour the kernel does not fly is no obstacle: the kernel wakes Python for it
 
 
 def pack_fs(fs: Any) -> FSArrays:
@@ -152,15 +115,15 @@ def pack_fs(fs: Any) -> FSArrays:
     for i, a in FS_ATTRS:
         F[i] = float(getattr(fs, a))
     for i, a in OWNER_ATTRS:
-        F[i] = _owner_pos(fs, getattr(fs, a))
+        F[i] = owner_code(fs.cycle_list, getattr(fs, a))
     F[L.WANT_FIN_VALUE] = math.nan if fs.want_fin_value is None else float(fs.want_fin_value)
     F[L.SERVO_KEY_MODE], F[L.SERVO_KEY_VALUE] = float(fs._servo_key[0]), float(fs._servo_key[1])
     for part, attrs in ((fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)):
         for i, a in attrs:
             F[i] = float(getattr(part, a))
     F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB] = float(fs.ap.ints[0]), float(fs.ap.ints[1])
-    F[L.AP_OWNER] = _owner_pos(fs, fs.ap.owner)
-    BK, BS, BD = _pack_behaviors(fs)
+    F[L.AP_OWNER] = owner_code(fs.cycle_list, fs.ap.owner)
+    BK, BS, BD = pack_behaviors(fs)
     return FSArrays(F, BK, BS, BD)
 
 
@@ -181,7 +144,7 @@ def unpack_fs(arrays: FSArrays, fs: Any) -> None:
     for i, a in FS_ATTRS:
         _set(fs, a, F[i])
     for i, a in OWNER_ATTRS:
-        setattr(fs, a, _owner_obj(fs, F[i]))
+        setattr(fs, a, owner_from_code(fs.cycle_list, F[i]))
     w = F[L.WANT_FIN_VALUE]
     fs.want_fin_value = None if w != w else float(w)
     m0 = fs._servo_key[0]
@@ -191,5 +154,5 @@ def unpack_fs(arrays: FSArrays, fs: Any) -> None:
         for i, a in attrs:
             _set(part, a, F[i])
     fs.ap.ints[0], fs.ap.ints[1] = float(F[L.AP_INT_DIVE]), float(F[L.AP_INT_CLIMB])
-    fs.ap.owner = _owner_obj(fs, F[L.AP_OWNER])
-    _unpack_behaviors(arrays, fs)
+    fs.ap.owner = owner_from_code(fs.cycle_list, F[L.AP_OWNER])
+    unpack_behaviors(arrays.BK, arrays.BS, arrays.BD, fs)
