@@ -48,16 +48,17 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-def _nsb3_flight(hours: float, check: Any) -> None:
+def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
     """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) with the Python runner, ``check(fs, s, cycle)``
     called in place of every flight-software cycle (it must call ``cycle(s)`` and return its commands)."""
     env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
     drv = make_driver(comet(), env, StartState(battpos_in=1.21))
     fs = _start_flight_software(load_mission(str(NSB3)), (), drv)
     assert supported_fs(fs) is None
-    py_cycle = fs.cycle
-    fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
-    fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=False)
+    if check is not None:
+        py_cycle = fs.cycle
+        fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
+    return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record)
 
 
 def compare_cycles(hours: float) -> dict[str, int]:
@@ -97,6 +98,43 @@ def compare_cycles(hours: float) -> dict[str, int]:
 
     _nsb3_flight(hours, check)
     return n
+
+
+def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
+    """The arrays carry the flight from WAKE to WAKE (packed only after a Python cycle, as the compiled
+    loop does); unpacked after every kernel cycle so the runner records it. Every recorded field of
+    every cycle, the events and the summary equal those of the Python flight: unpack_fs restores all the
+    Python code reads, and the kernel's state carried over hundreds of cycles is Python's."""
+    carried: dict[str, Any] = {"a": None, "wakes": 0, "kernel": 0}
+
+    def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
+        a = carried["a"] if carried["a"] is not None else pack_fs(fs)
+        F0, BS0 = a.F.copy(), a.BS.copy()
+        C = np.zeros(C_SIZE)
+        if cycle_k.fs_cycle(a.F, np.array([s[k] for k in READINGS]), C, a.BK, a.BS, a.BD) == cycle_k.OK:
+            unpack_fs(a, fs)
+            carried["a"] = a
+            carried["kernel"] += 1
+            return dict(zip(COMMANDS, C.tolist()))
+        a.F[:], a.BS[:] = F0, BS0  # the caller's roll back
+        unpack_fs(a, fs)
+        carried["a"] = None
+        carried["wakes"] += 1
+        return py_cycle(s)
+
+    hours = 3.3
+    ref = _nsb3_flight(hours, None, record=True)
+    got = _nsb3_flight(hours, check, record=True)
+    assert carried["kernel"] > 0.95 * len(ref.arrays["m_depth"])
+    assert sorted(got.arrays) == sorted(ref.arrays)
+    for k, v in ref.arrays.items():
+        w = got.arrays[k]
+        same = np.array_equal(v, w) if v.dtype.kind not in "fc" else _same(v, w)
+        assert same, f"record field {k} differs"
+    assert repr(got.events) == repr(ref.events)
+    sg, sr = got.summary(), ref.summary()
+    differ = [k for k in sr if repr(sg[k]) != repr(sr[k])]
+    assert sorted(sg) == sorted(sr) and differ == ["wall_s", "speedup"], differ  # the wall clock's alone
 
 
 def test_pack_unpack_pack_is_the_identity_on_every_cycle():
