@@ -88,7 +88,7 @@ def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -
     env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
     m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
     fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
-        record=False)
+        record=False, engine="python")  # the Python behaviours are the ones compared, every cycle
     return cmp
 
 

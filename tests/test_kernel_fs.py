@@ -58,7 +58,8 @@ def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
     if check is not None:
         py_cycle = fs.cycle
         fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
-    return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record)
+    # the Python cycle is the one compared, every cycle: the Python engine flies
+    return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record, engine="python")
 
 
 def compare_cycles(hours: float) -> dict[str, int]:
