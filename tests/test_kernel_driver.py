@@ -13,7 +13,6 @@ subprocess, with ``SIMSTACK_NO_NUMBA=1`` (the very same functions uncompiled).
 from __future__ import annotations
 
 import copy
-import math
 import os
 import subprocess
 import sys
@@ -164,12 +163,19 @@ def record() -> dict[str, Any]:
     return {"calls": rec.calls, "snaps": snaps, "P": arrays.P, "TA": arrays.TA, "TF": arrays.TF}
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return bool(np.array_equal(a, b, equal_nan=True))
+def _bits(xs: Any) -> list[str]:
+    """Each float's exact bits as text (``float.hex``): -0.0 differs from 0.0, nan equals nan."""
+    return [float(x).hex() for x in (xs.ravel().tolist() if isinstance(xs, np.ndarray) else xs)]
 
 
-def _diff(a: np.ndarray, b: np.ndarray) -> list[int]:
-    return [i for i in range(len(a)) if not (a[i] == b[i] or (math.isnan(a[i]) and math.isnan(b[i])))]
+def _same(a: Any, b: Any) -> bool:
+    """The same floats bit for bit (the sign of a zero included; nan equals nan)."""
+    return _bits(a) == _bits(b)
+
+
+def _diff(a: Any, b: Any) -> list[int]:
+    """The indices whose floats differ (bit for bit)."""
+    return [i for i, (x, y) in enumerate(zip(_bits(a), _bits(b))) if x != y]
 
 
 def test_flight_covers_the_cases(record: dict[str, Any]) -> None:
@@ -195,7 +201,7 @@ def test_glide_tuple(record: dict[str, Any]) -> None:
     for b in (1.0, -1.0, 0.0, 2.5e-3, -0.37):
         for p in sweep:
             calls.append((b, p, glide_model.glide_tuple(tab, b, p, P[L.RHO], P[L.S], P[L.SV])))
-    bad = [(b, p) for b, p, r in calls if glide_tuple(P, TA, TF, b, p) != tuple(float(x) for x in r)]
+    bad = [(b, p) for b, p, r in calls if not _same(glide_tuple(P, TA, TF, b, p), r)]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -203,7 +209,7 @@ def test_node_turn_rate(record: dict[str, Any]) -> None:
     P = record["P"]
     calls = record["calls"]["turn"]
     assert len(calls) > 1000
-    bad = [a for a, r in calls if node_turn_rate(P, a[0], a[1], a[2], float(a[3]), a[4]) != r]
+    bad = [a for a, r in calls if not _same([node_turn_rate(P, a[0], a[1], a[2], float(a[3]), a[4])], [r])]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -255,7 +261,7 @@ def test_flight_surface_bottom_stall(record: dict[str, Any]) -> None:
 def test_steady_transient_along_the_track(record: dict[str, Any]) -> None:
     P, TA, TF = record["P"], record["TA"], record["TF"]
     calls = record["calls"]["transient"]
-    bad = [args for before, args, r in calls if steady_transient(before.copy(), P, TA, TF, *args) != r]
+    bad = [args for before, args, r in calls if not _same(steady_transient(before.copy(), P, TA, TF, *args), r)]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -276,7 +282,7 @@ def test_steady_transient_through_the_stall(record: dict[str, Any]) -> None:
                 args = (h, pump0, p0, p1, drv.fin.position - 0.05, drv.fin.position - 0.02)
                 before = _state(drv)
                 n += 1
-                if steady_transient(before, P, TA, TF, *args) != drv._steady_transient(*args):
+                if not _same(steady_transient(before, P, TA, TF, *args), drv._steady_transient(*args)):
                     bad.append(args)
     assert n > 300 and not bad, f"{len(bad)} of {n} differ, e.g. {bad[:3]}"
 
@@ -299,7 +305,7 @@ def test_sense(record: dict[str, Any]) -> None:
     for before, readings, after in record["calls"]["sense"]:
         D, R = before.copy(), np.zeros(R_SIZE)
         sense(D, P, R)
-        if R.tolist() != readings or not _same(D, after):
+        if not (_same(R, readings) and _same(D, after)):
             bad.append((_diff(R, np.array(readings)), _diff(D, after)))
     assert not bad, f"{len(bad)} differ: (readings, D fields) {bad[:3]}"
 
@@ -340,10 +346,12 @@ def test_current_at(record: dict[str, Any]) -> None:
 
 
 def _fly_truths(drv: SimDriver, fs: Any, step: float, sent: dict[str, float], n: int) -> list[Any]:
+    """The readings and the truth of ``n`` cycles, names and exact bits."""
     out = []
     for _ in range(n):
         s = _cycle(drv, fs, sent, step)
-        out.append((s, drv.truth()))
+        t = drv.truth()
+        out.append((list(s), _bits(s.values()), list(t), _bits(t.values())))
     return out
 
 
