@@ -373,7 +373,9 @@ def test_pack_round_trip(cycles: int) -> None:
     b = pack(rt)
     for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
         assert _same(getattr(a, name), getattr(b, name)), name
-    assert rt.actuators.queue == drv.actuators.queue and rt._field.calls == drv._field.calls
+    assert [(due, list(c.items())) for due, c in rt.actuators.queue] == \
+        [(due, list(c.items())) for due, c in drv.actuators.queue]  # the keys in the order Python built them
+    assert rt._field.calls == drv._field.calls
     c = pack(drv, into=pack(SimDriver(comet(), _env(), StartState(battpos_in=1.0))))  # another state's arrays
     for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
         assert _same(getattr(a, name), getattr(c, name)), name
@@ -382,6 +384,25 @@ def test_pack_round_trip(cycles: int) -> None:
     if old is not None:
         unpack(copy.deepcopy(a), old)
         assert _fly_truths(old, *copy.deepcopy((fs, step, sent)), 100) == ref
+
+
+def test_queue_commands_by_column() -> None:
+    """A queued c_ballast_pumped is the pump's command (the column c_de_oil_vol shares): unpacked it is
+    c_de_oil_vol, and the driver flies on the same; an entry holds only the commands sent in it."""
+    drv = SimDriver(comet(), _env(), StartState(battpos_in=1.21))
+    drv.set_command_latency(7.5)
+    drv.actuate({"c_fin": 0.1, "c_ballast_pumped": -200.0})
+    drv.advance(4.0)
+    drv.actuate({"c_gps_on": 1.0})
+    a = pack(drv)
+    assert a.D[L.Q_LEN] == 2 and a.Q[0, L.Q_OIL] == -200.0 and a.Q[0, L.Q_DUE] == 3.5
+    rt = copy.deepcopy(drv)
+    unpack(a, rt)
+    assert rt.actuators.queue == [[3.5, {"c_fin": 0.1, "c_de_oil_vol": -200.0}], [7.5, {"c_gps_on": 1.0}]]
+    for d in (drv, rt):
+        for _ in range(20):
+            d.advance(4.466)
+    assert _same(pack(rt).D, pack(drv).D)
 
 
 def test_supported_and_refused() -> None:
