@@ -242,19 +242,23 @@ def test_flight_surface_bottom_stall(record: dict[str, Any]) -> None:
     the pump at either end: resting, floating, stalled broadside both ways."""
     P, TA, TF = record["P"], record["TA"], record["TF"]
     bad, flags = [], np.zeros(L.D_SIZE)
-    for snap in record["snaps"]:
+    lagged = 0
+    for j, snap in enumerate(record["snaps"]):
         drv = copy.deepcopy(snap)
         for z, p, v in _variants(drv):
             drv.z = z
+            # every other snapshot with a lag kept after a dynamic glide's snap (the steady glide plus it)
+            drv._lag_u, drv._lag_w = (3e-4, -2e-4) if j % 2 else (0.0, 0.0)
             before = _state(drv)
             drv._flight(p, z, v)
             after = _state(drv)
+            lagged += j % 2 == 1 and after[L.AT_SURFACE] == after[L.ON_BOTTOM] == 0.0
             D = before.copy()
             flight(D, P, TA, TF, p, z, v)
             flags += after
             if not _same(D, after):
                 bad.append(_diff(D, after))
-    assert flags[L.ON_BOTTOM] > 100 and flags[L.AT_SURFACE] > 100 and flags[L.STALLED] > 100
+    assert flags[L.ON_BOTTOM] > 100 and flags[L.AT_SURFACE] > 100 and flags[L.STALLED] > 100 and lagged > 100
     assert not bad, f"{len(bad)} differ, fields {bad[:3]}"
 
 
@@ -320,6 +324,23 @@ def test_plan_current_uniform(record: dict[str, Any]) -> None:
         assert plan_current(D, P, PLAN) == L.OK
         assert _same(D, after) and _same(PLAN, plan)
     assert plan[L.PLAN_U].tolist() == [0.1] * n and plan[L.PLAN_V].tolist() == [-0.05] * n
+
+
+def test_plan_current_at_the_surface_and_seafloor(record: dict[str, Any]) -> None:
+    """Re-plans from the snapshots moved within a plan's reach of the surface and the seafloor, at
+    every heading rate of the fin: the predicted depths clamp there as Python's do."""
+    P = record["P"]
+    n, clamped = int(P[L.PLAN_POINTS]), 0
+    for snap in record["snaps"]:
+        drv = copy.deepcopy(snap)
+        for z, w, fin in ((1.0, -0.2, 0.3), (44.0, 0.2, -0.3), (0.0, 0.15, 0.0), (45.0, -0.1, 0.1)):
+            drv.z, drv.w, drv.fin.position = z, w, fin
+            D, PLAN = _state(drv), np.zeros((L.PLAN_ROWS, n))
+            drv._plan_current()
+            assert plan_current(D, P, PLAN) == L.OK
+            assert _same(D, _state(drv)) and _same(PLAN, _plan(drv))
+            clamped += int(np.sum((PLAN[L.PLAN_Z] == 0.0) | (PLAN[L.PLAN_Z] == 45.0)))
+    assert clamped > 1000
 
 
 def test_current_at(record: dict[str, Any]) -> None:
