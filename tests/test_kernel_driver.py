@@ -13,7 +13,6 @@ subprocess, with ``SIMSTACK_NO_NUMBA=1`` (the very same functions uncompiled).
 from __future__ import annotations
 
 import copy
-import math
 import os
 import subprocess
 import sys
@@ -164,12 +163,19 @@ def record() -> dict[str, Any]:
     return {"calls": rec.calls, "snaps": snaps, "P": arrays.P, "TA": arrays.TA, "TF": arrays.TF}
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return bool(np.array_equal(a, b, equal_nan=True))
+def _bits(xs: Any) -> list[str]:
+    """Each float's exact bits as text (``float.hex``): -0.0 differs from 0.0, nan equals nan."""
+    return [float(x).hex() for x in (xs.ravel().tolist() if isinstance(xs, np.ndarray) else xs)]
 
 
-def _diff(a: np.ndarray, b: np.ndarray) -> list[int]:
-    return [i for i in range(len(a)) if not (a[i] == b[i] or (math.isnan(a[i]) and math.isnan(b[i])))]
+def _same(a: Any, b: Any) -> bool:
+    """The same floats bit for bit (the sign of a zero included; nan equals nan)."""
+    return _bits(a) == _bits(b)
+
+
+def _diff(a: Any, b: Any) -> list[int]:
+    """The indices whose floats differ (bit for bit)."""
+    return [i for i, (x, y) in enumerate(zip(_bits(a), _bits(b))) if x != y]
 
 
 def test_flight_covers_the_cases(record: dict[str, Any]) -> None:
@@ -195,7 +201,7 @@ def test_glide_tuple(record: dict[str, Any]) -> None:
     for b in (1.0, -1.0, 0.0, 2.5e-3, -0.37):
         for p in sweep:
             calls.append((b, p, glide_model.glide_tuple(tab, b, p, P[L.RHO], P[L.S], P[L.SV])))
-    bad = [(b, p) for b, p, r in calls if glide_tuple(P, TA, TF, b, p) != tuple(float(x) for x in r)]
+    bad = [(b, p) for b, p, r in calls if not _same(glide_tuple(P, TA, TF, b, p), r)]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -203,7 +209,7 @@ def test_node_turn_rate(record: dict[str, Any]) -> None:
     P = record["P"]
     calls = record["calls"]["turn"]
     assert len(calls) > 1000
-    bad = [a for a, r in calls if node_turn_rate(P, a[0], a[1], a[2], float(a[3]), a[4]) != r]
+    bad = [a for a, r in calls if not _same([node_turn_rate(P, a[0], a[1], a[2], float(a[3]), a[4])], [r])]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -236,26 +242,30 @@ def test_flight_surface_bottom_stall(record: dict[str, Any]) -> None:
     the pump at either end: resting, floating, stalled broadside both ways."""
     P, TA, TF = record["P"], record["TA"], record["TF"]
     bad, flags = [], np.zeros(L.D_SIZE)
-    for snap in record["snaps"]:
+    lagged = 0
+    for j, snap in enumerate(record["snaps"]):
         drv = copy.deepcopy(snap)
         for z, p, v in _variants(drv):
             drv.z = z
+            # every other snapshot with a lag kept after a dynamic glide's snap (the steady glide plus it)
+            drv._lag_u, drv._lag_w = (3e-4, -2e-4) if j % 2 else (0.0, 0.0)
             before = _state(drv)
             drv._flight(p, z, v)
             after = _state(drv)
+            lagged += j % 2 == 1 and after[L.AT_SURFACE] == after[L.ON_BOTTOM] == 0.0
             D = before.copy()
             flight(D, P, TA, TF, p, z, v)
             flags += after
             if not _same(D, after):
                 bad.append(_diff(D, after))
-    assert flags[L.ON_BOTTOM] > 100 and flags[L.AT_SURFACE] > 100 and flags[L.STALLED] > 100
+    assert flags[L.ON_BOTTOM] > 100 and flags[L.AT_SURFACE] > 100 and flags[L.STALLED] > 100 and lagged > 100
     assert not bad, f"{len(bad)} differ, fields {bad[:3]}"
 
 
 def test_steady_transient_along_the_track(record: dict[str, Any]) -> None:
     P, TA, TF = record["P"], record["TA"], record["TF"]
     calls = record["calls"]["transient"]
-    bad = [args for before, args, r in calls if steady_transient(before.copy(), P, TA, TF, *args) != r]
+    bad = [args for before, args, r in calls if not _same(steady_transient(before.copy(), P, TA, TF, *args), r)]
     assert not bad, f"{len(bad)} of {len(calls)} differ, e.g. {bad[:3]}"
 
 
@@ -276,7 +286,7 @@ def test_steady_transient_through_the_stall(record: dict[str, Any]) -> None:
                 args = (h, pump0, p0, p1, drv.fin.position - 0.05, drv.fin.position - 0.02)
                 before = _state(drv)
                 n += 1
-                if steady_transient(before, P, TA, TF, *args) != drv._steady_transient(*args):
+                if not _same(steady_transient(before, P, TA, TF, *args), drv._steady_transient(*args)):
                     bad.append(args)
     assert n > 300 and not bad, f"{len(bad)} of {n} differ, e.g. {bad[:3]}"
 
@@ -299,7 +309,7 @@ def test_sense(record: dict[str, Any]) -> None:
     for before, readings, after in record["calls"]["sense"]:
         D, R = before.copy(), np.zeros(R_SIZE)
         sense(D, P, R)
-        if R.tolist() != readings or not _same(D, after):
+        if not (_same(R, readings) and _same(D, after)):
             bad.append((_diff(R, np.array(readings)), _diff(D, after)))
     assert not bad, f"{len(bad)} differ: (readings, D fields) {bad[:3]}"
 
@@ -314,6 +324,23 @@ def test_plan_current_uniform(record: dict[str, Any]) -> None:
         assert plan_current(D, P, PLAN) == L.OK
         assert _same(D, after) and _same(PLAN, plan)
     assert plan[L.PLAN_U].tolist() == [0.1] * n and plan[L.PLAN_V].tolist() == [-0.05] * n
+
+
+def test_plan_current_at_the_surface_and_seafloor(record: dict[str, Any]) -> None:
+    """Re-plans from the snapshots moved within a plan's reach of the surface and the seafloor, at
+    every heading rate of the fin: the predicted depths clamp there as Python's do."""
+    P = record["P"]
+    n, clamped = int(P[L.PLAN_POINTS]), 0
+    for snap in record["snaps"]:
+        drv = copy.deepcopy(snap)
+        for z, w, fin in ((1.0, -0.2, 0.3), (44.0, 0.2, -0.3), (0.0, 0.15, 0.0), (45.0, -0.1, 0.1)):
+            drv.z, drv.w, drv.fin.position = z, w, fin
+            D, PLAN = _state(drv), np.zeros((L.PLAN_ROWS, n))
+            drv._plan_current()
+            assert plan_current(D, P, PLAN) == L.OK
+            assert _same(D, _state(drv)) and _same(PLAN, _plan(drv))
+            clamped += int(np.sum((PLAN[L.PLAN_Z] == 0.0) | (PLAN[L.PLAN_Z] == 45.0)))
+    assert clamped > 1000
 
 
 def test_current_at(record: dict[str, Any]) -> None:
@@ -340,10 +367,12 @@ def test_current_at(record: dict[str, Any]) -> None:
 
 
 def _fly_truths(drv: SimDriver, fs: Any, step: float, sent: dict[str, float], n: int) -> list[Any]:
+    """The readings and the truth of ``n`` cycles, names and exact bits."""
     out = []
     for _ in range(n):
         s = _cycle(drv, fs, sent, step)
-        out.append((s, drv.truth()))
+        t = drv.truth()
+        out.append((list(s), _bits(s.values()), list(t), _bits(t.values())))
     return out
 
 
@@ -365,7 +394,9 @@ def test_pack_round_trip(cycles: int) -> None:
     b = pack(rt)
     for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
         assert _same(getattr(a, name), getattr(b, name)), name
-    assert rt.actuators.queue == drv.actuators.queue and rt._field.calls == drv._field.calls
+    assert [(due, list(c.items())) for due, c in rt.actuators.queue] == \
+        [(due, list(c.items())) for due, c in drv.actuators.queue]  # the keys in the order Python built them
+    assert rt._field.calls == drv._field.calls
     c = pack(drv, into=pack(SimDriver(comet(), _env(), StartState(battpos_in=1.0))))  # another state's arrays
     for name in ("D", "P", "TA", "TF", "PLAN", "Q"):
         assert _same(getattr(a, name), getattr(c, name)), name
@@ -374,6 +405,25 @@ def test_pack_round_trip(cycles: int) -> None:
     if old is not None:
         unpack(copy.deepcopy(a), old)
         assert _fly_truths(old, *copy.deepcopy((fs, step, sent)), 100) == ref
+
+
+def test_queue_commands_by_column() -> None:
+    """A queued c_ballast_pumped is the pump's command (the column c_de_oil_vol shares): unpacked it is
+    c_de_oil_vol, and the driver flies on the same; an entry holds only the commands sent in it."""
+    drv = SimDriver(comet(), _env(), StartState(battpos_in=1.21))
+    drv.set_command_latency(7.5)
+    drv.actuate({"c_fin": 0.1, "c_ballast_pumped": -200.0})
+    drv.advance(4.0)
+    drv.actuate({"c_gps_on": 1.0})
+    a = pack(drv)
+    assert a.D[L.Q_LEN] == 2 and a.Q[0, L.Q_OIL] == -200.0 and a.Q[0, L.Q_DUE] == 3.5
+    rt = copy.deepcopy(drv)
+    unpack(a, rt)
+    assert rt.actuators.queue == [[3.5, {"c_fin": 0.1, "c_de_oil_vol": -200.0}], [7.5, {"c_gps_on": 1.0}]]
+    for d in (drv, rt):
+        for _ in range(20):
+            d.advance(4.466)
+    assert _same(pack(rt).D, pack(drv).D)
 
 
 def test_supported_and_refused() -> None:
