@@ -30,7 +30,8 @@ from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.kernel import fs_layout as L  # noqa: E402
 from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS  # noqa: E402
-from simstack.control.kernel.pack_fs import pack_fs, unpack_fs, supported_fs  # noqa: E402
+from simstack.control.kernel.pack_fs import (AP_ATTRS, DR_ATTRS, FS_ATTRS, OWNER_ATTRS, SV_ATTRS,  # noqa: E402
+                                             pack_fs, supported_fs, unpack_fs)
 from simstack.control.kernel import cycle_k  # noqa: E402
 from simstack.control.mission_file import load_mission  # noqa: E402
 from simstack.geo import LocalFrame  # noqa: E402
@@ -142,16 +143,24 @@ def test_pack_unpack_pack_is_the_identity_on_every_cycle():
     flight software flies on exactly as before (the flight below is the Python one, unpacked every cycle)."""
     n = [0]
 
+    def types(fs: Any) -> list[tuple[str, type]]:
+        parts = [(fs, FS_ATTRS + OWNER_ATTRS), (fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)]
+        return [(a, type(getattr(o, a))) for o, attrs in parts for _, a in attrs] + [
+            ("want_fin_value", type(fs.want_fin_value)), ("_servo_key", type(fs._servo_key[0])),
+            ("ints", type(fs.ap.ints[0])), ("ap.owner", type(fs.ap.owner))]
+
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
         a = pack_fs(fs)
+        before = types(fs)
         unpack_fs(a, fs)
+        assert types(fs) == before  # every attribute keeps the type the Python code gave it
         b = pack_fs(fs)
         assert _same(a.F, b.F) and _same(a.BS, b.BS) and _same(a.BD, b.BD) and np.array_equal(a.BK, b.BK)
         n[0] += 1
         return py_cycle(s)
 
-    _nsb3_flight(0.5, check)
-    assert n[0] > 300
+    _nsb3_flight(HOURS, check)
+    assert n[0] > 2000
 
 
 def test_the_autopilot_and_servo_kernels_are_the_python_ones_over_their_branches():

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,39 @@ SV_ATTRS: tuple[tuple[int, str], ...] = (
     (L.SV_GAIN, "gain"), (L.SV_DEADBAND, "deadband"), (L.SV_MAX_STEP, "max_step"), (L.SV_LO, "lo"),
     (L.SV_HI, "hi"), (L.SV_SETTLED, "settled"),
 )
+#: the attributes the Python code keeps as bool / int (all others are floats; pitch_mode keeps its own type:
+#: behaviours pass an int or a float)
+BOOLS = frozenset({"use_cc", "gps_fix", "has_origin", "x_hit_a_waypoint", "surface_kit", "x_inflecting", "settled"})
+INTS = frozenset({"cycle_index", "x_wpt_index", "m_tot_num_inflections", "status", "surfacings", "_idle_cycles",
+                  "_abort_phase", "state", "fixes", "water_estimates"})
+
+
+class _Fields:
+    """One object's fields in F, grouped so a pack is one attrgetter and one numpy assignment and an
+    unpack one loop per type (a WAKE packs and unpacks: ~300 times in 24 h of nsb3)."""
+
+    def __init__(self, attrs: tuple[tuple[int, str], ...]) -> None:
+        self.index = np.array([i for i, _ in attrs], dtype=np.int64)
+        self.get = attrgetter(*[a for _, a in attrs])
+        self.groups = tuple((np.array([i for i, a in attrs if pick(a)], dtype=np.int64),
+                             tuple(a for _, a in attrs if pick(a)), conv)
+                            for pick, conv in ((lambda a: a in BOOLS, bool), (lambda a: a in INTS, int),
+                                               (lambda a: a not in BOOLS and a not in INTS, None)))
+
+    def pack(self, obj: Any, F: np.ndarray) -> None:
+        F[self.index] = np.fromiter(self.get(obj), np.float64, len(self.index))
+
+    def unpack(self, F: np.ndarray, obj: Any) -> None:
+        for index, names, conv in self.groups:
+            values = F[index].tolist()
+            if conv is not None:
+                values = map(conv, values)
+            for a, v in zip(names, values):
+                setattr(obj, a, v)
+
+
+_FS = _Fields(tuple((i, a) for i, a in FS_ATTRS if a != "pitch_mode"))
+_DR, _AP, _SV = _Fields(DR_ATTRS), _Fields(AP_ATTRS), _Fields(SV_ATTRS)
 
 
 @dataclass
@@ -112,47 +146,39 @@ def supported_fs(fs: Any) -> str | None:
 def pack_fs(fs: Any) -> FSArrays:
     """``fs`` (a :class:`FlightSoftware` that :func:`supported_fs` accepts) as the kernel's arrays."""
     F = np.zeros(L.F_SIZE)
-    for i, a in FS_ATTRS:
-        F[i] = float(getattr(fs, a))
+    _FS.pack(fs, F)
+    F[L.PITCH_MODE] = fs.pitch_mode
+    cl = fs.cycle_list
     for i, a in OWNER_ATTRS:
-        F[i] = owner_code(fs.cycle_list, getattr(fs, a))
-    F[L.WANT_FIN_VALUE] = math.nan if fs.want_fin_value is None else float(fs.want_fin_value)
-    F[L.SERVO_KEY_MODE], F[L.SERVO_KEY_VALUE] = float(fs._servo_key[0]), float(fs._servo_key[1])
-    for part, attrs in ((fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)):
-        for i, a in attrs:
-            F[i] = float(getattr(part, a))
-    F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB] = float(fs.ap.ints[0]), float(fs.ap.ints[1])
-    F[L.AP_OWNER] = owner_code(fs.cycle_list, fs.ap.owner)
+        F[i] = owner_code(cl, getattr(fs, a))
+    F[L.WANT_FIN_VALUE] = math.nan if fs.want_fin_value is None else fs.want_fin_value
+    F[L.SERVO_KEY_MODE], F[L.SERVO_KEY_VALUE] = fs._servo_key
+    _DR.pack(fs.dr, F)
+    ap = fs.ap
+    _AP.pack(ap, F)
+    _SV.pack(fs.servo, F)
+    F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB] = ap.ints
+    F[L.AP_OWNER] = owner_code(cl, ap.owner)
     BK, BS, BD = pack_behaviors(fs)
     return FSArrays(F, BK, BS, BD)
 
 
-def _set(obj: Any, a: str, v: float) -> None:
-    """obj.a = v as the attribute's own type (bool, int or float), so the Python code sees what it wrote."""
-    old = getattr(obj, a)
-    if isinstance(old, bool):
-        setattr(obj, a, v != 0.0)
-    elif isinstance(old, int):
-        setattr(obj, a, int(v))
-    else:
-        setattr(obj, a, float(v))
-
-
 def unpack_fs(arrays: FSArrays, fs: Any) -> None:
-    """Everything of ``arrays`` back into ``fs``, its parts and its behaviours (the inverse of pack_fs)."""
+    """Everything of ``arrays`` back into ``fs``, its parts and its behaviours (the inverse of pack_fs);
+    every attribute keeps the type the Python code gives it."""
     F = arrays.F
-    for i, a in FS_ATTRS:
-        _set(fs, a, F[i])
+    _FS.unpack(F, fs)
+    fs.pitch_mode = type(fs.pitch_mode)(F[L.PITCH_MODE].item())
+    cl = fs.cycle_list
     for i, a in OWNER_ATTRS:
-        setattr(fs, a, owner_from_code(fs.cycle_list, F[i]))
-    w = F[L.WANT_FIN_VALUE]
-    fs.want_fin_value = None if w != w else float(w)
-    m0 = fs._servo_key[0]
-    mode = F[L.SERVO_KEY_MODE]
-    fs._servo_key = (int(mode) if isinstance(m0, int) else float(mode), float(F[L.SERVO_KEY_VALUE]))
-    for part, attrs in ((fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)):
-        for i, a in attrs:
-            _set(part, a, F[i])
-    fs.ap.ints[0], fs.ap.ints[1] = float(F[L.AP_INT_DIVE]), float(F[L.AP_INT_CLIMB])
-    fs.ap.owner = owner_from_code(fs.cycle_list, F[L.AP_OWNER])
+        setattr(fs, a, owner_from_code(cl, F[i]))
+    w = F[L.WANT_FIN_VALUE].item()
+    fs.want_fin_value = None if w != w else w
+    fs._servo_key = (type(fs._servo_key[0])(F[L.SERVO_KEY_MODE].item()), F[L.SERVO_KEY_VALUE].item())
+    _DR.unpack(F, fs.dr)
+    ap = fs.ap
+    _AP.unpack(F, ap)
+    _SV.unpack(F, fs.servo)
+    ap.ints[0], ap.ints[1] = F[L.AP_INT_DIVE].item(), F[L.AP_INT_CLIMB].item()
+    ap.owner = owner_from_code(cl, F[L.AP_OWNER])
     unpack_behaviors(arrays.BK, arrays.BS, arrays.BD, fs)
