@@ -43,18 +43,30 @@ HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the 
 HOURS_COMPILED = 6.5  #: compiled it is cheap: the second surfacing too (dead reckoning with a current estimate)
 
 
+MISSIONS = REPO / "tests" / "data" / "missions"
+OTHERS = {  # real missions (tests/data/missions) that fly what nsb3 does not, 2 h each on the default driver
+    "abort_climb": MISSIONS / "NOC-MDP+MammaMia/data/comet/spiral/missions/spiral.mi",  # aborts at 1000 m: 300 cycles up
+    "heading_box": MISSIONS / "dsor-isr+slocum_glider/slocum_glider_extctl_sim/example_gliders/bear/flight/missions/"
+                              "inibox01.mi",  # set_heading legs
+    "od5": MISSIONS / "SWFSC+glider-lab/deployment-prep/calanus-202608xx-prep/deployment-files/Glider/Missions/od5.mi",
+}
+
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     """Equal element by element, nan equal to nan (and -0.0 to 0.0, as ``==`` has it)."""
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
-    """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) with the Python runner, ``check(fs, s, cycle)``
-    called in place of every flight-software cycle (it must call ``cycle(s)`` and return its commands)."""
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
-    fs = _start_flight_software(load_mission(str(NSB3)), (), drv)
+def _nsb3_flight(hours: float, check: Any | None, record: bool = False, mission: Path = NSB3) -> Any:
+    """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) -- or ``mission`` on the default driver -- with
+    the Python runner, ``check(fs, s, cycle)`` called in place of every flight-software cycle (it must call
+    ``cycle(s)`` and return its commands)."""
+    if mission == NSB3:
+        env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+        drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    else:
+        drv = make_driver()
+    fs = _start_flight_software(load_mission(str(mission)), (), drv)
     assert supported_fs(fs) is None
     if check is not None:
         py_cycle = fs.cycle
@@ -62,8 +74,8 @@ def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
     return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record)
 
 
-def compare_cycles(hours: float) -> dict[str, int]:
-    """The kernel and the Python cycle side by side over ``hours`` of nsb3; returns the counts."""
+def compare_cycles(hours: float, mission: Path = NSB3) -> dict[str, int]:
+    """The kernel and the Python cycle side by side over ``hours`` of nsb3 (or ``mission``); the counts."""
     n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0,
          "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
 
@@ -97,11 +109,12 @@ def compare_cycles(hours: float) -> dict[str, int]:
         n["gps"] += F[L.GPS_FIX] == 1.0
         return cmds
 
-    _nsb3_flight(hours, check)
+    _nsb3_flight(hours, check, mission=mission)
     return n
 
 
-def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
+@pytest.mark.parametrize("name", ["nsb3", "abort_climb"])
+def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight(name):
     """The arrays carry the flight from WAKE to WAKE (packed only after a Python cycle, as the compiled
     loop does); unpacked after every kernel cycle so the runner records it. Every recorded field of
     every cycle, the events and the summary equal those of the Python flight: unpack_fs restores all the
@@ -123,9 +136,9 @@ def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
         carried["wakes"] += 1
         return py_cycle(s)
 
-    hours = 3.3
-    ref = _nsb3_flight(hours, None, record=True)
-    got = _nsb3_flight(hours, check, record=True)
+    hours, mission = (HOURS, NSB3) if name == "nsb3" else (2.0, OTHERS[name])
+    ref = _nsb3_flight(hours, None, record=True, mission=mission)
+    got = _nsb3_flight(hours, check, record=True, mission=mission)
     assert carried["kernel"] > 0.95 * len(ref.arrays["m_depth"])
     assert sorted(got.arrays) == sorted(ref.arrays)
     for k, v in ref.arrays.items():
@@ -267,6 +280,13 @@ def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
     n = compare_cycles(HOURS_COMPILED)
     _report(n, "compiled")
     _check_counts(n)
+
+
+@pytest.mark.parametrize("name", sorted(OTHERS))
+def test_the_compiled_cycle_is_the_python_cycle_on_other_missions(name):
+    n = compare_cycles(2.0, OTHERS[name])
+    _report(n, name)
+    assert n["compared"] > 0 and n["wakes"] == n["event_cycles"]  # every WAKE is an event cycle, none flown
 
 
 def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3():

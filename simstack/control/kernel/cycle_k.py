@@ -24,11 +24,12 @@ from simstack.control.kernel.behaviors_k import behaviors_step
 from simstack.control.kernel.dr_k import dr_step
 from simstack.jit import njit
 
-__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "fs_control"]
+__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "abort_step", "fs_control"]
 
 OK = 0  #: the cycle was flown
 WAKE = 1  #: the Python flight software must fly this cycle (the caller restores the arrays first)
 NO_OWNER = -1.0
+HOLDER = -2.0  #: the flight software's own requests (flight._Holder)
 GPS_INVALID = 69696969.0  #: DDMM: what the receiver reports without a fix (flight._GPS_INVALID)
 
 
@@ -72,8 +73,8 @@ def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
     the GPS (:func:`fs_gps`), the dive check (WAKE: an event) and the dead reckoning over the last
     cycle. WAKE on the first cycle (it sets the clock's zero and the commands from the actuators) and
     where Python's behaviours step would not run the behaviours (no origin yet: the first-fix wait;
-    the abort sequence; a mission already over)."""
-    if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.ABORT_PHASE] != 0.0 or F[L.STATUS] != RUNNING:
+    a mission already over)."""
+    if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.STATUS] != RUNNING:
         return WAKE
     depth = R[IO.R_DEPTH]
     if F[L.DR_STATE] != UNDERWATER and depth > F[L.U_DIVE_DEPTH]:
@@ -110,6 +111,36 @@ def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
     else:
         F[L.GPS_FIX] = 0.0
     dr_step(F, dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, F[L.USE_CC] != 0.0)
+    return OK
+
+
+@njit
+def abort_step(F: np.ndarray) -> int:
+    """FlightSoftware._behaviors_step in the abort sequence (_abort_step) while it reports nothing:
+    the climb at full buoyancy, nose up on the servo, fin centred (phase 1), then the wait at the
+    surface (phase 2). WAKE where Python reports: reaching the surface, the end (a fix or 300 s)."""
+    F[L.HDG_OWNER] = NO_OWNER
+    F[L.PITCH_OWNER] = NO_OWNER
+    F[L.BPUMP_OWNER] = NO_OWNER
+    F[L.WANT_FIN_VALUE] = math.nan
+    F[L.SURFACE_KIT] = 0.0
+    F[L.X_HIT_A_WAYPOINT] = 0.0
+    if F[L.ABORT_PHASE] == 1.0:
+        if F[L.M_DEPTH] <= F[L.U_REQD_DEPTH_AT_SURFACE]:
+            return WAKE  # the surfacing (an event)
+        mode, value = 3.0, 0.4363  # want_pitch(holder, 3, 0.4363)
+    else:
+        mode, value = 1.0, F[L.SURFACE_BATTPOS]  # hold_at_surface
+        F[L.SURFACE_KIT] = 1.0
+        if F[L.GPS_FIX] != 0.0 or F[L.T] - F[L.ABORT_T_SURFACE] >= 300.0:
+            return WAKE  # aborted: the mission's end
+    F[L.BPUMP_OWNER] = HOLDER
+    F[L.BPUMP_VALUE] = F[L.PUMP_MAX]
+    F[L.PITCH_OWNER] = HOLDER
+    F[L.PITCH_MODE] = mode
+    F[L.PITCH_VALUE] = value
+    F[L.HDG_OWNER] = HOLDER
+    F[L.WANT_FIN_VALUE] = 0.0
     return OK
 
 
@@ -192,11 +223,15 @@ def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
 @njit
 def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray) -> int:
     """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event: the
-    readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``), control
+    readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``; in the abort
+    sequence :func:`abort_step`), control
     and the commands into ``C`` (:func:`fs_control`). OK, or WAKE: the caller restores ``F``, ``BS``
     (they may be half written; ``C`` is written only on OK) and lets Python fly the cycle."""
     if fs_readings(F, R) == WAKE:
         return WAKE
-    if behaviors_step(F, BK, BS, BD) == WAKE:
+    if F[L.ABORT_PHASE] != 0.0:
+        if abort_step(F) == WAKE:
+            return WAKE
+    elif behaviors_step(F, BK, BS, BD) == WAKE:
         return WAKE
     return fs_control(F, C, F[L.DT])
