@@ -23,7 +23,7 @@ from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
 from simstack.control.kernel.pack_behaviors import kind_of, pack_behaviors, supported_behaviors, unpack_behaviors
-from simstack.control.kernel.pack_fs import pack_fs
+from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
 from simstack.control.mission_file import load_mission, parse_mission_text
 from simstack.control.mission_writer import heading_list_mission
 from simstack.control.vocabulary import sensor_vocabulary
@@ -79,16 +79,20 @@ class _Compare:
         assert np.array_equal(_bits(BD), _bits(BD2))
 
 
+def _fly(mission: Any, hours: float) -> Any:
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
+    return fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
+               record=False)
+
+
 def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> _Compare:
     """Fly ``mission`` (a path under the repository, or a parsed Mission) ``hours`` with the Python
     runner, every behaviours step compared with the kernel's."""
     cmp = _Compare()
     python_step = FlightSoftware._behaviors_step
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", lambda fs: cmp.step(fs, python_step))
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
-    fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
-        record=False)
+    _fly(mission, hours)
     return cmp
 
 
@@ -101,6 +105,35 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
     assert cmp.quiet_wakes == 0  # every wake is a cycle in which Python reports or a behaviour changes state
     assert cmp.wakes < 0.05 * cmp.cycles
+
+
+def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
+    """6 h of nsb3 with the kernel's behaviours step unpacked into the objects wherever it did not wake:
+    the very same flight (every event, with its depths and positions, and the summary) as Python's."""
+    nsb3 = "missions/comet/missions/nsb3.mi"
+    ref = _fly(nsb3, 6.0)
+    python_step = FlightSoftware._behaviors_step
+    flown = [0, 0]
+
+    def kernel_step(fs: FlightSoftware) -> None:
+        arrays = pack_fs(fs)
+        BK, BS, BD = pack_behaviors(fs)
+        if behaviors_step(arrays.F, BK, BS, BD) == OK:
+            unpack_fs(arrays, fs)
+            unpack_behaviors(BK, BS, BD, fs)
+            flown[0] += 1
+        else:
+            python_step(fs)
+            flown[1] += 1
+
+    monkeypatch.setattr(FlightSoftware, "_behaviors_step", kernel_step)
+    got = _fly(nsb3, 6.0)
+    print(f"nsb3 6 h: {flown[0]} behaviours steps by the kernel, {flown[1]} by Python")
+    assert flown[0] > 50 * flown[1]
+    assert repr(got.events) == repr(ref.events)  # repr: nan == nan, and every float to the last bit
+    clock = ("wall_s", "speedup")
+    assert {k: v for k, v in got.summary().items() if k not in clock} == \
+        {k: v for k, v in ref.summary().items() if k not in clock}
 
 
 PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
