@@ -22,7 +22,8 @@ from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
-from simstack.control.kernel.pack_behaviors import kind_of, pack_behaviors, supported_behaviors, unpack_behaviors
+from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
+                                                    supported_behaviors, unpack_behaviors)
 from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
 from simstack.control.mission_file import load_mission, parse_mission_text
 from simstack.control.mission_writer import heading_list_mission
@@ -213,3 +214,5 @@ def test_pack_unpack_pack_is_identity() -> None:
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
         assert supported_behaviors(fs) is None
         assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()
+        for b in [None, *fs.cycle_list]:
+            assert owner_from_code(fs.cycle_list, owner_code(fs.cycle_list, b)) is b

@@ -5,12 +5,13 @@ Python objects of ``fs.cycle_list`` stay the reference and hold the state betwee
 :func:`pack_behaviors` copies every number a behaviour carries between cycles into its row of ``BS``
 (the columns of :mod:`simstack.control.kernel.behaviors_layout`) and its lists into ``BD``;
 :func:`unpack_behaviors` writes the numbers back (the lists the kernel only reads). ``pack -> unpack ->
-pack`` gives the same arrays.
+pack`` gives the same arrays. :func:`owner_code` / :func:`owner_from_code` map a control's owner to
+the position code the arrays use (-1 None, -2 the flight software's own holder).
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from simstack.control.behaviors import (Abend, ClimbTo, DiveTo, DriftAtDepth, Go
                                         NopCmds, PrepareToDive, SetHeading, Surface, Yo)
 from simstack.control.kernel import behaviors_layout as B
 
-__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors"]
+__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors", "owner_code", "owner_from_code"]
 
 _KINDS: dict[type, int] = {Abend: B.KIND_ABEND, Surface: B.KIND_SURFACE, GotoList: B.KIND_GOTO_LIST, Yo: B.KIND_YO,
                            PrepareToDive: B.KIND_PREPARE_TO_DIVE, GotoWpt: B.KIND_GOTO_WPT,
@@ -80,6 +81,27 @@ _LEG_KINDS = (B.KIND_YO, B.KIND_DIVE_TO, B.KIND_CLIMB_TO)
 def kind_of(b: Any) -> int:
     """The kernel's kind id of behaviour ``b`` (its exact class: a subclass may fly differently), -1 unknown."""
     return _KINDS.get(type(b), B.KIND_UNKNOWN)
+
+
+def owner_code(cycle_list: Sequence[Any], owner: Any) -> float:
+    """A control's owner as the arrays hold it: its position in ``cycle_list``, -1 None, -2 any other
+    (the flight software's own holder)."""
+    if owner is None:
+        return -1.0
+    for j, b in enumerate(cycle_list):
+        if b is owner:
+            return float(j)
+    return -2.0
+
+
+def owner_from_code(cycle_list: Sequence[Any], code: float) -> Any:
+    """The owner object of a position code (the inverse of :func:`owner_code`)."""
+    if code == -1.0:
+        return None
+    if code == -2.0:
+        from simstack.control.flight import _Holder  # the flight software's own requests (first fix, abort)
+        return _Holder
+    return cycle_list[int(code)]
 
 
 def supported_behaviors(fs: Any) -> str | None:
