@@ -39,11 +39,8 @@ from simstack.ocean import UniformCurrent  # noqa: E402
 
 NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
 HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the surface and the next dive
+HOURS_COMPILED = 6.5  #: compiled it is cheap: the second surfacing too (dead reckoning with a current estimate)
 
-#: the fields the behaviours write (the stand-in for behaviors_step copies them from the Python cycle)
-BEHAVIOR_FIELDS = (L.M_DIST_TO_WPT, L.X_HIT_A_WAYPOINT, L.T_LAST_COMMS, L.HDG_OWNER, L.PITCH_OWNER, L.BPUMP_OWNER,
-                   L.WANT_C_HEADING, L.WANT_FIN_VALUE, L.PITCH_MODE, L.PITCH_VALUE, L.BPUMP_VALUE, L.SURFACE_KIT,
-                   L.IDLE_CYCLES)
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
@@ -51,22 +48,22 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-def _nsb3_flight(hours: float, check: Any) -> None:
+def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
     """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) with the Python runner, ``check(fs, s, cycle)``
     called in place of every flight-software cycle (it must call ``cycle(s)`` and return its commands)."""
     env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
     drv = make_driver(comet(), env, StartState(battpos_in=1.21))
     fs = _start_flight_software(load_mission(str(NSB3)), (), drv)
     assert supported_fs(fs) is None
-    py_cycle = fs.cycle
-    fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
-    fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=False)
+    if check is not None:
+        py_cycle = fs.cycle
+        fs.cycle = lambda s: check(fs, s, py_cycle)  # the runner binds fs.cycle once, when it starts
+    return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record)
 
 
 def compare_cycles(hours: float) -> dict[str, int]:
     """The kernel and the Python cycle side by side over ``hours`` of nsb3; returns the counts."""
-    full = hasattr(cycle_k, "fs_cycle")
-    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0, "full_cycle": int(full),
+    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0,
          "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
 
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
@@ -74,29 +71,24 @@ def compare_cycles(hours: float) -> dict[str, int]:
         F = a.F.copy()
         R = np.array([s[k] for k in READINGS])
         C = np.full(C_SIZE, -7.0)
+        BS = a.BS.copy()
         n_ev = len(fs.events)
-        if full:
-            rc = cycle_k.fs_cycle(F, R, C, a.BK.copy(), a.BS.copy(), a.BD.copy())
+        rc = cycle_k.fs_cycle(F, R, C, a.BK, BS, a.BD)
         cmds = py_cycle(s)
         events = fs.events[n_ev:]
         post = pack_fs(fs)
-        if not full:  # kfsb's behaviors_step not merged yet: the behaviours' outputs from the Python cycle
-            rc = cycle_k.fs_readings(F, R)
-            if rc == cycle_k.OK:
-                F[list(BEHAVIOR_FIELDS)] = post.F[list(BEHAVIOR_FIELDS)]
-                rc = cycle_k.fs_control(F, C, F[L.DT])
         n["cycles"] += 1
         n["event_cycles"] += bool(events)
         if rc == cycle_k.WAKE:
             n["wakes"] += 1
             return cmds
         assert rc == cycle_k.OK
-        assert not events or not full, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
-        if events:  # the stand-in cannot know a behaviour's event
-            return cmds
+        assert not events, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
         bad = [i for i in range(L.F_SIZE) if not _same(F[i:i + 1], post.F[i:i + 1])]
         assert not bad, f"cycle {n['cycles']}: F differs at {bad}: kernel {F[bad]}, python {post.F[bad]}"
         assert list(C) == [cmds[k] for k in COMMANDS], f"cycle {n['cycles']}: {C} vs {cmds}"
+        assert _same(BS, post.BS) and np.array_equal(a.BK, post.BK) and _same(a.BD, post.BD), \
+            f"cycle {n['cycles']}: the behaviours' state differs"
         n["compared"] += 1
         n["pid"] += F[L.HDG_OWNER] != -1.0 and F[L.WANT_FIN_VALUE] != F[L.WANT_FIN_VALUE]
         n["servo"] += F[L.PITCH_OWNER] != -1.0 and F[L.PITCH_MODE] != 1.0
@@ -106,6 +98,43 @@ def compare_cycles(hours: float) -> dict[str, int]:
 
     _nsb3_flight(hours, check)
     return n
+
+
+def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
+    """The arrays carry the flight from WAKE to WAKE (packed only after a Python cycle, as the compiled
+    loop does); unpacked after every kernel cycle so the runner records it. Every recorded field of
+    every cycle, the events and the summary equal those of the Python flight: unpack_fs restores all the
+    Python code reads, and the kernel's state carried over hundreds of cycles is Python's."""
+    carried: dict[str, Any] = {"a": None, "wakes": 0, "kernel": 0}
+
+    def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
+        a = carried["a"] if carried["a"] is not None else pack_fs(fs)
+        F0, BS0 = a.F.copy(), a.BS.copy()
+        C = np.zeros(C_SIZE)
+        if cycle_k.fs_cycle(a.F, np.array([s[k] for k in READINGS]), C, a.BK, a.BS, a.BD) == cycle_k.OK:
+            unpack_fs(a, fs)
+            carried["a"] = a
+            carried["kernel"] += 1
+            return dict(zip(COMMANDS, C.tolist()))
+        a.F[:], a.BS[:] = F0, BS0  # the caller's roll back
+        unpack_fs(a, fs)
+        carried["a"] = None
+        carried["wakes"] += 1
+        return py_cycle(s)
+
+    hours = 3.3
+    ref = _nsb3_flight(hours, None, record=True)
+    got = _nsb3_flight(hours, check, record=True)
+    assert carried["kernel"] > 0.95 * len(ref.arrays["m_depth"])
+    assert sorted(got.arrays) == sorted(ref.arrays)
+    for k, v in ref.arrays.items():
+        w = got.arrays[k]
+        same = np.array_equal(v, w) if v.dtype.kind not in "fc" else _same(v, w)
+        assert same, f"record field {k} differs"
+    assert repr(got.events) == repr(ref.events)
+    sg, sr = got.summary(), ref.summary()
+    differ = [k for k in sr if repr(sg[k]) != repr(sr[k])]
+    assert sorted(sg) == sorted(sr) and differ == ["wall_s", "speedup"], differ  # the wall clock's alone
 
 
 def test_pack_unpack_pack_is_the_identity_on_every_cycle():
@@ -125,6 +154,90 @@ def test_pack_unpack_pack_is_the_identity_on_every_cycle():
     assert n[0] > 300
 
 
+def test_the_autopilot_and_servo_kernels_are_the_python_ones_over_their_branches():
+    """Headings across the +-pi wrap, inside the deadband and saturating the fin; servo errors inside and
+    outside the deadband, moving or resting motors, clipped steps and limits: all as the Python objects."""
+    from simstack.control.autopilot import HeadingAutopilot, PitchServo
+    from simstack.control.kernel.autopilot_k import ap_fin, servo_battpos
+
+    rng = np.random.default_rng(14)
+    ap = HeadingAutopilot(0.8, 0.002, 1.5, 0.47, 0.02)
+    sv = PitchServo(0.6, 0.05, 0.2, -0.6, 0.9)
+    F = pack_fs(_fs_for(ap, sv)).F
+    kinds = {"wrap": 0, "deadband": 0, "saturated": 0, "servo_moves": 0, "servo_settles": 0}
+    for _ in range(4000):
+        ch, mh = rng.uniform(-4.0, 10.0), rng.uniform(0.0, 2.0 * np.pi)
+        if rng.random() < 0.1:
+            mh = ch + rng.uniform(-0.03, 0.03)
+        rate, dt = rng.normal(0.0, 0.05), rng.choice([0.0, 4.0, 4.47])
+        freeze, climbing = bool(rng.random() < 0.2), bool(rng.random() < 0.5)
+        kinds["wrap"] += not -np.pi < ch - mh <= np.pi
+        kinds["deadband"] += abs(ch - mh) < 0.02
+        want = ap.fin(ch, mh, rate, dt, freeze, climbing)
+        kinds["saturated"] += abs(want) == 0.47
+        assert ap_fin(F, ch, mh, rate, dt, freeze, climbing) == want
+        assert (F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB]) == (ap.ints[0], ap.ints[1])
+        cp, mp, mb, cb = rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7), rng.uniform(-0.6, 0.9), rng.uniform(-0.6, 0.9)
+        if rng.random() < 0.2:
+            mp = cp + rng.uniform(-0.06, 0.06)
+        idle, once = bool(rng.random() < 0.7), bool(rng.random() < 0.3)
+        if rng.random() < 0.1:
+            sv.settled = False
+            F[L.SV_SETTLED] = 0.0
+        want = sv.battpos(cp, mp, mb, cb, idle, once)
+        kinds["servo_moves"] += want != cb
+        kinds["servo_settles"] += sv.settled
+        assert servo_battpos(F, cp, mp, mb, cb, idle, once) == want
+        assert F[L.SV_SETTLED] == float(sv.settled)
+    assert min(kinds.values()) > 50, kinds
+
+
+def test_the_dead_reckoning_kernel_is_the_python_one_over_its_branches():
+    """Every state, the speed cap, too-flat pitch, pitch against depth rate, heading across north,
+    the first speed of the running mean, current correction on and off: DeadReckoning.step's floats."""
+    from simstack.control.dead_reckoning import DeadReckoning
+    from simstack.control.kernel.dr_k import dr_step
+    from simstack.control.kernel.pack_fs import DR_ATTRS
+
+    rng = np.random.default_rng(41)
+    dr = DeadReckoning(0.05, 0.4, 0.05, -0.045)
+    dr.water_vx, dr.water_vy = 0.03, -0.02
+    fs = _fs_for(None, None)
+    fs.dr = dr
+    F = pack_fs(fs).F
+    kinds = {"capped": 0, "zero": 0, "moving": 0, "still_state": 0}
+    for i in range(4000):
+        if rng.random() < 0.05:
+            dr.state = int(rng.integers(0, 5))
+            dr.avg_speed = 0.0 if rng.random() < 0.5 else dr.avg_speed
+            F[L.DR_STATE], F[L.DR_AVG_SPEED] = float(dr.state), dr.avg_speed
+        dt = float(rng.choice([0.0, 4.47, rng.uniform(0.1, 30.0)]))
+        z0 = rng.uniform(0.0, 40.0)
+        z1 = z0 + rng.normal(0.0, 1.5) * (rng.random() < 0.9)
+        p0, p1 = rng.normal(0.0, 0.4), rng.normal(0.0, 0.4)
+        h0, h1 = rng.uniform(0.0, 2.0 * np.pi), rng.uniform(0.0, 2.0 * np.pi)
+        cc = bool(rng.random() < 0.5)
+        dr.step(dt, z0, z1, p0, p1, h0, h1, False, cc)
+        dr_step(F, dt, z0, z1, p0, p1, h0, h1, cc)
+        moved = dr.state in (1, 4) and dt > 0.0
+        kinds["still_state"] += not moved
+        kinds["capped"] += moved and dr.speed == 0.4
+        kinds["zero"] += moved and dr.speed == 0.0
+        kinds["moving"] += moved and 0.0 < dr.speed < 0.4
+        got = [F[j] for j, _ in DR_ATTRS]
+        assert got == [float(getattr(dr, a)) for _, a in DR_ATTRS], f"step {i}"
+    assert min(kinds.values()) > 50, kinds
+
+
+def _fs_for(ap: Any, sv: Any) -> Any:
+    """A flight software of nsb3 with the given autopilot and servo (for their F fields)."""
+    from simstack.control.flight import FlightSoftware
+
+    fs = FlightSoftware.from_mission(load_mission(str(NSB3)), initial_fix=(54.3, 7.4))
+    fs.ap, fs.servo = ap or fs.ap, sv or fs.servo
+    return fs
+
+
 def _report(n: dict[str, int], how: str) -> None:
     print(f"\n{how}: {n['cycles']} cycles, {n['compared']} compared bit for bit, {n['wakes']} WAKEs "
           f"({100.0 * n['wakes'] / n['cycles']:.2f} %), {n['event_cycles']} with Python events; compared: "
@@ -137,11 +250,12 @@ def _check_counts(n: dict[str, int]) -> None:
     assert n["compared"] > 0.9 * n["cycles"]
     # every branch is crossed: the PID and dead reckoning nearly always, the servo in the climb to the surface
     assert min(n["pid"], n["dr_underwater"]) > 0.5 * n["cycles"] and n["servo"] > 10 and n["gps"] > 10
-    assert n["wakes"] >= n["event_cycles"] if n["full_cycle"] else True
+    assert n["wakes"] >= n["event_cycles"]  # every event cycle woke (the kernel flew none, checked above)
+    assert n["wakes"] < 0.03 * n["cycles"]  # and little else did
 
 
 def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
-    n = compare_cycles(HOURS)
+    n = compare_cycles(HOURS_COMPILED)
     _report(n, "compiled")
     _check_counts(n)
 
