@@ -29,7 +29,6 @@ from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.flight import FlightSoftware  # noqa: E402
 from simstack.control.kernel.behaviors_k import WAKE, behaviors_step  # noqa: E402
-from simstack.control.kernel.pack_behaviors import pack_behaviors  # noqa: E402
 from simstack.control.kernel.pack_fs import pack_fs  # noqa: E402
 from simstack.control.mission_file import load_mission  # noqa: E402
 from simstack.geo import LocalFrame  # noqa: E402
@@ -44,7 +43,8 @@ def _record(hours: float) -> tuple[list, list[float]]:
     python_step = FlightSoftware._behaviors_step
 
     def timed(fs: FlightSoftware) -> None:
-        cases.append((pack_fs(fs).F, *pack_behaviors(fs)))
+        a = pack_fs(fs)
+        cases.append((a.F, a.BK, a.BS, a.BD))
         t0 = time.process_time()
         python_step(fs)
         py_s.append(time.process_time() - t0)

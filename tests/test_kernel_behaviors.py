@@ -34,11 +34,6 @@ from simstack.ocean import UniformCurrent
 
 ROOT = Path(__file__).resolve().parents[1]
 
-def pack_f(fs: FlightSoftware) -> np.ndarray:
-    """F of the flight software (kfsa's pack_fs: every field, so a stray write of the kernel shows)."""
-    return pack_fs(fs).F
-
-
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a).view(np.int64)
 
@@ -51,15 +46,15 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        F = pack_f(fs)
-        BK, BS, BD = pack_behaviors(fs)
+        a = pack_fs(fs)  # kfsa's: every field of F (a stray write of the kernel shows) and pack_behaviors
+        F, BK, BS, BD = a.F, a.BK, a.BS, a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD)
         n_ev = len(fs.events)
         python_step(fs)
         new_events = fs.events[n_ev:]
-        F2 = pack_f(fs)
-        BK2, BS2, BD2 = pack_behaviors(fs)
+        a2 = pack_fs(fs)
+        F2, BK2, BS2, BD2 = a2.F, a2.BK, a2.BS, a2.BD
         self.cycles += 1
         changed = bool(new_events) or fs.status != 0 or fs._abort_phase != 0 \
             or not np.array_equal(BS[:, B.STATE], BS2[:, B.STATE])
@@ -118,10 +113,8 @@ def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch:
 
     def kernel_step(fs: FlightSoftware) -> None:
         arrays = pack_fs(fs)
-        BK, BS, BD = pack_behaviors(fs)
-        if behaviors_step(arrays.F, BK, BS, BD) == OK:
-            unpack_fs(arrays, fs)
-            unpack_behaviors(BK, BS, BD, fs)
+        if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD) == OK:
+            unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
             flown[0] += 1
         else:
             python_step(fs)
