@@ -21,51 +21,18 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
-from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
-                                                    unpack_behaviors)
-from simstack.control.mission_file import load_mission
+                                                    supported_behaviors, unpack_behaviors)
+from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
+from simstack.control.mission_file import load_mission, parse_mission_text
+from simstack.control.mission_writer import heading_list_mission
+from simstack.control.vocabulary import sensor_vocabulary
 from simstack.geo import LocalFrame
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
 
 ROOT = Path(__file__).resolve().parents[1]
-NAN = float("nan")
-
-#: the flight software's attributes the behaviours read or write, with their F index
-_ATTRS = (
-    ("use_cc", FL.USE_CC), ("u_reqd_depth_at_surface", FL.U_REQD_DEPTH_AT_SURFACE),
-    ("u_iridium_call_secs", FL.U_IRIDIUM_CALL_SECS), ("f_max_working_depth", FL.F_MAX_WORKING_DEPTH),
-    ("pump_max", FL.PUMP_MAX), ("surface_battpos", FL.SURFACE_BATTPOS), ("cycle_index", FL.CYCLE_INDEX),
-    ("m_present_time", FL.M_PRESENT_TIME), ("t", FL.T), ("dt", FL.DT), ("m_depth", FL.M_DEPTH),
-    ("m_altitude", FL.M_ALTITUDE), ("m_battery", FL.M_BATTERY), ("m_lithium_battery_relative_charge", FL.M_CHARGE),
-    ("gps_fix", FL.GPS_FIX), ("has_origin", FL.HAS_ORIGIN), ("m_dist_to_wpt", FL.M_DIST_TO_WPT),
-    ("x_hit_a_waypoint", FL.X_HIT_A_WAYPOINT), ("t_last_comms", FL.T_LAST_COMMS),
-    ("want_c_heading", FL.WANT_C_HEADING), ("pitch_mode", FL.PITCH_MODE), ("pitch_value", FL.PITCH_VALUE),
-    ("bpump_value", FL.BPUMP_VALUE), ("surface_kit", FL.SURFACE_KIT), ("c_battpos", FL.C_BATTPOS),
-    ("c_de_oil_vol", FL.C_DE_OIL_VOL), ("status", FL.STATUS), ("_idle_cycles", FL.IDLE_CYCLES),
-    ("_abort_phase", FL.ABORT_PHASE))
-_OWNERS = (("hdg_owner", FL.HDG_OWNER), ("pitch_owner", FL.PITCH_OWNER), ("bpump_owner", FL.BPUMP_OWNER),
-           ("prev_hdg_owner", FL.PREV_HDG_OWNER), ("prev_pitch_owner", FL.PREV_PITCH_OWNER),
-           ("prev_bpump_owner", FL.PREV_BPUMP_OWNER))
-_DR = (("x", B.DR_X), ("y", B.DR_Y), ("state", B.DR_STATE), ("speed", B.DR_SPEED), ("avg_speed", B.DR_AVG_SPEED),
-       ("water_vx", B.DR_WATER_VX), ("water_vy", B.DR_WATER_VY))
-
-
-def pack_f(fs: FlightSoftware) -> np.ndarray:
-    """The F fields the behaviours use (the rest nan), from the flight software's attributes."""
-    F = np.full(FL.F_SIZE, NAN)
-    for attr, i in _ATTRS:
-        F[i] = float(getattr(fs, attr))
-    wf = fs.want_fin_value
-    F[FL.WANT_FIN_VALUE] = NAN if wf is None else float(wf)
-    for attr, i in _OWNERS:
-        F[i] = owner_code(fs.cycle_list, getattr(fs, attr))
-    for attr, i in _DR:
-        F[i] = float(getattr(fs.dr, attr))
-    return F
-
 
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a).view(np.int64)
@@ -79,15 +46,15 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        F = pack_f(fs)
-        BK, BS, BD = pack_behaviors(fs)
+        a = pack_fs(fs)  # kfsa's: every field of F (a stray write of the kernel shows) and pack_behaviors
+        F, BK, BS, BD = a.F, a.BK, a.BS, a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD)
         n_ev = len(fs.events)
         python_step(fs)
         new_events = fs.events[n_ev:]
-        F2 = pack_f(fs)
-        BK2, BS2, BD2 = pack_behaviors(fs)
+        a2 = pack_fs(fs)
+        F2, BK2, BS2, BD2 = a2.F, a2.BK, a2.BS, a2.BD
         self.cycles += 1
         changed = bool(new_events) or fs.status != 0 or fs._abort_phase != 0 \
             or not np.array_equal(BS[:, B.STATE], BS2[:, B.STATE])
@@ -108,27 +75,121 @@ class _Compare:
         assert np.array_equal(_bits(BD), _bits(BD2))
 
 
-def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: str, hours: float) -> _Compare:
+def _fly(mission: Any, hours: float) -> Any:
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
+    return fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
+               record=False)
+
+
+def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> _Compare:
+    """Fly ``mission`` (a path under the repository, or a parsed Mission) ``hours`` with the Python
+    runner, every behaviours step compared with the kernel's."""
     cmp = _Compare()
     python_step = FlightSoftware._behaviors_step
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", lambda fs: cmp.step(fs, python_step))
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    m = load_mission(str(ROOT / mission))
-    fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
-        record=False)
+    _fly(mission, hours)
     return cmp
 
 
 def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyPatch) -> None:
-    """4 h of nsb3: a 3-hourly surfacing, the waypoint list, ~70 inflections; every quiet cycle equal."""
-    cmp = _fly_compared(monkeypatch, "missions/comet/missions/nsb3.mi", 4.0)
+    """24 h of nsb3: the 3- and 12-hourly surfacings, the waypoint list, ~270 inflections; every quiet cycle equal."""
+    cmp = _fly_compared(monkeypatch, "missions/comet/missions/nsb3.mi", 24.0)
     print(f"nsb3: {cmp.cycles} cycles, {cmp.wakes} wakes ({100.0 * cmp.wakes / cmp.cycles:.2f} %), "
           f"{cmp.event_cycles} with events or state changes, {cmp.quiet_wakes} wakes without")
-    assert cmp.cycles > 3000
+    assert cmp.cycles > 19000
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
-    # every wake is a cycle Python reports on (or the first cycle, before any origin)
-    assert cmp.quiet_wakes <= 1
+    assert cmp.quiet_wakes == 0  # every wake is a cycle in which Python reports or a behaviour changes state
     assert cmp.wakes < 0.05 * cmp.cycles
+
+
+def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
+    """6 h of nsb3 with the kernel's behaviours step unpacked into the objects wherever it did not wake:
+    the very same flight (every event, with its depths and positions, and the summary) as Python's."""
+    nsb3 = "missions/comet/missions/nsb3.mi"
+    ref = _fly(nsb3, 6.0)
+    python_step = FlightSoftware._behaviors_step
+    flown = [0, 0]
+
+    def kernel_step(fs: FlightSoftware) -> None:
+        arrays = pack_fs(fs)
+        if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD) == OK:
+            unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
+            flown[0] += 1
+        else:
+            python_step(fs)
+            flown[1] += 1
+
+    monkeypatch.setattr(FlightSoftware, "_behaviors_step", kernel_step)
+    got = _fly(nsb3, 6.0)
+    print(f"nsb3 6 h: {flown[0]} behaviours steps by the kernel, {flown[1]} by Python")
+    assert flown[0] > 50 * flown[1]
+    assert repr(got.events) == repr(ref.events)  # repr: nan == nan, and every float to the last bit
+    clock = ("wall_s", "speedup")
+    assert {k: v for k, v in got.summary().items() if k not in clock} == \
+        {k: v for k, v in ref.summary().items() if k not in clock}
+
+
+PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
+LEG = ("    b_arg: {p}target_depth(m) {z}\n    b_arg: {p}target_altitude(m) -1\n    b_arg: {p}use_bpump(enum) 2\n"
+       "    b_arg: {p}bpump_value(X) {cc}\n    b_arg: {p}use_pitch(enum) 3\n    b_arg: {p}pitch_value(X) {rad}\n"
+       "    b_arg: {p}stop_when_hover_for(sec) 180\n    b_arg: {p}stop_when_stalled_for(sec) 240\n")
+YO = ("behavior: yo\n    b_arg: start_when(enum) 4\n    b_arg: num_half_cycles_to_do(nodim) -1\n"
+      "    b_arg: end_action(enum) 2\n" + LEG.format(p="d_", z=30, cc=-1000, rad=-0.4363)
+      + LEG.format(p="c_", z=5, cc=1000, rad=0.4363))
+MISSIONS = {  # name: (.mi text, hours, the kinds that must have been stepped by the kernel)
+    "goto_wpt": ("behavior: goto_wpt\n    b_arg: start_when(enum) 0\n    b_arg: stop_when(enum) 7\n"
+                 "    b_arg: when_wpt_dist(m) 25\n    b_arg: wpt_units(enum) 0\n    b_arg: wpt_x(X) 300\n"
+                 "    b_arg: wpt_y(X) 400\n    b_arg: end_action(enum) 0\n" + PTD + YO,
+                 4.0, {B.KIND_GOTO_WPT, B.KIND_YO, B.KIND_PREPARE_TO_DIVE}),
+    "nop_cmds+set_heading": ("behavior: nop_cmds\n    b_arg: start_when(enum) 0\n    b_arg: nop_heading(bool) 1\n"
+                             "    b_arg: nop_pitch(bool) 1\n    b_arg: nop_bpump(bool) 0\n    b_arg: secs_to_run(s) 600\n"
+                             "behavior: set_heading\n    b_arg: start_when(enum) 0\n    b_arg: use_heading(bool) 1\n"
+                             "    b_arg: heading_value(X) 1.5708\n" + PTD + YO, 2.0, {B.KIND_NOP_CMDS, B.KIND_SET_HEADING}),
+    "drift_at_depth": ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 15\n"
+                       "    b_arg: target_deadband(m) 2\n    b_arg: stop_when_hover_for(sec) 600\n"
+                       "    b_arg: end_action(enum) 0\n", 3.0, {B.KIND_DRIFT_AT_DEPTH}),
+    "climb_to+dive_to": ("behavior: surface\n    b_arg: start_when(enum) 1\n    b_arg: end_action(enum) 0\n"
+                         "    b_arg: gps_wait_time(s) 60\nbehavior: climb_to\n    b_arg: start_when(enum) 9\n"
+                         "    b_arg: when_secs(sec) 400\n" + LEG.format(p="", z=3, cc=1000, rad=0.4363)
+                         + "behavior: dive_to\n    b_arg: start_when(enum) 2\n"
+                         + LEG.format(p="", z=40, cc=-1000, rad=-0.4363) + PTD, 2.0,
+                         {B.KIND_CLIMB_TO, B.KIND_DIVE_TO, B.KIND_SURFACE}),
+}
+FILES = {  # name: (mission file, hours, kinds stepped)
+    "spiral_simstack": ("missions/comet/spiral/missions/spiral_simstack.mi", 3.0, {B.KIND_SET_HEADING, B.KIND_YO}),
+    "od5": ("tests/data/missions/SWFSC+glider-lab/deployment-prep/calanus-202608xx-prep/deployment-files/Glider/"
+            "Missions/od5.mi", 3.0, {B.KIND_ABEND, B.KIND_NOP_CMDS, B.KIND_DIVE_TO}),
+}
+
+
+def _check(name: str, cmp: _Compare, kinds: set[int]) -> None:
+    print(f"{name}: {cmp.cycles} cycles, {cmp.wakes} wakes, {cmp.event_cycles} with events, "
+          f"kinds stepped {sorted(cmp.kinds_stepped)}")
+    assert cmp.cycles > 50 and cmp.quiet_wakes == 0 and kinds <= cmp.kinds_stepped
+
+
+@pytest.mark.parametrize("name", sorted(MISSIONS))
+def test_other_behaviours_match_python(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    """goto_wpt, set_heading, nop_cmds, drift_at_depth, dive_to, climb_to in small missions (45 m of water)."""
+    mi, hours, kinds = MISSIONS[name]
+    _check(name, _fly_compared(monkeypatch, parse_mission_text(mi, {}, name="k", known_sensors=sensor_vocabulary()),
+                               hours), kinds)
+
+
+@pytest.mark.parametrize("name", sorted(FILES))
+def test_mission_files_match_python(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+    """The repository's spiral (set_heading on the fin) and a public mission with dive_to / nop_cmds."""
+    path, hours, kinds = FILES[name]
+    _check(name, _fly_compared(monkeypatch, path, hours), kinds)
+
+
+def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
+    """simstack's heading_list (the mission writer's timed headings, then a surfacing)."""
+    mi, ma = heading_list_mission([0.0, 1000.0, 2300.0, 3100.0], [90.0, 180.0, 45.0, 300.0], 4000.0,
+                                  dive_to_m=30.0, climb_to_m=5.0)
+    _check("heading_list", _fly_compared(monkeypatch, parse_mission_text(mi, ma, name="hdg"), 2.0),
+           {B.KIND_HEADING_LIST, B.KIND_SURFACE})
 
 
 def test_pack_unpack_pack_is_identity() -> None:
@@ -144,6 +205,7 @@ def test_pack_unpack_pack_is_identity() -> None:
         BK2, BS2, BD2 = pack_behaviors(fs)
         assert np.array_equal(BK, BK2) and np.array_equal(_bits(BS), _bits(BS2)) and np.array_equal(BD, BD2)
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
-        for j, b in enumerate(fs.cycle_list):
+        assert supported_behaviors(fs) is None
+        assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()
+        for b in [None, *fs.cycle_list]:
             assert owner_from_code(fs.cycle_list, owner_code(fs.cycle_list, b)) is b
-            assert kind_of(b) == BK[j]

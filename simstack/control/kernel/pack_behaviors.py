@@ -19,7 +19,7 @@ from simstack.control.behaviors import (Abend, ClimbTo, DiveTo, DriftAtDepth, Go
                                         NopCmds, PrepareToDive, SetHeading, Surface, Yo)
 from simstack.control.kernel import behaviors_layout as B
 
-__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "owner_code", "owner_from_code"]
+__all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors", "owner_code", "owner_from_code"]
 
 _KINDS: dict[type, int] = {Abend: B.KIND_ABEND, Surface: B.KIND_SURFACE, GotoList: B.KIND_GOTO_LIST, Yo: B.KIND_YO,
                            PrepareToDive: B.KIND_PREPARE_TO_DIVE, GotoWpt: B.KIND_GOTO_WPT,
@@ -102,6 +102,20 @@ def owner_from_code(cycle_list: Sequence[Any], code: float) -> Any:
         from simstack.control.flight import _Holder  # the flight software's own requests (first fix, abort)
         return _Holder
     return cycle_list[int(code)]
+
+
+def supported_behaviors(fs: Any) -> str | None:
+    """None: :func:`pack_behaviors` can hold every behaviour of ``fs.cycle_list``; else why not.
+
+    A class without a kernel kind is held (kind -1): the kernel wakes the Python flight software in
+    every cycle it is not done, so it flies correctly, only slower. Refused: a behaviour whose
+    numbers are not numbers (a subclass or a hand-made object the pack would misread).
+    """
+    try:
+        pack_behaviors(fs)
+    except (TypeError, ValueError, AttributeError) as e:
+        return f"a behaviour cannot be packed for the compiled cycle: {e}"
+    return None
 
 
 def _rows(b: Any, kind: int) -> list[tuple[float, ...]]:
