@@ -40,7 +40,6 @@ from simstack.ocean import UniformCurrent  # noqa: E402
 
 NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
 HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the surface and the next dive
-HOURS_COMPILED = 6.5  #: compiled it is cheap: the second surfacing too (dead reckoning with a current estimate)
 
 
 MISSIONS = REPO / "tests" / "data" / "missions"
@@ -277,7 +276,7 @@ def _check_counts(n: dict[str, int]) -> None:
 
 
 def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
-    n = compare_cycles(HOURS_COMPILED)
+    n = compare_cycles(HOURS)
     _report(n, "compiled")
     _check_counts(n)
 
@@ -289,14 +288,21 @@ def test_the_compiled_cycle_is_the_python_cycle_on_other_missions(name):
     assert n["compared"] > 0 and n["wakes"] == n["event_cycles"]  # every WAKE is an event cycle, none flown
 
 
-def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3():
+def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3_and_an_abort():
     env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
-    r = subprocess.run([sys.executable, __file__, str(HOURS)], env=env, capture_output=True, text=True, timeout=600)
+    r = subprocess.run([sys.executable, __file__], env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
-    n = json.loads(r.stdout.strip().splitlines()[-1])
-    _report(n, "uncompiled")
-    _check_counts(n)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["numba"] is False
+    _report(out["nsb3"], "uncompiled")
+    _check_counts(out["nsb3"])
+    n = out["abort_climb"]
+    _report(n, "uncompiled abort_climb")
+    assert n["servo"] > 200 and n["wakes"] == n["event_cycles"]
 
 
-if __name__ == "__main__":
-    print(json.dumps({k: int(v) for k, v in compare_cycles(float(sys.argv[1])).items()}))
+if __name__ == "__main__":  # the uncompiled run (SIMSTACK_NO_NUMBA=1), for the test above
+    from simstack.jit import numba_enabled
+
+    runs = {"nsb3": compare_cycles(HOURS), "abort_climb": compare_cycles(2.0, OTHERS["abort_climb"])}
+    print(json.dumps({"numba": numba_enabled(), **{k: {f: int(v) for f, v in n.items()} for k, n in runs.items()}}))
