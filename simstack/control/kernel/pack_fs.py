@@ -22,7 +22,8 @@ from simstack.control import flight as _flight
 from simstack.control.autopilot import HeadingAutopilot, PitchServo
 from simstack.control.dead_reckoning import DeadReckoning
 from simstack.control.kernel import fs_layout as L
-from simstack.control.kernel.pack_behaviors import owner_code, owner_from_code, pack_behaviors, unpack_behaviors
+from simstack.control.kernel.pack_behaviors import (owner_code, owner_from_code, pack_behaviors, supported_behaviors,
+                                                    unpack_behaviors)
 
 __all__ = ["FSArrays", "supported_fs", "pack_fs", "unpack_fs"]
 
@@ -140,7 +141,7 @@ def supported_fs(fs: Any) -> str | None:
     w = fs.want_fin_value
     if w is not None and w != w:
         return "want_fin_value is nan (the kernel's nan stands for None)"
-    return None  # a behaviour the kernel does not fly is no obstacle: the kernel wakes Python for it
+    return supported_behaviors(fs)  # a behaviour class without a kernel kind is held: it wakes Python
 
 
 def pack_fs(fs: Any) -> FSArrays:
