@@ -250,6 +250,27 @@ def test_the_dead_reckoning_kernel_is_the_python_one_over_its_branches():
     assert min(kinds.values()) > 50, kinds
 
 
+def test_supported_fs_refuses_what_the_kernel_does_not_mirror():
+    """A subclass of FlightSoftware or a replaced dead reckoning may fly differently: refused, saying why;
+    nsb3's flight software as the runner builds it is accepted."""
+    from simstack.control.dead_reckoning import DeadReckoning
+    from simstack.control.flight import FlightSoftware
+
+    fs = _fs_for(None, None)
+    assert supported_fs(fs) is None
+
+    class MyFlight(FlightSoftware):
+        pass
+
+    assert "MyFlight" in supported_fs(MyFlight.from_mission(load_mission(str(NSB3)), initial_fix=(54.3, 7.4)))
+
+    class MyDR(DeadReckoning):
+        pass
+
+    fs.dr = MyDR()
+    assert "fs.dr is a MyDR" in supported_fs(fs)
+
+
 def _fs_for(ap: Any, sv: Any) -> Any:
     """A flight software of nsb3 with the given autopilot and servo (for their F fields)."""
     from simstack.control.flight import FlightSoftware
