@@ -22,8 +22,9 @@ from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
-from simstack.control.kernel.pack_behaviors import kind_of, pack_behaviors, supported_behaviors, unpack_behaviors
-from simstack.control.kernel.pack_fs import pack_fs
+from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
+                                                    supported_behaviors, unpack_behaviors)
+from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
 from simstack.control.mission_file import load_mission, parse_mission_text
 from simstack.control.mission_writer import heading_list_mission
 from simstack.control.vocabulary import sensor_vocabulary
@@ -32,11 +33,6 @@ from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
 
 ROOT = Path(__file__).resolve().parents[1]
-
-def pack_f(fs: FlightSoftware) -> np.ndarray:
-    """F of the flight software (kfsa's pack_fs: every field, so a stray write of the kernel shows)."""
-    return pack_fs(fs).F
-
 
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a).view(np.int64)
@@ -50,15 +46,15 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        F = pack_f(fs)
-        BK, BS, BD = pack_behaviors(fs)
+        a = pack_fs(fs)  # kfsa's: every field of F (a stray write of the kernel shows) and pack_behaviors
+        F, BK, BS, BD = a.F, a.BK, a.BS, a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD)
         n_ev = len(fs.events)
         python_step(fs)
         new_events = fs.events[n_ev:]
-        F2 = pack_f(fs)
-        BK2, BS2, BD2 = pack_behaviors(fs)
+        a2 = pack_fs(fs)
+        F2, BK2, BS2, BD2 = a2.F, a2.BK, a2.BS, a2.BD
         self.cycles += 1
         changed = bool(new_events) or fs.status != 0 or fs._abort_phase != 0 \
             or not np.array_equal(BS[:, B.STATE], BS2[:, B.STATE])
@@ -79,16 +75,20 @@ class _Compare:
         assert np.array_equal(_bits(BD), _bits(BD2))
 
 
+def _fly(mission: Any, hours: float) -> Any:
+    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
+    return fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
+               record=False, engine="python")  # the Python cycle is the one compared, every cycle
+
+
 def _fly_compared(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> _Compare:
     """Fly ``mission`` (a path under the repository, or a parsed Mission) ``hours`` with the Python
     runner, every behaviours step compared with the kernel's."""
     cmp = _Compare()
     python_step = FlightSoftware._behaviors_step
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", lambda fs: cmp.step(fs, python_step))
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    m = load_mission(str(ROOT / mission)) if isinstance(mission, str) else mission
-    fly(m, vehicle=comet(), environment=env, start=StartState(battpos_in=1.21), max_mission_s=hours * 3600.0,
-        record=False, engine="python")  # the Python behaviours are the ones compared, every cycle
+    _fly(mission, hours)
     return cmp
 
 
@@ -101,6 +101,33 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
     assert cmp.quiet_wakes == 0  # every wake is a cycle in which Python reports or a behaviour changes state
     assert cmp.wakes < 0.05 * cmp.cycles
+
+
+def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
+    """6 h of nsb3 with the kernel's behaviours step unpacked into the objects wherever it did not wake:
+    the very same flight (every event, with its depths and positions, and the summary) as Python's."""
+    nsb3 = "missions/comet/missions/nsb3.mi"
+    ref = _fly(nsb3, 6.0)
+    python_step = FlightSoftware._behaviors_step
+    flown = [0, 0]
+
+    def kernel_step(fs: FlightSoftware) -> None:
+        arrays = pack_fs(fs)
+        if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD) == OK:
+            unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
+            flown[0] += 1
+        else:
+            python_step(fs)
+            flown[1] += 1
+
+    monkeypatch.setattr(FlightSoftware, "_behaviors_step", kernel_step)
+    got = _fly(nsb3, 6.0)
+    print(f"nsb3 6 h: {flown[0]} behaviours steps by the kernel, {flown[1]} by Python")
+    assert flown[0] > 50 * flown[1]
+    assert repr(got.events) == repr(ref.events)  # repr: nan == nan, and every float to the last bit
+    clock = ("wall_s", "speedup")
+    assert {k: v for k, v in got.summary().items() if k not in clock} == \
+        {k: v for k, v in ref.summary().items() if k not in clock}
 
 
 PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
@@ -180,3 +207,5 @@ def test_pack_unpack_pack_is_identity() -> None:
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
         assert supported_behaviors(fs) is None
         assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()
+        for b in [None, *fs.cycle_list]:
+            assert owner_from_code(fs.cycle_list, owner_code(fs.cycle_list, b)) is b

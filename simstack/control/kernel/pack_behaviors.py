@@ -5,7 +5,8 @@ Python objects of ``fs.cycle_list`` stay the reference and hold the state betwee
 :func:`pack_behaviors` copies every number a behaviour carries between cycles into its row of ``BS``
 (the columns of :mod:`simstack.control.kernel.behaviors_layout`) and its lists into ``BD``;
 :func:`unpack_behaviors` writes the numbers back (the lists the kernel only reads). ``pack -> unpack ->
-pack`` gives the same arrays.
+pack`` gives the same arrays. :func:`owner_code` / :func:`owner_from_code` map a control's owner to
+the position code the arrays use (-1 None, -2 the flight software's own holder).
 """
 
 from __future__ import annotations
