@@ -4,8 +4,12 @@ Why: the sub-step loop takes the current at every sub-step's midpoint from the p
 (``PLAN``, rows ``PLAN_X`` .. ``PLAN_VZ`` of :mod:`drivers.kernel.layout`); in steady flight the plan
 is re-made once a minute. A :class:`simstack.ocean.UniformCurrent` (``P[FIELD_KIND] == 0``) is re-planned
 here with the field's constant (u, v) and the arithmetic of ``_plan_current`` (the predicted track,
-the depth gradient (u - u) / PLAN_DZ_M); any other field needs its Python ``velocity`` call, so a
-re-plan hands the cycle back (``WAKE``) and the Python driver makes it. Units: m, s, m/s.
+the depth gradient (u - u) / PLAN_DZ_M). Any other field needs its Python ``velocity`` call (numpy's
+own exp / tanh differ from libm's in the last bit, so no compiled copy of a field could give its
+numbers): the re-plan writes the predicted track into PLAN's request rows and hands the cycle back
+(``NEED_PLAN``, seen by the loop as a WAKE with the request asked); the caller evaluates the field
+on exactly those points (:func:`simstack.glidersim.compiled.answer_plan`) and the cycle is flown
+again, this time taking the answer. Units: m, s, m/s.
 """
 
 from __future__ import annotations
@@ -16,35 +20,31 @@ import numpy as np
 
 from drivers.current_sampling import PLAN_DZ_M
 from drivers.kernel.glide_k import node_turn_rate
-from drivers.kernel.layout import (CURRENT_CALLS, CURRENT_POINTS, FIELD_KIND, FIELD_U, FIELD_V, FIN_POS, GAMMA,
-                                   OK, PLAN_DT, PLAN_INV_DT, PLAN_POINTS, PLAN_T0, PLAN_T1, PLAN_U, PLAN_UZ,
-                                   PLAN_V, PLAN_VZ, PLAN_X, PLAN_Y, PLAN_Z, PSI, STALLED, T, TOL_XY, TOL_Z, U,
-                                   UC, UH, VC, W, WAKE, WATER_DEPTH, X, Y, Z)
+from drivers.kernel.layout import (CURRENT_CALLS, CURRENT_POINTS, FIELD_DT, FIELD_KIND, FIELD_U, FIELD_V, FIN_POS,
+                                   GAMMA, NEED_PLAN, OK, PLAN_AU0, PLAN_AU1, PLAN_AV0, PLAN_AV1, PLAN_DT,
+                                   PLAN_INV_DT, PLAN_POINTS, PLAN_REQ, PLAN_RT, PLAN_RX, PLAN_RY, PLAN_RZ, PLAN_T0,
+                                   PLAN_T1, PLAN_U, PLAN_UZ, PLAN_V, PLAN_VZ, PLAN_X, PLAN_Y, PLAN_Z, PSI,
+                                   REQ_ANSWERED, REQ_ASKED, REQ_NONE, STALLED, T, TOL_XY, TOL_Z, U, UC, UH, VC, W,
+                                   WAKE, WATER_DEPTH, X, Y, Z)
 from simstack.jit import njit
 
 _DZ = PLAN_DZ_M  #: m: the plan's depth offset for the gradient (a compile-time constant)
 
 
 @njit
-def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
-    """CurrentSampling._plan_current for a UniformCurrent (``OK``); any other field: ``WAKE``.
-
-    The predicted track (x, y, z clamped to the surface and seafloor) at the plan's points, the
-    current there and ``PLAN_DZ_M`` deeper (the constant u, v: the gradient (u - u) / dz = 0),
-    and the call counters, as Python's vectorised call would count them."""
-    if P[FIELD_KIND] != 0.0:
-        return WAKE
+def _track(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, rx: int, ry: int, rz: int) -> None:
+    """The predicted track of ``_plan_current`` into PLAN's rows ``rx``, ``ry``, ``rz``: x, y, z (m, z
+    clamped to the surface and seafloor) at the plan's points, with the present glide and turn."""
     n = int(P[PLAN_POINTS])
     dt = P[PLAN_DT]
-    t0 = D[T]
     uh, w, psi = D[UH], D[W], D[PSI]
     r = node_turn_rate(P, D[U], uh, D[GAMMA], D[STALLED], D[FIN_POS])  # _turn_rate()
     uc, vc = D[UC], D[VC]
     x, y, z = D[X], D[Y], D[Z]
     floor_m = D[WATER_DEPTH]
-    PLAN[PLAN_X, 0] = x
-    PLAN[PLAN_Y, 0] = y
-    PLAN[PLAN_Z, 0] = z
+    PLAN[rx, 0] = x
+    PLAN[ry, 0] = y
+    PLAN[rz, 0] = z
     rdt = r * dt
     wdt = w * dt
     for k in range(1, n):
@@ -52,19 +52,63 @@ def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
         x += (uh * math.sin(pm) + uc) * dt
         y += (uh * math.cos(pm) + vc) * dt
         zk = z + wdt * k
-        PLAN[PLAN_X, k] = x
-        PLAN[PLAN_Y, k] = y
-        PLAN[PLAN_Z, k] = 0.0 if zk < 0.0 else (floor_m if zk > floor_m else zk)
-    fu, fv = P[FIELD_U], P[FIELD_V]
-    for k in range(n):
-        PLAN[PLAN_U, k] = fu
-        PLAN[PLAN_V, k] = fv
-        PLAN[PLAN_UZ, k] = (fu - fu) / _DZ
-        PLAN[PLAN_VZ, k] = (fv - fv) / _DZ
+        PLAN[rx, k] = x
+        PLAN[ry, k] = y
+        PLAN[rz, k] = 0.0 if zk < 0.0 else (floor_m if zk > floor_m else zk)
+
+
+@njit
+def _planned(D: np.ndarray, P: np.ndarray, t0: float) -> None:
+    """The counters and the plan's time span, as ``_plan_current`` sets them after its field call."""
+    n = int(P[PLAN_POINTS])
     D[CURRENT_CALLS] += 1.0
     D[CURRENT_POINTS] += 2.0 * n
     D[PLAN_T0] = t0
-    D[PLAN_T1] = t0 + dt * (n - 1)
+    D[PLAN_T1] = t0 + P[PLAN_DT] * (n - 1)
+
+
+@njit
+def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
+    """CurrentSampling._plan_current: ``OK``, or ``NEED_PLAN`` (the request written, see the module).
+
+    A UniformCurrent: the current at every point is the constant u, v (the gradient (u - u) / dz = 0).
+    Any other field: the answer Python gave for exactly this track, if it has; else the request."""
+    n = int(P[PLAN_POINTS])
+    t0 = D[T]
+    if P[FIELD_KIND] == 0.0:
+        _track(D, P, PLAN, PLAN_X, PLAN_Y, PLAN_Z)
+        fu, fv = P[FIELD_U], P[FIELD_V]
+        for k in range(n):
+            PLAN[PLAN_U, k] = fu
+            PLAN[PLAN_V, k] = fv
+            PLAN[PLAN_UZ, k] = (fu - fu) / _DZ
+            PLAN[PLAN_VZ, k] = (fv - fv) / _DZ
+        _planned(D, P, t0)
+        return OK
+    _track(D, P, PLAN, PLAN_X, PLAN_Y, PLAN_Z)  # (a NEED_PLAN cycle is undone: the old plan comes back)
+    answered = PLAN[PLAN_REQ, 0] == REQ_ANSWERED and PLAN[PLAN_REQ, 1] == t0
+    ft = t0 + P[FIELD_DT]
+    dt = P[PLAN_DT]
+    for k in range(n):
+        if answered and not (PLAN[PLAN_RT, k] == ft + dt * k and PLAN[PLAN_RX, k] == PLAN[PLAN_X, k]
+                             and PLAN[PLAN_RY, k] == PLAN[PLAN_Y, k] and PLAN[PLAN_RZ, k] == PLAN[PLAN_Z, k]):
+            answered = False
+    if not answered:
+        for k in range(n):
+            PLAN[PLAN_RX, k] = PLAN[PLAN_X, k]
+            PLAN[PLAN_RY, k] = PLAN[PLAN_Y, k]
+            PLAN[PLAN_RZ, k] = PLAN[PLAN_Z, k]
+            PLAN[PLAN_RT, k] = ft + dt * k
+        PLAN[PLAN_REQ, 0] = REQ_ASKED
+        PLAN[PLAN_REQ, 1] = t0
+        return NEED_PLAN
+    for k in range(n):  # the answer, as _plan_current takes its field call's u, v
+        PLAN[PLAN_U, k] = PLAN[PLAN_AU0, k]
+        PLAN[PLAN_V, k] = PLAN[PLAN_AV0, k]
+        PLAN[PLAN_UZ, k] = (PLAN[PLAN_AU1, k] - PLAN[PLAN_AU0, k]) / _DZ
+        PLAN[PLAN_VZ, k] = (PLAN[PLAN_AV1, k] - PLAN[PLAN_AV0, k]) / _DZ
+    PLAN[PLAN_REQ, 0] = REQ_NONE
+    _planned(D, P, t0)
     return OK
 
 

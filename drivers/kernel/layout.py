@@ -14,7 +14,8 @@ Arrays (all float64):
   ``PUMP_MIN + 8 * m`` (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP, spare).
 * ``TA``, ``TF``: the glide table's ``alpha`` and ``factor`` columns (``table.gamma[0]``,
   ``pitch[0]``, ``inv_step``, ``n``, ``min_pitch_rad`` are in ``P``).
-* ``PLAN`` (7 x ``current_plan_points``): the current plan's rows ``PLAN_X`` .. ``PLAN_VZ``.
+* ``PLAN`` (``PLAN_ALL_ROWS`` x ``current_plan_points``): the current plan's rows ``PLAN_X`` ..
+  ``PLAN_VZ``, then a re-plan's request to Python and its answer (``PLAN_RX`` .. ``PLAN_REQ``).
 * ``Q`` (``Q_CAP`` x 6): the latency queue, ``D[Q_LEN]`` rows in due order, columns ``Q_DUE``
   (s until due) and the commands ``Q_FIN`` .. ``Q_AIR`` (nan: not in that command).
 
@@ -193,7 +194,15 @@ C_MIN, C_MAX, C_DEADBAND, C_RATE_P, C_RATE_M, C_PH, C_STOP = 0, 1, 2, 3, 4, 5, 6
 
 # -- PLAN rows
 PLAN_X, PLAN_Y, PLAN_Z, PLAN_U, PLAN_V, PLAN_UZ, PLAN_VZ = 0, 1, 2, 3, 4, 5, 6
-PLAN_ROWS = 7
+PLAN_ROWS = 7  #: the plan itself (the driver's _plan_* lists)
+# -- PLAN rows of a re-plan in a field the kernel cannot evaluate (not a UniformCurrent): the kernel
+#    asks (the predicted track at the plan's points), Python answers with the field's own vectorised
+#    call on exactly those points, the kernel flies the cycle again and takes the answer
+PLAN_RX, PLAN_RY, PLAN_RZ, PLAN_RT = 7, 8, 9, 10  #: the request: track x, y, z (m) and field time (s)
+PLAN_AU0, PLAN_AU1, PLAN_AV0, PLAN_AV1 = 11, 12, 13, 14  #: the answer: u, v (m/s) at z and PLAN_DZ_M deeper
+PLAN_REQ = 15  #: [PLAN_REQ, 0]: 0 none, 1 asked, 2 answered; [PLAN_REQ, 1]: the request's plan start t (s)
+PLAN_ALL_ROWS = 16
+REQ_NONE, REQ_ASKED, REQ_ANSWERED = 0.0, 1.0, 2.0
 
 # -- Q: the latency queue
 Q_CAP = 64  #: rows (a queue longer than this hands the cycle back to Python)
@@ -203,3 +212,4 @@ Q_COLS = 6
 # -- what a kernel function returns
 OK = 0  #: flown
 WAKE = 1  #: something the kernel does not fly happened: the caller discards the cycle, Python flies it
+NEED_PLAN = 2  #: a re-plan needs the field's Python call: the caller answers it and flies the cycle again
