@@ -44,15 +44,16 @@ def same(a, b) -> bool:
     return bits(a) == bits(b)
 
 
-def nsb3_driver():
-    """comet in 45 m of still water off Helgoland at the surface, battery at 1.21 in (nsb3's start)."""
+def nsb3_driver(current: tuple[float, float] = (0.0, 0.0)):
+    """comet in 45 m of water off Helgoland at the surface, battery at 1.21 in (nsb3's start), in a
+    uniform current (m/s east, north)."""
     from drivers.environment import Environment
     from drivers.simdrvr import SimDriver
     from drivers.state import StartState
     from simstack.geo import LocalFrame
     from simstack.ocean import UniformCurrent
 
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+    env = Environment(UniformCurrent(*current), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
     return SimDriver(comet(), env, StartState(battpos_in=1.21))
 
 
@@ -178,6 +179,187 @@ def test_py_square_is_cpythons_power_not_a_product():
     assert sum(x * x != x ** 2 for x in xs) > 10  # the case the helper exists for is exercised
     assert py_square(math.inf) == math.inf and py_square(-math.inf) == math.inf
     assert math.isnan(py_square(math.nan))
+
+
+#: the names of D's fields by index (the layout's names up to D_SIZE, in their order)
+D_NAMES: dict[int, str] = {}
+for _name, _val in vars(L).items():
+    if _name == "D_SIZE":
+        break
+    if _name.isupper() and isinstance(_val, int):
+        D_NAMES[_val] = _name
+
+
+def differing(a: np.ndarray, b: np.ndarray) -> list[int]:
+    """Flat indices where two arrays differ bit for bit (nan == nan)."""
+    return [i for i, (x, y) in enumerate(zip(a.ravel().tolist(), b.ravel().tolist())) if bits(x) != bits(y)]
+
+
+class KernelShadow:
+    """Wraps a Python driver's sense / actuate / advance: at each cycle a pack of the driver (taken
+    after its sense) takes the same commands through the kernel's ``send`` and ``advance``; after the
+    Python advance the kernel's arrays are compared with a fresh pack of the Python driver."""
+
+    def __init__(self, drv) -> None:
+        from drivers.kernel.pack import pack
+        from simstack.control.kernel.io_layout import COMMANDS, C_SIZE
+
+        self.drv, self.pack, self.commands, self.c_size = drv, pack, COMMANDS, C_SIZE
+        self.arrays = None
+        self.P0 = None  # the constants as first packed: the kernel only reads P (shared by every pack)
+        self.cycles = self.matched = self.wakes = 0
+        self.mismatches: list[str] = []
+        self.seen = {"kink": 0, "due": 0, "surface": 0, "bottom": 0, "snap": 0, "pump": 0}
+        cls = type(drv)
+        drv.sense, drv.actuate, drv.advance = self.sense, self.actuate, self.advance
+        kink = drv._first_kink_crossing
+
+        def first_kink_crossing(h, *args):
+            tk = kink(h, *args)
+            self.seen["kink"] += 1e-6 < tk < h
+            return tk
+        drv._first_kink_crossing = first_kink_crossing
+        self._sense, self._actuate, self._advance = (cls.sense.__get__(drv), cls.actuate.__get__(drv),
+                                                     cls.advance.__get__(drv))
+
+    def sense(self):
+        s = self._sense()
+        self.arrays = self.pack(self.drv)
+        if self.P0 is None:
+            self.P0 = self.arrays.P.copy()
+        return s
+
+    def actuate(self, commands) -> None:
+        from drivers.kernel.advance_k import send
+
+        a = self.arrays
+        C = np.full(self.c_size, math.nan)
+        changed = np.zeros(self.c_size, dtype=np.bool_)
+        for k, v in commands.items():
+            i = self.commands.index(k)
+            C[i], changed[i] = v, True
+        self.wakes += send(a.D, a.P, a.Q, C, changed) != L.OK
+        self._actuate(commands)
+
+    def advance(self, dt: float) -> None:
+        from drivers.kernel.advance_k import advance
+
+        drv, a = self.drv, self.arrays
+        self.seen["due"] += sum(e[0] <= dt for e in drv.actuators.queue)
+        settling = drv.pitch_settling
+        pump_moving = drv.pump.moving
+        wake = advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, dt) != L.OK
+        self._advance(dt)
+        self.seen["surface"] += drv.at_surface
+        self.seen["bottom"] += drv.on_bottom
+        self.seen["snap"] += settling and not drv.pitch_settling
+        self.seen["pump"] += pump_moving and not drv.pump.moving
+        self.cycles += 1
+        fresh = self.pack(drv)
+        bad = [f"D.{D_NAMES.get(i, i)}" for i in differing(a.D, fresh.D)]
+        bad += ["PLAN"] * bool(differing(a.PLAN, fresh.PLAN)) + ["Q"] * bool(differing(a.Q, fresh.Q))
+        bad += ["P"] * bool(differing(a.P, self.P0))
+        if wake:
+            self.wakes += 1
+        elif not bad:
+            self.matched += 1
+        if bad and len(self.mismatches) < 5:
+            self.mismatches.append(f"cycle {self.cycles} t={drv.t:.3f}: " + ", ".join(bad[:8]))
+
+
+def fly_nsb3_shadowed(hours: float, current: tuple[float, float] = (0.0, 0.0),
+                      command_latency_s: float | None = None) -> KernelShadow:
+    """nsb3 (as benchmarks/glider_speed.py flies it, record off) for ``hours`` with a KernelShadow, in a
+    uniform ``current`` (m/s east, north); ``command_latency_s`` None: comet's 7.5 s."""
+    from simstack.control.mission_file import load_mission
+    from simstack.glidersim.runner import fly
+
+    drv = nsb3_driver(current)
+    shadow = KernelShadow(drv)
+    fly(load_mission(REPO / "missions/comet/missions/nsb3.mi"), driver=drv, max_mission_s=hours * 3600.0,
+        record=False, command_latency_s=command_latency_s)
+    return shadow
+
+
+@pytest.mark.parametrize("hours, current, latency", [(12.0, (0.0, 0.0), None), (3.0, (0.1, -0.05), 0.0)],
+                         ids=["still-12h", "current-no-latency-3h"])
+def test_send_and_advance_equal_the_python_driver_on_nsb3(hours, current, latency):
+    """Every cycle of nsb3: the kernel's D, PLAN, Q after send / advance equal a fresh pack of the Python
+    driver after its own, bit for bit (P never written); inflections, stall kinks, queued commands
+    acting part-way (comet's 7.5 s latency) or at once (none), surfacings and pitch snaps all
+    crossed; no WAKE in a uniform current."""
+    sh = fly_nsb3_shadowed(hours, current, latency)
+    print(f"nsb3 {hours:g} h, current {current}, latency {latency}: {sh.matched}/{sh.cycles} cycles equal, "
+          f"{sh.wakes} wakes, crossed {sh.seen}")
+    assert sh.cycles > 0.95 * hours * 3600.0 / 4.935
+    assert not sh.mismatches, sh.mismatches
+    assert sh.matched == sh.cycles and sh.wakes == 0
+    not_expected = {"bottom"} | ({"due"} if latency == 0.0 else set())  # 45 m of water: never on the seafloor
+    assert all(n > 0 for k, n in sh.seen.items() if k not in not_expected), sh.seen
+
+
+def _commands(**values: float) -> tuple[np.ndarray, np.ndarray]:
+    """C and changed (io_layout) for the commands given by name."""
+    from simstack.control.kernel.io_layout import COMMANDS, C_SIZE
+
+    C = np.full(C_SIZE, math.nan)
+    changed = np.zeros(C_SIZE, dtype=np.bool_)
+    for k, v in values.items():
+        C[COMMANDS.index(k)], changed[COMMANDS.index(k)] = v, True
+    return C, changed
+
+
+def test_several_queued_commands_act_where_they_fall_due_within_one_step():
+    """Three commands sent with latencies 2, 5 and 5 s act 2 and 5 s into one 20-s advance (the
+    second run of sub-steps starts where the first command acted), as the Python driver has them."""
+    from drivers.kernel.advance_k import advance, send
+    from drivers.kernel.pack import pack
+
+    drv = nsb3_driver()
+    a = pack(drv)
+    a.P = a.P.copy()  # (pack shares P between packs of a driver: this test changes its latency)
+    for lat, cmds in ((2.0, {"c_de_oil_vol": -200.0, "c_fin": 0.2}), (5.0, {"c_battpos": 0.5}),
+                      (5.0, {"c_fin": -0.1, "c_gps_on": 0.0, "c_air_pump": 0.0})):
+        drv.set_command_latency(lat)
+        a.P[L.COMMAND_LATENCY] = lat
+        assert send(a.D, a.P, a.Q, *_commands(**cmds)) == L.OK
+        drv.actuate(cmds)
+    assert a.D[L.Q_LEN] == 3 == len(drv.actuators.queue)
+    assert advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, 20.0) == L.OK
+    drv.advance(20.0)
+    fresh = pack(drv)
+    assert drv.pump.target == -200.0 and drv.fin.target == -0.1 and not drv.actuators.queue
+    assert [D_NAMES[i] for i in differing(a.D, fresh.D)] == []
+    assert differing(a.Q, fresh.Q) == [] and differing(a.PLAN, fresh.PLAN) == []
+
+
+def test_what_the_kernel_does_not_fly_wakes_and_changes_nothing():
+    """A non-finite command, a full queue, a step outside (0, 3600] s, a dynamic glide, a re-plan in a
+    field that is not uniform: WAKE, and the arrays as they were (the caller discards the cycle)."""
+    from drivers.kernel.advance_k import advance, send
+    from drivers.kernel.pack import pack
+
+    drv = nsb3_driver()
+    a = pack(drv)
+    D0, Q0 = a.D.copy(), a.Q.copy()
+
+    def unchanged() -> bool:
+        return differing(a.D, D0) == [] and differing(a.Q, Q0) == []
+    for bad in (math.nan, math.inf, -math.inf):
+        assert send(a.D, a.P, a.Q, *_commands(c_fin=0.1, c_battpos=bad)) == L.WAKE and unchanged()
+    a.D[L.Q_LEN] = D0[L.Q_LEN] = L.Q_CAP
+    P = a.P.copy()
+    P[L.COMMAND_LATENCY] = 7.5
+    assert send(a.D, P, a.Q, *_commands(c_fin=0.1)) == L.WAKE and unchanged()
+    a.D[L.Q_LEN] = D0[L.Q_LEN] = 0.0
+    for dt in (0.0, -1.0, 3600.5, math.nan, math.inf):
+        assert advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, dt) == L.WAKE and unchanged()
+    P = a.P.copy()
+    P[L.FIELD_KIND] = 1.0  # any field but a UniformCurrent: its re-plan (every 60 s) is Python's
+    assert advance(a.D, P, a.TA, a.TF, a.PLAN, a.Q, 120.0) == L.WAKE
+    a.D[:], a.Q[:] = D0, Q0
+    a.D[L.DYN_ACTIVE] = D0[L.DYN_ACTIVE] = 1.0
+    assert advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, 4.0) == L.WAKE and unchanged()
 
 
 @pytest.mark.skipif(UNCOMPILED, reason="this run is the uncompiled one")

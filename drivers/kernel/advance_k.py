@@ -136,6 +136,9 @@ def advance(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: 
         for j in range(Q_COLS):
             Q[i - n_due, j] = Q[i, j]
         Q[i - n_due, Q_DUE] -= dt
+    for i in range(qn - n_due, qn):  # the rows freed: empty (nan), as pack leaves the unused ones
+        for j in range(Q_COLS):
+            Q[i, j] = math.nan
     D[Q_LEN] = qn - n_due
     end_of_step(D, P, TA, TF, t_end, dt)
     return OK
