@@ -44,17 +44,17 @@ def same(a, b) -> bool:
     return bits(a) == bits(b)
 
 
-def nsb3_driver(current: tuple[float, float] = (0.0, 0.0)):
-    """comet in 45 m of water off Helgoland at the surface, battery at 1.21 in (nsb3's start), in a
-    uniform current (m/s east, north)."""
+def nsb3_driver(current: tuple[float, float] = (0.0, 0.0), water_depth_m: float = 45.0, vehicle=None):
+    """comet (or ``vehicle``) in 45 m of water off Helgoland at the surface, battery at 1.21 in (nsb3's
+    start), in a uniform current (m/s east, north)."""
     from drivers.environment import Environment
     from drivers.simdrvr import SimDriver
     from drivers.state import StartState
     from simstack.geo import LocalFrame
     from simstack.ocean import UniformCurrent
 
-    env = Environment(UniformCurrent(*current), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    return SimDriver(comet(), env, StartState(battpos_in=1.21))
+    env = Environment(UniformCurrent(*current), LocalFrame(54.31612, 7.40984), water_depth_m=water_depth_m)
+    return SimDriver(vehicle or comet(), env, StartState(battpos_in=1.21))
 
 
 def motor_arrays(motors: list[Motor]) -> tuple[np.ndarray, np.ndarray]:
@@ -268,34 +268,45 @@ class KernelShadow:
 
 
 def fly_nsb3_shadowed(hours: float, current: tuple[float, float] = (0.0, 0.0),
-                      command_latency_s: float | None = None) -> KernelShadow:
+                      command_latency_s: float | None = None, water_depth_m: float = 45.0,
+                      vehicle=None) -> KernelShadow:
     """nsb3 (as benchmarks/glider_speed.py flies it, record off) for ``hours`` with a KernelShadow, in a
     uniform ``current`` (m/s east, north); ``command_latency_s`` None: comet's 7.5 s."""
     from simstack.control.mission_file import load_mission
     from simstack.glidersim.runner import fly
 
-    drv = nsb3_driver(current)
+    drv = nsb3_driver(current, water_depth_m, vehicle)
     shadow = KernelShadow(drv)
     fly(load_mission(REPO / "missions/comet/missions/nsb3.mi"), driver=drv, max_mission_s=hours * 3600.0,
         record=False, command_latency_s=command_latency_s)
     return shadow
 
 
-@pytest.mark.parametrize("hours, current, latency", [(12.0, (0.0, 0.0), None), (3.0, (0.1, -0.05), 0.0)],
-                         ids=["still-12h", "current-no-latency-3h"])
-def test_send_and_advance_equal_the_python_driver_on_nsb3(hours, current, latency):
+#: (hours, current m/s, command latency s (None: comet's), water depth m, changes to comet, what is not
+#: crossed): nsb3 as flown; in a current without latency; 20 m of water with a 1-m altimeter range
+#: (the glider lands on the seafloor and rests); and without the pitch oscillator (w_n = 0)
+SHADOW_FLIGHTS = {
+    "still-12h": (12.0, (0.0, 0.0), None, 45.0, {}, {"bottom"}),
+    "current-no-latency-3h": (3.0, (0.1, -0.05), 0.0, 45.0, {}, {"bottom", "due"}),
+    "seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0}, set()),
+    "no-oscillator-seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0, "pitch_wn_rad_s": 0.0},
+                                  {"kink", "snap"}),
+}
+
+
+@pytest.mark.parametrize("case", list(SHADOW_FLIGHTS))
+def test_send_and_advance_equal_the_python_driver_on_nsb3(case):
     """Every cycle of nsb3: the kernel's D, PLAN, Q after send / advance equal a fresh pack of the Python
     driver after its own, bit for bit (P never written); inflections, stall kinks, queued commands
-    acting part-way (comet's 7.5 s latency) or at once (none), surfacings and pitch snaps all
-    crossed; no WAKE in a uniform current."""
-    sh = fly_nsb3_shadowed(hours, current, latency)
-    print(f"nsb3 {hours:g} h, current {current}, latency {latency}: {sh.matched}/{sh.cycles} cycles equal, "
-          f"{sh.wakes} wakes, crossed {sh.seen}")
+    acting part-way (comet's 7.5 s latency) or at once (none), surfacings, the seafloor and pitch
+    snaps all crossed; no WAKE in a uniform current."""
+    hours, current, latency, depth, changes, not_crossed = SHADOW_FLIGHTS[case]
+    sh = fly_nsb3_shadowed(hours, current, latency, depth, comet().with_(**changes))
+    print(f"nsb3 {case}: {sh.matched}/{sh.cycles} cycles equal, {sh.wakes} wakes, crossed {sh.seen}")
     assert sh.cycles > 0.95 * hours * 3600.0 / 4.935
     assert not sh.mismatches, sh.mismatches
     assert sh.matched == sh.cycles and sh.wakes == 0
-    not_expected = {"bottom"} | ({"due"} if latency == 0.0 else set())  # 45 m of water: never on the seafloor
-    assert all(n > 0 for k, n in sh.seen.items() if k not in not_expected), sh.seen
+    assert all(n > 0 for k, n in sh.seen.items() if k not in not_crossed), sh.seen
 
 
 def _commands(**values: float) -> tuple[np.ndarray, np.ndarray]:
