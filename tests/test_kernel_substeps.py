@@ -301,6 +301,8 @@ def test_send_and_advance_equal_the_python_driver_on_nsb3(case):
     acting part-way (comet's 7.5 s latency) or at once (none), surfacings, the seafloor and pitch
     snaps all crossed; no WAKE in a uniform current."""
     hours, current, latency, depth, changes, not_crossed = SHADOW_FLIGHTS[case]
+    if UNCOMPILED:
+        hours = min(hours, 4.0)  # the plain Python kernel is the slow one: its 4 h cross every kind of event too
     sh = fly_nsb3_shadowed(hours, current, latency, depth, comet().with_(**changes))
     print(f"nsb3 {case}: {sh.matched}/{sh.cycles} cycles equal, {sh.wakes} wakes, crossed {sh.seen}")
     assert sh.cycles > 0.95 * hours * 3600.0 / 4.935
