@@ -345,7 +345,8 @@ def test_plan_current_at_the_surface_and_seafloor(record: dict[str, Any]) -> Non
 
 def test_current_at(record: dict[str, Any]) -> None:
     """Each sub-step's current of the flight (re-plans included); with the field marked non-uniform
-    the kernel hands back (WAKE) exactly the calls where Python re-planned, and flies the rest the same."""
+    the kernel hands back (WAKE, the re-plan asked of Python with the track Python's plan holds)
+    exactly the calls where Python re-planned, and flies the rest the same."""
     P = record["P"]
     P1 = P.copy()
     P1[L.FIELD_KIND] = 1.0
@@ -355,10 +356,15 @@ def test_current_at(record: dict[str, Any]) -> None:
         D, PLAN = before.copy(), plan0.copy()
         assert current_at(D, P, PLAN, *args) == L.OK
         assert _same(D, after) and _same(PLAN, plan1)
-        D, PLAN = before.copy(), plan0.copy()
+        D, PLAN = before.copy(), np.zeros((L.PLAN_ALL_ROWS, plan0.shape[1]))
+        PLAN[:L.PLAN_ROWS] = plan0
         woke = current_at(D, P1, PLAN, *args) == L.WAKE
         replanned = after[L.CURRENT_CALLS] != before[L.CURRENT_CALLS]
         assert woke == replanned
+        # a re-plan is asked of Python: the predicted track Python's own plan holds
+        assert (PLAN[L.PLAN_REQ, 0] == L.REQ_ASKED) == woke
+        if woke:
+            assert _same(PLAN[L.PLAN_RX], plan1[L.PLAN_X]) and _same(PLAN[L.PLAN_RZ], plan1[L.PLAN_Z])
         wakes += woke
         replans += replanned
         if not woke:

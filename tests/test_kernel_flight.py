@@ -69,8 +69,12 @@ def _compare(py, cp) -> None:
     from drivers.kernel.pack import pack
 
     ap, ac = pack(dp), pack(dc)
+    from drivers.kernel.layout import PLAN_ROWS
+
     for name in ("D", "PLAN", "Q"):
         x, y = getattr(ap, name), getattr(ac, name)
+        if name == "PLAN":  # the plan itself (the rest is the kernel's request to Python, not state)
+            x, y = x[:PLAN_ROWS], y[:PLAN_ROWS]
         if not np.array_equal(x, y, equal_nan=True):
             bad.append(f"driver {name}: differs at {np.flatnonzero(~((x == y) | (np.isnan(x) & np.isnan(y))))}")
     assert not bad, "\n".join(bad[:20])
@@ -98,10 +102,14 @@ def test_golden_nsb3_compiled_is_the_python_flight_bit_for_bit(tmp_path):
 
 
 def test_golden_table11_compiled_is_the_python_flight_bit_for_bit(tmp_path):
-    """The jet is not a uniform field: each re-plan of the current is a Python cycle, the rest compiled."""
+    """The jet is not a uniform field: each re-plan of the current is the field's own Python call,
+    answered to the kernel (no Python cycle): still almost every cycle compiled."""
     py, cp = _golden("table11", "python", tmp_path), _golden("table11", "compiled", tmp_path)
     _compare(py, cp)
-    assert cp[0].meta["kernel_cycles"] > 0.5 * cp[0].summary()["cycles"], cp[0].meta
+    meta, cycles = cp[0].meta, cp[0].summary()["cycles"]
+    assert meta["kernel_cycles"] > 0.9 * cycles and meta["kernel_plans_answered"] > 0.05 * cycles, meta
+    # the driver's field calls are those of the Python flight, one for one
+    assert cp[1].current_calls == py[1].current_calls and cp[1]._field.calls == py[1]._field.calls
 
 
 def test_nsb3_in_still_water_and_a_cross_current():

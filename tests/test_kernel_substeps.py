@@ -278,7 +278,7 @@ def fly_nsb3_shadowed(hours: float, current: tuple[float, float] = (0.0, 0.0),
     drv = nsb3_driver(current, water_depth_m, vehicle)
     shadow = KernelShadow(drv)
     fly(load_mission(REPO / "missions/comet/missions/nsb3.mi"), driver=drv, max_mission_s=hours * 3600.0,
-        record=False, command_latency_s=command_latency_s)
+        record=False, command_latency_s=command_latency_s, engine="python")  # the Python driver is shadowed
     return shadow
 
 

@@ -217,15 +217,16 @@ def pack(drv: SimDriver, into: DriverArrays | None = None) -> DriverArrays:
         raise ValueError(f"drivers.kernel.pack: the kernel cannot fly this driver: {why}")
     P = _constants_of(drv)
     TA, TF = _table_columns(drv.table)
-    if into is not None and into.PLAN.shape == (L.PLAN_ROWS, drv.current_plan_points):
+    if into is not None and into.PLAN.shape == (L.PLAN_ALL_ROWS, drv.current_plan_points):
         PLAN = into.PLAN
         D, Q = _state(drv, into.D), _queue(drv, into.Q)
         into.P, into.TA, into.TF = P, TA, TF
     else:
-        PLAN = np.empty((L.PLAN_ROWS, drv.current_plan_points))
+        PLAN = np.zeros((L.PLAN_ALL_ROWS, drv.current_plan_points))
         D, Q = _state(drv), _queue(drv)
         into = DriverArrays(D, P, TA, TF, PLAN, Q)
-    PLAN[:] = [getattr(drv, name) for _, name in _PLAN_ROWS]  # one conversion of the seven lists
+    PLAN[:L.PLAN_ROWS] = [getattr(drv, name) for _, name in _PLAN_ROWS]  # one conversion of the seven lists
+    PLAN[L.PLAN_REQ, 0] = L.REQ_NONE  # no re-plan asked of Python (the request rows are the kernel's)
     return into
 
 
@@ -237,7 +238,10 @@ def _unpack_truth(d: list[float], drv: SimDriver) -> None:
         setattr(drv, name, d[i] != 0.0)
     drv._ss = (d[L.SS0], d[L.SS1], d[L.SS2], d[L.SS3], d[L.SS4], d[L.SS5] != 0.0)
     points = int(d[L.CURRENT_POINTS])
-    drv._field.calls += points - drv.current_points  # the points of the plans the kernel made, as velocity() counts
+    if drv.current_points != points and type(drv._field) is UniformCurrent:
+        # the points of the plans the kernel made itself, as velocity() counts them (in any other field
+        # the kernel's plans were answered by velocity() calls, which counted their own)
+        drv._field.calls += points - drv.current_points
     drv.current_calls, drv.current_points = int(d[L.CURRENT_CALLS]), points
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from simstack.control.kernel.io_layout import COMMANDS
 from simstack.jit import numba_enabled
 
-__all__ = ["why_not", "CompiledLoop", "CHUNK_CYCLES", "AUTO_MIN_MISSION_S", "ENGINES"]
+__all__ = ["why_not", "CompiledLoop", "answer_plan", "CHUNK_CYCLES", "AUTO_MIN_MISSION_S", "ENGINES"]
 
 #: cycles per call of the compiled loop (the Python runner checks a cancel between calls: ~0.03 s)
 CHUNK_CYCLES = 4096
@@ -68,6 +68,7 @@ class CompiledLoop:
         self.SENT = np.full(len(COMMANDS), np.nan)
         self.wakes = 0
         self.calls = 0
+        self.plans = 0
         self._drv_const: Any = None
 
     # ------------------------------------------------------------ the runner's numbers
@@ -123,28 +124,73 @@ class CompiledLoop:
         K, fl = self.K, self.flight
         drv, fs = fl.drv, fl.fs
         cancel = fl.cancel
+        da = fa = None
+        packed = False
+        last_ask = -1
         while True:
             if cancel is not None and cancel.is_set():
+                if packed:
+                    self._unpack(da, fa, unpack, unpack_fs)
                 fl.end_reason = "cancelled"
                 return
-            da = pack(drv)
-            fa = pack_fs(fs)
-            self._pack_runner()
+            if not packed:
+                da = pack(drv, da)
+                fa = pack_fs(fs)
+                self._pack_runner()
+                packed = True
             status = K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD,
                                   self.RN, self.SENT, CHUNK_CYCLES)
             self.calls += 1
-            unpack(da, drv)
-            unpack_fs(fa, fs)
-            self._unpack_runner()
+            if status == K.NEED_PLAN:
+                n = int(self.RN[K.RN_N])
+                # a second request in the same cycle (two re-plans in one cycle): Python flies that cycle
+                if n != last_ask and answer_plan(drv, da.PLAN):
+                    last_ask = n
+                    self.plans += 1
+                    continue
+                status = K.WAKE
+            if status == K.LIMIT:
+                continue  # the arrays are the state: fly on (a cancel is checked first)
+            self._unpack(da, fa, unpack, unpack_fs)
+            packed = False
             if status == K.END_TIME:
                 fl.end_reason = f"max_mission_s reached ({fl.max_mission_s:g} s)"
                 return
-            if status == K.WAKE:
-                self.wakes += 1
-                if fl.fly(wall0, max_cycles=1):
-                    return
+            self.wakes += 1
+            if fl.fly(wall0, max_cycles=1):
+                return
+
+    def _unpack(self, da: Any, fa: Any, unpack: Any, unpack_fs: Any) -> None:
+        unpack(da, self.flight.drv)
+        unpack_fs(fa, self.flight.fs)
+        self._unpack_runner()
 
     def meta(self) -> dict[str, Any]:
         """What the run's meta tells of this engine."""
         return {"engine": "compiled", "kernel_cycles": int(self.RN[self.K.RN_KERNEL_CYCLES]),
-                "kernel_calls": self.calls, "kernel_wakes": self.wakes}
+                "kernel_calls": self.calls, "kernel_wakes": self.wakes, "kernel_plans_answered": self.plans}
+
+
+def answer_plan(drv: Any, PLAN: np.ndarray) -> bool:
+    """Answer the kernel's re-plan request in ``PLAN`` with the field's own vectorised call, on exactly
+    the points :meth:`drivers.current_sampling.CurrentSampling._plan_current` would pass (the track,
+    then the same points ``PLAN_DZ_M`` deeper). False if the field refuses them (out of the grid or
+    its time span: the Python driver then flies the cycle and ends the run the way it does)."""
+    from drivers.current_sampling import PLAN_DZ_M
+    from drivers.kernel import layout as L
+    from simstack.ocean.base import EnvironmentLimit
+
+    xs, ys, zs, ts = PLAN[L.PLAN_RX], PLAN[L.PLAN_RY], PLAN[L.PLAN_RZ], PLAN[L.PLAN_RT]
+    try:
+        u, v = drv._field.velocity(np.concatenate((xs, xs)), np.concatenate((ys, ys)),
+                                   np.concatenate((zs, zs + PLAN_DZ_M)), np.concatenate((ts, ts)))
+    except EnvironmentLimit:
+        PLAN[L.PLAN_REQ, 0] = L.REQ_NONE
+        return False
+    n = len(xs)
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    PLAN[L.PLAN_AU0], PLAN[L.PLAN_AU1] = u[:n], u[n:]
+    PLAN[L.PLAN_AV0], PLAN[L.PLAN_AV1] = v[:n], v[n:]
+    PLAN[L.PLAN_REQ, 0] = L.REQ_ANSWERED
+    return True

@@ -8,9 +8,12 @@ driver (:mod:`drivers.kernel`) and flight software (:mod:`simstack.control.kerne
 Python code's floating-point operations bit for bit. It holds no state of its own: everything is in
 the arrays the caller packed (:mod:`simstack.glidersim.compiled`).
 
-A cycle that a kernel function cannot fly (``WAKE``: an event, a behaviour starting, a fix, a
-re-plan in a gridded field ...) is undone -- every array is restored to the cycle's start -- and the
-loop returns; the Python runner flies that cycle and calls the loop again.
+A cycle that a kernel function cannot fly (``WAKE``: an event, a behaviour starting, a fix ...) is
+undone -- every array is restored to the cycle's start -- and the loop returns; the Python runner
+flies that cycle and calls the loop again. A cycle that re-plans the current in a field only Python
+can evaluate (a gridded forecast, the jet) is undone the same way but returns ``NEED_PLAN`` with the
+request in ``PLAN``'s request rows (kept): the caller answers it and calls the loop again, which
+flies the cycle once more and takes the answer -- no Python cycle, no unpacking.
 
 ``RN`` (float64, the ``RN_*`` names below): the runner's own numbers -- the cycle count, the
 distances flown, the last positions, the end time, the frames.
@@ -30,7 +33,7 @@ from simstack.control.kernel.cycle_k import fs_cycle
 from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
 from simstack.jit import njit
 
-__all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME"]
+__all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME", "NEED_PLAN"]
 
 # -- RN: the runner's numbers
 RN_N = 0  #: cycles flown (the runner's n)
@@ -57,6 +60,7 @@ RN_SIZE = 24
 LIMIT = 0  #: n_max cycles flown
 WAKE = 1  #: the next cycle is the Python runner's (nothing of it was kept)
 END_TIME = 2  #: max_mission_s reached after the last cycle's reading (the runner's _ending)
+NEED_PLAN = 3  #: the next cycle re-plans the current in a field only Python evaluates: answer, call again
 
 
 @njit
@@ -156,12 +160,13 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
             if status == L.OK:
                 status = advance(D, P, TA, TF, PLAN, Q, step_s)
         if status != L.OK:
+            asked = PLAN[L.PLAN_REQ, 0] == L.REQ_ASKED
             D[:] = D0
             Q[:] = Q0
-            PLAN[:] = PLAN0
+            PLAN[:L.PLAN_ROWS] = PLAN0[:L.PLAN_ROWS]  # (the request rows stay: the caller answers them)
             F[:] = F0
             BS[:] = BS0
             RN[:] = RN0
             SENT[:] = SENT0
-            return WAKE
+            return NEED_PLAN if asked else WAKE
     return LIMIT
