@@ -329,7 +329,8 @@ def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehi
         drv = make_driver(vehicle, env, start)
         res = fly(mission, driver=drv, observers=observers, speed=speed,
                   max_mission_s=max_s, settings=settings,
-                  record=False, cycle_overrun_s=overrun, command_latency_s=args.command_latency)
+                  record=False, cycle_overrun_s=overrun, command_latency_s=args.command_latency,
+                  engine=args.engine)
     except (MissionConfigError, RunnerError) as e:
         raise UserError(str(e)) from None
     return res, pilot_log, observers, getattr(drv, "battery", None)
@@ -345,12 +346,14 @@ def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilo
     goal = pilot.goal_latlon(mission) if Path(args.mission).suffix.lower() == ".mi" else None
     ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers), battery=battery)
     s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
+    s["engine"], s["engine_why"] = res.meta.get("engine"), res.meta.get("engine_why")
     rc = 1 if s["log_failures"] else 0
     if args.json:
         print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return rc
     print(f"mission {s['mission']}: {s['mission_hours']:.2f} mission hours in {s['wall_s']:.2f} s wall "
-          f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min)")
+          f"({s['cycles']} cycles, {s['mission_hours'] * 60.0 / max(s['wall_s'], 1e-9):.0f} mission-h/min, "
+          f"{s['engine']} engine)")
     print(f"  ended: {s['end_reason']}" + (f"  ABORT {s['abort']}" if s["abort"] else ""))
     print(f"  distance: true {s['distance_true_m'] / 1000:.2f} km, dead-reckoned {s['distance_dr_m'] / 1000:.2f} km")
     where = "at the last surfacing, before its fix" if s["end_at_surfacing"] else "at the last cycle"
@@ -427,6 +430,9 @@ def register(sub) -> None:
                    help="stop after this much mission time (default: lists twice their planned time + 6 h; "
                         ".mi / .ma missions 24 h -- a mission like nsb3 never ends by itself)")
     p.add_argument("--speed", default="max", help="'max' (default: as fast as possible) or a factor x real time")
+    p.add_argument("--engine", default="auto", choices=("auto", "python", "compiled"),
+                   help="the cycle loop: compiled (numba, the same numbers bit for bit, ~8x faster), python, or "
+                        "auto (default: compiled for runs of 6 h and more)")
     p.add_argument("--cycle", type=float, default=None, metavar="S", help="u_cycle_time (s; default the mission's, else 4)")
     p.add_argument("--cycle-overrun-ms", type=float, default=None, metavar="MS",
                    help="how long each cycle runs past u_cycle_time (default: the vehicle preset's; "
