@@ -140,14 +140,16 @@ def warm_up() -> str:
     """Import and exercise the simulators once in this process, so no member pays for it.
 
     Run on every worker when it joins (a Dask worker plugin): the imports of
-    the runner, drivers and numba-compiled parts, and a few cycles of flight.
+    the runner, drivers and numba-compiled parts, and a few cycles of flight
+    (with the compiled engine, so its machine code is loaded -- or compiled into
+    the cache, on a new machine -- before the first member).
     """
     from drivers.vehicle import paper_glider
     from simstack.glidersim.runner import fly
     from simstack.glidersim.tactical import straight_mission
 
     try:
-        fly(straight_mission(), vehicle=paper_glider(), record=False, max_mission_s=120.0)
+        fly(straight_mission(), vehicle=paper_glider(), record=False, max_mission_s=120.0, engine="compiled")
     except Exception as e:  # a warm-up is an optimisation: a member will report the real error
         return f"warm-up failed: {type(e).__name__}: {e}"
     return "warm"
