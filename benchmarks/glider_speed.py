@@ -293,6 +293,10 @@ def rates(repeats: int) -> None:
     import subprocess
 
     print(f"\n6. nsb3 24 mission h, mission-h per CPU-minute (one core), {repeats} interleaved repeats; {load()}")
+    # the compiled engine's one-off start (importing numba, loading its cached machine code: ~0.5 s CPU,
+    # section 7) is paid here, before the timed flights: these are the loops' running rates
+    fly(load_mission(NSB3), vehicle=comet(), environment=nsb3_env(), max_mission_s=3600.0, record=False,
+        engine="compiled")
     got: dict[tuple[str, str], list[float]] = {}
     env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
     for _ in range(repeats):
