@@ -21,7 +21,8 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
-from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
+from simstack.control.behaviors import SetHeading
+from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step, ready, stop_condition
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
                                                     supported_behaviors, unpack_behaviors)
 from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
@@ -190,6 +191,40 @@ def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
                                   dive_to_m=30.0, climb_to_m=5.0)
     _check("heading_list", _fly_compared(monkeypatch, parse_mission_text(mi, ma, name="hdg"), 2.0),
            {B.KIND_HEADING_LIST, B.KIND_SURFACE})
+
+
+def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
+    """Behavior.ready and stop_condition of every code on 3000 random stacks of set_headings: random
+    start codes (the idle chains of 1-4 among them), states, previous owners, clocks and distances."""
+    rng = np.random.default_rng(14)
+    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, -1]
+    for _ in range(3000):
+        n = int(rng.integers(1, 7))
+        behs = [SetHeading({"start_when": float(rng.choice(codes)), "when_secs": float(rng.choice([0.0, 50.0, 200.0])),
+                            "when_wpt_dist": float(rng.choice([0.0, 30.0]))}, index=2 * k + int(rng.integers(0, 2)))
+                for k in range(n)]
+        fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
+        fs.cycle_index = int(rng.choice([0, 1, 7]))
+        fs.t, fs.t_last_comms = float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 300.0))
+        fs.m_dist_to_wpt = float(rng.choice([-1.0, 0.0, 10.0, 29.9, 30.0, 100.0]))
+        fs.x_hit_a_waypoint = bool(rng.integers(0, 2))
+        choices = [None, None, fs_holder(), *behs]
+        for attr in ("prev_hdg_owner", "prev_pitch_owner", "prev_bpump_owner"):
+            setattr(fs, attr, choices[int(rng.integers(0, len(choices)))])
+        for b in behs:
+            b.state = int(rng.choice([B.WAITING, B.WAITING, B.ACTIVE, B.DONE]))
+            b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
+        a = pack_fs(fs)
+        for j, b in enumerate(behs):
+            assert ready(a.F, a.BS, n, j) == int(b.ready(fs))
+            for code in range(16):
+                assert stop_condition(a.F, a.BS, n, j, code) == b.stop_condition(fs, code), (code, j)
+
+
+def fs_holder() -> Any:
+    """The flight software's own holder (an owner that is no behaviour of the list)."""
+    from simstack.control.flight import _Holder
+    return _Holder
 
 
 def test_pack_unpack_pack_is_identity() -> None:

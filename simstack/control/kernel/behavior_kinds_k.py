@@ -17,6 +17,7 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, want_bpump, want_fin,
                                                     want_heading, want_pitch)
+from simstack.control.kernel.pymath_k import py_hypot
 from simstack.jit import njit
 
 __all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_step", "goto_wpt_step",
@@ -229,7 +230,7 @@ def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
     wy = BS[j, B.GW_WY]
     dx = wx - F[FL.DR_X]
     dy = wy - F[FL.DR_Y]
-    dist = math.hypot(dx, dy)
+    dist = py_hypot(dx, dy)  # CPython's math.hypot, not libm's
     F[FL.M_DIST_TO_WPT] = dist
     sw = BS[j, B.GW_STOP_WHEN]
     passed = False
