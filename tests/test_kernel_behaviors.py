@@ -104,11 +104,11 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
     assert cmp.wakes < 0.05 * cmp.cycles
 
 
-def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
-    """6 h of nsb3 with the kernel's behaviours step unpacked into the objects wherever it did not wake:
-    the very same flight (every event, with its depths and positions, and the summary) as Python's."""
-    nsb3 = "missions/comet/missions/nsb3.mi"
-    ref = _fly(nsb3, 6.0)
+def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> tuple[int, int]:
+    """Fly ``mission`` twice: in Python, then with the kernel's behaviours step unpacked into the objects
+    wherever it did not wake. The flights must be the same: every event with its depths and positions
+    (repr: nan == nan, every float to the last bit) and the summary. Returns (kernel steps, Python steps)."""
+    ref = _fly(mission, hours)
     python_step = FlightSoftware._behaviors_step
     flown = [0, 0]
 
@@ -122,13 +122,20 @@ def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch:
             flown[1] += 1
 
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", kernel_step)
-    got = _fly(nsb3, 6.0)
-    print(f"nsb3 6 h: {flown[0]} behaviours steps by the kernel, {flown[1]} by Python")
-    assert flown[0] > 50 * flown[1]
-    assert repr(got.events) == repr(ref.events)  # repr: nan == nan, and every float to the last bit
+    got = _fly(mission, hours)
+    monkeypatch.undo()
+    assert repr(got.events) == repr(ref.events)
     clock = ("wall_s", "speedup")
     assert {k: v for k, v in got.summary().items() if k not in clock} == \
         {k: v for k, v in ref.summary().items() if k not in clock}
+    return flown[0], flown[1]
+
+
+def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
+    """6 h of nsb3 with the kernel's behaviours between the wakes: the very same flight as Python's."""
+    k, p = _kernel_flight_is_python_flight(monkeypatch, "missions/comet/missions/nsb3.mi", 6.0)
+    print(f"nsb3 6 h: {k} behaviours steps by the kernel, {p} by Python")
+    assert k > 50 * p
 
 
 PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
@@ -225,6 +232,29 @@ def fs_holder() -> Any:
     """The flight software's own holder (an owner that is no behaviour of the list)."""
     from simstack.control.flight import _Holder
     return _Holder
+
+
+def _missions() -> dict[str, tuple[Any, float]]:
+    """Every mission above, parsed, with its hours."""
+    voc = sensor_vocabulary()
+    out: dict[str, tuple[Any, float]] = {n: (parse_mission_text(mi, {}, name="k", known_sensors=voc), h)
+                                         for n, (mi, h, _) in MISSIONS.items()}
+    out.update({n: (path, h) for n, (path, h, _) in FILES.items()})
+    mi, ma = heading_list_mission([0.0, 1000.0, 2300.0, 3100.0], [90.0, 180.0, 45.0, 300.0], 4000.0,
+                                  dive_to_m=30.0, climb_to_m=5.0)
+    out["heading_list"] = (parse_mission_text(mi, ma, name="hdg"), 2.0)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted([*MISSIONS, *FILES, "heading_list"]))
+def test_missions_flown_by_the_compiled_behaviours_are_the_python_flights(monkeypatch: pytest.MonkeyPatch,
+                                                                         name: str) -> None:
+    """Each mission above flown with the kernel's behaviours between the wakes (unpack_behaviors of
+    every kind in the loop): the very same flight as Python's."""
+    mission, hours = _missions()[name]
+    k, p = _kernel_flight_is_python_flight(monkeypatch, mission, hours)
+    print(f"{name}: {k} behaviours steps by the kernel, {p} by Python")
+    assert k > 0
 
 
 def test_pack_unpack_pack_is_identity() -> None:
