@@ -17,6 +17,7 @@ import pytest
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, behaviors_step
+from simstack.control.kernel.pack_behaviors import pack_behaviors, unpack_behaviors
 from simstack.control.kernel.pack_fs import pack_fs
 from simstack.control.mission_file import parse_mission_text
 from simstack.control.vocabulary import sensor_vocabulary
@@ -133,6 +134,8 @@ def test_random_states_step_like_python(kind: str) -> None:
         fs.events.clear()
         _randomise(b, fs, rng)
         a = pack_fs(fs)
+        unpack_behaviors(a.BK, a.BS, a.BD, fs)  # the round trip leaves the objects as they were
+        assert np.array_equal(_bits(pack_behaviors(fs)[1]), _bits(a.BS))
         rc = behaviors_step(a.F, a.BK, a.BS, a.BD)
         state = b.state
         fs._behaviors_step()
