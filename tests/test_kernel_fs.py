@@ -30,7 +30,8 @@ from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.kernel import fs_layout as L  # noqa: E402
 from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS  # noqa: E402
-from simstack.control.kernel.pack_fs import pack_fs, unpack_fs, supported_fs  # noqa: E402
+from simstack.control.kernel.pack_fs import (AP_ATTRS, DR_ATTRS, FS_ATTRS, OWNER_ATTRS, SV_ATTRS,  # noqa: E402
+                                             pack_fs, supported_fs, unpack_fs)
 from simstack.control.kernel import cycle_k  # noqa: E402
 from simstack.control.mission_file import load_mission  # noqa: E402
 from simstack.geo import LocalFrame  # noqa: E402
@@ -39,8 +40,15 @@ from simstack.ocean import UniformCurrent  # noqa: E402
 
 NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
 HOURS = 3.3  #: nsb3 surfaces first at 3.0 h: the servo climb, the fixes at the surface and the next dive
-HOURS_COMPILED = 6.5  #: compiled it is cheap: the second surfacing too (dead reckoning with a current estimate)
 
+
+MISSIONS = REPO / "tests" / "data" / "missions"
+OTHERS = {  # real missions (tests/data/missions) that fly what nsb3 does not, 2 h each on the default driver
+    "abort_climb": MISSIONS / "NOC-MDP+MammaMia/data/comet/spiral/missions/spiral.mi",  # aborts at 1000 m: 300 cycles up
+    "heading_box": MISSIONS / "dsor-isr+slocum_glider/slocum_glider_extctl_sim/example_gliders/bear/flight/missions/"
+                              "inibox01.mi",  # set_heading legs
+    "od5": MISSIONS / "SWFSC+glider-lab/deployment-prep/calanus-202608xx-prep/deployment-files/Glider/Missions/od5.mi",
+}
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
@@ -48,12 +56,16 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
-    """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) with the Python runner, ``check(fs, s, cycle)``
-    called in place of every flight-software cycle (it must call ``cycle(s)`` and return its commands)."""
-    env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
-    fs = _start_flight_software(load_mission(str(NSB3)), (), drv)
+def _nsb3_flight(hours: float, check: Any | None, record: bool = False, mission: Path = NSB3) -> Any:
+    """Fly nsb3 (comet, 45 m of water, battery at 1.21 in) -- or ``mission`` on the default driver -- with
+    the Python runner, ``check(fs, s, cycle)`` called in place of every flight-software cycle (it must call
+    ``cycle(s)`` and return its commands)."""
+    if mission == NSB3:
+        env = Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
+        drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    else:
+        drv = make_driver()
+    fs = _start_flight_software(load_mission(str(mission)), (), drv)
     assert supported_fs(fs) is None
     if check is not None:
         py_cycle = fs.cycle
@@ -61,8 +73,8 @@ def _nsb3_flight(hours: float, check: Any | None, record: bool = False) -> Any:
     return fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=record)
 
 
-def compare_cycles(hours: float) -> dict[str, int]:
-    """The kernel and the Python cycle side by side over ``hours`` of nsb3; returns the counts."""
+def compare_cycles(hours: float, mission: Path = NSB3) -> dict[str, int]:
+    """The kernel and the Python cycle side by side over ``hours`` of nsb3 (or ``mission``); the counts."""
     n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0,
          "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
 
@@ -96,11 +108,12 @@ def compare_cycles(hours: float) -> dict[str, int]:
         n["gps"] += F[L.GPS_FIX] == 1.0
         return cmds
 
-    _nsb3_flight(hours, check)
+    _nsb3_flight(hours, check, mission=mission)
     return n
 
 
-def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
+@pytest.mark.parametrize("name", ["nsb3", "abort_climb"])
+def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight(name):
     """The arrays carry the flight from WAKE to WAKE (packed only after a Python cycle, as the compiled
     loop does); unpacked after every kernel cycle so the runner records it. Every recorded field of
     every cycle, the events and the summary equal those of the Python flight: unpack_fs restores all the
@@ -122,9 +135,9 @@ def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight():
         carried["wakes"] += 1
         return py_cycle(s)
 
-    hours = 3.3
-    ref = _nsb3_flight(hours, None, record=True)
-    got = _nsb3_flight(hours, check, record=True)
+    hours, mission = (HOURS, NSB3) if name == "nsb3" else (2.0, OTHERS[name])
+    ref = _nsb3_flight(hours, None, record=True, mission=mission)
+    got = _nsb3_flight(hours, check, record=True, mission=mission)
     assert carried["kernel"] > 0.95 * len(ref.arrays["m_depth"])
     assert sorted(got.arrays) == sorted(ref.arrays)
     for k, v in ref.arrays.items():
@@ -142,16 +155,24 @@ def test_pack_unpack_pack_is_the_identity_on_every_cycle():
     flight software flies on exactly as before (the flight below is the Python one, unpacked every cycle)."""
     n = [0]
 
+    def types(fs: Any) -> list[tuple[str, type]]:
+        parts = [(fs, FS_ATTRS + OWNER_ATTRS), (fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)]
+        return [(a, type(getattr(o, a))) for o, attrs in parts for _, a in attrs] + [
+            ("want_fin_value", type(fs.want_fin_value)), ("_servo_key", type(fs._servo_key[0])),
+            ("ints", type(fs.ap.ints[0])), ("ap.owner", type(fs.ap.owner))]
+
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
         a = pack_fs(fs)
+        before = types(fs)
         unpack_fs(a, fs)
+        assert types(fs) == before  # every attribute keeps the type the Python code gave it
         b = pack_fs(fs)
         assert _same(a.F, b.F) and _same(a.BS, b.BS) and _same(a.BD, b.BD) and np.array_equal(a.BK, b.BK)
         n[0] += 1
         return py_cycle(s)
 
-    _nsb3_flight(0.5, check)
-    assert n[0] > 300
+    _nsb3_flight(HOURS, check)
+    assert n[0] > 2000
 
 
 def test_the_autopilot_and_servo_kernels_are_the_python_ones_over_their_branches():
@@ -229,6 +250,27 @@ def test_the_dead_reckoning_kernel_is_the_python_one_over_its_branches():
     assert min(kinds.values()) > 50, kinds
 
 
+def test_supported_fs_refuses_what_the_kernel_does_not_mirror():
+    """A subclass of FlightSoftware or a replaced dead reckoning may fly differently: refused, saying why;
+    nsb3's flight software as the runner builds it is accepted."""
+    from simstack.control.dead_reckoning import DeadReckoning
+    from simstack.control.flight import FlightSoftware
+
+    fs = _fs_for(None, None)
+    assert supported_fs(fs) is None
+
+    class MyFlight(FlightSoftware):
+        pass
+
+    assert "MyFlight" in supported_fs(MyFlight.from_mission(load_mission(str(NSB3)), initial_fix=(54.3, 7.4)))
+
+    class MyDR(DeadReckoning):
+        pass
+
+    fs.dr = MyDR()
+    assert "fs.dr is a MyDR" in supported_fs(fs)
+
+
 def _fs_for(ap: Any, sv: Any) -> Any:
     """A flight software of nsb3 with the given autopilot and servo (for their F fields)."""
     from simstack.control.flight import FlightSoftware
@@ -255,19 +297,33 @@ def _check_counts(n: dict[str, int]) -> None:
 
 
 def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
-    n = compare_cycles(HOURS_COMPILED)
+    n = compare_cycles(HOURS)
     _report(n, "compiled")
     _check_counts(n)
 
 
-def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3():
+@pytest.mark.parametrize("name", sorted(OTHERS))
+def test_the_compiled_cycle_is_the_python_cycle_on_other_missions(name):
+    n = compare_cycles(2.0, OTHERS[name])
+    _report(n, name)
+    assert n["compared"] > 0 and n["wakes"] == n["event_cycles"]  # every WAKE is an event cycle, none flown
+
+
+def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3_and_an_abort():
     env = {**os.environ, "SIMSTACK_NO_NUMBA": "1"}
-    r = subprocess.run([sys.executable, __file__, str(HOURS)], env=env, capture_output=True, text=True, timeout=600)
+    r = subprocess.run([sys.executable, __file__], env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
-    n = json.loads(r.stdout.strip().splitlines()[-1])
-    _report(n, "uncompiled")
-    _check_counts(n)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["numba"] is False
+    _report(out["nsb3"], "uncompiled")
+    _check_counts(out["nsb3"])
+    n = out["abort_climb"]
+    _report(n, "uncompiled abort_climb")
+    assert n["servo"] > 200 and n["wakes"] == n["event_cycles"]
 
 
-if __name__ == "__main__":
-    print(json.dumps({k: int(v) for k, v in compare_cycles(float(sys.argv[1])).items()}))
+if __name__ == "__main__":  # the uncompiled run (SIMSTACK_NO_NUMBA=1), for the test above
+    from simstack.jit import numba_enabled
+
+    runs = {"nsb3": compare_cycles(HOURS), "abort_climb": compare_cycles(2.0, OTHERS["abort_climb"])}
+    print(json.dumps({"numba": numba_enabled(), **{k: {f: int(v) for f, v in n.items()} for k, n in runs.items()}}))
