@@ -10,6 +10,7 @@ both are compared.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -157,6 +158,10 @@ MISSIONS = {  # name: (.mi text, hours, the kinds that must have been stepped by
     "drift_at_depth": ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 15\n"
                        "    b_arg: target_deadband(m) 2\n    b_arg: stop_when_hover_for(sec) 600\n"
                        "    b_arg: end_action(enum) 0\n", 3.0, {B.KIND_DRIFT_AT_DEPTH}),
+    "surface at minute 30 (start_when 13)": ("behavior: surface\n    b_arg: start_when(enum) 13\n"
+                                              "    b_arg: when_utc_min(min) 30\n    b_arg: end_action(enum) 1\n"
+                                              "    b_arg: gps_wait_time(s) 60\n    b_arg: keystroke_wait_time(s) 60\n"
+                                              + PTD + YO, 3.0, {B.KIND_SURFACE, B.KIND_YO}),
     "climb_to+dive_to": ("behavior: surface\n    b_arg: start_when(enum) 1\n    b_arg: end_action(enum) 0\n"
                          "    b_arg: gps_wait_time(s) 60\nbehavior: climb_to\n    b_arg: start_when(enum) 9\n"
                          "    b_arg: when_secs(sec) 400\n" + LEG.format(p="", z=3, cc=1000, rad=0.4363)
@@ -204,13 +209,19 @@ def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
     """Behavior.ready and stop_condition of every code on 3000 random stacks of set_headings: random
     start codes (the idle chains of 1-4 among them), states, previous owners, clocks and distances."""
     rng = np.random.default_rng(14)
-    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 14, -1]
+    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, -1]
+    fired = 0
     for _ in range(3000):
         n = int(rng.integers(1, 7))
+        # whole minutes of 1970-2100 and a second or less off them: every field of the UTC time crossed
+        t_abs = float(rng.integers(0, 68_000_000)) * 60.0 + float(rng.choice([0.0, -0.5, 0.25, 59.9]))
         behs = [SetHeading({"start_when": float(rng.choice(codes)), "when_secs": float(rng.choice([0.0, 50.0, 200.0])),
-                            "when_wpt_dist": float(rng.choice([0.0, 30.0]))}, index=2 * k + int(rng.integers(0, 2)))
-                for k in range(n)]
+                            "when_wpt_dist": float(rng.choice([0.0, 30.0])), **_utc_args(rng, t_abs)},
+                           index=2 * k + int(rng.integers(0, 2))) for k in range(n)]
+        for b in behs:
+            b._utc_matched = bool(rng.integers(0, 2))
         fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
+        fs.m_present_time = t_abs
         fs.cycle_index = int(rng.choice([0, 1, 7]))
         fs.t, fs.t_last_comms = float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 300.0))
         fs.m_dist_to_wpt = float(rng.choice([-1.0, 0.0, 10.0, 29.9, 30.0, 100.0]))
@@ -223,9 +234,26 @@ def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
             b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
         a = pack_fs(fs)
         for j, b in enumerate(behs):
-            assert ready(a.F, a.BS, n, j) == int(b.ready(fs))
+            r = ready(a.F, a.BS, n, j)
+            assert r == int(b.ready(fs))
+            assert a.BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
+            fired += r == 1 and b.start_when == 13
             for code in range(16):
                 assert stop_condition(a.F, a.BS, n, j, code) == b.stop_condition(fs, code), (code, j)
+    assert fired > 50  # start_when 13 fired (and did not) often enough to be tested
+
+
+def _utc_args(rng: np.random.Generator, t_abs: float) -> dict[str, float]:
+    """Random when_utc_* arguments: each absent, -1 (any), the UTC time's own field (time.gmtime) or
+    another value, so that start_when 13 both matches and does not."""
+    tm = time.gmtime(t_abs)
+    out = {}
+    for arg, val in (("when_utc_min", tm.tm_min), ("when_utc_hour", tm.tm_hour), ("when_utc_day", tm.tm_mday),
+                     ("when_utc_month", tm.tm_mon)):
+        k = int(rng.integers(0, 4))
+        if k:
+            out[arg] = (-1.0, float(val), float((val + 1) % 12))[k - 1]
+    return out
 
 
 def fs_holder() -> Any:

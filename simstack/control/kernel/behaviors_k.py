@@ -6,8 +6,8 @@ floating-point operations in the same order as the Python classes of
 :mod:`simstack.control.behaviors` and the calls of :class:`simstack.control.flight_api.BehaviorInterface`,
 so the requests are equal bit for bit. Wherever the Python code would report something or change a
 behaviour's WAITING / ACTIVE / DONE state (an activation, a completion, an event, a waypoint set or
-cleared, an abort, the mission's end) or meets a case the kernel does not fly (a start_when 13, a
-behaviour class without a kind), :func:`behaviors_step` returns ``WAKE`` at once and the caller rolls
+cleared, an abort, the mission's end) or meets a case the kernel does not fly (a behaviour class
+without a kind), :func:`behaviors_step` returns ``WAKE`` at once and the caller rolls
 the arrays back and lets the Python flight software fly the cycle. Owners are positions in
 ``fs.cycle_list`` (float): -1 none, -2 the flight software's own holder.
 """
@@ -82,9 +82,43 @@ def _starting_on_idle(F: np.ndarray, BS: np.ndarray, n: int, me: int) -> bool:
 
 
 @njit
+def _utc_fields(t_abs: float) -> tuple[int, int, int, int]:
+    """(tm_min, tm_hour, tm_mday, tm_mon) of time.gmtime(t_abs): ``t_abs`` s since 1970 floored to
+    whole seconds, as CPython does; the date by the proleptic Gregorian calendar (days -> civil)."""
+    secs = int(math.floor(t_abs))
+    days = secs // 86400
+    rem = secs - days * 86400
+    z = days + 719468
+    era = z // 146097
+    doe = z - era * 146097
+    yoe = (doe - doe // 1460 + doe // 36524 - doe // 146096) // 365
+    doy = doe - (365 * yoe + yoe // 4 - yoe // 100)
+    mp = (5 * doy + 2) // 153
+    mday = doy - (153 * mp + 2) // 5 + 1
+    mon = mp + 3 if mp < 10 else mp - 9
+    return (rem % 3600) // 60, rem // 3600, mday, mon
+
+
+@njit
+def _utc_ready(F: np.ndarray, BS: np.ndarray, j: int) -> int:
+    """Behavior._utc_ready (start_when 13): 1 on the first check at which every given field of the UTC
+    time matches. Its side effect (the match remembered) is BS's UTC_MATCHED, as in Python."""
+    mi, hr, md, mo = _utc_fields(F[FL.M_PRESENT_TIME])
+    ok = True
+    for col, val in ((B.UTC_MIN, mi), (B.UTC_HOUR, hr), (B.UTC_DAY, md), (B.UTC_MONTH, mo)):
+        want = BS[j, col]
+        if want >= 0.0 and want != val:
+            ok = False
+            break
+    fire = ok and BS[j, B.UTC_MATCHED] == 0.0
+    BS[j, B.UTC_MATCHED] = 1.0 if ok else 0.0
+    return 1 if fire else 0
+
+
+@njit
 def ready(F: np.ndarray, BS: np.ndarray, n: int, j: int) -> int:
-    """Behavior.ready of behaviour ``j``: 1 its start condition is met, 0 not, -1 a code the kernel
-    does not evaluate (13, the UTC time: it has a side effect and reads the wall calendar)."""
+    """Behavior.ready of behaviour ``j``: 1 its start condition is met, 0 not. Start_when 13 updates
+    the behaviour's UTC match (as Python's does; ready is asked once a cycle of a waiting behaviour)."""
     c = int(BS[j, B.START_WHEN])
     if c == 0:
         return 1
@@ -115,7 +149,7 @@ def ready(F: np.ndarray, BS: np.ndarray, n: int, j: int) -> int:
             and _idle(F[FL.PREV_BPUMP_OWNER], me)
         return 1 if ok else 0
     if c == 13:
-        return -1
+        return _utc_ready(F, BS, j)
     return 0
 
 
@@ -200,7 +234,7 @@ def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray
             return WAKE  # its ready() / step() are Python's alone
         if st == B.WAITING:
             if ready(F, BS, n, j) != 0:
-                return WAKE  # it activates (an event), or a start code the kernel does not evaluate
+                return WAKE  # it activates: an event
         elif st == B.ACTIVE:
             if _step(F, BK, BS, BD, n, j) != OK:
                 return WAKE

@@ -42,9 +42,13 @@ T_STARTED = 5  #: s (-inf before the first activation)
 T_ENDED = 6  #: s
 T_PRIOR_START = 7  #: s
 ACTIVATIONS = 8
-UTC_MATCHED = 9  #: 0/1 (start_when 13: not flown by the kernel)
+UTC_MATCHED = 9  #: 0/1: start_when 13's time matched in the last check (it fires on the first match)
 N_ROWS = 10  #: rows of BD in use
-K0 = 12  #: the first per-kind column
+UTC_MIN = 11  #: start_when 13: int(when_utc_min), -1 any
+UTC_HOUR = 12  #: int(when_utc_hour), -1 any
+UTC_DAY = 13  #: int(when_utc_day) (day of the month), -1 any
+UTC_MONTH = 14  #: int(when_utc_month) (1-12), -1 any
+K0 = 16  #: the first per-kind column
 
 # -- abend
 AB_OVERTIME = K0 + 0  #: s

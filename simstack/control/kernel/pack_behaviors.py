@@ -76,6 +76,8 @@ _FIELDS: dict[int, tuple[_Field, ...]] = {
     B.KIND_DIVE_TO: (), B.KIND_CLIMB_TO: (),
 }
 _LEG_KINDS = (B.KIND_YO, B.KIND_DIVE_TO, B.KIND_CLIMB_TO)
+_UTC_ARGS = ((B.UTC_MIN, "when_utc_min"), (B.UTC_HOUR, "when_utc_hour"), (B.UTC_DAY, "when_utc_day"),
+             (B.UTC_MONTH, "when_utc_month"))
 
 
 def kind_of(b: Any) -> int:
@@ -141,6 +143,8 @@ def pack_behaviors(fs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         for attr, col, _ in _COMMON + _FIELDS.get(k, ()):
             BS[j, col] = float(getattr(b, attr))
         BS[j, B.N_ROWS] = len(rows[j])
+        for col, arg in _UTC_ARGS:  # Behavior._utc_ready reads them from the arguments each time
+            BS[j, col] = float(int(b.args.get(arg, -1)))
         for r, row in enumerate(rows[j]):
             BD[j, r, :len(row)] = row
         if k in _LEG_KINDS:
