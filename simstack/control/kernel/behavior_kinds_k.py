@@ -17,6 +17,7 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, want_bpump, want_fin,
                                                     want_heading, want_pitch)
+from simstack.control.kernel.behavior_start_k import stop_condition
 from simstack.control.kernel.pymath_k import py_hypot
 from simstack.jit import njit
 
@@ -246,8 +247,10 @@ def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
 
 
 @njit
-def set_heading_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """SetHeading.step after its stop condition (checked by the caller): the heading or the fin."""
+def set_heading_step(F: np.ndarray, BS: np.ndarray, n: int, j: int) -> int:
+    """SetHeading.step: its stop condition met (WAKE: it completes), else the heading or the fin."""
+    if stop_condition(F, BS, n, j, int(BS[j, B.SH_STOP_WHEN])):
+        return _WAKE
     if BS[j, B.SH_USE] == 1.0:
         want_heading(F, float(j), BS[j, B.SH_VALUE])
     else:
