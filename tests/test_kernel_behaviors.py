@@ -10,6 +10,7 @@ both are compared.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,8 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
-from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
+from simstack.control.behaviors import SetHeading
+from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step, ready, stop_condition
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
                                                     supported_behaviors, unpack_behaviors)
 from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
@@ -103,11 +105,11 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
     assert cmp.wakes < 0.05 * cmp.cycles
 
 
-def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
-    """6 h of nsb3 with the kernel's behaviours step unpacked into the objects wherever it did not wake:
-    the very same flight (every event, with its depths and positions, and the summary) as Python's."""
-    nsb3 = "missions/comet/missions/nsb3.mi"
-    ref = _fly(nsb3, 6.0)
+def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: Any, hours: float) -> tuple[int, int]:
+    """Fly ``mission`` twice: in Python, then with the kernel's behaviours step unpacked into the objects
+    wherever it did not wake. The flights must be the same: every event with its depths and positions
+    (repr: nan == nan, every float to the last bit) and the summary. Returns (kernel steps, Python steps)."""
+    ref = _fly(mission, hours)
     python_step = FlightSoftware._behaviors_step
     flown = [0, 0]
 
@@ -121,13 +123,20 @@ def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch:
             flown[1] += 1
 
     monkeypatch.setattr(FlightSoftware, "_behaviors_step", kernel_step)
-    got = _fly(nsb3, 6.0)
-    print(f"nsb3 6 h: {flown[0]} behaviours steps by the kernel, {flown[1]} by Python")
-    assert flown[0] > 50 * flown[1]
-    assert repr(got.events) == repr(ref.events)  # repr: nan == nan, and every float to the last bit
+    got = _fly(mission, hours)
+    monkeypatch.undo()
+    assert repr(got.events) == repr(ref.events)
     clock = ("wall_s", "speedup")
     assert {k: v for k, v in got.summary().items() if k not in clock} == \
         {k: v for k, v in ref.summary().items() if k not in clock}
+    return flown[0], flown[1]
+
+
+def test_nsb3_flown_by_the_compiled_behaviours_is_the_python_flight(monkeypatch: pytest.MonkeyPatch) -> None:
+    """6 h of nsb3 with the kernel's behaviours between the wakes: the very same flight as Python's."""
+    k, p = _kernel_flight_is_python_flight(monkeypatch, "missions/comet/missions/nsb3.mi", 6.0)
+    print(f"nsb3 6 h: {k} behaviours steps by the kernel, {p} by Python")
+    assert k > 50 * p
 
 
 PTD = "behavior: prepare_to_dive\n    b_arg: start_when(enum) 0\n    b_arg: wait_time(s) 60\n"
@@ -149,6 +158,10 @@ MISSIONS = {  # name: (.mi text, hours, the kinds that must have been stepped by
     "drift_at_depth": ("behavior: drift_at_depth\n    b_arg: start_when(enum) 0\n    b_arg: target_depth(m) 15\n"
                        "    b_arg: target_deadband(m) 2\n    b_arg: stop_when_hover_for(sec) 600\n"
                        "    b_arg: end_action(enum) 0\n", 3.0, {B.KIND_DRIFT_AT_DEPTH}),
+    "surface at minute 30 (start_when 13)": ("behavior: surface\n    b_arg: start_when(enum) 13\n"
+                                              "    b_arg: when_utc_min(min) 30\n    b_arg: end_action(enum) 1\n"
+                                              "    b_arg: gps_wait_time(s) 60\n    b_arg: keystroke_wait_time(s) 60\n"
+                                              + PTD + YO, 3.0, {B.KIND_SURFACE, B.KIND_YO}),
     "climb_to+dive_to": ("behavior: surface\n    b_arg: start_when(enum) 1\n    b_arg: end_action(enum) 0\n"
                          "    b_arg: gps_wait_time(s) 60\nbehavior: climb_to\n    b_arg: start_when(enum) 9\n"
                          "    b_arg: when_secs(sec) 400\n" + LEG.format(p="", z=3, cc=1000, rad=0.4363)
@@ -190,6 +203,86 @@ def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
                                   dive_to_m=30.0, climb_to_m=5.0)
     _check("heading_list", _fly_compared(monkeypatch, parse_mission_text(mi, ma, name="hdg"), 2.0),
            {B.KIND_HEADING_LIST, B.KIND_SURFACE})
+
+
+def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
+    """Behavior.ready and stop_condition of every code on 3000 random stacks of set_headings: random
+    start codes (the idle chains of 1-4 among them), states, previous owners, clocks and distances."""
+    rng = np.random.default_rng(14)
+    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, -1]
+    fired = 0
+    for _ in range(3000):
+        n = int(rng.integers(1, 7))
+        # whole minutes of 1970-2100 and a second or less off them: every field of the UTC time crossed
+        t_abs = float(rng.integers(0, 68_000_000)) * 60.0 + float(rng.choice([0.0, -0.5, 0.25, 59.9]))
+        behs = [SetHeading({"start_when": float(rng.choice(codes)), "when_secs": float(rng.choice([0.0, 50.0, 200.0])),
+                            "when_wpt_dist": float(rng.choice([0.0, 30.0])), **_utc_args(rng, t_abs)},
+                           index=2 * k + int(rng.integers(0, 2))) for k in range(n)]
+        for b in behs:
+            b._utc_matched = bool(rng.integers(0, 2))
+        fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
+        fs.m_present_time = t_abs
+        fs.cycle_index = int(rng.choice([0, 1, 7]))
+        fs.t, fs.t_last_comms = float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 300.0))
+        fs.m_dist_to_wpt = float(rng.choice([-1.0, 0.0, 10.0, 29.9, 30.0, 100.0]))
+        fs.x_hit_a_waypoint = bool(rng.integers(0, 2))
+        choices = [None, None, fs_holder(), *behs]
+        for attr in ("prev_hdg_owner", "prev_pitch_owner", "prev_bpump_owner"):
+            setattr(fs, attr, choices[int(rng.integers(0, len(choices)))])
+        for b in behs:
+            b.state = int(rng.choice([B.WAITING, B.WAITING, B.ACTIVE, B.DONE]))
+            b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
+        a = pack_fs(fs)
+        for j, b in enumerate(behs):
+            r = ready(a.F, a.BS, n, j)
+            assert r == int(b.ready(fs))
+            assert a.BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
+            fired += r == 1 and b.start_when == 13
+            for code in range(16):
+                assert stop_condition(a.F, a.BS, n, j, code) == b.stop_condition(fs, code), (code, j)
+    assert fired > 50  # start_when 13 fired (and did not) often enough to be tested
+
+
+def _utc_args(rng: np.random.Generator, t_abs: float) -> dict[str, float]:
+    """Random when_utc_* arguments: each absent, -1 (any), the UTC time's own field (time.gmtime) or
+    another value, so that start_when 13 both matches and does not."""
+    tm = time.gmtime(t_abs)
+    out = {}
+    for arg, val in (("when_utc_min", tm.tm_min), ("when_utc_hour", tm.tm_hour), ("when_utc_day", tm.tm_mday),
+                     ("when_utc_month", tm.tm_mon)):
+        k = int(rng.integers(0, 4))
+        if k:
+            out[arg] = (-1.0, float(val), float((val + 1) % 12))[k - 1]
+    return out
+
+
+def fs_holder() -> Any:
+    """The flight software's own holder (an owner that is no behaviour of the list)."""
+    from simstack.control.flight import _Holder
+    return _Holder
+
+
+def _missions() -> dict[str, tuple[Any, float]]:
+    """Every mission above, parsed, with its hours."""
+    voc = sensor_vocabulary()
+    out: dict[str, tuple[Any, float]] = {n: (parse_mission_text(mi, {}, name="k", known_sensors=voc), h)
+                                         for n, (mi, h, _) in MISSIONS.items()}
+    out.update({n: (path, h) for n, (path, h, _) in FILES.items()})
+    mi, ma = heading_list_mission([0.0, 1000.0, 2300.0, 3100.0], [90.0, 180.0, 45.0, 300.0], 4000.0,
+                                  dive_to_m=30.0, climb_to_m=5.0)
+    out["heading_list"] = (parse_mission_text(mi, ma, name="hdg"), 2.0)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted([*MISSIONS, *FILES, "heading_list"]))
+def test_missions_flown_by_the_compiled_behaviours_are_the_python_flights(monkeypatch: pytest.MonkeyPatch,
+                                                                         name: str) -> None:
+    """Each mission above flown with the kernel's behaviours between the wakes (unpack_behaviors of
+    every kind in the loop): the very same flight as Python's."""
+    mission, hours = _missions()[name]
+    k, p = _kernel_flight_is_python_flight(monkeypatch, mission, hours)
+    print(f"{name}: {k} behaviours steps by the kernel, {p} by Python")
+    assert k > 0
 
 
 def test_pack_unpack_pack_is_identity() -> None:
