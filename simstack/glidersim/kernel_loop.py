@@ -31,6 +31,7 @@ from drivers.kernel.sense_k import sense
 from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.cycle_k import fs_cycle
 from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
+from simstack.control.kernel.pymath_k import py_hypot  # CPython's math.hypot: numba's (libm's) differs in the last bit
 from simstack.jit import njit
 
 __all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME", "NEED_PLAN"]
@@ -94,16 +95,16 @@ def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -
         tx = (_deg(_ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
         ty = (_deg(_ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
     if RN[RN_HAVE_PREV_T] != 0.0:
-        RN[RN_DIST_TRUE] += math.hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
+        RN[RN_DIST_TRUE] += py_hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
     RN[RN_PREV_TX] = tx
     RN[RN_PREV_TY] = ty
     RN[RN_HAVE_PREV_T] = 1.0
     dx, dy = F[FL.DR_X], F[FL.DR_Y]
     if F[FL.GPS_FIX] == 0.0:
-        RN[RN_DIST_DR] += math.hypot(dx - RN[RN_PREV_DX], dy - RN[RN_PREV_DY])
+        RN[RN_DIST_DR] += py_hypot(dx - RN[RN_PREV_DX], dy - RN[RN_PREV_DY])
     RN[RN_PREV_DX] = dx
     RN[RN_PREV_DY] = dy
-    RN[RN_DR_ERR] = math.hypot(dx - tx, dy - ty)
+    RN[RN_DR_ERR] = py_hypot(dx - tx, dy - ty)
 
 
 @njit
@@ -138,7 +139,7 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
                 ended = t >= t_max
             else:
                 if F[FL.GPS_FIX] == 0.0:
-                    RN[RN_DIST_DR] += math.hypot(F[FL.DR_X] - RN[RN_PREV_DX], F[FL.DR_Y] - RN[RN_PREV_DY])
+                    RN[RN_DIST_DR] += py_hypot(F[FL.DR_X] - RN[RN_PREV_DX], F[FL.DR_Y] - RN[RN_PREV_DY])
                 RN[RN_PREV_DX] = F[FL.DR_X]
                 RN[RN_PREV_DY] = F[FL.DR_Y]
             RN[RN_N] = n + 1
