@@ -11,6 +11,7 @@ the position code the arrays use (-1 None, -2 the flight software's own holder).
 
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -76,6 +77,21 @@ _FIELDS: dict[int, tuple[_Field, ...]] = {
     B.KIND_DIVE_TO: (), B.KIND_CLIMB_TO: (),
 }
 _LEG_KINDS = (B.KIND_YO, B.KIND_DIVE_TO, B.KIND_CLIMB_TO)
+
+
+class _Spec:
+    """A kind's plain-number attributes, read with one C-level getter into one fancy-indexed row
+    assignment, and written back from one ``tolist`` (the compiled engine packs at every hand-back,
+    ~1.6 % of nsb3's cycles: per-attribute numpy item access cost most of the pack)."""
+
+    def __init__(self, fields: tuple[_Field, ...]) -> None:
+        self.cols_list = [c for _, c, _ in fields]
+        self.get = attrgetter(*[a for a, _, _ in fields])
+        self.put = tuple((a, c, conv) for a, c, conv in fields)
+
+
+_SPECS: dict[int, _Spec] = {k: _Spec(_COMMON + f) for k, f in _FIELDS.items()}
+_SPECS[B.KIND_UNKNOWN] = _Spec(_COMMON)
 _UTC_ARGS = ((B.UTC_MIN, "when_utc_min"), (B.UTC_HOUR, "when_utc_hour"), (B.UTC_DAY, "when_utc_day"),
              (B.UTC_MONTH, "when_utc_month"))
 
@@ -131,36 +147,48 @@ def _rows(b: Any, kind: int) -> list[tuple[float, ...]]:
 
 
 def pack_behaviors(fs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(BK int64 [n], BS float64 [n, NB], BD float64 [n, rows, BD_COLS]) of ``fs.cycle_list``."""
+    """(BK int64 [n], BS float64 [n, NB], BD float64 [n, rows, BD_COLS]) of ``fs.cycle_list``.
+
+    Each BS row is filled as a Python list and converted once (numpy item access per column cost
+    most of the pack, which the compiled engine does at every hand-back)."""
     beh = fs.cycle_list
     n = len(beh)
     kinds = [kind_of(b) for b in beh]
     rows = [_rows(b, k) for b, k in zip(beh, kinds)]
     BK = np.array(kinds, dtype=np.int64)
-    BS = np.zeros((n, B.NB))
-    BD = np.zeros((n, max([1] + [len(r) for r in rows]), B.BD_COLS))
-    for j, (b, k) in enumerate(zip(beh, kinds)):
-        for attr, col, _ in _COMMON + _FIELDS.get(k, ()):
-            BS[j, col] = float(getattr(b, attr))
-        BS[j, B.N_ROWS] = len(rows[j])
+    BS_rows = []
+    for b, k, lst in zip(beh, kinds, rows):
+        spec = _SPECS[k] if k in _SPECS else _SPECS[B.KIND_UNKNOWN]
+        row = [0.0] * B.NB
+        for col, v in zip(spec.cols_list, spec.get(b)):
+            row[col] = float(v)
+        row[B.N_ROWS] = float(len(lst))
+        args = b.args
         for col, arg in _UTC_ARGS:  # Behavior._utc_ready reads them from the arguments each time
-            BS[j, col] = float(int(b.args.get(arg, -1)))
-        for r, row in enumerate(rows[j]):
-            BD[j, r, :len(row)] = row
+            row[col] = float(int(args.get(arg, -1)))
         if k in _LEG_KINDS:
-            _pack_legs(b, BS[j])
+            _pack_legs(b, row)
         elif k == B.KIND_GOTO_LIST:
-            BS[j, B.GL_LEG_FROM_X], BS[j, B.GL_LEG_FROM_Y] = b.leg_from
-            BS[j, B.GL_N_XY] = len(b.xy)
+            row[B.GL_LEG_FROM_X], row[B.GL_LEG_FROM_Y] = b.leg_from
+            row[B.GL_N_XY] = float(len(b.xy))
         elif k == B.KIND_GOTO_WPT:
-            _pack_goto_wpt(b, BS[j])
+            _pack_goto_wpt(b, row)
+        BS_rows.append(row)
+    BS = np.array(BS_rows, dtype=np.float64).reshape(n, B.NB)
+    BD = np.zeros((n, max([1] + [len(r) for r in rows]), B.BD_COLS))
+    for j, lst in enumerate(rows):
+        if lst:
+            BD[j, :len(lst), :len(lst[0])] = lst
     return BK, BS, BD
 
 
-def _pack_legs(b: Any, row: np.ndarray) -> None:
+def _pack_legs(b: Any, row: list[float]) -> None:
     """yo / dive_to / climb_to: both legs' arguments and, once a leg was started, the current leg."""
-    row[B.LG_DIVE:B.LG_DIVE + B.LEG_N] = b.dive
-    row[B.LG_CLIMB:B.LG_CLIMB + B.LEG_N] = b.climb
+    for base, leg in ((B.LG_DIVE, b.dive), (B.LG_CLIMB, b.climb)):
+        if len(leg) != B.LEG_N:
+            raise ValueError(f"behaviour {b.name}: a leg of {len(leg)} numbers, expected {B.LEG_N}")
+        for i, v in enumerate(leg):
+            row[base + i] = float(v)
     if hasattr(b, "dir"):
         row[B.LG_HAS_DIR] = 1.0
         row[B.LG_DIR] = b.dir
@@ -170,7 +198,7 @@ def _pack_legs(b: Any, row: np.ndarray) -> None:
             row[col] = float(getattr(b, attr))
 
 
-def _pack_goto_wpt(b: Any, row: np.ndarray) -> None:
+def _pack_goto_wpt(b: Any, row: list[float]) -> None:
     """goto_wpt: the waypoint (None until the first activation) and where the leg started."""
     if b.xy is not None:
         row[B.GW_HAS_XY] = 1.0
@@ -189,8 +217,8 @@ def unpack_behaviors(BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, fs: Any) ->
         k = int(BK[j])
         if k != kind_of(b):
             raise ValueError(f"unpack_behaviors: behaviour {j} ({b.name}) was packed as kind {k}")
-        row = BS[j]
-        for attr, col, conv in _COMMON + _FIELDS.get(k, ()):
+        row = BS[j].tolist()
+        for attr, col, conv in (_SPECS[k] if k in _SPECS else _SPECS[B.KIND_UNKNOWN]).put:
             setattr(b, attr, conv(row[col]))
         if k in _LEG_KINDS:
             if row[B.LG_HAS_DIR]:
