@@ -41,10 +41,11 @@ def flown(tmp_path_factory) -> dict[str, dict[str, np.ndarray]]:
     return flights.flights(tmp_path_factory.mktemp("golden"))
 
 
-@pytest.mark.parametrize("flight", ["nsb3", "table11"])
-def test_reference_flight_records_did_not_move(stored, flown, flight):
-    ref, got = stored[flight], flown[flight]
-    assert set(got) >= set(ref), f"fields gone from the {flight} record: {sorted(set(ref) - set(got))}"
+def differences(ref: dict[str, np.ndarray], got: dict[str, np.ndarray], flight: str) -> list[str]:
+    """Every stored field of ``ref`` that ``got`` does not reproduce (within TOLERANCE), one line each
+    (also used by tests/test_kernel_records.py for the compiled engine's records)."""
+    if not set(got) >= set(ref):
+        return [f"fields gone from the {flight} record: {sorted(set(ref) - set(got))}"]
     bad = []
     for name, want in ref.items():
         have = got[name]
@@ -58,6 +59,12 @@ def test_reference_flight_records_did_not_move(stored, flown, flight):
             k = int(np.argmax(diff)) if same_nan.all() else int(np.argmin(same_nan))
             bad.append(f"{name}: max |diff| {np.nanmax(diff, initial=0.0):.3g} (tolerance {tol:g}) at row {k}: "
                        f"{have.flat[k]!r} vs stored {want.flat[k]!r}")
+    return bad
+
+
+@pytest.mark.parametrize("flight", ["nsb3", "table11"])
+def test_reference_flight_records_did_not_move(stored, flown, flight):
+    bad = differences(stored[flight], flown[flight], flight)
     assert not bad, f"{flight} record moved:\n" + "\n".join(bad)
 
 

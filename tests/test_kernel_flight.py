@@ -125,4 +125,6 @@ def test_auto_and_fallbacks_say_which_engine_flew():
     with pytest.raises(RunnerError, match="engine"):
         fly(NSB3, max_mission_s=60.0, engine="fast")
     recorded = fly(NSB3, max_mission_s=600.0, engine="compiled", record=True)
-    assert recorded.meta["engine"] == "python" and "record" in recorded.meta["engine_why"]
+    assert recorded.meta["engine"] == "compiled" and len(recorded["t_s"]) == recorded.summary()["cycles"]
+    paced = fly(NSB3, max_mission_s=60.0, engine="compiled", speed=1000.0, record=False)
+    assert paced.meta["engine"] == "python" and "paced" in paced.meta["engine_why"]

@@ -1,4 +1,4 @@
-"""The compiled engine: the runner's record-off loop flown by :func:`kernel_loop.fly_cycles`.
+"""The compiled engine: the runner's cycle loop flown by :func:`kernel_loop.fly_cycles`.
 
 Why: with nothing recorded or watched, a run is the cycle loop and nothing else, and the loop is
 ~95 % interpreter overhead. Here the driver, the flight software and the runner's numbers are
@@ -8,6 +8,13 @@ the kernel hands back (an event, a fix, a behaviour starting ...) is flown by th
 itself (:meth:`simstack.glidersim.runner._Flight.fly` for one cycle), so every event is made by the
 one Python definition, and the numbers are the Python engine's bit for bit
 (``tests/test_kernel_flight.py``).
+
+A run that records or has observers is flown the same way: the kernel writes each cycle's record
+row into a buffer (the fields' sources found from the cycle schema, :func:`record_sources`), and
+after each compiled call the rows go to the record (every ``every``-th cycle) and to each
+observer's ``on_cycle`` in order, before the next Python cycle -- so records, observer calls and
+their order (events come only from Python cycles) are the Python engine's bit for bit
+(``tests/test_kernel_records.py``).
 
 Which engine a run gets (``fly(..., engine=)``): ``"python"`` always the Python loop;
 ``"compiled"`` this loop wherever it can fly the run (:func:`why_not` says why not, and
@@ -23,9 +30,12 @@ from typing import Any
 import numpy as np
 
 from simstack.control.kernel.io_layout import COMMANDS
+from simstack.cycle_schema import FIELDS_BY_NAME, RECORD_FIELDS
+from simstack.glidersim.record import CycleState
 from simstack.jit import numba_enabled
 
-__all__ = ["why_not", "CompiledLoop", "answer_plan", "CHUNK_CYCLES", "AUTO_MIN_MISSION_S", "ENGINES"]
+__all__ = ["why_not", "CompiledLoop", "answer_plan", "record_sources", "CHUNK_CYCLES", "AUTO_MIN_MISSION_S",
+           "ENGINES"]
 
 #: cycles per call of the compiled loop (the Python runner checks a cancel between calls: ~0.03 s)
 CHUNK_CYCLES = 4096
@@ -39,8 +49,6 @@ def why_not(flight: Any, engine: str) -> str | None:
     """None if ``flight`` (a :class:`simstack.glidersim.runner._Flight`) can be flown compiled, else why not."""
     if engine == "python":
         return "engine='python'"
-    if flight.every or flight.obs.observers:
-        return "the run records or has observers (the compiled loop flies record=False runs without observers)"
     if flight.speed is not None:
         return "a paced run (speed=...)"
     if engine == "auto" and flight.max_mission_s is not None and flight.max_mission_s < AUTO_MIN_MISSION_S:
@@ -53,7 +61,50 @@ def why_not(flight: Any, engine: str) -> str | None:
 
     if type(flight.drv) is not SimDriver:
         return f"the driver is a {type(flight.drv).__name__}, not a SimDriver"
+    if flight.full:
+        missing = record_sources()[1]
+        if missing:
+            return f"the compiled loop has no source for the record field(s) {', '.join(missing)}"
     return supported(flight.drv) or supported_fs(flight.fs)
+
+
+def record_sources() -> tuple[np.ndarray, tuple[str, ...]]:
+    """(RMAP, missing): for each of :data:`RECORD_FIELDS` (in row order) the kernel's (source, index)
+    it is read from (:mod:`simstack.glidersim.kernel_loop`'s SRC_* / V_*), and the fields it cannot source.
+
+    Why built from the schema here: a field is found by its schema source (``fs.m_depth`` -> the F slot
+    :mod:`simstack.control.kernel.pack_fs` packs ``m_depth`` into, ``sensor.m_battery`` -> its slot of
+    the readings ...), so a field added to or moved in the schema cannot land in another's column: it
+    is found or the run is not compiled. The ``run.`` and ``truth.`` sources are computed by the
+    runner's ``_observe`` and the driver's ``truth_row``; their kernel twins are named here one by one.
+    """
+    from drivers.kernel import layout as DL
+    from simstack.control.kernel import fs_layout as FL
+    from simstack.control.kernel.io_layout import READINGS
+    from simstack.control.kernel.pack_fs import DR_ATTRS, FS_ATTRS
+    from simstack.glidersim import kernel_loop as K
+
+    run = {"t_s": (K.SRC_V, K.V_T_S), "m_lat": (K.SRC_V, K.V_M_LAT), "m_lon": (K.SRC_V, K.V_M_LON),
+           "x_dr_state": (K.SRC_F, FL.DR_STATE), "x_wpt_index": (K.SRC_F, FL.X_WPT_INDEX),
+           "x_inflecting": (K.SRC_F, FL.X_INFLECTING), "x_cycle_time": (K.SRC_V, K.V_CYCLE_TIME),
+           "m_tot_num_inflections": (K.SRC_F, FL.M_TOT_NUM_INFLECTIONS), "x_dr_error_m": (K.SRC_V, K.V_DR_ERR)}
+    truth = {"xs_lat": (K.SRC_V, K.V_XS_LAT), "xs_lon": (K.SRC_V, K.V_XS_LON), "xs_x_lmc": (K.SRC_V, K.V_XS_X),
+             "xs_y_lmc": (K.SRC_V, K.V_XS_Y), "xs_depth": (K.SRC_D, DL.Z), "xs_water_vx": (K.SRC_D, DL.UC),
+             "xs_water_vy": (K.SRC_D, DL.VC), "xs_speed": (K.SRC_D, DL.U), "xs_w": (K.SRC_D, DL.W),
+             "xs_heading": (K.SRC_D, DL.PSI), "xs_glide_angle": (K.SRC_D, DL.GAMMA), "xs_aoa": (K.SRC_D, DL.ALPHA)}
+    by_kind = {"run": run, "truth": truth,
+               "sensor": {k: (K.SRC_R, i) for i, k in enumerate(READINGS)},
+               "fs": {a: (K.SRC_F, i) for i, a in FS_ATTRS}, "dr": {a: (K.SRC_F, i) for i, a in DR_ATTRS}}
+    rmap = np.zeros((len(RECORD_FIELDS), 2), dtype=np.int64)
+    missing = []
+    for j, name in enumerate(RECORD_FIELDS):
+        f = FIELDS_BY_NAME[name]
+        src = by_kind.get(f.kind, {}).get(f.attribute)
+        if src is None:
+            missing.append(f"{name} ({f.source})")
+        else:
+            rmap[j] = src
+    return rmap, tuple(missing)
 
 
 class CompiledLoop:
@@ -70,6 +121,15 @@ class CompiledLoop:
         self.calls = 0
         self.plans = 0
         self._drv_const: Any = None
+        # the rows of the cycles flown compiled, when something records or watches (flight.full)
+        self.full = flight.full
+        nf = len(RECORD_FIELDS)
+        self.RMAP = record_sources()[0] if self.full else np.zeros((nf, 2), dtype=np.int64)
+        self.ROWS = np.empty((CHUNK_CYCLES if self.full else 0, nf))
+        self.BEH = np.zeros(CHUNK_CYCLES if self.full else 0, dtype=np.int64)
+        self.BIDX = np.zeros(0, dtype=np.int64)
+        self.names: tuple[str, ...] = ("", "abort")
+        self._t_col = RECORD_FIELDS.index("t_s")
 
     # ------------------------------------------------------------ the runner's numbers
     def _pack_runner(self) -> None:
@@ -80,7 +140,9 @@ class CompiledLoop:
         RN[K.RN_N] = fl.n
         RN[K.RN_STEP_S] = fl.step_s
         RN[K.RN_T_MAX] = math.inf if fl.max_mission_s is None else fl.max_mission_s
-        RN[K.RN_TRUTH_EVERY] = TRUTH_EVERY
+        RN[K.RN_TRUTH_EVERY] = 1 if self.full else TRUTH_EVERY  # (the runner observes every cycle then)
+        RN[K.RN_FULL] = 1.0 if self.full else 0.0
+        RN[K.RN_ROWS] = 0.0
         RN[K.RN_DIST_TRUE] = trk.dist_true
         RN[K.RN_DIST_DR] = trk.dist_dr
         RN[K.RN_HAVE_PREV_T] = 0.0 if trk.prev_tx is None else 1.0
@@ -97,6 +159,10 @@ class CompiledLoop:
         sent = fl.sent
         for j, k in enumerate(COMMANDS):
             self.SENT[j] = sent[k] if k in sent else math.nan
+        if self.full:  # x_behavior: the behaviours' mission indexes and names, by position in cycle_list
+            cl = fs.cycle_list
+            self.BIDX = np.array([b.index for b in cl], dtype=np.int64)
+            self.names = ("", "abort", *(b.name for b in cl))
 
     def _unpack_runner(self) -> None:
         K, fl, RN = self.K, self.flight, self.RN
@@ -138,9 +204,12 @@ class CompiledLoop:
                 fa = pack_fs(fs)
                 self._pack_runner()
                 packed = True
+            n0 = int(self.RN[K.RN_N])
             status = K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD,
-                                  self.RN, self.SENT, CHUNK_CYCLES)
+                                  self.RN, self.SENT, self.RMAP, self.ROWS, self.BEH, self.BIDX, CHUNK_CYCLES)
             self.calls += 1
+            if self.RN[K.RN_ROWS]:
+                self._hand_rows(n0)
             if status == K.NEED_PLAN:
                 n = int(self.RN[K.RN_N])
                 # a second request in the same cycle (two re-plans in one cycle): Python flies that cycle
@@ -159,6 +228,26 @@ class CompiledLoop:
             self.wakes += 1
             if fl.fly(wall0, max_cycles=1):
                 return
+
+    def _hand_rows(self, n0: int) -> None:
+        """The rows the kernel wrote (cycles n0, n0 + 1, ...) to the record and the observers, as the
+        runner's ``_observe`` hands each cycle's row on: the record keeps every ``every``-th cycle, each
+        observer gets ``on_cycle(t_s, CycleState(row, x_behavior))`` in order."""
+        K, fl = self.K, self.flight
+        n = int(self.RN[K.RN_ROWS])
+        self.RN[K.RN_ROWS] = 0.0
+        names = self.names
+        beh = [names[c] for c in self.BEH[:n].tolist()]
+        every = fl.every
+        if every:
+            first = (-n0) % every  # the first row whose cycle number is a multiple of every
+            fl.recorder.add_rows(self.ROWS[first:n:every], beh[first:n:every])
+        obs = fl.obs
+        if obs.cycle_fns:
+            it = self._t_col
+            for row, b in zip(self.ROWS[:n].tolist(), beh):
+                row = tuple(row)
+                obs.cycle(row[it], CycleState(row, b))
 
     def _unpack(self, da: Any, fa: Any, unpack: Any, unpack_fs: Any) -> None:
         unpack(da, self.flight.drv)

@@ -1,9 +1,10 @@
-"""The compiled cycle loop: many glider cycles in one call, the runner's record-off loop over flat arrays.
+"""The compiled cycle loop: many glider cycles in one call, the runner's loop over flat arrays.
 
 Why: a cycle of the Python runner costs ~50 us, almost all of it the interpreter's. This loop does
-what :meth:`simstack.glidersim.runner._Flight.fly` does for a run that records nothing and has no
-observers -- sense, the flight software's cycle, the commands that changed to the actuators,
-``advance`` one cycle, the distances sampled every ``TRUTH_EVERY`` cycles -- calling the compiled
+what :meth:`simstack.glidersim.runner._Flight.fly` does -- sense, the flight software's cycle, the
+commands that changed to the actuators, ``advance`` one cycle, the distances sampled every
+``TRUTH_EVERY`` cycles (every cycle when something records or watches, each cycle's record row
+then written to a buffer the caller hands on) -- calling the compiled
 driver (:mod:`drivers.kernel`) and flight software (:mod:`simstack.control.kernel`), which do the
 Python code's floating-point operations bit for bit. It holds no state of its own: everything is in
 the arrays the caller packed (:mod:`simstack.glidersim.compiled`).
@@ -33,7 +34,7 @@ from simstack.control.kernel.cycle_k import fs_cycle
 from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
 from simstack.jit import njit
 
-__all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME", "NEED_PLAN"]
+__all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME", "NEED_PLAN", "V_SIZE"]
 
 # -- RN: the runner's numbers
 RN_N = 0  #: cycles flown (the runner's n)
@@ -54,7 +55,26 @@ RN_FS_LON0 = 14
 RN_FS_MLAT = 15  #: m per degree there
 RN_FS_MLON = 16
 RN_KERNEL_CYCLES = 17  #: cycles flown here (for the run's meta)
+RN_FULL = 18  #: 0/1: something records or watches: every cycle is observed and its row written to ROWS
+RN_ROWS = 19  #: rows written to ROWS in this call (the caller hands them on and sets it to 0)
 RN_SIZE = 24
+
+# -- the row's sources (RMAP[field] = (source, index)): the arrays a record field is read from
+SRC_F = 0  #: the flight software's F (fs.* and dr.* sources, some run.* ones)
+SRC_R = 1  #: the readings R (sensor.*)
+SRC_D = 2  #: the driver's D (truth.* read as they are)
+SRC_V = 3  #: the values computed for the row (V_* below)
+# -- V: the values the row computes (as the runner's _observe and the driver's truth_row compute them)
+V_T_S = 0  #: s: fs.t
+V_M_LAT = 1  #: DDMM: the dead-reckoned position
+V_M_LON = 2
+V_CYCLE_TIME = 3  #: s: the cycle's length (u_cycle_time + overrun)
+V_DR_ERR = 4  #: m
+V_XS_LAT = 5  #: DDMM: the true position
+V_XS_LON = 6
+V_XS_X = 7  #: m: the true position in the flight software's frame
+V_XS_Y = 8
+V_SIZE = 9
 
 # -- what fly_cycles returns
 LIMIT = 0  #: n_max cycles flown
@@ -81,6 +101,78 @@ def _deg(v: float) -> float:
     return -deg if v < 0 else deg
 
 
+_T27 = 134217729.0  # 2 ** 27 + 1: Veltkamp's split of a double into two halves
+
+
+@njit
+def py_hypot(a: float, b: float) -> float:
+    """CPython 3.11's ``math.hypot(a, b)`` (Modules/mathmodule.c vector_norm), operation for operation.
+
+    Why not ``math.hypot``: numba calls the C library's hypot, which rounds differently from
+    CPython's own correctly-scaled sum of squares in ~0.3 % of the runner's distances (a last-bit
+    difference in x_dr_error_m); this is CPython's algorithm, so the compiled distances are the
+    Python engine's bit for bit (``tests/test_kernel_records.py`` checks it against ``math.hypot``)."""
+    a = abs(a)
+    b = abs(b)
+    mx = 0.0  # (as CPython finds the largest: a nan never is)
+    if a > mx:
+        mx = a
+    if b > mx:
+        mx = b
+    if math.isinf(mx):
+        return mx
+    if math.isnan(a) or math.isnan(b):
+        return math.nan
+    if mx == 0.0:
+        return mx
+    e = math.frexp(mx)[1]
+    tiny = 1.0
+    if e < -1023:  # subnormal: CPython rescales by DBL_MIN first (never met by positions in metres)
+        tiny = 2.2250738585072014e-308
+        a /= tiny
+        b /= tiny
+        mx /= tiny
+        e = math.frexp(mx)[1]
+    scale = math.ldexp(1.0, -e)
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    frac3 = 0.0
+    for x in (a, b):
+        x *= scale
+        t = x * _T27
+        hi = t - (t - x)
+        lo = x - hi
+        x = hi * hi
+        old = csum
+        csum += x
+        frac1 += (old - csum) + x
+        x = 2.0 * hi * lo
+        old = csum
+        csum += x
+        frac2 += (old - csum) + x
+        frac3 += lo * lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    x = h
+    t = x * _T27
+    hi = t - (t - x)
+    lo = x - hi
+    x = -hi * hi
+    old = csum
+    csum += x
+    frac1 += (old - csum) + x
+    x = -2.0 * hi * lo
+    old = csum
+    csum += x
+    frac2 += (old - csum) + x
+    x = -lo * lo
+    old = csum
+    csum += x
+    frac3 += (old - csum) + x
+    x = csum - 1.0 + (frac1 + frac2 + frac3)
+    return tiny * ((h + x / (2.0 * h)) / scale)
+
+
 @njit
 def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -> None:
     """The runner's ``_observe`` for a run that records nothing: the true distance, the DR error.
@@ -94,27 +186,78 @@ def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -
         tx = (_deg(_ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
         ty = (_deg(_ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
     if RN[RN_HAVE_PREV_T] != 0.0:
-        RN[RN_DIST_TRUE] += math.hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
+        RN[RN_DIST_TRUE] += py_hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
     RN[RN_PREV_TX] = tx
     RN[RN_PREV_TY] = ty
     RN[RN_HAVE_PREV_T] = 1.0
     dx, dy = F[FL.DR_X], F[FL.DR_Y]
     if F[FL.GPS_FIX] == 0.0:
-        RN[RN_DIST_DR] += math.hypot(dx - RN[RN_PREV_DX], dy - RN[RN_PREV_DY])
+        RN[RN_DIST_DR] += py_hypot(dx - RN[RN_PREV_DX], dy - RN[RN_PREV_DY])
     RN[RN_PREV_DX] = dx
     RN[RN_PREV_DY] = dy
-    RN[RN_DR_ERR] = math.hypot(dx - tx, dy - ty)
+    RN[RN_DR_ERR] = py_hypot(dx - tx, dy - ty)
+
+
+@njit
+def _behavior_code(F: np.ndarray, BIDX: np.ndarray) -> int:
+    """FlightSoftware.x_behavior as a code: 2 + the position in cycle_list of the top of the last
+    cycle's owners (the lowest mission index ``BIDX``; the first of equals), 1 "abort" in the abort
+    phase, 0 none."""
+    top = -1
+    for k in (FL.PREV_HDG_OWNER, FL.PREV_PITCH_OWNER, FL.PREV_BPUMP_OWNER):
+        o = int(F[k])
+        if o >= 0 and (top < 0 or BIDX[o] < BIDX[top]):
+            top = o
+    if top >= 0:
+        return top + 2
+    return 1 if F[FL.ABORT_PHASE] != 0.0 else 0
+
+
+@njit
+def _write_row(D: np.ndarray, P: np.ndarray, R: np.ndarray, F: np.ndarray, RN: np.ndarray, V: np.ndarray,
+               RMAP: np.ndarray, ROWS: np.ndarray, BEH: np.ndarray, BIDX: np.ndarray) -> None:
+    """The cycle's record row (RowBuilder.row of the runner's _observe, after :func:`_sample_truth`)
+    into ``ROWS[RN_ROWS]``, each field from ``RMAP``'s (source, index); its x_behavior code to ``BEH``."""
+    V[V_T_S] = F[FL.T]
+    V[V_M_LAT] = _ddmm(F[FL.LAT0] + F[FL.DR_Y] / F[FL.M_PER_LAT])
+    V[V_M_LON] = _ddmm(F[FL.LON0] + F[FL.DR_X] / F[FL.M_PER_LON])
+    V[V_CYCLE_TIME] = RN[RN_STEP_S]
+    V[V_DR_ERR] = RN[RN_DR_ERR]
+    V[V_XS_LAT] = _ddmm(P[L.LAT0] + D[L.Y] / P[L.M_LAT])
+    V[V_XS_LON] = _ddmm(P[L.LON0] + D[L.X] / P[L.M_LON])
+    V[V_XS_X] = RN[RN_PREV_TX]
+    V[V_XS_Y] = RN[RN_PREV_TY]
+    i = int(RN[RN_ROWS])
+    for j in range(RMAP.shape[0]):
+        src, k = RMAP[j, 0], RMAP[j, 1]
+        if src == SRC_F:
+            ROWS[i, j] = F[k]
+        elif src == SRC_R:
+            ROWS[i, j] = R[k]
+        elif src == SRC_D:
+            ROWS[i, j] = D[k]
+        else:
+            ROWS[i, j] = V[k]
+    BEH[i] = _behavior_code(F, BIDX)
+    RN[RN_ROWS] = i + 1
 
 
 @njit
 def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, Q: np.ndarray,
                F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, RN: np.ndarray, SENT: np.ndarray,
-               n_max: int) -> int:
+               RMAP: np.ndarray, ROWS: np.ndarray, BEH: np.ndarray, BIDX: np.ndarray, n_max: int) -> int:
     """Fly up to ``n_max`` cycles; returns LIMIT, WAKE or END_TIME (see the module docstring).
 
     ``SENT`` (C_SIZE): the command values last sent to the driver (nan: never), as the runner's
-    ``sent`` dict: only the commands that differ are sent (re-sending a target changes nothing)."""
+    ``sent`` dict: only the commands that differ are sent (re-sending a target changes nothing).
+    With ``RN[RN_FULL]`` (something records or watches; ``RN[RN_TRUTH_EVERY]`` is then 1, as the
+    runner observes every cycle) each cycle's record row goes to ``ROWS`` (float64 [>= n_max, fields],
+    the fields' sources in ``RMAP``, int64 [fields, 2]) and its x_behavior code to ``BEH`` (int64;
+    ``BIDX``: the mission index of each behaviour of cycle_list), from ``RN[RN_ROWS]`` on; a cycle
+    undone (WAKE) leaves no row. The caller hands the rows on after each call."""
     R = np.empty(R_SIZE)
+    V = np.empty(V_SIZE)
+    full = RN[RN_FULL] != 0.0
     C = np.empty(C_SIZE)
     changed = np.zeros(C_SIZE, dtype=np.bool_)
     D0, Q0, PLAN0, F0, BS0, RN0, SENT0 = D.copy(), Q.copy(), PLAN.copy(), F.copy(), BS.copy(), RN.copy(), SENT.copy()
@@ -136,9 +279,11 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
             if n % every == 0 or t >= t_max:
                 _sample_truth(D, P, F, RN)
                 ended = t >= t_max
+                if full:
+                    _write_row(D, P, R, F, RN, V, RMAP, ROWS, BEH, BIDX)
             else:
                 if F[FL.GPS_FIX] == 0.0:
-                    RN[RN_DIST_DR] += math.hypot(F[FL.DR_X] - RN[RN_PREV_DX], F[FL.DR_Y] - RN[RN_PREV_DY])
+                    RN[RN_DIST_DR] += py_hypot(F[FL.DR_X] - RN[RN_PREV_DX], F[FL.DR_Y] - RN[RN_PREV_DY])
                 RN[RN_PREV_DX] = F[FL.DR_X]
                 RN[RN_PREV_DY] = F[FL.DR_Y]
             RN[RN_N] = n + 1

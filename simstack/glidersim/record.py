@@ -81,6 +81,22 @@ class Recorder:
             self.chunks.append(_chunk(self.rows))
             self.rows = []
 
+    def add_rows(self, rows: np.ndarray, behaviors: list[str]) -> None:
+        """Many rows at once (float64 [rows, fields], as :meth:`add` would have added them one by one:
+        the compiled engine's); ``rows`` is copied. The rows added one by one before stay first."""
+        if len(rows) == 0:
+            return
+        if self.rows:
+            self.chunks.append(_chunk(self.rows))
+            self.rows = []
+        self.chunks.append(np.array(rows, dtype=np.float64))
+        names = self.beh_names
+        for b in behaviors:
+            code = names.get(b)
+            if code is None:
+                code = names[b] = len(names)
+            self.beh_codes.append(code)
+
     def arrays(self) -> dict[str, np.ndarray]:
         """One array per field (RECORD_FIELDS, numeric) plus ``x_behavior`` (strings)."""
         if self.rows:

@@ -249,6 +249,8 @@ class _Flight:
         self.fs, self.drv, self.obs, self.every = fs, drv, observers, every
         self.speed, self.max_mission_s, self.cancel = speed, max_mission_s, cancel
         self.step_s = fs.u_cycle_time + overrun_s
+        #: every cycle is observed (the row built) when something records or watches at the start
+        self.full = every > 0 or bool(observers.observers)
         self.recorder = Recorder(every)
         self.rows = RowBuilder()
         self.run = RunValues()
@@ -297,7 +299,7 @@ class _Flight:
         sent_get = sent.get
         step_s = self.step_s
         paced = self.speed is not None
-        full = self.every > 0 or bool(self.obs.observers)
+        full = self.full
         hypot = math.hypot
         t_max = math.inf if self.max_mission_s is None else self.max_mission_s
         cancel = self.cancel
@@ -453,8 +455,8 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     long after the cycle's sensor reading its commands reach the motors (s,
     may be longer than a cycle: they then act in a later one; None: the
     vehicle's ``command_latency_s`` if it has one, else 0; comet 7.5 s).
-    ``engine``: "auto" (default), "python" or "compiled": which loop flies a run that records
-    nothing and has no observers (:mod:`simstack.glidersim.compiled`; the same numbers bit for bit;
+    ``engine``: "auto" (default), "python" or "compiled": which loop flies a run that is not paced
+    (:mod:`simstack.glidersim.compiled`; the same numbers, records and observer calls bit for bit;
     ``RunResult.meta["engine"]`` says which flew, ``meta["engine_why"]`` why not compiled).
     """
     every = _check_options(speed, max_mission_s, record)
