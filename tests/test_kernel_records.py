@@ -28,21 +28,11 @@ from simstack.jit import numba_enabled
 sys.path.insert(0, str(Path(__file__).parent / "golden"))
 sys.path.insert(0, str(Path(__file__).parent))
 import flights  # noqa: E402
-from test_golden_records import differences  # noqa: E402
+from test_golden_records import differences, stored  # noqa: E402,F401 (stored: the fixture)
 
 NSB3 = flights.REPO / "missions" / "comet" / "missions" / "nsb3.mi"
 
 pytestmark = pytest.mark.skipif(not numba_enabled(), reason="numba is off: the compiled engine is not used")
-
-
-@pytest.fixture(scope="module")
-def stored() -> dict[str, dict[str, np.ndarray]]:
-    z = np.load(flights.STORE)
-    out: dict[str, dict[str, np.ndarray]] = {}
-    for key in z.files:
-        flight, name = key.split("/", 1)
-        out.setdefault(flight, {})[name] = z[key]
-    return out
 
 
 def test_py_hypot_is_cpythons_math_hypot():

@@ -175,7 +175,7 @@ def py_hypot(a: float, b: float) -> float:
 
 @njit
 def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -> None:
-    """The runner's ``_observe`` for a run that records nothing: the true distance, the DR error.
+    """The runner's ``_observe`` up to the row: the true distance, the DR distance, the DR error.
 
     The true position in the flight software's frame: the driver's x, y when the frames are the same,
     else through the DDMM lat / lon the truth row reports, as the runner converts it."""
