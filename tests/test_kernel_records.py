@@ -168,3 +168,38 @@ def test_observers_and_records_are_the_python_engines(tmp_path):
     assert ap_.keys() == ac_.keys() and len(ap_["t_s"]) == (rp.summary()["cycles"] + 6) // 7
     for k in ap_:
         assert np.array_equal(ap_[k], ac_[k], equal_nan=ap_[k].dtype.kind == "f"), k
+
+
+def test_every_record_field_has_its_schema_source_and_an_unknown_one_is_refused(monkeypatch):
+    """The kernel's column map is the schema's: each fs. / dr. field reads the F slot pack_fs packs that
+    attribute into (checked on a packed flight software), each sensor. field its reading; a field whose
+    source the kernel does not know leaves the run to the Python engine, which says which field."""
+    from simstack.control.kernel.io_layout import READINGS
+    from simstack.control.kernel.pack_fs import pack_fs
+    from simstack.cycle_schema import FIELDS_BY_NAME, FLIGHT_SOFTWARE, RECORD_FIELDS, CycleField
+    from simstack.glidersim import compiled
+    from simstack.glidersim import kernel_loop as K
+    from simstack.glidersim.runner import _load, _start_flight_software, make_driver
+
+    rmap, missing = compiled.record_sources()
+    assert missing == () and rmap.shape == (len(RECORD_FIELDS), 2)
+    drv = make_driver()
+    fs = _start_flight_software(_load(NSB3), (), drv)
+    fs.dr.x, fs.dr.y, fs.m_depth, fs.c_wpt_lat = 12.5, -7.25, 3.5, 5419.0  # (distinct values)
+    F = pack_fs(fs).F
+    for (src, k), name in zip(rmap.tolist(), RECORD_FIELDS):
+        f = FIELDS_BY_NAME[name]
+        if f.kind in ("fs", "dr"):
+            obj = fs if f.kind == "fs" else fs.dr
+            assert src == K.SRC_F and F[k] == float(getattr(obj, f.attribute)) or \
+                (F[k] != F[k] and getattr(obj, f.attribute) != getattr(obj, f.attribute)), name
+        elif f.kind == "sensor":
+            assert (src, READINGS[k]) == (K.SRC_R, f.attribute), name
+    fake = CycleField("m_fake_sensor", "m", "f4", FLIGHT_SOFTWARE, "fs.m_fake_sensor", "not a kernel field")
+    monkeypatch.setattr(compiled, "RECORD_FIELDS", (*RECORD_FIELDS, fake.name))
+    monkeypatch.setattr(compiled, "FIELDS_BY_NAME", {**FIELDS_BY_NAME, fake.name: fake})
+    assert compiled.record_sources()[1] == ("m_fake_sensor (fs.m_fake_sensor)",)
+    from simstack.glidersim.runner import fly
+
+    res = fly(NSB3, max_mission_s=60.0, record=True, engine="compiled")
+    assert res.meta["engine"] == "python" and "m_fake_sensor" in res.meta["engine_why"]
