@@ -99,19 +99,26 @@ class _Calls:
         self.calls.append(("end", summary["cycles"], summary["distance_true_m"], summary["distance_dr_m"]))
 
 
-def _fly_observed(engine: str, out: Path, hours: float = 6.0):
+def _comet_nsb3_driver():
+    """comet in 45 m of water off its first logged fix, as the golden nsb3 flight."""
     from drivers.environment import Environment
     from drivers.state import StartState
     from drivers.vehicle import comet
-    from simstack.control.mission_file import load_mission
-    from simstack.dinkum.observer import DinkumLogger
     from simstack.geo import LocalFrame
-    from simstack.glidersim.runner import fly, make_driver
+    from simstack.glidersim.runner import make_driver
     from simstack.ocean import UniformCurrent
-    from simstack.telemetry.observer import telemetry_observers
 
     env = Environment(UniformCurrent(0.05, -0.03), LocalFrame(54.31612, 7.40984), water_depth_m=45.0)
-    drv = make_driver(comet(), env, StartState(battpos_in=1.21))
+    return make_driver(comet(), env, StartState(battpos_in=1.21))
+
+
+def _fly_observed(engine: str, out: Path, hours: float = 6.0):
+    from simstack.control.mission_file import load_mission
+    from simstack.dinkum.observer import DinkumLogger
+    from simstack.glidersim.runner import fly
+    from simstack.telemetry.observer import telemetry_observers
+
+    drv = _comet_nsb3_driver()
     calls = _Calls()
     obs = [calls, DinkumLogger(dbd_dir=out / "dbd", dba_dir=out / "dba", glider="krec")]
     obs += list(telemetry_observers("krec", mcap_path=out / "run.mcap", zenoh=False))
@@ -203,3 +210,43 @@ def test_every_record_field_has_its_schema_source_and_an_unknown_one_is_refused(
 
     res = fly(NSB3, max_mission_s=60.0, record=True, engine="compiled")
     assert res.meta["engine"] == "python" and "m_fake_sensor" in res.meta["engine_why"]
+
+
+class _FailsAt:
+    """An observer that raises at its n-th cycle (the runner drops it and flies on)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+
+    def on_start(self, meta):
+        pass
+
+    def on_cycle(self, t, state):
+        self.n -= 1
+        if self.n == 0:
+            raise RuntimeError(f"observer gave up at t = {t!r}")
+
+    def on_event(self, t, kind, detail):
+        pass
+
+    def on_end(self, summary):
+        pass
+
+
+def test_an_observer_dropped_mid_chunk_is_dropped_at_the_same_cycle(capsys):
+    """An observer raising in the middle of a compiled chunk: the same error (naming the same cycle's
+    time), the other observers' calls unchanged, and the flight's distances as without records."""
+    from simstack.glidersim.runner import fly
+
+    got = {}
+    for engine in ("python", "compiled"):
+        calls = _Calls()
+        res = fly(NSB3, driver=_comet_nsb3_driver(), max_mission_s=6 * 3600.0, record=False,
+                  observers=[_FailsAt(1000), calls], engine=engine)
+        assert res.meta["engine"] == engine, res.meta.get("engine_why")
+        s = res.summary()
+        got[engine] = (res.observer_errors, repr(calls.calls), s["distance_true_m"], s["distance_dr_m"],
+                       s["final_dr_error_m"])
+    assert got["python"][0] and got["python"][0] == got["compiled"][0]
+    assert got["python"] == got["compiled"]
+    assert "observer _FailsAt failed in on_cycle" in capsys.readouterr().err
