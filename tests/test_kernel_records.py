@@ -250,3 +250,48 @@ def test_an_observer_dropped_mid_chunk_is_dropped_at_the_same_cycle(capsys):
     assert got["python"][0] and got["python"][0] == got["compiled"][0]
     assert got["python"] == got["compiled"]
     assert "observer _FailsAt failed in on_cycle" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("how", ["cancel", "interrupt"])
+def test_a_cancel_or_interrupt_by_an_observer_ends_the_run_at_that_cycle(how):
+    """An observer that sets the cancel in on_cycle (as the service's progress does) or raises
+    KeyboardInterrupt (Ctrl-C): the run ends at that very cycle with either engine -- same end,
+    summary, record, calls -- though the compiled loop had flown on to the end of its chunk (it flies
+    that part again from a copy)."""
+    import threading
+
+    from simstack.glidersim.runner import fly
+
+    got = {}
+    for engine in ("python", "compiled"):
+        ev = threading.Event()
+
+        class StopAt(_Calls):
+            def on_cycle(self, t, state):
+                super().on_cycle(t, state)
+                if t >= 5000.0:
+                    if how == "interrupt":
+                        raise KeyboardInterrupt
+                    ev.set()
+
+            def on_end(self, summary):
+                s = dict(summary)
+                s.pop("wall_s"), s.pop("speedup")
+                self.calls.append(("end", repr(s)))
+                self.summary = s
+
+        calls = StopAt()
+        try:
+            res = fly(NSB3, driver=_comet_nsb3_driver(), max_mission_s=6 * 3600.0, record=3, observers=[calls],
+                      cancel=ev, engine=engine)
+            assert res.meta["engine"] == engine, res.meta.get("engine_why")
+            arrays = repr({k: v.tolist() for k, v in res.arrays.items()})
+        except KeyboardInterrupt:
+            assert how == "interrupt"
+            arrays = None
+        s = calls.summary
+        assert s["end_reason"] == ("cancelled" if how == "cancel" else "interrupted")
+        assert 5000.0 <= s["mission_hours"] * 3600.0 < 5000.0 + 5.0
+        got[engine] = (repr(calls.calls), arrays)
+    assert got["python"][0] == got["compiled"][0]
+    assert got["python"][1] == got["compiled"][1]

@@ -183,33 +183,57 @@ class CompiledLoop:
 
     # ------------------------------------------------------------ the loop
     def fly(self, wall0: float) -> None:
-        """Compiled chunks, a Python cycle wherever the kernel hands one back, until the run ends."""
-        from drivers.kernel.pack import pack, unpack
-        from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
+        """Compiled chunks, a Python cycle wherever the kernel hands one back, until the run ends.
+
+        Interrupted (Ctrl-C, or an observer's KeyboardInterrupt) the objects get the state the run
+        reached -- an observer's interrupt at the cycle it was raised in, as the runner stops there."""
+        self._arrays: tuple[Any, Any] | None = None  # (driver, flight-software arrays) while they hold the state
+        try:
+            self._fly(wall0)
+        except BaseException:
+            if self._arrays is not None:
+                self._unpack(*self._arrays)
+            raise
+
+    def _fly(self, wall0: float) -> None:
+        from drivers.kernel.pack import pack
+        from simstack.control.kernel.pack_fs import pack_fs
 
         K, fl = self.K, self.flight
         drv, fs = fl.drv, fl.fs
         cancel = fl.cancel
         da = fa = None
-        packed = False
         last_ask = -1
         while True:
             if cancel is not None and cancel.is_set():
-                if packed:
-                    self._unpack(da, fa, unpack, unpack_fs)
+                if self._arrays is not None:
+                    self._unpack(da, fa)
                 fl.end_reason = "cancelled"
                 return
-            if not packed:
+            if self._arrays is None:
                 da = pack(drv, da)
                 fa = pack_fs(fs)
                 self._pack_runner()
-                packed = True
+                self._arrays = (da, fa)
             n0 = int(self.RN[K.RN_N])
-            status = K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD,
-                                  self.RN, self.SENT, self.RMAP, self.ROWS, self.BEH, self.BIDX, CHUNK_CYCLES)
-            self.calls += 1
+            # an observer may cancel or interrupt in on_cycle: the run then ends at that cycle (from a copy)
+            start = self._state(da, fa) if self.full else None
+            status = self._call(da, fa, CHUNK_CYCLES)
             if self.RN[K.RN_ROWS]:
-                self._hand_rows(n0)
+                self._row_at = -1
+                try:
+                    stop = self._hand_rows(n0, status == K.END_TIME)
+                except BaseException:
+                    if self._row_at >= 0:
+                        self._fly_to(self._row_at, start, da, fa)
+                        self._unpack(da, fa)
+                        fl.n -= 1  # (the runner does not count the cycle its observers interrupted)
+                    raise
+                if stop >= 0:
+                    self._fly_to(stop, start, da, fa)
+                    self._unpack(da, fa)
+                    fl.end_reason = "cancelled"
+                    return
             if status == K.NEED_PLAN:
                 n = int(self.RN[K.RN_N])
                 # a second request in the same cycle (two re-plans in one cycle): Python flies that cycle
@@ -220,8 +244,7 @@ class CompiledLoop:
                 status = K.WAKE
             if status == K.LIMIT:
                 continue  # the arrays are the state: fly on (a cancel is checked first)
-            self._unpack(da, fa, unpack, unpack_fs)
-            packed = False
+            self._unpack(da, fa)
             if status == K.END_TIME:
                 fl.end_reason = f"max_mission_s reached ({fl.max_mission_s:g} s)"
                 return
@@ -229,27 +252,71 @@ class CompiledLoop:
             if fl.fly(wall0, max_cycles=1):
                 return
 
-    def _hand_rows(self, n0: int) -> None:
+    def _call(self, da: Any, fa: Any, n_max: int) -> int:
+        self.calls += 1
+        return self.K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD,
+                                 self.RN, self.SENT, self.RMAP, self.ROWS, self.BEH, self.BIDX, n_max)
+
+    def _state(self, da: Any, fa: Any) -> tuple[np.ndarray, ...]:
+        """A copy of every array a call of the loop changes (to fly part of a chunk again)."""
+        return tuple(a.copy() for a in (da.D, da.Q, da.PLAN, fa.F, fa.BK, fa.BS, fa.BD, self.RN, self.SENT))
+
+    def _fly_to(self, stop: int, start: tuple[np.ndarray, ...], da: Any, fa: Any) -> None:
+        """Fly the last chunk again from ``start`` up to its row ``stop``'s reading and record: the run
+        ends there, as the runner ends a cycle whose observers set the cancel (before it actuates and
+        advances). The same cycles, so the same numbers; their rows were handed on already."""
+        K = self.K
+        for a, b in zip((da.D, da.Q, da.PLAN, fa.F, fa.BK, fa.BS, fa.BD, self.RN, self.SENT), start):
+            a[...] = b
+        t_max = self.RN[K.RN_T_MAX]
+        self.RN[K.RN_T_MAX] = self.ROWS[stop, self._t_col]  # the kernel ends at that cycle's reading
+        status = self._call(da, fa, stop + 1)
+        self.RN[K.RN_T_MAX] = t_max
+        self.RN[K.RN_ROWS] = 0.0
+        if status != K.END_TIME or int(self.RN[K.RN_N]) != int(start[7][K.RN_N]) + stop + 1:
+            raise RuntimeError(f"compiled engine: flying the chunk again to the cancel did not end at its cycle "
+                               f"(status {status})")
+
+    def _hand_rows(self, n0: int, ended: bool) -> int:
         """The rows the kernel wrote (cycles n0, n0 + 1, ...) to the record and the observers, as the
         runner's ``_observe`` hands each cycle's row on: the record keeps every ``every``-th cycle, each
-        observer gets ``on_cycle(t_s, CycleState(row, x_behavior))`` in order."""
+        observer gets ``on_cycle(t_s, CycleState(row, x_behavior))`` in order. Returns the row after
+        whose observers the cancel was set (the run ends at that cycle), else -1; ``ended``: the last
+        row ends the run anyway (max_mission_s, which the runner reports before a cancel)."""
         K, fl = self.K, self.flight
         n = int(self.RN[K.RN_ROWS])
         self.RN[K.RN_ROWS] = 0.0
         names = self.names
         beh = [names[c] for c in self.BEH[:n].tolist()]
-        every = fl.every
-        if every:
-            first = (-n0) % every  # the first row whose cycle number is a multiple of every
-            fl.recorder.add_rows(self.ROWS[first:n:every], beh[first:n:every])
-        obs = fl.obs
-        if obs.cycle_fns:
-            it = self._t_col
-            for row, b in zip(self.ROWS[:n].tolist(), beh):
-                row = tuple(row)
-                obs.cycle(row[it], CycleState(row, b))
+        obs, cancel = fl.obs, fl.cancel
+        upto, stop = n, -1
+        try:
+            if obs.cycle_fns:
+                it = self._t_col
+                for i, (row, b) in enumerate(zip(self.ROWS[:n].tolist(), beh)):
+                    upto = i + 1  # (the runner records a cycle before its observers see it)
+                    self._row_at = i
+                    row = tuple(row)
+                    obs.cycle(row[it], CycleState(row, b))
+                    if cancel is not None and cancel.is_set():
+                        if not (ended and i == n - 1):
+                            stop = i
+                        break
+                else:
+                    upto = n
+        finally:
+            every = fl.every
+            if every:
+                first = (-n0) % every  # the first row whose cycle number is a multiple of every
+                fl.recorder.add_rows(self.ROWS[first:upto:every], beh[first:upto:every])
+        return stop
 
-    def _unpack(self, da: Any, fa: Any, unpack: Any, unpack_fs: Any) -> None:
+    def _unpack(self, da: Any, fa: Any) -> None:
+        """The arrays back into the objects (which then hold the state again)."""
+        from drivers.kernel.pack import unpack
+        from simstack.control.kernel.pack_fs import unpack_fs
+
+        self._arrays = None
         unpack(da, self.flight.drv)
         unpack_fs(fa, self.flight.fs)
         self._unpack_runner()
