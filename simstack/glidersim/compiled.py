@@ -225,12 +225,12 @@ class CompiledLoop:
                     stop = self._hand_rows(n0, status == K.END_TIME)
                 except BaseException:
                     if self._row_at >= 0:
-                        self._fly_to(self._row_at, start, da, fa)
+                        self._fly_to(n0, self._row_at, start, da, fa)
                         self._unpack(da, fa)
                         fl.n -= 1  # (the runner does not count the cycle its observers interrupted)
                     raise
                 if stop >= 0:
-                    self._fly_to(stop, start, da, fa)
+                    self._fly_to(n0, stop, start, da, fa)
                     self._unpack(da, fa)
                     fl.end_reason = "cancelled"
                     return
@@ -261,8 +261,8 @@ class CompiledLoop:
         """A copy of every array a call of the loop changes (to fly part of a chunk again)."""
         return tuple(a.copy() for a in (da.D, da.Q, da.PLAN, fa.F, fa.BK, fa.BS, fa.BD, self.RN, self.SENT))
 
-    def _fly_to(self, stop: int, start: tuple[np.ndarray, ...], da: Any, fa: Any) -> None:
-        """Fly the last chunk again from ``start`` up to its row ``stop``'s reading and record: the run
+    def _fly_to(self, n0: int, stop: int, start: tuple[np.ndarray, ...], da: Any, fa: Any) -> None:
+        """Fly the last chunk (from cycle ``n0``) again from ``start`` up to its row ``stop``'s reading: the run
         ends there, as the runner ends a cycle whose observers set the cancel (before it actuates and
         advances). The same cycles, so the same numbers; their rows were handed on already."""
         K = self.K
@@ -273,7 +273,7 @@ class CompiledLoop:
         status = self._call(da, fa, stop + 1)
         self.RN[K.RN_T_MAX] = t_max
         self.RN[K.RN_ROWS] = 0.0
-        if status != K.END_TIME or int(self.RN[K.RN_N]) != int(start[7][K.RN_N]) + stop + 1:
+        if status != K.END_TIME or int(self.RN[K.RN_N]) != n0 + stop + 1:
             raise RuntimeError(f"compiled engine: flying the chunk again to the cancel did not end at its cycle "
                                f"(status {status})")
 
