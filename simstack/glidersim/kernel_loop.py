@@ -102,7 +102,6 @@ def _deg(v: float) -> float:
     return -deg if v < 0 else deg
 
 
-
 @njit
 def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -> None:
     """The runner's ``_observe`` up to the row: the true distance, the DR distance, the DR error.
