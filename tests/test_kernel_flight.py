@@ -118,8 +118,16 @@ def test_nsb3_in_still_water_and_a_cross_current():
 
 
 def test_auto_and_fallbacks_say_which_engine_flew():
-    short, _ = _nsb3("auto", 0.5)
-    assert short.meta["engine"] == "python" and "auto" in short.meta["engine_why"]
+    import subprocess
+
+    # a fresh process: a short run is not worth loading the kernels for; a long one, or any run once
+    # they are loaded, is
+    code = ("import sys; from simstack.glidersim.runner import fly; m = sys.argv[1]; "
+            "a = fly(m, max_mission_s=1800.0, record=False); b = fly(m, max_mission_s=20 * 3600.0, record=False); "
+            "c = fly(m, max_mission_s=1800.0, record=False); print(a.meta['engine'], b.meta['engine'], c.meta['engine'])")
+    out = subprocess.run([sys.executable, "-c", code, str(NSB3)], capture_output=True, text=True, check=True,
+                         cwd=REPO).stdout.split()
+    assert out == ["python", "compiled", "compiled"], out
     from simstack.glidersim.runner import RunnerError, fly
 
     with pytest.raises(RunnerError, match="engine"):

@@ -61,7 +61,7 @@ def test_py_hypot_is_cpythons_math_hypot():
     assert same.all(), f"{int((~same).sum())} differ, e.g. {xs[~same][:3]}, {ys[~same][:3]}"
 
 
-@pytest.mark.parametrize("engine", ["compiled", "python"])
+@pytest.mark.parametrize("engine", ["compiled"])  # (the Python engine: tests/test_golden_records.py)
 @pytest.mark.parametrize("flight", ["nsb3", "table11"])
 def test_golden_records_by_either_engine(stored, tmp_path, flight, engine):
     if flight == "nsb3":

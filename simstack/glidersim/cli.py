@@ -432,7 +432,7 @@ def register(sub) -> None:
     p.add_argument("--speed", default="max", help="'max' (default: as fast as possible) or a factor x real time")
     p.add_argument("--engine", default="auto", choices=("auto", "python", "compiled"),
                    help="the cycle loop: compiled (numba, the same numbers bit for bit, ~8x faster), python, or "
-                        "auto (default: compiled for runs of 6 h and more)")
+                        "auto (default: compiled for runs of 16 h and more)")
     p.add_argument("--cycle", type=float, default=None, metavar="S", help="u_cycle_time (s; default the mission's, else 4)")
     p.add_argument("--cycle-overrun-ms", type=float, default=None, metavar="MS",
                    help="how long each cycle runs past u_cycle_time (default: the vehicle preset's; "

@@ -18,13 +18,16 @@ their order (events come only from Python cycles) are the Python engine's bit fo
 
 Which engine a run gets (``fly(..., engine=)``): ``"python"`` always the Python loop;
 ``"compiled"`` this loop wherever it can fly the run (:func:`why_not` says why not, and
-``RunResult.meta["engine"]`` which one flew); ``"auto"`` (the default) this loop for runs long
-enough to pay for loading numba and its cached machine code (:data:`AUTO_MIN_MISSION_S`).
+``RunResult.meta["engine"]`` which one flew); ``"auto"`` (the default) this loop once the kernels
+are loaded in the process (an ensemble's, a campaign's second run on), and before that for runs long
+enough to pay for loading numba and its cached machine code (:data:`AUTO_MIN_MISSION_S`). Either
+way the numbers are the same: the choice is only about speed.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -39,9 +42,10 @@ __all__ = ["why_not", "CompiledLoop", "answer_plan", "record_sources", "CHUNK_CY
 
 #: cycles per call of the compiled loop (the Python runner checks a cancel between calls: ~0.03 s)
 CHUNK_CYCLES = 4096
-#: "auto" flies runs at least this long (s of mission) compiled: importing numba and loading the
-#: cached kernels costs ~0.5 s CPU once, what the Python loop spends on ~3 mission-hours
-AUTO_MIN_MISSION_S = 6 * 3600.0
+#: "auto" flies runs at least this long (s of mission) compiled in a process that has not loaded the
+#: kernels yet: importing numba and loading the cached kernels costs ~0.55 s CPU once, the compiled
+#: loop saves ~0.036 s per mission-hour of nsb3 (whole-process CPU, 3 to 24 h runs: break-even ~15 h)
+AUTO_MIN_MISSION_S = 16 * 3600.0
 ENGINES = ("auto", "python", "compiled")
 
 
@@ -51,8 +55,10 @@ def why_not(flight: Any, engine: str) -> str | None:
         return "engine='python'"
     if flight.speed is not None:
         return "a paced run (speed=...)"
-    if engine == "auto" and flight.max_mission_s is not None and flight.max_mission_s < AUTO_MIN_MISSION_S:
-        return f"engine='auto' and max_mission_s < {AUTO_MIN_MISSION_S:g} s (the compile cache would not pay)"
+    if engine == "auto" and flight.max_mission_s is not None and flight.max_mission_s < AUTO_MIN_MISSION_S \
+            and "simstack.glidersim.kernel_loop" not in sys.modules:
+        return (f"engine='auto', max_mission_s < {AUTO_MIN_MISSION_S:g} s and the kernels not loaded in this "
+                "process yet (loading them would cost more than they save)")
     if not numba_enabled():  # (after the cheap checks: this imports numba)
         return "numba is off (SIMSTACK_NO_NUMBA=1) or not installed"
     from drivers.kernel.pack import supported

@@ -118,10 +118,13 @@ def digest(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def flights(tmp: Path) -> dict[str, dict[str, np.ndarray]]:
-    """Fly both references; {"nsb3": arrays, "table11": arrays} (Table XI adds its plan and DR list)."""
-    nsb3 = numeric_arrays(fly_nsb3())
-    res, extra = fly_table11(tmp)
+def flights(tmp: Path, engine: str = "python") -> dict[str, dict[str, np.ndarray]]:
+    """Fly both references; {"nsb3": arrays, "table11": arrays} (Table XI adds its plan and DR list).
+
+    ``engine``: the Python engine by default, the reference the records are stored from (the compiled
+    one is held to the same records by tests/test_kernel_records.py)."""
+    nsb3 = numeric_arrays(fly_nsb3(engine=engine))
+    res, extra = fly_table11(tmp, engine=engine)
     t11 = numeric_arrays(res, TABLE11_EVERY)
     t11.update({f"__{k}": v for k, v in extra.items()})
     events = [f"{t:.6f}:{kind}" for t, kind, _ in res.events]
