@@ -25,7 +25,8 @@ from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.kernel.cycle_k import WAKE, fs_cycle
 from simstack.control.kernel.io_layout import C_SIZE, READINGS
-from simstack.control.kernel.pack_fs import pack_fs
+from simstack.control.kernel import fs_layout as FL
+from simstack.control.kernel.pack_fs import new_event_buffer, pack_fs
 from simstack.control.mission_file import load_mission
 from simstack.geo import LocalFrame
 from simstack.glidersim.runner import _start_flight_software, fly, make_driver
@@ -61,23 +62,26 @@ def record(hours: float) -> tuple[list[dict], np.ndarray, list]:
 
 @njit
 def fly_readings(F: np.ndarray, RS: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray,
-                 i0: int) -> int:
-    """fs_cycle over the rows RS[i0:] until one wakes: its index (len(RS) when none did)."""
+                 EV: np.ndarray, i0: int) -> int:
+    """fs_cycle over the rows RS[i0:] until one wakes: its index (len(RS) when none did). The events the
+    kernel flies (the yo's inflections) are dropped: only the cycle's cost is measured."""
     for i in range(i0, RS.shape[0]):
-        if fs_cycle(F, RS[i], C, BK, BS, BD) == WAKE:
+        if fs_cycle(F, RS[i], C, BK, BS, BD, EV) == WAKE:
             return i
+        F[FL.EV_LEN] = 0.0
     return RS.shape[0]
 
 
 def replay_kernel(RS: np.ndarray, packs: list) -> tuple[float, int, int, bool]:
     """(CPU s in the compiled loop, cycles it flew, wakes, final F equals Python's)."""
     C = np.zeros(C_SIZE)
+    EV = new_event_buffer()
     i, cpu, flown, wakes = 0, 0.0, 0, 0
     a = packs[0]
     F, BS = a.F.copy(), a.BS.copy()
     while i < len(RS):
         t0 = time.process_time()
-        j = fly_readings(F, RS, C, a.BK, BS, a.BD, i)
+        j = fly_readings(F, RS, C, a.BK, BS, a.BD, EV, i)
         cpu += time.process_time() - t0
         flown += j - i
         if j < len(RS):  # the Python cycle flies row j; go on from the packed state after it

@@ -29,7 +29,7 @@ from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.flight import FlightSoftware  # noqa: E402
 from simstack.control.kernel.behaviors_k import WAKE, behaviors_step  # noqa: E402
-from simstack.control.kernel.pack_fs import pack_fs  # noqa: E402
+from simstack.control.kernel.pack_fs import new_event_buffer, pack_fs  # noqa: E402
 from simstack.control.mission_file import load_mission  # noqa: E402
 from simstack.geo import LocalFrame  # noqa: E402
 from simstack.glidersim.runner import fly  # noqa: E402
@@ -62,25 +62,26 @@ def _record(hours: float) -> tuple[list, list[float]]:
 def _kernel_us(cases: list) -> tuple[float, int]:
     """us per call of the kernel over fresh copies of every cycle's arrays (the copies are not timed)."""
     work = [(F.copy(), BK, BS.copy(), BD) for F, BK, BS, BD in cases]
+    EV = new_event_buffer()  # (each F copy counts its own events from 0)
     t0 = time.process_time()
     wakes = 0
     for F, BK, BS, BD in work:
-        wakes += behaviors_step(F, BK, BS, BD) == WAKE
+        wakes += behaviors_step(F, BK, BS, BD, EV) == WAKE
     return (time.process_time() - t0) / len(work) * 1e6, wakes
 
 
 @njit
-def _loop(FS: np.ndarray, BK: np.ndarray, BSS: np.ndarray, BD: np.ndarray) -> int:
+def _loop(FS: np.ndarray, BK: np.ndarray, BSS: np.ndarray, BD: np.ndarray, EV: np.ndarray) -> int:
     """behaviors_step on every row of FS / BSS inside compiled code (no dispatch per call): the cost
     as the compiled cycle pays it."""
     wakes = 0
     for i in range(FS.shape[0]):
-        wakes += behaviors_step(FS[i], BK, BSS[i], BD)
+        wakes += behaviors_step(FS[i], BK, BSS[i], BD, EV)
     return wakes
 
 
 @njit
-def _hot(FS: np.ndarray, BK: np.ndarray, BSS: np.ndarray, BD: np.ndarray, k: int) -> int:
+def _hot(FS: np.ndarray, BK: np.ndarray, BSS: np.ndarray, BD: np.ndarray, EV: np.ndarray, k: int) -> int:
     """behaviors_step ``k`` times on each cycle's arrays in one working copy (in cache, as in the
     compiled cycle; a call on arrays a call already stepped takes the same path, the clock not having
     moved)."""
@@ -91,7 +92,7 @@ def _hot(FS: np.ndarray, BK: np.ndarray, BSS: np.ndarray, BD: np.ndarray, k: int
         F[:] = FS[i]
         BS[:] = BSS[i]
         for _ in range(k):
-            wakes += behaviors_step(F, BK, BS, BD)
+            wakes += behaviors_step(F, BK, BS, BD, EV)
     return wakes
 
 
@@ -99,7 +100,7 @@ def _hot_us(cases: list, k: int = 50) -> float:
     FS = np.stack([c[0] for c in cases])
     BSS = np.stack([c[2] for c in cases])
     t0 = time.process_time()
-    _hot(FS, cases[-1][1], BSS, cases[-1][3], k)
+    _hot(FS, cases[-1][1], BSS, cases[-1][3], new_event_buffer(), k)
     return (time.process_time() - t0) / (len(cases) * k) * 1e6
 
 
@@ -109,7 +110,7 @@ def _in_kernel_us(cases: list) -> float:
     FS = np.stack([c[0] for c in cases])
     BSS = np.stack([c[2] for c in cases])
     t0 = time.process_time()
-    _loop(FS, cases[-1][1], BSS, cases[-1][3])
+    _loop(FS, cases[-1][1], BSS, cases[-1][3], new_event_buffer())
     return (time.process_time() - t0) / len(cases) * 1e6
 
 

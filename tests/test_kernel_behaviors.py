@@ -26,6 +26,7 @@ from simstack.control.behaviors import SetHeading
 from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step, ready, stop_condition
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
                                                     supported_behaviors, unpack_behaviors)
+from simstack.control.kernel.events_k import kernel_events
 from simstack.control.kernel.pack_fs import pack_fs, unpack_fs
 from simstack.control.mission_file import load_mission, parse_mission_text
 from simstack.control.mission_writer import heading_list_mission
@@ -44,14 +45,14 @@ class _Compare:
     """Wraps FlightSoftware._behaviors_step: the kernel on packed copies, then the Python step, then ==."""
 
     def __init__(self) -> None:
-        self.cycles = self.wakes = self.event_cycles = self.quiet_wakes = 0
+        self.cycles = self.wakes = self.event_cycles = self.quiet_wakes = self.flown_events = 0
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
         a = pack_fs(fs)  # kfsa's: every field of F (a stray write of the kernel shows) and pack_behaviors
         F, BK, BS, BD = a.F, a.BK, a.BS, a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
-        rc = behaviors_step(F, BK, BS, BD)
+        rc = behaviors_step(F, BK, BS, BD, a.EV)
         n_ev = len(fs.events)
         python_step(fs)
         new_events = fs.events[n_ev:]
@@ -67,6 +68,10 @@ class _Compare:
             return
         assert rc == OK
         self.kinds_stepped |= active
+        flown = kernel_events(a.EV, F, fs)  # the yo's inflections: the very tuples Python appended
+        assert repr(flown) == repr(new_events), f"cycle {fs.cycle_index}: kernel {flown}, Python {new_events}"
+        self.flown_events += len(flown)
+        changed = fs.status != 0 or fs._abort_phase != 0 or not np.array_equal(BS[:, B.STATE], BS2[:, B.STATE])
         assert not changed, f"cycle {fs.cycle_index}: the kernel flew a cycle with {new_events}"
         bad = np.nonzero(_bits(F) != _bits(F2))[0]
         assert bad.size == 0, f"cycle {fs.cycle_index}: F fields {bad.tolist()} differ: {F[bad]} vs {F2[bad]}"
@@ -98,8 +103,10 @@ def test_nsb3_behaviours_match_python_cycle_by_cycle(monkeypatch: pytest.MonkeyP
     """24 h of nsb3: the 3- and 12-hourly surfacings, the waypoint list, ~270 inflections; every quiet cycle equal."""
     cmp = _fly_compared(monkeypatch, "missions/comet/missions/nsb3.mi", 24.0)
     print(f"nsb3: {cmp.cycles} cycles, {cmp.wakes} wakes ({100.0 * cmp.wakes / cmp.cycles:.2f} %), "
-          f"{cmp.event_cycles} with events or state changes, {cmp.quiet_wakes} wakes without")
+          f"{cmp.event_cycles} with events or state changes, {cmp.quiet_wakes} wakes without, "
+          f"{cmp.flown_events} inflections flown by the kernel")
     assert cmp.cycles > 19000
+    assert cmp.flown_events > 200  # the yo's inflections (~270 a day) no longer wake Python
     assert {B.KIND_ABEND, B.KIND_SURFACE, B.KIND_GOTO_LIST, B.KIND_YO, B.KIND_PREPARE_TO_DIVE} <= cmp.kinds_stepped
     assert cmp.quiet_wakes == 0  # every wake is a cycle in which Python reports or a behaviour changes state
     assert cmp.wakes < 0.05 * cmp.cycles
@@ -115,7 +122,8 @@ def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: An
 
     def kernel_step(fs: FlightSoftware) -> None:
         arrays = pack_fs(fs)
-        if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD) == OK:
+        if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD, arrays.EV) == OK:
+            fs.events.extend(kernel_events(arrays.EV, arrays.F, fs))
             unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
             flown[0] += 1
         else:

@@ -18,6 +18,7 @@ from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, behaviors_step
 from simstack.control.kernel.pack_behaviors import pack_behaviors, unpack_behaviors
+from simstack.control.kernel.events_k import kernel_events
 from simstack.control.kernel.pack_fs import pack_fs
 from simstack.control.mission_file import parse_mission_text
 from simstack.control.vocabulary import sensor_vocabulary
@@ -123,7 +124,7 @@ def _bits(a: np.ndarray) -> np.ndarray:
 def test_random_states_step_like_python(kind: str) -> None:
     rng = np.random.default_rng(KINDS.index(kind))
     voc = sensor_vocabulary()
-    flown = wakes = quiet = 0
+    flown = wakes = quiet = inflections = 0
     for _ in range(400):
         mi = _mission(kind, rng)
         mi, ma = mi if isinstance(mi, tuple) else (mi, {})
@@ -136,7 +137,7 @@ def test_random_states_step_like_python(kind: str) -> None:
         a = pack_fs(fs)
         unpack_behaviors(a.BK, a.BS, a.BD, fs)  # the round trip leaves the objects as they were
         assert np.array_equal(_bits(pack_behaviors(fs)[1]), _bits(a.BS))
-        rc = behaviors_step(a.F, a.BK, a.BS, a.BD)
+        rc = behaviors_step(a.F, a.BK, a.BS, a.BD, a.EV)
         state = b.state
         fs._behaviors_step()
         changed = bool(fs.events) or b.state != state or fs.status != 0 or fs._abort_phase != 0
@@ -145,11 +146,17 @@ def test_random_states_step_like_python(kind: str) -> None:
             quiet += not changed
             continue
         flown += 1
+        ev = kernel_events(a.EV, a.F, fs)  # the yo's inflections are the kernel's own (F[EV_LEN] back to 0)
+        assert repr(ev) == repr(fs.events), f"{kind}: kernel events {ev}, Python's {fs.events}"
+        inflections += len(ev)
+        changed = b.state != state or fs.status != 0 or fs._abort_phase != 0
         assert not changed, f"{kind}: the kernel flew a step Python reported on: {fs.events}"
         a2 = pack_fs(fs)
         bad = np.nonzero(_bits(a.F) != _bits(a2.F))[0]
         assert bad.size == 0, f"{kind}: F {bad.tolist()}: {a.F[bad]} vs {a2.F[bad]}"
         bad = np.nonzero(_bits(a.BS) != _bits(a2.BS))[1]
         assert bad.size == 0, f"{kind}: BS columns {bad.tolist()}: {a.BS[0, bad]} vs {a2.BS[0, bad]}"
-    print(f"{kind}: {flown} steps flown by the kernel, {wakes} woken ({quiet} of them with nothing reported)")
+    print(f"{kind}: {flown} steps flown by the kernel ({inflections} inflections), {wakes} woken "
+          f"({quiet} of them with nothing reported)")
     assert flown >= 40 and wakes >= 10 and quiet == 0
+    assert kind != "yo" or inflections > 50  # the inflections the kernel flies, each equal to Python's

@@ -4,7 +4,7 @@ Why: the kernel (:mod:`simstack.control.kernel.cycle_k`) must be the Python
 :meth:`FlightSoftware.cycle` bit for bit wherever it does not wake the Python code. nsb3 is flown by the
 Python runner; at every cycle the flight software is packed, the kernel flies the cycle on a copy with
 the same readings, the Python cycle flies it, and then: if the kernel did not WAKE, Python must have
-reported no event, and the packed Python flight software must equal the kernel's ``F`` (``==``, nan ==
+reported no event but the kernel's own (the yo's inflections, in its event buffer), and the packed Python flight software must equal the kernel's ``F`` (``==``, nan ==
 nan) and the commands the kernel's ``C``. Both compiled and uncompiled (``SIMSTACK_NO_NUMBA=1``, in a
 subprocess: the switch is read when the kernels are defined).
 """
@@ -30,8 +30,9 @@ from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.kernel import fs_layout as L  # noqa: E402
 from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS  # noqa: E402
+from simstack.control.kernel.events_k import kernel_events  # noqa: E402
 from simstack.control.kernel.pack_fs import (AP_ATTRS, DR_ATTRS, FS_ATTRS, OWNER_ATTRS, SV_ATTRS,  # noqa: E402
-                                             pack_fs, supported_fs, unpack_fs)
+                                             new_event_buffer, pack_fs, supported_fs, unpack_fs)
 from simstack.control.kernel import cycle_k  # noqa: E402
 from simstack.control.mission_file import load_mission  # noqa: E402
 from simstack.geo import LocalFrame  # noqa: E402
@@ -76,7 +77,7 @@ def _nsb3_flight(hours: float, check: Any | None, record: bool = False, mission:
 
 def compare_cycles(hours: float, mission: Path = NSB3) -> dict[str, int]:
     """The kernel and the Python cycle side by side over ``hours`` of nsb3 (or ``mission``); the counts."""
-    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0,
+    n = {"cycles": 0, "wakes": 0, "event_cycles": 0, "compared": 0, "flown_event_cycles": 0,
          "pid": 0, "servo": 0, "dr_underwater": 0, "gps": 0}
 
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
@@ -86,7 +87,8 @@ def compare_cycles(hours: float, mission: Path = NSB3) -> dict[str, int]:
         C = np.full(C_SIZE, -7.0)
         BS = a.BS.copy()
         n_ev = len(fs.events)
-        rc = cycle_k.fs_cycle(F, R, C, a.BK, BS, a.BD)
+        EV = new_event_buffer()
+        rc = cycle_k.fs_cycle(F, R, C, a.BK, BS, a.BD, EV)
         cmds = py_cycle(s)
         events = fs.events[n_ev:]
         post = pack_fs(fs)
@@ -96,7 +98,9 @@ def compare_cycles(hours: float, mission: Path = NSB3) -> dict[str, int]:
             n["wakes"] += 1
             return cmds
         assert rc == cycle_k.OK
-        assert not events, f"cycle {n['cycles']}: the kernel flew a cycle with events {events}"
+        flown = kernel_events(EV, F, fs)  # (F[EV_LEN] back to 0, as in the pack of the Python objects)
+        assert repr(flown) == repr(events), f"cycle {n['cycles']}: the kernel's events {flown}, Python's {events}"
+        n["flown_event_cycles"] += bool(events)
         bad = [i for i in range(L.F_SIZE) if not _same(F[i:i + 1], post.F[i:i + 1])]
         assert not bad, f"cycle {n['cycles']}: F differs at {bad}: kernel {F[bad]}, python {post.F[bad]}"
         assert list(C) == [cmds[k] for k in COMMANDS], f"cycle {n['cycles']}: {C} vs {cmds}"
@@ -125,7 +129,8 @@ def test_a_flight_on_the_kernel_between_wakes_is_the_python_flight(name):
         a = carried["a"] if carried["a"] is not None else pack_fs(fs)
         F0, BS0 = a.F.copy(), a.BS.copy()
         C = np.zeros(C_SIZE)
-        if cycle_k.fs_cycle(a.F, np.array([s[k] for k in READINGS]), C, a.BK, a.BS, a.BD) == cycle_k.OK:
+        if cycle_k.fs_cycle(a.F, np.array([s[k] for k in READINGS]), C, a.BK, a.BS, a.BD, a.EV) == cycle_k.OK:
+            fs.events.extend(kernel_events(a.EV, a.F, fs))  # the runner observes the cycle, as Python's
             unpack_fs(a, fs)
             carried["a"] = a
             carried["kernel"] += 1
@@ -283,7 +288,8 @@ def _fs_for(ap: Any, sv: Any) -> Any:
 
 def _report(n: dict[str, int], how: str) -> None:
     print(f"\n{how}: {n['cycles']} cycles, {n['compared']} compared bit for bit, {n['wakes']} WAKEs "
-          f"({100.0 * n['wakes'] / n['cycles']:.2f} %), {n['event_cycles']} with Python events; compared: "
+          f"({100.0 * n['wakes'] / n['cycles']:.2f} %), {n['event_cycles']} with Python events "
+          f"({n['flown_event_cycles']} of them flown by the kernel); compared: "
           f"{n['pid']} on the heading PID, {n['servo']} on the pitch servo, {n['dr_underwater']} dead reckoning, "
           f"{n['gps']} GPS fixes")
 
@@ -293,7 +299,8 @@ def _check_counts(n: dict[str, int]) -> None:
     assert n["compared"] > 0.9 * n["cycles"]
     # every branch is crossed: the PID and dead reckoning nearly always, the servo in the climb to the surface
     assert min(n["pid"], n["dr_underwater"]) > 0.5 * n["cycles"] and n["servo"] > 10 and n["gps"] > 10
-    assert n["wakes"] >= n["event_cycles"]  # every event cycle woke (the kernel flew none, checked above)
+    # every event cycle woke but those the kernel flew, its events equal to Python's (checked above)
+    assert n["wakes"] >= n["event_cycles"] - n["flown_event_cycles"]
     assert n["wakes"] < 0.03 * n["cycles"]  # and little else did
 
 
@@ -307,7 +314,8 @@ def test_the_compiled_cycle_is_the_python_cycle_on_nsb3():
 def test_the_compiled_cycle_is_the_python_cycle_on_other_missions(name):
     n = compare_cycles(2.0, OTHERS[name])
     _report(n, name)
-    assert n["compared"] > 0 and n["wakes"] == n["event_cycles"]  # every WAKE is an event cycle, none flown
+    # every WAKE is an event cycle the kernel does not fly
+    assert n["compared"] > 0 and n["wakes"] == n["event_cycles"] - n["flown_event_cycles"]
 
 
 def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3_and_an_abort():
@@ -320,7 +328,7 @@ def test_the_uncompiled_cycle_is_the_python_cycle_on_nsb3_and_an_abort():
     _check_counts(out["nsb3"])
     n = out["abort_climb"]
     _report(n, "uncompiled abort_climb")
-    assert n["servo"] > 200 and n["wakes"] == n["event_cycles"]
+    assert n["servo"] > 200 and n["wakes"] == n["event_cycles"] - n["flown_event_cycles"]
 
 
 if __name__ == "__main__":  # the uncompiled run (SIMSTACK_NO_NUMBA=1), for the test above

@@ -118,6 +118,7 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
     R = np.empty(R_SIZE)
     C = np.empty(C_SIZE)
     changed = np.zeros(C_SIZE, dtype=np.bool_)
+    EV = np.zeros((FL.EV_CAP, FL.EV_COLS))
     D0, Q0, PLAN0, F0, BS0, RN0, SENT0 = D.copy(), Q.copy(), PLAN.copy(), F.copy(), BS.copy(), RN.copy(), SENT.copy()
     step_s, t_max, every = RN[RN_STEP_S], RN[RN_T_MAX], int(RN[RN_TRUTH_EVERY])
     for _ in range(n_max):
@@ -129,7 +130,9 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
         RN0[:] = RN
         SENT0[:] = SENT
         sense(D, P, R)
-        status = fs_cycle(F, R, C, BK, BS, BD)
+        status = fs_cycle(F, R, C, BK, BS, BD, EV)
+        if F[FL.EV_LEN] != F0[FL.EV_LEN]:
+            status = L.WAKE  # an event the kernel flew (an inflection): until it is wired, Python flies the cycle
         ended = False
         if status == L.OK:
             n = int(RN[RN_N])

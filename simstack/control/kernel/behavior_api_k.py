@@ -4,7 +4,9 @@ Why a module of its own: every compiled behaviour (:mod:`simstack.control.kernel
 makes its requests through these, as every Python behaviour calls
 :class:`simstack.control.flight_api.BehaviorInterface`; the first request of a cycle wins the control.
 ``me`` is the behaviour's position in ``fs.cycle_list`` as a float (the owner code of
-:mod:`simstack.control.kernel.fs_layout`); None is -1, ``want_fin_value`` None is nan.
+:mod:`simstack.control.kernel.fs_layout`); None is -1, ``want_fin_value`` None is nan. An event the
+kernel makes itself (an inflection) is a row of the event buffer ``EV`` (``fs_layout.EV_*``), which
+:func:`simstack.control.kernel.events_k.kernel_events` turns into the tuple Python appends to fs.events.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
 
-__all__ = ["want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to"]
+__all__ = ["want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to", "inflection"]
 
 _NONE = -1.0
 
@@ -90,3 +92,24 @@ def heading_to(F: np.ndarray, dx: float, dy: float, dist: float) -> float:
     hx = c * ex + s * nx
     hy = c * ey + s * ny
     return math.atan2(hx, hy)
+
+
+@njit
+def inflection(F: np.ndarray, EV: np.ndarray, me: float, depth: float, to: float) -> bool:
+    """BehaviorInterface.inflection: the count, x_inflecting, t_inflection, and the "inflection" event
+    (``to``: FL.EV_TO_* code) as a row of ``EV``. False (nothing written) when ``EV`` is full: the
+    caller wakes Python, which reports it."""
+    k = int(F[FL.EV_LEN])
+    if k >= EV.shape[0]:
+        return False
+    F[FL.M_TOT_NUM_INFLECTIONS] += 1.0
+    F[FL.X_INFLECTING] = 1.0
+    t = F[FL.T]
+    F[FL.T_INFLECTION] = t
+    EV[k, FL.EV_T] = t
+    EV[k, FL.EV_KIND] = FL.EV_INFLECTION
+    EV[k, FL.EV_BEHAVIOR] = me
+    EV[k, FL.EV_DEPTH] = depth
+    EV[k, FL.EV_TO] = to
+    F[FL.EV_LEN] = k + 1.0
+    return True

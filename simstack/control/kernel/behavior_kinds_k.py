@@ -2,7 +2,7 @@
 
 Why: these are the ``step`` methods of :mod:`simstack.control.behaviors` for a cycle without an event,
 operation for operation. Each returns OK (0), or WAKE (1) at the point where the Python step would
-report an event, complete, set or clear a waypoint, abort or end the mission: the caller then
+report an event (but the yo's inflection, a row of the event buffer ``EV``), complete, set or clear a waypoint, abort or end the mission: the caller then
 discards the cycle and the Python flight software flies it. ``j`` is the behaviour's position in
 ``fs.cycle_list``, its owner code ``float(j)``.
 """
@@ -15,8 +15,8 @@ import numpy as np
 
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
-from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, want_bpump, want_fin,
-                                                    want_heading, want_pitch)
+from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, inflection, want_bpump,
+                                                    want_fin, want_heading, want_pitch)
 from simstack.control.kernel.behavior_start_k import stop_condition
 from simstack.control.kernel.pymath_k import py_hypot
 from simstack.jit import njit
@@ -184,8 +184,9 @@ def _leg_step(F: np.ndarray, BS: np.ndarray, j: int) -> bool:
 
 
 @njit
-def yo_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """Yo.step: the leg's requests and hover timing; an inflection or the yo's end: WAKE.
+def yo_step(F: np.ndarray, BS: np.ndarray, EV: np.ndarray, j: int) -> int:
+    """Yo.step: the leg's requests and hover timing, and the inflection to the next leg (its event a
+    row of ``EV``); the yo's end (it completes) or a full ``EV``: WAKE.
 
     A leg that ends while another behaviour held the pump is neither counted nor reported: the
     next leg starts in this cycle without an event, as in Python.
@@ -195,9 +196,12 @@ def yo_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
         BS[j, B.LG_Z_REF] = F[FL.M_DEPTH]
         BS[j, B.LG_T_REF] = F[FL.T]
     if _leg_step(F, BS, j):
-        if owned:
-            return _WAKE  # the inflection event
         new = _CLIMBING if BS[j, B.LG_DIR] == _DIVING else _DIVING
+        if owned:
+            BS[j, B.LG_HALF_DONE] += 1.0
+            # "to": "climb" / "dive" -- FL.EV_TO_CLIMB / EV_TO_DIVE are the directions' own codes
+            if not inflection(F, EV, float(j), F[FL.M_DEPTH], new):
+                return _WAKE  # the event buffer is full: Python reports this one
         n_half = BS[j, B.LG_N_HALF]
         if 0.0 < n_half <= BS[j, B.LG_HALF_DONE]:
             if BS[j, B.LG_END_ACTION] == 2.0:

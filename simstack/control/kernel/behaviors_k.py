@@ -4,8 +4,10 @@ Why: in a cycle where nothing is reported the behaviours only make requests (hea
 pump, the surface kit) and move their own counters; that is all done here, with the same
 floating-point operations in the same order as the Python classes of
 :mod:`simstack.control.behaviors` and the calls of :class:`simstack.control.flight_api.BehaviorInterface`,
-so the requests are equal bit for bit. Wherever the Python code would report something or change a
-behaviour's WAITING / ACTIVE / DONE state (an activation, a completion, an event, a waypoint set or
+so the requests are equal bit for bit. The yo's inflections (~270 a day on nsb3) are flown here
+too: their events become rows of the event buffer ``EV``
+(:func:`simstack.control.kernel.events_k.kernel_events` hands them to Python). Wherever the Python
+code would report anything else or change a behaviour's WAITING / ACTIVE / DONE state (an activation, a completion, an event, a waypoint set or
 cleared, an abort, the mission's end) or meets a case the kernel does not fly (a behaviour class
 without a kind), :func:`behaviors_step` returns ``WAKE`` at once and the caller rolls
 the arrays back and lets the Python flight software fly the cycle. Owners are positions in
@@ -35,9 +37,10 @@ _RUNNING = 0.0
 
 
 @njit
-def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray) -> int:
-    """FlightSoftware._behaviors_step for a cycle in which nothing is reported: OK (F, BS updated) or
-    WAKE (the Python flight software must fly this cycle; F and BS may be half written).
+def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, EV: np.ndarray) -> int:
+    """FlightSoftware._behaviors_step for a cycle in which nothing is reported but the yo's inflections
+    (rows of the event buffer ``EV``, counted in ``F[EV_LEN]``): OK (F, BS, EV updated) or WAKE (the
+    Python flight software must fly this cycle; F, BS and EV may be half written).
 
     The first-fix wait, the abort sequence, a mission without behaviours and a stopped mission wake
     at once: they are rare and the Python code reports on them.
@@ -69,7 +72,7 @@ def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray
             elif k == B.KIND_GOTO_LIST:
                 r = goto_list_step(F, BS, BD, j)
             elif k == B.KIND_YO:
-                r = yo_step(F, BS, j)
+                r = yo_step(F, BS, EV, j)
             elif k == B.KIND_PREPARE_TO_DIVE:
                 r = prepare_step(F, BS, j)
             elif k == B.KIND_GOTO_WPT:

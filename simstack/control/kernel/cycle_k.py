@@ -4,7 +4,8 @@ Why: the Python cycle costs ~9 us, more than a whole cycle's budget at 10,000 mi
 :func:`fs_cycle` does the same floating-point operations on the same values over ``F`` / ``R`` / ``C``
 (:mod:`simstack.control.kernel.fs_layout`, :mod:`simstack.control.kernel.io_layout`) and the behaviours'
 ``BK`` / ``BS`` / ``BD``, so numba can compile it. It flies only cycles in which Python reports no
-event; on anything else (the first cycle, a GPS fix, the dive, no origin yet, the abort sequence, a
+event (or only the yo's inflections, which it writes into the event buffer ``EV``); on anything
+else (the first cycle, a GPS fix, the dive, no origin yet, the abort sequence, a
 behaviour's WAKE, the mission's end) it returns ``WAKE`` and the caller, which restores the arrays,
 lets the Python flight software fly that cycle.
 """
@@ -221,17 +222,20 @@ def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
 
 
 @njit
-def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray) -> int:
-    """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event: the
+def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray,
+             EV: np.ndarray) -> int:
+    """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event but the
+    yo's inflections (rows appended to the event buffer ``EV``, ``F[EV_LEN]`` counts them): the
     readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``; in the abort
     sequence :func:`abort_step`), control
     and the commands into ``C`` (:func:`fs_control`). OK, or WAKE: the caller restores ``F``, ``BS``
-    (they may be half written; ``C`` is written only on OK) and lets Python fly the cycle."""
+    (they may be half written; ``C`` is written only on OK; rows of ``EV`` past the restored
+    ``F[EV_LEN]`` are garbage) and lets Python fly the cycle."""
     if fs_readings(F, R) == WAKE:
         return WAKE
     if F[L.ABORT_PHASE] != 0.0:
         if abort_step(F) == WAKE:
             return WAKE
-    elif behaviors_step(F, BK, BS, BD) == WAKE:
+    elif behaviors_step(F, BK, BS, BD, EV) == WAKE:
         return WAKE
     return fs_control(F, C, F[L.DT])

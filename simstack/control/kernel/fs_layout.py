@@ -135,4 +135,22 @@ SV_SETTLED = 107  #: 0/1
 
 FS_END = 108  #: the first index after the DR / AP / SV fields
 
+# -- the event buffer: events the kernel flew itself (yo inflections), in ``EV`` (float64 [EV_CAP, EV_COLS],
+#    FSArrays.EV), drained into fs.events by simstack.control.kernel.events_k.kernel_events
+EV_LEN = 108  #: events held in EV (rows 0 .. EV_LEN-1); a cycle that would add one to a full EV: WAKE
+EV_END = 109  #: the first index after the event buffer's fields
+
+EV_CAP = 256  #: rows of EV (nsb3: ~58 inflections in the loop's 4096-cycle chunk)
+EV_T = 0  #: column: s into the mission (fs.t when the event was made)
+EV_KIND = 1  #: column: the event's kind code (EV_INFLECTION)
+EV_BEHAVIOR = 2  #: column: the behaviour's position in fs.cycle_list
+EV_DEPTH = 3  #: column: m: depth_m (fs.m_depth)
+EV_TO = 4  #: column: "to" code (EV_TO_DIVE / EV_TO_CLIMB / EV_TO_END)
+EV_COLS = 5  #: columns of EV
+
+EV_INFLECTION = 1  #: kind code: "inflection" (BehaviorInterface.inflection)
+EV_TO_DIVE = 1  #: "to": "dive" (the yo's DIVING)
+EV_TO_CLIMB = -1  #: "to": "climb" (the yo's CLIMBING)
+EV_TO_END = 0  #: "to": "end" (dive_to / climb_to: the kernel wakes on those, it never writes this code)
+
 F_SIZE = 160  #: length of F (room for the DR / AP / SV fields)

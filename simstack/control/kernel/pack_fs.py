@@ -12,7 +12,7 @@ for the flight software's own holder; booleans are 0.0 / 1.0.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from operator import attrgetter
 from typing import Any
 
@@ -25,7 +25,7 @@ from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.pack_behaviors import (owner_code, owner_from_code, pack_behaviors, supported_behaviors,
                                                     unpack_behaviors)
 
-__all__ = ["FSArrays", "supported_fs", "pack_fs", "unpack_fs"]
+__all__ = ["FSArrays", "supported_fs", "pack_fs", "unpack_fs", "new_event_buffer"]
 
 #: (F index, attribute of the FlightSoftware): plain numbers and booleans
 FS_ATTRS: tuple[tuple[int, str], ...] = (
@@ -108,15 +108,23 @@ _FS = _Fields(tuple((i, a) for i, a in FS_ATTRS if a != "pitch_mode"))
 _DR, _AP, _SV = _Fields(DR_ATTRS), _Fields(AP_ATTRS), _Fields(SV_ATTRS)
 
 
+def new_event_buffer() -> np.ndarray:
+    """An empty event buffer ``EV`` (float64 [EV_CAP, EV_COLS]; ``F[EV_LEN]`` counts its rows in use)."""
+    return np.zeros((L.EV_CAP, L.EV_COLS))
+
+
 @dataclass
 class FSArrays:
-    """The compiled cycle's flight-software arrays: ``F`` (float64 [F_SIZE]) and the behaviours'
-    ``BK`` (int64 kind per entry of ``fs.cycle_list``), ``BS`` (float64 state rows), ``BD`` (float64 data)."""
+    """The compiled cycle's flight-software arrays: ``F`` (float64 [F_SIZE]), the behaviours'
+    ``BK`` (int64 kind per entry of ``fs.cycle_list``), ``BS`` (float64 state rows), ``BD`` (float64 data),
+    and the event buffer ``EV`` (the events the kernel flew, ``F[EV_LEN]`` of them: drain them with
+    :func:`simstack.control.kernel.events_k.kernel_events` before :func:`unpack_fs`)."""
 
     F: np.ndarray
     BK: np.ndarray
     BS: np.ndarray
     BD: np.ndarray
+    EV: np.ndarray = field(default_factory=new_event_buffer)
 
 
 def _owners(fs: Any) -> list[Any]:
@@ -161,13 +169,17 @@ def pack_fs(fs: Any) -> FSArrays:
     F[L.AP_INT_DIVE], F[L.AP_INT_CLIMB] = ap.ints
     F[L.AP_OWNER] = owner_code(cl, ap.owner)
     BK, BS, BD = pack_behaviors(fs)
-    return FSArrays(F, BK, BS, BD)
+    return FSArrays(F, BK, BS, BD, new_event_buffer())  # F[EV_LEN] = 0: the events so far are in fs.events
 
 
 def unpack_fs(arrays: FSArrays, fs: Any) -> None:
     """Everything of ``arrays`` back into ``fs``, its parts and its behaviours (the inverse of pack_fs);
-    every attribute keeps the type the Python code gives it."""
+    every attribute keeps the type the Python code gives it. Events still in the buffer would be lost:
+    refused (drain them first with :func:`simstack.control.kernel.events_k.kernel_events`)."""
     F = arrays.F
+    if F[L.EV_LEN] != 0.0:
+        raise RuntimeError(f"unpack_fs: {int(F[L.EV_LEN])} kernel events not drained into fs.events "
+                           "(call simstack.control.kernel.events_k.kernel_events first)")
     _FS.unpack(F, fs)
     fs.pitch_mode = type(fs.pitch_mode)(F[L.PITCH_MODE].item())
     cl = fs.cycle_list
