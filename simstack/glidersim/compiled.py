@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from simstack.control.kernel.events_k import kernel_events
+from simstack.control.kernel.fs_layout import EV_LEN
 from simstack.control.kernel.io_layout import COMMANDS
 from simstack.cycle_schema import FIELDS_BY_NAME, RECORD_FIELDS
 from simstack.glidersim.record import CycleState
@@ -225,10 +227,11 @@ class CompiledLoop:
             # an observer may cancel or interrupt in on_cycle: the run then ends at that cycle (from a copy)
             start = self._state(da, fa) if self.full else None
             status = self._call(da, fa, CHUNK_CYCLES)
+            events = kernel_events(fa.EV, fa.F, fs) if fa.F[EV_LEN] != 0.0 else []
             if self.RN[K.RN_ROWS]:
                 self._row_at = -1
                 try:
-                    stop = self._hand_rows(n0, status == K.END_TIME)
+                    stop = self._hand_rows(n0, status == K.END_TIME, events)
                 except BaseException:
                     if self._row_at >= 0:
                         self._fly_to(n0, self._row_at, start, da, fa)
@@ -240,6 +243,8 @@ class CompiledLoop:
                     self._unpack(da, fa)
                     fl.end_reason = "cancelled"
                     return
+            elif events:
+                self._emit(events)
             if status == K.NEED_PLAN:
                 n = int(self.RN[K.RN_N])
                 # a second request in the same cycle (two re-plans in one cycle): Python flies that cycle
@@ -260,7 +265,7 @@ class CompiledLoop:
 
     def _call(self, da: Any, fa: Any, n_max: int) -> int:
         self.calls += 1
-        return self.K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD,
+        return self.K.fly_cycles(da.D, da.P, da.TA, da.TF, da.PLAN, da.Q, fa.F, fa.BK, fa.BS, fa.BD, fa.EV,
                                  self.RN, self.SENT, self.RMAP, self.ROWS, self.BEH, self.BIDX, n_max)
 
     def _state(self, da: Any, fa: Any) -> tuple[np.ndarray, ...]:
@@ -279,16 +284,27 @@ class CompiledLoop:
         status = self._call(da, fa, stop + 1)
         self.RN[K.RN_T_MAX] = t_max
         self.RN[K.RN_ROWS] = 0.0
+        fa.F[EV_LEN] = 0.0  # (its events were handed on with their rows)
         if status != K.END_TIME or int(self.RN[K.RN_N]) != n0 + stop + 1:
             raise RuntimeError(f"compiled engine: flying the chunk again to the cancel did not end at its cycle "
                                f"(status {status})")
 
-    def _hand_rows(self, n0: int, ended: bool) -> int:
+    def _emit(self, events: list[tuple[float, str, dict[str, Any]]]) -> None:
+        """Events the kernel flew, to the run's events and the observers, as ``_observe`` hands them on."""
+        fl = self.flight
+        for e in events:
+            fl.events.append(e)
+            if fl.obs.observers:
+                fl.obs.notify("on_event", e[0], e[1], e[2])
+
+    def _hand_rows(self, n0: int, ended: bool, events: list[tuple[float, str, dict[str, Any]]] = ()) -> int:
         """The rows the kernel wrote (cycles n0, n0 + 1, ...) to the record and the observers, as the
         runner's ``_observe`` hands each cycle's row on: the record keeps every ``every``-th cycle, each
         observer gets ``on_cycle(t_s, CycleState(row, x_behavior))`` in order. Returns the row after
         whose observers the cancel was set (the run ends at that cycle), else -1; ``ended``: the last
-        row ends the run anyway (max_mission_s, which the runner reports before a cancel)."""
+        row ends the run anyway (max_mission_s, which the runner reports before a cancel). ``events``:
+        those the kernel flew in these cycles, each handed on before its cycle's row (as ``_observe``
+        does); those of cycles after a cancel are dropped with the cycles."""
         K, fl = self.K, self.flight
         n = int(self.RN[K.RN_ROWS])
         self.RN[K.RN_ROWS] = 0.0
@@ -297,12 +313,19 @@ class CompiledLoop:
         obs, cancel = fl.obs, fl.cancel
         upto, stop = n, -1
         try:
+            pending = list(events)
             if obs.cycle_fns:
                 it = self._t_col
                 for i, (row, b) in enumerate(zip(self.ROWS[:n].tolist(), beh)):
                     upto = i + 1  # (the runner records a cycle before its observers see it)
                     self._row_at = i
                     row = tuple(row)
+                    k = 0
+                    while k < len(pending) and pending[k][0] <= row[it]:
+                        k += 1
+                    if k:
+                        self._emit(pending[:k])
+                        del pending[:k]
                     obs.cycle(row[it], CycleState(row, b))
                     if cancel is not None and cancel.is_set():
                         if not (ended and i == n - 1):
@@ -310,6 +333,9 @@ class CompiledLoop:
                         break
                 else:
                     upto = n
+                    self._emit(pending)
+            else:
+                self._emit(pending)
         finally:
             every = fl.every
             if every:

@@ -173,8 +173,9 @@ def _write_row(D: np.ndarray, P: np.ndarray, R: np.ndarray, F: np.ndarray, RN: n
 
 @njit
 def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, Q: np.ndarray,
-               F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, RN: np.ndarray, SENT: np.ndarray,
-               RMAP: np.ndarray, ROWS: np.ndarray, BEH: np.ndarray, BIDX: np.ndarray, n_max: int) -> int:
+               F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, EV: np.ndarray, RN: np.ndarray,
+               SENT: np.ndarray, RMAP: np.ndarray, ROWS: np.ndarray, BEH: np.ndarray, BIDX: np.ndarray,
+               n_max: int) -> int:
     """Fly up to ``n_max`` cycles; returns LIMIT, WAKE or END_TIME (see the module docstring).
 
     ``SENT`` (C_SIZE): the command values last sent to the driver (nan: never), as the runner's
@@ -183,13 +184,15 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
     runner observes every cycle) each cycle's record row goes to ``ROWS`` (float64 [>= n_max, fields],
     the fields' sources in ``RMAP``, int64 [fields, 2]) and its x_behavior code to ``BEH`` (int64;
     ``BIDX``: the mission index of each behaviour of cycle_list), from ``RN[RN_ROWS]`` on; a cycle
-    undone (WAKE) leaves no row. The caller hands the rows on after each call."""
+    undone (WAKE) leaves no row. The caller hands the rows on after each call.
+    ``EV``: the event buffer (``FSArrays.EV``): the events the kernel flies itself (the yo's
+    inflections) are appended, ``F[EV_LEN]`` rows; a cycle that adds one is observed as the runner
+    observes every cycle with events; the caller drains it after each call, before a Python cycle."""
     R = np.empty(R_SIZE)
     V = np.empty(V_SIZE)
     full = RN[RN_FULL] != 0.0
     C = np.empty(C_SIZE)
     changed = np.zeros(C_SIZE, dtype=np.bool_)
-    EV = np.zeros((FL.EV_CAP, FL.EV_COLS))
     D0, Q0, PLAN0, F0, BS0, RN0, SENT0 = D.copy(), Q.copy(), PLAN.copy(), F.copy(), BS.copy(), RN.copy(), SENT.copy()
     step_s, t_max, every = RN[RN_STEP_S], RN[RN_T_MAX], int(RN[RN_TRUTH_EVERY])
     for _ in range(n_max):
@@ -202,13 +205,12 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
         SENT0[:] = SENT
         sense(D, P, R)
         status = fs_cycle(F, R, C, BK, BS, BD, EV)
-        if F[FL.EV_LEN] != F0[FL.EV_LEN]:
-            status = L.WAKE  # an event the kernel flew (an inflection): until it is wired, Python flies the cycle
         ended = False
         if status == L.OK:
             n = int(RN[RN_N])
             t = F[FL.T]
-            if n % every == 0 or t >= t_max:
+            # (the runner observes every cycle with events: here the kernel's own, rows added to EV)
+            if n % every == 0 or t >= t_max or F[FL.EV_LEN] != F0[FL.EV_LEN]:
                 _sample_truth(D, P, F, RN)
                 ended = t >= t_max
                 if full:
