@@ -14,6 +14,7 @@ from simstack.dinkum.dba import read_dba
 from simstack.dinkum.observer import DinkumLogger, mark_updates, table_sensors
 from simstack.geo import LocalFrame, ddmm_to_deg
 from simstack.glidersim.runner import fly
+from simstack.observer import NullObserver
 from simstack.ocean import UniformCurrent
 
 import dbdreader  # noqa: E402  (a test dependency: a missing install must fail, not skip)
@@ -33,16 +34,54 @@ def stored(name: str, v: np.ndarray) -> np.ndarray:
     return v.astype(np.float32).astype(float) if nb == 4 else v
 
 
+class AsDict(NullObserver):
+    """Hands another observer each cycle's state as a plain dict (the logger's general path, not the
+    runner's row it reads directly)."""
+
+    def __init__(self, inner: DinkumLogger) -> None:
+        self.inner = inner
+
+    def on_start(self, meta):
+        self.inner.on_start(meta)
+
+    def on_cycle(self, t_s, state):
+        self.inner.on_cycle(t_s, dict(state))
+
+    def on_event(self, t_s, kind, detail):
+        self.inner.on_event(t_s, kind, detail)
+
+    def on_end(self, summary):
+        self.inner.on_end(summary)
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     inline = DinkumLogger(dbd_dir=out / "dbd", dba_dir=out / "dba", sbd_sensors=SBD, glider="comet_sim")
     factored = DinkumLogger(dbd_dir=out / "factored", factored=True, glider="comet_sim")
+    from_dict = DinkumLogger(dbd_dir=out / "from_dict", dba_dir=out / "dba_from_dict", sbd_sensors=SBD,
+                             glider="comet_sim")
     env = Environment(UniformCurrent(0.05, -0.02), LocalFrame(LAT0, LON0), water_depth_m=42.0)
     result = fly(NSB3, vehicle=comet(), environment=env, start=StartState(time_s=T0),
-                 observers=[inline, factored], max_mission_s=3.6 * 3600)
+                 observers=[inline, factored, AsDict(from_dict)], max_mission_s=3.6 * 3600)
     assert not result.observer_errors, result.observer_errors
+    _FED_DICTS["logger"] = from_dict
     return result, inline, factored
+
+
+_FED_DICTS: dict[str, DinkumLogger] = {}  # the run fixture's logger fed plain dicts
+
+
+def test_the_row_path_writes_what_the_mapping_path_writes(run):
+    """The logger reads the runner's row directly (one gather per cycle); fed the same cycles as plain
+    dicts (a look-up per sensor) it writes the same files, byte for byte."""
+    _, inline, _ = run
+    other = _FED_DICTS["logger"]
+    a = sorted(p for p in inline.dbd_dir.rglob("*") if p.is_file() and "cache" not in p.parts)
+    b = sorted(p for p in other.dbd_dir.rglob("*") if p.is_file() and "cache" not in p.parts)
+    assert [p.name for p in a] == [p.name for p in b] and len(a) >= 3
+    for x, y in zip(a, b):
+        assert x.read_bytes() == y.read_bytes(), x.name
 
 
 def test_run_is_segmented_at_surfacings_and_dives(run):

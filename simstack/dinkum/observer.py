@@ -158,6 +158,9 @@ class DinkumLogger(NullObserver):
         self.written_dba: list[Path] = []
         self._sensors: tuple[DinkumSensor, ...] | None = None
         self._names: list[str] = []
+        # where the logged sensors sit in the runner's row (CycleState.row), once seen (_row_map)
+        self._row_fields: tuple[str, ...] | None = None
+        self._row_pos = self._row_src = np.zeros(0, dtype=np.int64)
         # the open segment's cycles: full numpy chunks plus the one being filled
         self._chunks: list[np.ndarray] = []
         self._buf: np.ndarray | None = None
@@ -193,6 +196,14 @@ class DinkumLogger(NullObserver):
     def on_cycle(self, t_s: float, state: Mapping[str, Any]) -> None:
         if self._sensors is None:
             self._setup(state)
+        fields = getattr(state, "fields", None)
+        if fields is not None and fields is self._row_fields:
+            if self._from_row(t_s, state.row):
+                return
+        elif fields is not None and self._row_fields is None and hasattr(state, "row"):
+            self._row_map(fields)
+            if self._from_row(t_s, state.row):
+                return
         row = [math.nan] * len(self._names)
         get = state.get
         for i, n in enumerate(self._names):
@@ -214,6 +225,36 @@ class DinkumLogger(NullObserver):
             self._nbuf = 0
         self._buf[self._nbuf] = row
         self._nbuf += 1
+
+    def _row_map(self, fields: tuple[str, ...]) -> None:
+        """Where each logged sensor sits in the runner's row (a :class:`CycleState`'s ``row``, in
+        ``fields`` order): the logger then takes a cycle's values with one numpy gather instead of a
+        dict look-up per sensor (that look-up was half of a compiled dbd run's time)."""
+        at = {n: i for i, n in enumerate(fields)}
+        pairs = [(i, at[n]) for i, n in enumerate(self._names) if n in at]
+        self._row_pos = np.array([i for i, _ in pairs], dtype=np.int64)
+        self._row_src = np.array([j for _, j in pairs], dtype=np.int64)
+        self._row_fields = fields
+
+    def _from_row(self, t_s: float, values: Sequence[Any]) -> bool:
+        """The cycle's row from the runner's row (a sensor the row lacks reads nan, as ``state.get``
+        gives None for it); False if a value is not a number (the general path then says which)."""
+        try:
+            arr = np.array(values, dtype=np.float64)
+        except (TypeError, ValueError):
+            return False
+        if self._buf is None or self._nbuf == _CHUNK:
+            if self._buf is not None:
+                self._chunks.append(self._buf)
+            self._buf = np.empty((_CHUNK, len(self._names)))
+            self._nbuf = 0
+        out = self._buf[self._nbuf]
+        out[:] = math.nan
+        out[self._row_pos] = arr[self._row_src]
+        if self._t_s_as_secs:
+            out[self._secs_index] = float(t_s)
+        self._nbuf += 1
+        return True
 
     def on_event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
         if kind in self.segment_on and self._cycles_open():
@@ -264,6 +305,7 @@ class DinkumLogger(NullObserver):
                     base.append(DinkumSensor(k, unit, nb))
                 self._consts[k] = float(v)
         self._sensors = tuple(base)
+        self._row_fields = None  # (the sensor list is new: the row map is made again)
         present = [s.name for s in base if s.name in keys]
         self._names = present
         self._secs_index = present.index("m_present_secs_into_mission") if self._t_s_as_secs else -1
