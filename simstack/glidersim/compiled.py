@@ -49,6 +49,7 @@ CHUNK_CYCLES = 4096
 #: loop saves ~0.036 s per mission-hour of nsb3 (whole-process CPU, 3 to 24 h runs: break-even ~15 h)
 AUTO_MIN_MISSION_S = 16 * 3600.0
 ENGINES = ("auto", "python", "compiled")
+_LOADED = False  #: a compiled run has flown in this process: its machine code is loaded
 
 
 def why_not(flight: Any, engine: str) -> str | None:
@@ -120,9 +121,12 @@ class CompiledLoop:
 
     def __init__(self, flight: Any) -> None:
         from simstack.glidersim import kernel_loop as K  # numba: loaded only for a compiled run
+        from simstack.glidersim.kernel_cache import ensure_compiled
 
         self.flight = flight
         self.K = K
+        #: how the machine code came (cached, or compiled now in a child process: kernel_cache)
+        self.machine_code = ensure_compiled(K) if not _LOADED else "loaded"
         self.RN = np.zeros(K.RN_SIZE)
         self.SENT = np.full(len(COMMANDS), np.nan)
         self.wakes = 0
@@ -195,9 +199,11 @@ class CompiledLoop:
 
         Interrupted (Ctrl-C, or an observer's KeyboardInterrupt) the objects get the state the run
         reached -- an observer's interrupt at the cycle it was raised in, as the runner stops there."""
+        global _LOADED
         self._arrays: tuple[Any, Any] | None = None  # (driver, flight-software arrays) while they hold the state
         try:
             self._fly(wall0)
+            _LOADED = True
         except BaseException:
             if self._arrays is not None:
                 self._unpack(*self._arrays)
@@ -356,7 +362,8 @@ class CompiledLoop:
     def meta(self) -> dict[str, Any]:
         """What the run's meta tells of this engine."""
         return {"engine": "compiled", "kernel_cycles": int(self.RN[self.K.RN_KERNEL_CYCLES]),
-                "kernel_calls": self.calls, "kernel_wakes": self.wakes, "kernel_plans_answered": self.plans}
+                "kernel_calls": self.calls, "kernel_wakes": self.wakes, "kernel_plans_answered": self.plans,
+                "kernel_machine_code": self.machine_code}
 
 
 def answer_plan(drv: Any, PLAN: np.ndarray) -> bool:
