@@ -319,11 +319,14 @@ def rates(repeats: int) -> None:
 
 
 def _compile_child() -> None:
-    """A whole process's CPU for 6 h of nsb3 compiled (imports, compile or cache load, the flight)."""
+    """A whole process's CPU (with its compile child's, if any) and peak RSS for 6 h of nsb3 compiled
+    (imports, compile or cache load, the flight)."""
     s = fly(load_mission(NSB3), vehicle=comet(), environment=nsb3_env(), max_mission_s=6 * 3600.0, record=False,
             engine="compiled")
     r = resource.getrusage(resource.RUSAGE_SELF)
-    print("%.3f %s" % (r.ru_utime + r.ru_stime, s.meta["engine"]))
+    c = resource.getrusage(resource.RUSAGE_CHILDREN)  # a cold cache compiles in a child (kernel_cache)
+    print("%.3f %.0f %s" % (r.ru_utime + r.ru_stime + c.ru_utime + c.ru_stime, max(r.ru_maxrss, c.ru_maxrss) / 1024,
+                            s.meta["engine"]))
 
 
 def compile_cost() -> None:
@@ -339,9 +342,9 @@ def compile_cost() -> None:
         for label in ("first run (compiles, fills the cache)", "second run (loads the cache)"):
             out = subprocess.run([sys.executable, __file__, "--compile-child"], capture_output=True, text=True,
                                  check=True, env=env)
-            cpu, engine = out.stdout.split()[-2:]
+            cpu, rss, engine = out.stdout.split()[-3:]
             got.append(float(cpu))
-            print(f"   {label:40}: {float(cpu):6.2f} s  (engine {engine})")
+            print(f"   {label:40}: {float(cpu):6.2f} s, peak {rss} MiB  (engine {engine})")
         print(f"   compile time: {got[0] - got[1]:.2f} s CPU, paid once per machine (cache on disk)")
 
 

@@ -136,3 +136,17 @@ def test_auto_and_fallbacks_say_which_engine_flew():
     assert recorded.meta["engine"] == "compiled" and len(recorded["t_s"]) == recorded.summary()["cycles"]
     paced = fly(NSB3, max_mission_s=60.0, engine="compiled", speed=1000.0, record=False)
     assert paced.meta["engine"] == "python" and "paced" in paced.meta["engine_why"]
+
+
+def test_the_machine_code_is_taken_from_the_cache():
+    """After a compiled run the kernels are in the disk cache: a later process loads them instead of
+    compiling (a cold cache compiles in a child process, kernel_cache; benchmarks/glider_speed.py
+    --compile measures it)."""
+    from simstack.glidersim import kernel_loop
+    from simstack.glidersim.kernel_cache import ensure_compiled, is_cached
+
+    res, _ = _nsb3("compiled", 0.2)
+    assert res.meta["engine"] == "compiled"
+    assert is_cached(kernel_loop.fly_cycles)
+    assert ensure_compiled(kernel_loop) == "cached"
+    assert not is_cached(object())  # (what it says when it cannot tell)
