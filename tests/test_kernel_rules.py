@@ -3,7 +3,7 @@
 Why a test: three Python operations compile to something that differs from CPython in the last bit
 for a small share of inputs, so a port that uses them passes most comparisons and fails rarely:
 ``math.hypot`` (numba calls libm's; CPython has its own, ``pymath_k.py_hypot``), ``x ** 2``
-(numba folds it into ``x * x``; CPython calls pow, ``pyfloat.py_square``) and ``math.fmod`` (not in
+(numba folds it into ``x * x``; CPython calls pow, ``pymath_k.py_square``) and ``math.fmod`` (not in
 numba). The check parses every kernel module.
 """
 
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KERNELS = [*sorted((ROOT / "drivers" / "kernel").glob("*.py")),
            *sorted((ROOT / "simstack" / "control" / "kernel").glob("*.py")),
            ROOT / "simstack" / "glidersim" / "kernel_loop.py"]
-ALLOWED = {"pymath_k.py", "pyfloat.py"}  # where the CPython-exact versions are written
+ALLOWED = {"pymath_k.py"}  # where the CPython-exact versions are written
 
 
 def offences(source: str, where: str) -> list[str]:
@@ -26,7 +26,7 @@ def offences(source: str, where: str) -> list[str]:
                 and node.attr in ("hypot", "fmod"):
             bad.append(f"{where}:{node.lineno}: math.{node.attr}")
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
-            bad.append(f"{where}:{node.lineno}: ** (use pyfloat.py_square or a product written out)")
+            bad.append(f"{where}:{node.lineno}: ** (use pymath_k.py_square or a product written out)")
     return bad
 
 

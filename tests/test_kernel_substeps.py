@@ -171,7 +171,7 @@ def test_pitch_oscillator_equals_the_python_one_on_random_swings():
 
 def test_py_square_is_cpythons_power_not_a_product():
     """x ** 2 as CPython computes it (libm pow), which x * x is not for ~1e-3 of values."""
-    from drivers.kernel.pyfloat import py_square
+    from simstack.control.kernel.pymath_k import py_square
 
     rng = random.Random(5)
     xs = [rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-8.0, 3.0) for _ in range(100000)]

@@ -27,7 +27,6 @@ way the numbers are the same: the choice is only about speed.
 from __future__ import annotations
 
 import math
-import sys
 from typing import Any
 
 import numpy as np
@@ -59,7 +58,7 @@ def why_not(flight: Any, engine: str) -> str | None:
     if flight.speed is not None:
         return "a paced run (speed=...)"
     if engine == "auto" and flight.max_mission_s is not None and flight.max_mission_s < AUTO_MIN_MISSION_S \
-            and "simstack.glidersim.kernel_loop" not in sys.modules:
+            and not _LOADED:
         return (f"engine='auto', max_mission_s < {AUTO_MIN_MISSION_S:g} s and the kernels not loaded in this "
                 "process yet (loading them would cost more than they save)")
     if not numba_enabled():  # (after the cheap checks: this imports numba)

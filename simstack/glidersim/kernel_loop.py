@@ -28,9 +28,9 @@ import numpy as np
 
 from drivers.kernel import layout as L
 from drivers.kernel.advance_k import advance, send
-from drivers.kernel.sense_k import sense
+from drivers.kernel.sense_k import ddmm, sense
 from simstack.control.kernel import fs_layout as FL
-from simstack.control.kernel.cycle_k import fs_cycle
+from simstack.control.kernel.cycle_k import ddmm_to_deg, fs_cycle
 from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
 from simstack.control.kernel.pymath_k import py_hypot  # CPython's math.hypot: numba's (libm's) differs in the last bit
 from simstack.jit import njit
@@ -85,24 +85,6 @@ NEED_PLAN = 3  #: the next cycle re-plans the current in a field only Python eva
 
 
 @njit
-def _ddmm(deg: float) -> float:
-    """simstack.geo.deg_to_ddmm_scalar (the same operations)."""
-    a = -deg if deg < 0 else deg
-    w = math.floor(a)
-    v = w * 100.0 + (a - w) * 60.0
-    return -v if deg < 0 else v
-
-
-@njit
-def _deg(v: float) -> float:
-    """simstack.geo.ddmm_to_deg_scalar (the same operations)."""
-    a = -v if v < 0 else v
-    d = math.floor(a / 100.0)
-    deg = d + (a - 100.0 * d) / 60.0
-    return -deg if v < 0 else deg
-
-
-@njit
 def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -> None:
     """The runner's ``_observe`` up to the row: the true distance, the DR distance, the DR error.
 
@@ -112,8 +94,8 @@ def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -
     if RN[RN_SAME_FRAME] == 0.0:
         lat = P[L.LAT0] + ty / P[L.M_LAT]
         lon = P[L.LON0] + tx / P[L.M_LON]
-        tx = (_deg(_ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
-        ty = (_deg(_ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
+        tx = (ddmm_to_deg(ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
+        ty = (ddmm_to_deg(ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
     if RN[RN_HAVE_PREV_T] != 0.0:
         RN[RN_DIST_TRUE] += py_hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
     RN[RN_PREV_TX] = tx
@@ -148,12 +130,12 @@ def _write_row(D: np.ndarray, P: np.ndarray, R: np.ndarray, F: np.ndarray, RN: n
     """The cycle's record row (RowBuilder.row of the runner's _observe, after :func:`_sample_truth`)
     into ``ROWS[RN_ROWS]``, each field from ``RMAP``'s (source, index); its x_behavior code to ``BEH``."""
     V[V_T_S] = F[FL.T]
-    V[V_M_LAT] = _ddmm(F[FL.LAT0] + F[FL.DR_Y] / F[FL.M_PER_LAT])
-    V[V_M_LON] = _ddmm(F[FL.LON0] + F[FL.DR_X] / F[FL.M_PER_LON])
+    V[V_M_LAT] = ddmm(F[FL.LAT0] + F[FL.DR_Y] / F[FL.M_PER_LAT])
+    V[V_M_LON] = ddmm(F[FL.LON0] + F[FL.DR_X] / F[FL.M_PER_LON])
     V[V_CYCLE_TIME] = RN[RN_STEP_S]
     V[V_DR_ERR] = RN[RN_DR_ERR]
-    V[V_XS_LAT] = _ddmm(P[L.LAT0] + D[L.Y] / P[L.M_LAT])
-    V[V_XS_LON] = _ddmm(P[L.LON0] + D[L.X] / P[L.M_LON])
+    V[V_XS_LAT] = ddmm(P[L.LAT0] + D[L.Y] / P[L.M_LAT])
+    V[V_XS_LON] = ddmm(P[L.LON0] + D[L.X] / P[L.M_LON])
     V[V_XS_X] = RN[RN_PREV_TX]
     V[V_XS_Y] = RN[RN_PREV_TY]
     i = int(RN[RN_ROWS])

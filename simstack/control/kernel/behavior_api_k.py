@@ -19,16 +19,27 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
 
-__all__ = ["want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to", "inflection"]
+__all__ = ["reset_requests", "want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to", "inflection"]
 
-_NONE = -1.0
+
+
+@njit
+def reset_requests(F: np.ndarray) -> None:
+    """The start of FlightSoftware._behaviors_step: no control owned, no fin value, no surface kit, no
+    waypoint hit -- before the behaviours (or the abort sequence) ask again this cycle."""
+    F[FL.HDG_OWNER] = FL.NO_OWNER
+    F[FL.PITCH_OWNER] = FL.NO_OWNER
+    F[FL.BPUMP_OWNER] = FL.NO_OWNER
+    F[FL.WANT_FIN_VALUE] = math.nan
+    F[FL.SURFACE_KIT] = 0.0
+    F[FL.X_HIT_A_WAYPOINT] = 0.0
 
 
 @njit
 def want_heading(F: np.ndarray, me: float, heading_rad: float) -> None:
     """BehaviorInterface.want_heading: steer to ``heading_rad`` (the heading autopilot on the fin)."""
     o = F[FL.HDG_OWNER]
-    if o == _NONE or o == me:
+    if o == FL.NO_OWNER or o == me:
         F[FL.HDG_OWNER] = me
         F[FL.WANT_C_HEADING] = heading_rad
         F[FL.WANT_FIN_VALUE] = math.nan
@@ -38,7 +49,7 @@ def want_heading(F: np.ndarray, me: float, heading_rad: float) -> None:
 def want_fin(F: np.ndarray, me: float, fin_rad: float) -> None:
     """BehaviorInterface.want_fin: the fin at ``fin_rad`` (no autopilot)."""
     o = F[FL.HDG_OWNER]
-    if o == _NONE or o == me:
+    if o == FL.NO_OWNER or o == me:
         F[FL.HDG_OWNER] = me
         F[FL.WANT_FIN_VALUE] = fin_rad
 
@@ -47,7 +58,7 @@ def want_fin(F: np.ndarray, me: float, fin_rad: float) -> None:
 def want_pitch(F: np.ndarray, me: float, mode: float, value: float) -> None:
     """BehaviorInterface.want_pitch: ``mode`` 1 battery position (in), 2/3 servo on a pitch (rad)."""
     o = F[FL.PITCH_OWNER]
-    if o == _NONE or o == me:
+    if o == FL.NO_OWNER or o == me:
         F[FL.PITCH_OWNER] = me
         F[FL.PITCH_MODE] = mode
         F[FL.PITCH_VALUE] = value
@@ -57,7 +68,7 @@ def want_pitch(F: np.ndarray, me: float, mode: float, value: float) -> None:
 def want_bpump(F: np.ndarray, me: float, cc: float) -> None:
     """BehaviorInterface.want_bpump: the pump at ``cc``."""
     o = F[FL.BPUMP_OWNER]
-    if o == _NONE or o == me:
+    if o == FL.NO_OWNER or o == me:
         F[FL.BPUMP_OWNER] = me
         F[FL.BPUMP_VALUE] = cc
 

@@ -19,13 +19,12 @@ from simstack.jit import njit
 
 __all__ = ["ready", "stop_condition"]
 
-_NONE = -1.0
 
 
 @njit
 def _idle(owner: float, me: float) -> bool:
     """BehaviorInterface.idle: the control had no owner, or ``me`` held it."""
-    return owner == _NONE or owner == me
+    return owner == FL.NO_OWNER or owner == me
 
 
 @njit

@@ -16,12 +16,12 @@ the arrays back and lets the Python flight software fly the cycle. Owners are po
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
+from simstack.control.kernel.behavior_api_k import reset_requests
 from simstack.control.kernel.behavior_kinds_k import (abend_step, drift_step, goto_list_step, goto_wpt_step,
                                                       heading_list_step, leg_once_step, nop_step,
                                                       prepare_step, set_heading_step, surface_step, yo_step)
@@ -32,8 +32,6 @@ __all__ = ["OK", "WAKE", "behaviors_step", "ready", "stop_condition"]  # the las
 
 OK = 0
 WAKE = 1
-_NONE = -1.0
-_RUNNING = 0.0
 
 
 @njit
@@ -46,14 +44,9 @@ def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray
     at once: they are rare and the Python code reports on them.
     """
     n = BK.shape[0]
-    if F[FL.HAS_ORIGIN] == 0.0 or F[FL.ABORT_PHASE] != 0.0 or n == 0 or F[FL.STATUS] != _RUNNING:
+    if F[FL.HAS_ORIGIN] == 0.0 or F[FL.ABORT_PHASE] != 0.0 or n == 0 or F[FL.STATUS] != RUNNING:
         return WAKE
-    F[FL.HDG_OWNER] = _NONE
-    F[FL.PITCH_OWNER] = _NONE
-    F[FL.BPUMP_OWNER] = _NONE
-    F[FL.WANT_FIN_VALUE] = math.nan
-    F[FL.SURFACE_KIT] = 0.0
-    F[FL.X_HIT_A_WAYPOINT] = 0.0
+    reset_requests(F)
     for j in range(n):
         st = BS[j, B.STATE]
         if BK[j] == B.KIND_UNKNOWN and st != B.DONE:
@@ -89,7 +82,7 @@ def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray
                 r = leg_once_step(F, BS, j)
             if r != OK:
                 return WAKE
-    if F[FL.HDG_OWNER] == _NONE and F[FL.PITCH_OWNER] == _NONE and F[FL.BPUMP_OWNER] == _NONE:
+    if F[FL.HDG_OWNER] == FL.NO_OWNER and F[FL.PITCH_OWNER] == FL.NO_OWNER and F[FL.BPUMP_OWNER] == FL.NO_OWNER:
         F[FL.IDLE_CYCLES] += 1.0
         if F[FL.IDLE_CYCLES] >= 3.0:
             return WAKE  # the stack-idle mission end

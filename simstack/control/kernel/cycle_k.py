@@ -21,6 +21,7 @@ from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel import io_layout as IO
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
+from simstack.control.kernel.behavior_api_k import reset_requests
 from simstack.control.kernel.behaviors_k import behaviors_step
 from simstack.control.kernel.dr_k import dr_step
 from simstack.jit import njit
@@ -29,8 +30,6 @@ __all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "ab
 
 OK = 0  #: the cycle was flown
 WAKE = 1  #: the Python flight software must fly this cycle (the caller restores the arrays first)
-NO_OWNER = -1.0
-HOLDER = -2.0  #: the flight software's own requests (flight._Holder)
 GPS_INVALID = 69696969.0  #: DDMM: what the receiver reports without a fix (flight._GPS_INVALID)
 
 
@@ -120,12 +119,7 @@ def abort_step(F: np.ndarray) -> int:
     """FlightSoftware._behaviors_step in the abort sequence (_abort_step) while it reports nothing:
     the climb at full buoyancy, nose up on the servo, fin centred (phase 1), then the wait at the
     surface (phase 2). WAKE where Python reports: reaching the surface, the end (a fix or 300 s)."""
-    F[L.HDG_OWNER] = NO_OWNER
-    F[L.PITCH_OWNER] = NO_OWNER
-    F[L.BPUMP_OWNER] = NO_OWNER
-    F[L.WANT_FIN_VALUE] = math.nan
-    F[L.SURFACE_KIT] = 0.0
-    F[L.X_HIT_A_WAYPOINT] = 0.0
+    reset_requests(F)
     if F[L.ABORT_PHASE] == 1.0:
         if F[L.M_DEPTH] <= F[L.U_REQD_DEPTH_AT_SURFACE]:
             return WAKE  # the surfacing (an event)
@@ -135,12 +129,12 @@ def abort_step(F: np.ndarray) -> int:
         F[L.SURFACE_KIT] = 1.0
         if F[L.GPS_FIX] != 0.0 or F[L.T] - F[L.ABORT_T_SURFACE] >= 300.0:
             return WAKE  # aborted: the mission's end
-    F[L.BPUMP_OWNER] = HOLDER
+    F[L.BPUMP_OWNER] = L.HOLDER
     F[L.BPUMP_VALUE] = F[L.PUMP_MAX]
-    F[L.PITCH_OWNER] = HOLDER
+    F[L.PITCH_OWNER] = L.HOLDER
     F[L.PITCH_MODE] = mode
     F[L.PITCH_VALUE] = value
-    F[L.HDG_OWNER] = HOLDER
+    F[L.HDG_OWNER] = L.HOLDER
     F[L.WANT_FIN_VALUE] = 0.0
     return OK
 
@@ -151,9 +145,9 @@ def _heading(F: np.ndarray, dt: float) -> None:
     (integrals cleared when the owner changes, held at the surface and while inflecting)."""
     ho = F[L.HDG_OWNER]
     w = F[L.WANT_FIN_VALUE]
-    if ho == NO_OWNER or w == w:
-        F[L.C_FIN] = 0.0 if ho == NO_OWNER else w
-        F[L.AP_OWNER] = NO_OWNER
+    if ho == L.NO_OWNER or w == w:
+        F[L.C_FIN] = 0.0 if ho == L.NO_OWNER else w
+        F[L.AP_OWNER] = L.NO_OWNER
         ap_reset(F)
     else:
         if F[L.AP_OWNER] != ho:
@@ -195,14 +189,14 @@ def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
     the cycle closed (owners remembered, cycle counted) and the commands into ``C``. WAKE when the
     mission is no longer running (Python reports its end)."""
     _heading(F, dt)
-    if F[L.BPUMP_OWNER] != NO_OWNER:
+    if F[L.BPUMP_OWNER] != L.NO_OWNER:
         v = F[L.BPUMP_VALUE]
         pm = F[L.PUMP_MAX]
         F[L.C_DE_OIL_VOL] = pm if v > pm else (-pm if v < -pm else v)
     if F[L.X_INFLECTING] != 0.0 and F[L.T] - F[L.T_INFLECTION] > 3.0 * F[L.U_CYCLE_TIME] \
             and abs(F[L.M_OIL] - F[L.C_DE_OIL_VOL]) < 15.0:
         F[L.X_INFLECTING] = 0.0
-    if F[L.PITCH_OWNER] != NO_OWNER:
+    if F[L.PITCH_OWNER] != L.NO_OWNER:
         _pitch(F)
     on = 1.0 if F[L.SURFACE_KIT] != 0.0 else 0.0
     F[L.C_GPS_ON] = on

@@ -50,6 +50,8 @@ M_PER_LAT = 35  #: m/deg
 M_PER_LON = 36  #: m/deg
 
 # -- the behaviour interface (what behaviours request and read; owners are positions in fs.cycle_list, -1 none, -2 the flight software's own holder)
+NO_OWNER = -1.0  #: an owner field's value: no behaviour holds the control (Python's None)
+HOLDER = -2.0  #: an owner field's value: the flight software's own requests (flight._Holder)
 M_DIST_TO_WPT = 37  #: m (-1 none)
 X_HIT_A_WAYPOINT = 38  #: 0/1
 T_LAST_COMMS = 39  #: s

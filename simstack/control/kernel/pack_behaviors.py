@@ -19,6 +19,7 @@ import numpy as np
 from simstack.control.behaviors import (Abend, ClimbTo, DiveTo, DriftAtDepth, GotoList, GotoWpt, HeadingList,
                                         NopCmds, PrepareToDive, SetHeading, Surface, Yo)
 from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel import fs_layout as FL
 
 __all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors", "owner_code", "owner_from_code"]
 
@@ -105,18 +106,18 @@ def owner_code(cycle_list: Sequence[Any], owner: Any) -> float:
     """A control's owner as the arrays hold it: its position in ``cycle_list``, -1 None, -2 any other
     (the flight software's own holder)."""
     if owner is None:
-        return -1.0
+        return FL.NO_OWNER
     for j, b in enumerate(cycle_list):
         if b is owner:
             return float(j)
-    return -2.0
+    return FL.HOLDER
 
 
 def owner_from_code(cycle_list: Sequence[Any], code: float) -> Any:
     """The owner object of a position code (the inverse of :func:`owner_code`)."""
-    if code == -1.0:
+    if code == FL.NO_OWNER:
         return None
-    if code == -2.0:
+    if code == FL.HOLDER:
         from simstack.control.flight import _Holder  # the flight software's own requests (first fix, abort)
         return _Holder
     return cycle_list[int(code)]

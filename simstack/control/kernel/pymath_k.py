@@ -1,6 +1,10 @@
-"""Python's own float functions that the C library does not give bit for bit, compiled.
+"""Python's own float operations that numba would compute otherwise, compiled: ``x ** 2``, ``math.hypot``.
 
-Why: the kernels must give the Python reference's floats exactly. ``math.hypot`` is not libm's
+Why: the kernels (the driver's and the flight software's) must give the Python reference's floats
+exactly. CPython computes ``x ** 2`` for a float as libm ``pow(x, 2.0)``, and glibc's pow is not
+correctly rounded: it differs from ``x * x`` in the last bit for about 1 value in 1,000 (2e6 random
+values, glibc 2.36); numba (LLVM) folds a constant exponent into ``x * x``. :func:`py_square` hands
+pow an exponent LLVM cannot see is constant, and so gets libm's pow like CPython. ``math.hypot`` is not libm's
 ``hypot``: CPython (3.10, 3.11) computes it with ``vector_norm`` of Modules/mathmodule.c (power-of-two
 scaling, Veltkamp-Dekker squares, compensated sums and a correction of the square root), and glibc's
 ``hypot`` -- what numba's ``math.hypot`` calls -- differs from it in the last bit for some inputs
@@ -14,7 +18,7 @@ import math
 
 from simstack.jit import njit
 
-__all__ = ["py_hypot"]
+__all__ = ["py_hypot", "py_square"]
 
 _T27 = 134217729.0  # ldexp(1.0, 27) + 1.0: the Veltkamp split
 
@@ -81,3 +85,15 @@ def py_hypot(a: float, b: float) -> float:
     frac3 += (oldcsum - csum) + x
     x = csum - 1.0 + (frac1 + frac2 + frac3)
     return (h + x / (2.0 * h)) / scale
+
+
+@njit
+def py_square(x: float) -> float:
+    """``x ** 2`` bit for bit as CPython computes it (libm pow(x, 2.0)), compiled or not.
+
+    The exponent is ``2.0 + (x - x)``: exactly 2.0 for a finite ``x`` (x - x is +0.0), yet not a
+    constant to the compiler. inf and nan (x - x is nan) square as x * x: inf and nan, as pow."""
+    d = x - x
+    if d == 0.0:
+        return x ** (2.0 + d)
+    return x * x
