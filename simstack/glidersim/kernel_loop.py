@@ -179,8 +179,9 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
     step_s, t_max, every = RN[RN_STEP_S], RN[RN_T_MAX], int(RN[RN_TRUTH_EVERY])
     for _ in range(n_max):
         D0[:] = D
-        Q0[:] = Q
-        PLAN0[:] = PLAN
+        nq = int(D[L.Q_LEN])  # (rows past the queue's length are not state: nothing reads them)
+        Q0[:nq] = Q[:nq]
+        PLAN0[:L.PLAN_ROWS] = PLAN[:L.PLAN_ROWS]  # (the request rows are the caller's, never restored)
         F0[:] = F
         BS0[:] = BS
         RN0[:] = RN
@@ -223,7 +224,7 @@ def fly_cycles(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLA
         if status != L.OK:
             asked = PLAN[L.PLAN_REQ, 0] == L.REQ_ASKED
             D[:] = D0
-            Q[:] = Q0
+            Q[:nq] = Q0[:nq]
             PLAN[:L.PLAN_ROWS] = PLAN0[:L.PLAN_ROWS]  # (the request rows stay: the caller answers them)
             F[:] = F0
             BS[:] = BS0
