@@ -118,18 +118,24 @@ def digest(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def flights(tmp: Path, engine: str = "python") -> dict[str, dict[str, np.ndarray]]:
-    """Fly both references; {"nsb3": arrays, "table11": arrays} (Table XI adds its plan and DR list).
+def flights(tmp: Path, engine: str = "python", only: tuple[str, ...] = ("nsb3", "table11")
+            ) -> dict[str, dict[str, np.ndarray]]:
+    """Fly the references named in ``only``; {"nsb3": arrays, "table11": arrays} (Table XI adds its
+    plan and DR list).
 
     ``engine``: the Python engine by default, the reference the records are stored from (the compiled
     one is held to the same records by tests/test_kernel_records.py)."""
-    nsb3 = numeric_arrays(fly_nsb3(engine=engine))
-    res, extra = fly_table11(tmp, engine=engine)
-    t11 = numeric_arrays(res, TABLE11_EVERY)
-    t11.update({f"__{k}": v for k, v in extra.items()})
-    events = [f"{t:.6f}:{kind}" for t, kind, _ in res.events]
-    t11["__n_events"] = np.array([len(events)], float)
-    return {"nsb3": nsb3, "table11": t11}
+    out: dict[str, dict[str, np.ndarray]] = {}
+    if "nsb3" in only:
+        out["nsb3"] = numeric_arrays(fly_nsb3(engine=engine))
+    if "table11" in only:
+        res, extra = fly_table11(tmp, engine=engine)
+        t11 = numeric_arrays(res, TABLE11_EVERY)
+        t11.update({f"__{k}": v for k, v in extra.items()})
+        events = [f"{t:.6f}:{kind}" for t, kind, _ in res.events]
+        t11["__n_events"] = np.array([len(events)], float)
+        out["table11"] = t11
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -137,12 +143,18 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", action="store_true", help=f"store the records in {STORE.name}")
+    ap.add_argument("--out", type=Path, help="save the flown records here (.npz) instead, to compare elsewhere")
+    ap.add_argument("--only", choices=("nsb3", "table11"), help="fly one of the two references")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        got = flights(Path(tmp))
+        got = flights(Path(tmp), only=(args.only,) if args.only else ("nsb3", "table11"))
     flat = {f"{flight}/{k}": v for flight, arrs in got.items() for k, v in arrs.items()}
     for flight, arrs in got.items():
         print(f"{flight}: {len(arrs)} fields, {len(next(iter(arrs.values())))} rows, sha256 {digest(arrs)}")
+    if args.out:
+        np.savez(args.out, **flat)
+    if args.write and args.only:
+        ap.error("--write stores both flights: drop --only")
     if args.write:
         np.savez_compressed(STORE, **flat)
         print(f"wrote {STORE} ({STORE.stat().st_size / 1e6:.2f} MB)")
