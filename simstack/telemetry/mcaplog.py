@@ -7,10 +7,20 @@ other without a table): ``simstack/<glider>/state`` (schema simstack.State),
 encoded with a ``jsonschema`` schema. Log and publish times are nanoseconds of
 *simulation* time since 1970 UTC (the mission's start date plus ``t_s``).
 
-A run killed midway must leave a readable file: chunks are small and flushed
-after ``flush_every_messages`` messages or ``flush_interval_s`` of wall time,
-and the file flushed to the OS each time, so what is lost is at most the chunk in progress.
-:func:`read_log` reads such a file up to its last complete chunk.
+A run killed midway (SIGKILL) or stopped by a full disk must leave a file the
+``mcap`` library's standard reader reads: chunks are small and closed after
+``flush_every_messages`` messages or ``flush_interval_s`` of wall time, and
+every closed chunk goes to the OS in one write together with a *trailer* --
+an empty DataEnd, a Footer without summary, the magic -- which the next
+chunk overwrites. Between writes the file is therefore always a complete
+MCAP file without summary section, which ``mcap.reader.make_reader(f)``
+reads through (its seeking reader falls back to reading the data section in
+order when the footer points to no summary); what is lost is the chunk in
+progress. A write that fails (ENOSPC, EFBIG) puts the last trailer back, so
+the file stays readable up to its last complete chunk, and raises.
+A file cut inside a write (or written by an older simstack, without
+trailers) has no footer: :func:`read_log` still reads it up to its last
+complete chunk, and ``simstack recover`` rewrites it as a valid file.
 """
 
 from __future__ import annotations
@@ -26,15 +36,15 @@ from bisect import bisect_left
 from itertools import accumulate
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.reader import NonSeekingReader
 from mcap.records import (
-    Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset,
+    Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata, MetadataIndex,
+    Schema, Statistics, SummaryOffset,
 )
 
 from . import schema as S
@@ -62,6 +72,29 @@ _MSG_HEAD = struct.Struct("<BQHIQQ")
 _IDX_HEAD = struct.Struct("<BQHI")
 
 
+def _record_bytes(*recs) -> bytes:
+    b = RecordBuilder()
+    for r in recs:
+        r.write(b)
+    return b.end()
+
+
+#: what ends the file between chunk writes: a data section with no CRC, a footer with no
+#: summary (``summary_start`` 0: readers then read the data section in order), the magic
+TRAILER = _record_bytes(DataEnd(data_section_crc=0), Footer(summary_start=0, summary_offset_start=0, summary_crc=0)) + MAGIC
+
+
+def _write_all(out, data: bytes) -> None:
+    """Every byte of ``data`` (a raw file may take a write in parts), then flushed to the OS."""
+    view = memoryview(data)
+    while view:
+        n = out.write(view)
+        if n is None:  # a non-blocking stream: not what a log is written to
+            raise OSError(f"short write to {getattr(out, 'name', 'the stream')}")
+        view = view[n:]
+    out.flush()
+
+
 class ChunkedWriter:
     """An MCAP writer for many small messages: zstd chunks, message indexes, summary.
 
@@ -76,12 +109,23 @@ class ChunkedWriter:
     own record class, so the layout is the library's. Files are read back by
     the library's readers in the tests. ``zstd_level`` 1: on simstack's JSON
     states it compresses as well as level 3 (~7x) in 60 % of the time.
+
+    Records are collected in memory and written when a chunk closes (or at
+    :meth:`flush` / :meth:`finish`), in one write at the end of the data so far
+    followed by :data:`TRAILER`: the stream (seekable) holds a valid MCAP file
+    after every such write. ``committed_messages`` / ``committed_end_time``:
+    what the file holds for sure (the messages of the chunks written).
     """
 
     def __init__(self, stream, *, chunk_size: int = 256 * 1024, profile: str = "", library: str = LIBRARY,
                  zstd_level: int = 1):
         self._out = stream
-        self._pos = 0
+        self._pos = 0  # where the next record lands in the file
+        self._pending = bytearray()  # records not written yet (they go at _data_end)
+        self._data_end = 0  # the end of the records written; a trailer follows them
+        self._trailer_written = False
+        self.committed_messages = 0
+        self.committed_end_time = 0
         self.chunk_size = int(chunk_size)
         self._zstd = zstandard.ZstdCompressor(level=zstd_level)
         self._schemas: list[Schema] = []
@@ -100,10 +144,46 @@ class ChunkedWriter:
         self.chunk_count = 0
         self._write(MAGIC)
         self._record(Header(profile=profile, library=library))
+        self._commit()  # a run killed before its first chunk leaves a valid, empty file
 
     def _write(self, data) -> None:
-        self._out.write(data)
+        self._pending += data
         self._pos += len(data)
+
+    def _commit(self, tail: bytes = TRAILER) -> None:
+        """Write the pending records and ``tail`` over the last trailer, in one write.
+
+        On an OSError (a full disk, a file size limit) the last trailer is put
+        back -- into bytes the file already had, so it needs no new space -- and
+        the error raised: the file stays valid up to the last chunk written.
+        """
+        out = self._out
+        try:
+            out.seek(self._data_end)
+            _write_all(out, bytes(self._pending) + tail)
+        except OSError:
+            self._restore()
+            raise
+        self._data_end += len(self._pending)
+        self._pending = bytearray()
+        self._trailer_written = bool(tail)
+        # (commits happen with no chunk open: every message counted is in the file)
+        self.committed_messages = self.message_count
+        self.committed_end_time = self._t1
+
+    def _restore(self) -> None:
+        """After a failed write: the file as it was before it (best effort; raises nothing)."""
+        out = self._out
+        try:
+            if self._trailer_written:
+                out.truncate(self._data_end + len(TRAILER))
+                out.seek(self._data_end)
+                _write_all(out, TRAILER)
+            else:
+                out.truncate(self._data_end)
+        except (OSError, ValueError):
+            pass
+        self._pos = self._data_end + len(self._pending)
 
     def _record(self, rec) -> tuple[int, int]:
         """Write one library record at the current position; (offset, length)."""
@@ -227,11 +307,13 @@ class ChunkedWriter:
         self._chunk = bytearray()
         self._chunk_index = {}
         self._chunk_t0, self._chunk_t1 = None, 0
+        self._commit()
 
     def flush(self) -> None:
         """Close the chunk in progress and hand everything to the OS."""
         self.finish_chunk()
-        self._out.flush()
+        if self._pending:
+            self._commit()
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         off, length = self._record(Metadata(name=name, metadata=dict(data)))
@@ -273,7 +355,15 @@ class ChunkedWriter:
             self._record(o)
         self._record(Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=0))
         self._write(MAGIC)
-        self._out.flush()
+        self._commit(tail=b"")  # over the last trailer, which is shorter than a summary and footer
+        self._out.truncate(self._data_end)
+
+
+def _utc(ns: int) -> str:
+    """A log time (ns since 1970 UTC) as text."""
+    import datetime as _dt
+
+    return _dt.datetime.fromtimestamp(ns / 1e9, _dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
 
 
 class McapLog:
@@ -282,6 +372,12 @@ class McapLog:
     Topics are registered on first use (:meth:`add`); the writer is flushed
     (chunk closed, bytes handed to the OS) every ``flush_every_messages``
     messages or ``flush_interval_s`` wall seconds (:meth:`maybe_flush`).
+
+    A write that fails (a full disk, a file size limit: any OSError) stops the
+    log, it does not stop the caller: ``error`` then holds one line naming the
+    file, the error and what the file keeps, ``on_error`` (if given) is called
+    with it once, and every later call is a no-op. The file is left readable up
+    to its last complete chunk (see the module's docstring).
     """
 
     def __init__(
@@ -291,13 +387,17 @@ class McapLog:
         chunk_size: int = 256 * 1024,
         flush_every_messages: int = 1000,
         flush_interval_s: float = 1.0,
+        on_error: Callable[[str], None] | None = None,
     ):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        # Writer.flush() flushes this file too: a chunk flushed is in the OS's hands,
-        # a SIGKILL cannot lose it (raw unbuffered writes may be partial: not used)
-        self._file = open(self.path, "wb")
-        self._writer = ChunkedWriter(self._file, chunk_size=chunk_size, profile=PROFILE, library=LIBRARY)
+        # each closed chunk is in the OS's hands with a trailer after it: a SIGKILL cannot lose it
+        self._file = open(self.path, "wb", buffering=0)  # a chunk and its trailer: one write
+        try:
+            self._writer = ChunkedWriter(self._file, chunk_size=chunk_size, profile=PROFILE, library=LIBRARY)
+        except BaseException:
+            self._file.close()
+            raise
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._seq: dict[int, int] = {}
@@ -307,6 +407,24 @@ class McapLog:
         self._t_flush = time.monotonic()
         self.messages = 0
         self.closed = False
+        self.error: str | None = None
+        self.on_error = on_error
+
+    @property
+    def kept_messages(self) -> int:
+        """Messages the file holds for sure: those of the chunks written."""
+        return self._writer.committed_messages
+
+    def _fail(self, e: OSError) -> None:
+        """Stop the log after a failed write: one line, said once."""
+        if self.error is not None:
+            return
+        w = self._writer
+        kept = f"{w.committed_messages} messages" + (f" up to {_utc(w.committed_end_time)}" if w.committed_messages else "")
+        self.error = (f"MCAP log {self.path}: {e.strerror or e} (errno {e.errno}); logging stopped, "
+                      f"the file keeps {kept}")
+        if self.on_error is not None:
+            self.on_error(self.error)
 
     def channel(self, topic: str) -> int:
         """Channel id of ``topic``, registering schema and channel on first use."""
@@ -322,9 +440,14 @@ class McapLog:
 
     def add(self, channel_id: int, log_ns: int, data: bytes) -> None:
         """One message; ``log_ns`` = simulation time, ns since 1970 UTC."""
+        if self.error is not None:
+            return
         seq = self._seq[channel_id]
         self._seq[channel_id] = seq + 1
-        self._writer.add_message(channel_id, log_ns, data, log_ns, seq)
+        try:
+            self._writer.add_message(channel_id, log_ns, data, log_ns, seq)
+        except OSError as e:
+            return self._fail(e)
         self.messages += 1
         self._since_flush += 1
         if self._since_flush >= self.flush_every_messages:
@@ -336,7 +459,7 @@ class McapLog:
         seq = self._seq
         n = len(datas)
         i = 0
-        while i < n:
+        while i < n and self.error is None:
             j = min(n, i + max(1, self.flush_every_messages - self._since_flush))
             cids = channel_ids[i:j]
             seqs = []
@@ -344,7 +467,10 @@ class McapLog:
                 v = seq[c]
                 seqs.append(v)
                 seq[c] = v + 1
-            self._writer.add_messages(list(cids), list(log_ns[i:j]), list(datas[i:j]), seqs)
+            try:
+                self._writer.add_messages(list(cids), list(log_ns[i:j]), list(datas[i:j]), seqs)
+            except OSError as e:
+                return self._fail(e)
             self.messages += j - i
             self._since_flush += j - i
             if self._since_flush >= self.flush_every_messages:
@@ -357,25 +483,37 @@ class McapLog:
             self.flush()
 
     def flush(self) -> None:
-        self._writer.flush()
+        if self.error is not None:
+            return
+        try:
+            self._writer.flush()
+        except OSError as e:
+            return self._fail(e)
         self._since_flush = 0
         self._t_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: Mapping[str, Any]) -> None:
         """A metadata record (string -> string map); values that are not strings are JSON-encoded."""
-        self._writer.add_metadata(name, {str(k): v if isinstance(v, str) else json.dumps(S.jsonable(v)) for k, v in data.items()})
+        if self.error is None:
+            self._writer.add_metadata(name, {str(k): v if isinstance(v, str) else json.dumps(S.jsonable(v))
+                                             for k, v in data.items()})
 
     def add_attachment(self, name: str, data: bytes, media_type: str = "text/plain", log_ns: int = 0) -> None:
         """A file attached to the log (mission files, run configuration)."""
-        self._writer.add_attachment(create_time=log_ns, log_time=log_ns, name=name, media_type=media_type, data=data)
+        if self.error is None:
+            self._writer.add_attachment(create_time=log_ns, log_time=log_ns, name=name, media_type=media_type, data=data)
 
     def close(self) -> None:
-        """Write the summary section and close the file (idempotent)."""
+        """Write the summary section and close the file (idempotent; after a failed write the
+        file is closed as it is, readable up to its last complete chunk)."""
         if self.closed:
             return
         self.closed = True
         try:
-            self._writer.finish()
+            if self.error is None:
+                self._writer.finish()
+        except OSError as e:
+            self._fail(e)
         finally:
             self._file.close()
 
@@ -391,7 +529,11 @@ class LogMessage:
 
 @dataclass
 class LogContents:
-    """Everything read from a simstack MCAP file (see :func:`read_log`)."""
+    """Everything read from a simstack MCAP file (see :func:`read_log`).
+
+    ``complete``: the file has its summary section (the run closed its log);
+    False for a run killed or stopped by a full disk, with the reason in ``error``.
+    """
 
     path: Path
     messages: list[LogMessage] = field(default_factory=list)
@@ -404,45 +546,63 @@ class LogContents:
         return sorted({m.topic for m in self.messages})
 
 
-def iter_log(path: str | os.PathLike, contents: LogContents | None = None) -> Iterator[LogMessage]:
-    """Messages in file order; a truncated tail (killed run) ends the iteration
-    quietly, recording ``complete=False`` and the reason in ``contents``."""
+#: why a file without summary section is not complete
+NO_SUMMARY = "no summary section: the run that wrote it did not close it (killed, or its disk full)"
+
+
+def _records(path: Path, contents: LogContents) -> Iterator[Any]:
+    """The file's records in order (chunks opened into their messages); a cut or damaged
+    tail ends the iteration quietly, recording ``complete=False`` and why in ``contents``."""
+    from mcap.stream_reader import StreamReader
+
+    summary = False
     with open(path, "rb") as f:
-        reader = NonSeekingReader(f)
         try:
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
-                yield LogMessage(
-                    channel.topic, schema.name if schema else "", message.log_time, message.sequence, message.data
-                )
-        except (McapError, EOFError, ValueError, OSError) as e:  # truncated record / chunk
-            if contents is not None:
-                contents.complete = False
-                contents.error = f"{type(e).__name__}: {e}"
+            for rec in StreamReader(f, record_size_limit=1 << 30).records:
+                if isinstance(rec, Footer):
+                    summary = rec.summary_start != 0
+                yield rec
+        except (McapError, EOFError, ValueError, OSError, struct.error, zstandard.ZstdError) as e:  # a cut record or chunk
+            contents.complete = False
+            contents.error = f"cut short after the last complete chunk ({type(e).__name__}: {e})"
+            return
+    if not summary:
+        contents.complete = False
+        contents.error = NO_SUMMARY
+
+
+def iter_log(path: str | os.PathLike, contents: LogContents | None = None) -> Iterator[LogMessage]:
+    """Messages in file order, up to the last complete chunk of a cut file (see :func:`read_log`)."""
+    out = contents if contents is not None else LogContents(path=Path(path))
+    schemas: dict[int, str] = {}
+    topics: dict[int, tuple[str, str]] = {}
+    for rec in _records(Path(path), out):
+        if isinstance(rec, Message):
+            if rec.channel_id in topics:
+                topic, sname = topics[rec.channel_id]
+                yield LogMessage(topic, sname, rec.log_time, rec.sequence, rec.data)
+        elif isinstance(rec, Schema):
+            schemas[rec.id] = rec.name
+        elif isinstance(rec, Channel):
+            topics[rec.id] = (rec.topic, schemas.get(rec.schema_id, ""))
+        elif isinstance(rec, Metadata):
+            out.metadata[rec.name] = dict(rec.metadata)
+        elif isinstance(rec, Attachment):
+            out.attachments[rec.name] = rec.data
 
 
 def read_log(path: str | os.PathLike) -> LogContents:
-    """Read a simstack MCAP file, tolerating a truncated tail (then ``complete`` is False).
+    """Read a simstack MCAP file: messages, metadata and attachments, in one pass.
 
-    Raises ValueError naming the file if it is not an MCAP file at all.
+    A file cut short (a killed run, a full disk) is read up to its last complete
+    chunk; then ``complete`` is False and ``error`` says why. Raises ValueError
+    naming the file if it is not an MCAP file at all.
     """
     path = Path(path)
     with open(path, "rb") as f:
         magic = f.read(8)
-    if magic != b"\x89MCAP0\r\n":
+    if magic != MAGIC:
         raise ValueError(f"{path}: not an MCAP file")
     out = LogContents(path=path)
     out.messages = list(iter_log(path, out))
-    if out.complete:
-        with open(path, "rb") as f:
-            reader = NonSeekingReader(f)
-            try:
-                out.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-            except (McapError, EOFError, ValueError):
-                pass
-        with open(path, "rb") as f:
-            reader = NonSeekingReader(f)
-            try:
-                out.attachments = {a.name: a.data for a in reader.iter_attachments()}
-            except (McapError, EOFError, ValueError):
-                pass
     return out

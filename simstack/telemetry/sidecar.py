@@ -127,6 +127,7 @@ class Sink:
                 self.log = McapLog(
                     cfg.mcap_path, chunk_size=cfg.chunk_size,
                     flush_every_messages=cfg.flush_every_messages, flush_interval_s=cfg.flush_interval_s,
+                    on_error=self._log_failed,
                 )
                 self._cids = [self.log.channel(k) for k in self.keys]
             except OSError as e:  # no log, but the run is still published
@@ -135,6 +136,11 @@ class Sink:
                 print(f"simstack telemetry: cannot write the MCAP log {self.report['mcap_error']}", file=sys.stderr, flush=True)
         if cfg.zenoh:
             self._start_zenoh()
+
+    def _log_failed(self, message: str) -> None:
+        """The MCAP log stopped (a full disk ...): said once, here; the run goes on publishing."""
+        self.report["mcap_error"] = message
+        print(f"simstack telemetry: {message}", file=sys.stderr, flush=True)
 
     # -- zenoh ---------------------------------------------------------------
     # Publishing runs on its own thread with a bounded queue: opening a session
@@ -390,11 +396,9 @@ class Sink:
 
     def close(self) -> None:
         if self.log is not None:
+            self.log.close()  # a failed write is in report["mcap_error"] (_log_failed)
             self.report["mcap_messages"] = self.log.messages
-            try:
-                self.log.close()
-            except OSError as e:  # a full disk, a file size limit: the run must hear of it
-                self.report["mcap_error"] = f"{self.cfg.mcap_path}: {e.strerror or e}"
+            self.report["mcap_kept_messages"] = self.log.kept_messages
         if self.cfg.zenoh:
             with self._zcv:
                 self._zdeadline = time.monotonic() + self.cfg.drain_s
