@@ -36,6 +36,7 @@ import numpy as np
 
 from simstack.dinkum.names import DinkumName, fileopen_time_str
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
+from simstack.logtargets import write_whole
 from simstack.textio import TextFileError, read_lines
 
 __all__ = ["DbaFile", "write_dba", "read_dba"]
@@ -122,16 +123,13 @@ def write_dba(
         )
         for s in sensors
     ]
-    path = directory / f"{name.padded_filename}.dba"
-    with open(path, "w", encoding="ascii", newline="\n") as f:
-        for k, v in tags:
-            f.write(f"{k}: {v}\n")
-        f.write(" ".join(s.name for s in sensors) + " \n")
-        f.write(" ".join(s.unit for s in sensors) + " \n")
-        f.write(" ".join(str(s.nbytes) for s in sensors) + " \n")
-        for row in zip(*cols):
-            f.write(" ".join(row) + " \n")
-    return path
+    lines = [f"{k}: {v}\n" for k, v in tags]
+    lines.append(" ".join(s.name for s in sensors) + " \n")
+    lines.append(" ".join(s.unit for s in sensors) + " \n")
+    lines.append(" ".join(str(s.nbytes) for s in sensors) + " \n")
+    lines.extend(" ".join(row) + " \n" for row in zip(*cols))
+    # whole or not at all: a full disk leaves no cut file
+    return write_whole(directory / f"{name.padded_filename}.dba", "".join(lines).encode("ascii"))
 
 
 def read_dba(path: str | Path) -> DbaFile:

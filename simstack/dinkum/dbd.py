@@ -23,7 +23,6 @@ Values are given per cycle as float arrays; NaN means "not updated this cycle".
 
 from __future__ import annotations
 
-import os
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 
 from simstack.dinkum.names import DinkumName, fileopen_time_str
 from simstack.dinkum.sensor_list import SensorList
+from simstack.logtargets import write_whole
 
 __all__ = ["ENCODING_VER", "KNOWN_BYTES", "WrittenFile", "encode_cycles", "dbd_header", "write_dbd", "ENG_EXTENSIONS"]
 
@@ -217,11 +217,7 @@ def write_dbd(
     crc = sensor_list.crc
     cac_path = cache / f"{crc}.cac"
     if not cac_path.exists():
-        tmp = cac_path.with_suffix(f".cac.{os.getpid()}.tmp")  # two runs into one folder: one tmp each
-        tmp.write_text(sensor_list.cac_text(), encoding="ascii")
-        tmp.replace(cac_path)
-    path = directory / f"{name.padded_filename}.{ext}"
-    with open(path, "wb") as f:
-        f.write(header.encode("ascii"))
-        f.write(body)
+        write_whole(cac_path, sensor_list.cac_text().encode("ascii"))
+    # whole or not at all: a full disk leaves no cut file dbdreader cannot open
+    path = write_whole(directory / f"{name.padded_filename}.{ext}", header.encode("ascii") + body)
     return WrittenFile(path=path, cac_path=cac_path, crc=crc, cycles=len(t), factored=factored)

@@ -170,6 +170,9 @@ class DinkumLogger(NullObserver):
         self._segment = 0
         self._settings: dict[str, Any] = {}
         self._consts: dict[str, float] = {}
+        #: ``error``: set (one line) when a file could not be written; the logger then stops
+        self.report: dict[str, Any] = {}
+        self._stopped = False
 
     # -- RunObserver ---------------------------------------------------------
     def on_start(self, meta: Mapping[str, Any]) -> None:
@@ -194,6 +197,8 @@ class DinkumLogger(NullObserver):
         self.glider = "".join(c if (c.isalnum() or c == "_") else "_" for c in self.glider)
 
     def on_cycle(self, t_s: float, state: Mapping[str, Any]) -> None:
+        if self._stopped:
+            return
         if self._sensors is None:
             self._setup(state)
         fields = getattr(state, "fields", None)
@@ -258,11 +263,11 @@ class DinkumLogger(NullObserver):
 
     def on_event(self, t_s: float, kind: str, detail: Mapping[str, Any]) -> None:
         if kind in self.segment_on and self._cycles_open():
-            self._close_segment()
+            self._write_segment()
 
     def on_end(self, summary: Mapping[str, Any]) -> None:
         if self._cycles_open():
-            self._close_segment()
+            self._write_segment()
         odd = sorted(self.skipped_non_numeric - {"x_behavior"})
         if odd:
             print(f"dinkum: not logged (values are not numbers): {', '.join(odd)}", file=sys.stderr)
@@ -276,7 +281,24 @@ class DinkumLogger(NullObserver):
 
     # -- internals -----------------------------------------------------------
     def _cycles_open(self) -> bool:
-        return bool(self._chunks) or self._nbuf > 0
+        return not self._stopped and (bool(self._chunks) or self._nbuf > 0)
+
+    def _write_segment(self) -> None:
+        """Close the segment; a file that cannot be written (a full disk: any OSError) stops the
+        logger with one line naming it -- every file written is whole (``write_whole``), none is cut."""
+        try:
+            self._close_segment()
+        except OSError as e:
+            self._stopped = True
+            self._chunks, self._buf, self._nbuf = [], None, 0
+            binary = [w.path.name for w in self.written]
+            segs = sorted({p.rsplit("-", 1)[1].split(".")[0] for p in binary + [p.name for p in self.written_dba]})
+            where = f" (segments {segs[0]}-{segs[-1]})" if segs else ""
+            self.report["error"] = (
+                f"Dinkum log {e.filename or self.dbd_dir or self.dba_dir}: {e.strerror or e} (errno {e.errno}); "
+                f"logging stopped, kept {len(binary)} .dbd/.sbd and {len(self.written_dba)} .dba file(s){where}, "
+                "each complete")
+            print(f"simstack: {self.report['error']}", file=sys.stderr, flush=True)
 
     def _setup(self, state: Mapping[str, Any]) -> None:
         """Fix the sensor list at the first cycle: the table's sensors the state carries, then unknown keys.
