@@ -291,13 +291,16 @@ class DinkumLogger(NullObserver):
         except OSError as e:
             self._stopped = True
             self._chunks, self._buf, self._nbuf = [], None, 0
-            binary = [w.path.name for w in self.written]
-            segs = sorted({p.rsplit("-", 1)[1].split(".")[0] for p in binary + [p.name for p in self.written_dba]})
-            where = f" (segments {segs[0]}-{segs[-1]})" if segs else ""
+            kept = [w.path for w in self.written] + list(self.written_dba)
+            counts: dict[str, int] = {}
+            for p in kept:
+                counts[p.suffix] = counts.get(p.suffix, 0) + 1
+            segs = sorted({p.stem.rsplit("-", 1)[1] for p in kept})
+            what = (", ".join(f"{n} {ext}" for ext, n in counts.items()) + f" file(s) of segments {segs[0]}-{segs[-1]},"
+                    " each complete") if kept else "no file"
             self.report["error"] = (
                 f"Dinkum log {e.filename or self.dbd_dir or self.dba_dir}: {e.strerror or e} (errno {e.errno}); "
-                f"logging stopped, kept {len(binary)} .dbd/.sbd and {len(self.written_dba)} .dba file(s){where}, "
-                "each complete")
+                f"logging stopped, kept {what}")
             print(f"simstack: {self.report['error']}", file=sys.stderr, flush=True)
 
     def _setup(self, state: Mapping[str, Any]) -> None:
