@@ -22,7 +22,7 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 from simstack.telemetry.mcaplog import McapLog, read_log
-from test_telemetry_support import env, wait_for
+from test_telemetry_support import Listener, env, wait_for
 
 REPO = Path(__file__).resolve().parents[1]
 NSB3 = REPO / "missions" / "comet" / "missions" / "nsb3.mi"
@@ -40,9 +40,10 @@ def _chunk_messages(path: Path) -> int:
     return n
 
 
-def test_a_sigkilled_run_reads_with_make_reader_to_its_last_chunk(tmp_path):
+@pytest.fixture(scope="module")
+def killed_mcap(tmp_path_factory) -> Path:
     """A real paced nsb3 run (simulation and telemetry sidecar) killed -9 once several chunks are on disk."""
-    path = tmp_path / "killed.mcap"
+    path = tmp_path_factory.mktemp("killed") / "killed.mcap"
     proc = subprocess.Popen([*SIMSTACK, "run", str(NSB3), "--no-zenoh", "--speed", "1500", "--max-hours", "24",
                              "--mcap", str(path)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env(), start_new_session=True)
@@ -52,6 +53,11 @@ def test_a_sigkilled_run_reads_with_make_reader_to_its_last_chunk(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
+    return path
+
+
+def test_a_sigkilled_run_reads_with_make_reader_to_its_last_chunk(killed_mcap):
+    path = killed_mcap
     with open(path, "rb") as f:
         reader = make_reader(f)
         got = [(c.topic, m) for _, c, m in reader.iter_messages()]
@@ -62,6 +68,54 @@ def test_a_sigkilled_run_reads_with_make_reader_to_its_last_chunk(tmp_path):
     log = read_log(path)
     assert not log.complete and "did not close it" in log.error and len(log.messages) == len(got)
     assert "run" in log.metadata and "run_config.json" in log.attachments  # written before the first chunk
+
+
+def test_replay_of_a_killed_run_says_it_was_cut_and_replays_every_message(killed_mcap, tmp_path):
+    n = len(read_log(killed_mcap).messages)
+    lis = Listener(tmp_path, "simstack/**", "--count", str(n), "--timeout", "60", name="killed-replay")
+    try:
+        res = subprocess.run([*SIMSTACK, "replay", str(killed_mcap), "--rate", "max", "--connect", lis.endpoint],
+                             capture_output=True, text=True, env=env(), timeout=120)
+        assert res.returncode == 0, res.stderr
+        rc, err = lis.wait()
+    finally:
+        lis.kill()
+    assert rc == 0, err
+    assert f"{n} messages" in res.stderr and "log cut short" in res.stderr and "did not close it" in res.stderr
+    assert len(lis.samples()) == n
+
+
+def test_recover_rewrites_a_file_cut_inside_a_chunk_as_a_complete_one(killed_mcap, tmp_path):
+    """A file cut in the middle of a write (no trailer: what an older simstack or a copy that stopped
+    leaves) -- make_reader refuses it; ``simstack recover`` writes a file it reads, summary and all."""
+    data = killed_mcap.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:len(data) - 20_000])  # inside the last chunk or two
+    with pytest.raises(Exception):
+        list(make_reader(open(cut, "rb")).iter_messages())
+    in_chunks = _chunk_messages(cut)
+    assert in_chunks > 300
+    out = tmp_path / "fixed.mcap"
+    p = subprocess.run([*SIMSTACK, "recover", str(cut), "-o", str(out)], capture_output=True, text=True, env=env(),
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert f"{in_chunks} messages" in p.stderr and "was incomplete" in p.stderr
+    with open(out, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics.message_count == in_chunks
+        got = [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages(log_time_order=False)]
+        assert {m.name for m in reader.iter_metadata()} == {"run"}
+        assert "run_config.json" in {a.name for a in reader.iter_attachments()}
+    want = [(m.topic, m.log_time_ns, m.data) for m in read_log(cut).messages]
+    assert got == want and read_log(out).complete
+    assert cut.read_bytes() == data[:len(data) - 20_000]  # the input is not touched
+    # never over an existing file; a file that is not MCAP is named
+    again = subprocess.run([*SIMSTACK, "recover", str(cut), "-o", str(out)], capture_output=True, text=True, env=env())
+    assert again.returncode == 2 and "exists" in again.stderr and len(again.stderr.strip().splitlines()) == 1
+    (tmp_path / "x.mcap").write_bytes(b"not mcap")
+    bad = subprocess.run([*SIMSTACK, "recover", str(tmp_path / "x.mcap")], capture_output=True, text=True, env=env())
+    assert bad.returncode == 2 and "x.mcap: not an MCAP file" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_a_log_stopped_by_a_failed_write_stays_readable(tmp_path):
@@ -141,3 +195,33 @@ def test_a_full_disk_is_said_once_exits_1_and_leaves_readable_files(tmp_path, li
     assert len(m.get("m_depth")[0]) > 10
     assert not [q for q in tmp_path.rglob("*.tmp")]
     assert {q.stem for q in (tmp_path / "dba").glob("*.dba")} <= {q.stem for q in dbds}
+
+
+def test_listen_record_on_a_full_disk_says_so_once_and_exits_1(tmp_path):
+    """``simstack listen --record`` under a 60 kB file size limit while a run publishes ~1 MB of states."""
+    from simstack.telemetry.observer import telemetry_observers
+    from simstack.telemetry.synthetic import fly_synthetic
+    from test_telemetry_support import free_port
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    rec = tmp_path / "rec.mcap"
+    lis = subprocess.Popen([*SIMSTACK, "listen", "simstack/full1/**", "--listen", endpoint, "--quiet", "--count", "1000",
+                            "--timeout", "120", "--record", str(rec)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(),
+                           preexec_fn=_fsize_limit(60_000))
+    try:
+        assert "subscribed" in lis.stderr.readline()
+        with telemetry_observers(glider="full1", connect=[endpoint]) as obs:
+            fly_synthetic(obs, 1500, speed=8000.0)
+        _, err = lis.communicate(timeout=120)
+    finally:
+        if lis.poll() is None:
+            lis.kill()
+            lis.wait()
+    assert lis.returncode == 1 and "Traceback" not in err, err
+    lines = [ln for ln in err.splitlines() if "File too large" in ln]
+    assert len(lines) == 1 and f"MCAP log {rec}" in lines[0], err
+    with open(rec, "rb") as f:
+        n = sum(1 for _ in make_reader(f).iter_messages())
+    assert f"keeps {n} messages" in lines[0] and n < 1000
+    assert f"1000 samples (count), {n} recorded in {rec}" in err

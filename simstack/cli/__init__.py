@@ -22,7 +22,7 @@ COMMAND_MODULES = (
     "simstack.ocean.cli",          # currents
     "simstack.guidance.cli",       # dr-list, simple-sim
     "simstack.glidersim.cli",      # run, tactical
-    "simstack.telemetry.cli",      # listen, replay, serve
+    "simstack.telemetry.cli",      # listen, replay, recover, serve
     "simstack.experiments.cli",    # experiments
     "simstack.campaign.cli",       # campaign
     "simstack.ensemble.cli",       # ensemble: many members on Dask
@@ -52,6 +52,7 @@ COMMAND_INDEX: dict[str, tuple[str, str]] = {
                  "speed (paper VI.C)"),
     "listen": ("simstack.telemetry.cli", "subscribe to simstack telemetry and print / record it"),
     "replay": ("simstack.telemetry.cli", "republish runs' MCAP logs on Zenoh with their original pacing"),
+    "recover": ("simstack.telemetry.cli", "rewrite a cut MCAP log (killed run, full disk) as a complete file"),
     "serve": ("simstack.telemetry.cli", "a service on Zenoh that flies submitted missions (submit / status "
               "/ cancel)"),
     "campaign": ("simstack.campaign.cli", "plan on a forecast, fly in the truth, re-plan at every surfacing: "

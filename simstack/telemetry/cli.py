@@ -1,11 +1,12 @@
-"""Subcommands: listen, replay, serve (each lives in its own module)."""
+"""Subcommands: listen, replay, recover, serve (each lives in its own module)."""
 
 from __future__ import annotations
 
 
 def register(sub) -> None:
-    from . import listen, replay, serve
+    from . import listen, recover, replay, serve
 
     listen.register(sub)
     replay.register(sub)
+    recover.register(sub)
     serve.register(sub)

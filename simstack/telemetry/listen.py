@@ -66,13 +66,23 @@ def listen(
 
     from .zsession import open_session
 
-    session = open_session(connect, listen_endpoints, mode)
     log = None
     cids: dict[str, int] = {}
+    record_error: list[str] = []
     if record:
         from .mcaplog import McapLog
 
-        log = McapLog(record)
+        def stopped(message: str) -> None:  # a full disk: said once, the listener goes on showing
+            record_error.append(message)
+            print(f"simstack listen: {message}", file=sys.stderr, flush=True)
+
+        log = McapLog(record, on_error=stopped)
+    try:
+        session = open_session(connect, listen_endpoints, mode)
+    except BaseException:
+        if log is not None:
+            log.close()
+        raise
     sub = session.declare_subscriber(keyexpr, zenoh.handlers.FifoChannel(1 << 17))
     print(f"simstack listen: subscribed to {keyexpr}", file=sys.stderr, flush=True)
     received = 0
@@ -152,7 +162,11 @@ def listen(
             log.close()
         sub.undeclare()
         session.close()
-    return {"received": received, "per_key": per_key, "ended_by": ended_by}
+    out: dict[str, Any] = {"received": received, "per_key": per_key, "ended_by": ended_by}
+    if log is not None:
+        out["recorded"] = log.kept_messages
+        out["record_error"] = record_error[0] if record_error else None
+    return out
 
 
 def _open_error(msg: str, listen_eps) -> str:
@@ -171,6 +185,13 @@ def run_cli(args) -> int:
     if args.timeout is not None and not args.timeout > 0:
         raise UserError(f"--timeout {args.timeout}: must be > 0 seconds")
     fh = None
+    if args.record:  # claimed before subscribing: an earlier recording is never overwritten
+        from simstack.logtargets import LogTargetError, claim_new_file
+
+        try:
+            claim_new_file(args.record, "--record")
+        except LogTargetError as e:
+            raise UserError(str(e)) from None
     try:
         if args.jsonl:
             try:
@@ -198,7 +219,10 @@ def run_cli(args) -> int:
     finally:
         if fh is not None and fh is not sys.stdout:
             fh.close()
-    print(f"simstack listen: {res['received']} samples ({res['ended_by']})", file=sys.stderr, flush=True)
+    rec = f", {res['recorded']} recorded in {args.record}" if args.record else ""
+    print(f"simstack listen: {res['received']} samples ({res['ended_by']}){rec}", file=sys.stderr, flush=True)
+    if res.get("record_error"):  # the recording stopped midway (said when it happened): not the job asked for
+        return 1
     if args.count is not None and res["received"] < args.count:
         return 1
     return 0

@@ -42,6 +42,7 @@ import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
+from mcap.writer import MCAP0_MAGIC
 from mcap.records import (
     Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata, MetadataIndex,
     Schema, Statistics, SummaryOffset,
@@ -65,7 +66,7 @@ def schema_for_topic(topic: str) -> tuple[str, bytes]:
     raise ValueError(f"topic {topic!r}: not a simstack state/event/fix topic")
 
 
-MAGIC = b"\x89MCAP0\r\n"
+MAGIC = MCAP0_MAGIC  # the first and last bytes of every MCAP file
 #: a Message record's head: opcode, record length, channel id, sequence, log time, publish time
 _MSG_HEAD = struct.Struct("<BQHIQQ")
 #: a MessageIndex record's head: opcode, record length, channel id, byte length of the entries
@@ -359,7 +360,7 @@ class ChunkedWriter:
         self._out.truncate(self._data_end)
 
 
-def _utc(ns: int) -> str:
+def utc_text(ns: int) -> str:
     """A log time (ns since 1970 UTC) as text."""
     import datetime as _dt
 
@@ -420,7 +421,7 @@ class McapLog:
         if self.error is not None:
             return
         w = self._writer
-        kept = f"{w.committed_messages} messages" + (f" up to {_utc(w.committed_end_time)}" if w.committed_messages else "")
+        kept = f"{w.committed_messages} messages" + (f" up to {utc_text(w.committed_end_time)}" if w.committed_messages else "")
         self.error = (f"MCAP log {self.path}: {e.strerror or e} (errno {e.errno}); logging stopped, "
                       f"the file keeps {kept}")
         if self.on_error is not None:
@@ -550,7 +551,7 @@ class LogContents:
 NO_SUMMARY = "no summary section: the run that wrote it did not close it (killed, or its disk full)"
 
 
-def _records(path: Path, contents: LogContents) -> Iterator[Any]:
+def iter_records(path: Path, contents: LogContents) -> Iterator[Any]:
     """The file's records in order (chunks opened into their messages); a cut or damaged
     tail ends the iteration quietly, recording ``complete=False`` and why in ``contents``."""
     from mcap.stream_reader import StreamReader
@@ -564,7 +565,8 @@ def _records(path: Path, contents: LogContents) -> Iterator[Any]:
                 yield rec
         except (McapError, EOFError, ValueError, OSError, struct.error, zstandard.ZstdError) as e:  # a cut record or chunk
             contents.complete = False
-            contents.error = f"cut short after the last complete chunk ({type(e).__name__}: {e})"
+            detail = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+            contents.error = f"cut inside a record, read up to the last complete one ({detail})"
             return
     if not summary:
         contents.complete = False
@@ -576,7 +578,7 @@ def iter_log(path: str | os.PathLike, contents: LogContents | None = None) -> It
     out = contents if contents is not None else LogContents(path=Path(path))
     schemas: dict[int, str] = {}
     topics: dict[int, tuple[str, str]] = {}
-    for rec in _records(Path(path), out):
+    for rec in iter_records(Path(path), out):
         if isinstance(rec, Message):
             if rec.channel_id in topics:
                 topic, sname = topics[rec.channel_id]

@@ -8,7 +8,7 @@ tells a replay from the live run. Message ``i`` leaves at
 do not accumulate); ``rate`` None is as fast as possible. Unlike a live run a
 replay has nothing to protect from a slow subscriber, so it publishes with
 congestion control BLOCK (nothing dropped) unless ``drop`` is asked for.
-A log cut short by a killed run replays up to its last complete chunk.
+A log cut short (a killed run, a full disk) replays up to its last complete chunk, and says so.
 """
 
 from __future__ import annotations
@@ -96,7 +96,8 @@ def replay(
             p.undeclare()
         session.close()
     span = (msgs[-1].log_time_ns - msgs[0].log_time_ns) * 1e-9 if msgs else 0.0
-    return {"messages": len(msgs), "sim_span_s": span, "wall_s": wall, "complete_log": log.complete}
+    return {"messages": len(msgs), "sim_span_s": span, "wall_s": wall, "complete_log": log.complete,
+            "log_error": log.error}
 
 
 def default_connect(connect: Sequence[str] | None, listen: Sequence[str] | None) -> list[str]:
@@ -141,7 +142,8 @@ def run_cli(args) -> int:
                 )
             except ValueError as e:  # not an MCAP file, bad endpoint
                 raise UserError(f"{path}: {e}") from None
-            note = "" if res["complete_log"] else " (log cut short: replayed up to its last complete chunk)"
+            note = ("" if res["complete_log"] else
+                    f" (log cut short, {res['log_error']}: replayed up to its last complete chunk)")
             print(
                 f"simstack replay: {path}: {res['messages']} messages, {res['sim_span_s']:.1f} s simulated in "
                 f"{res['wall_s']:.2f} s wall{note}",
