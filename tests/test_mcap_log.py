@@ -8,7 +8,7 @@ import signal
 import subprocess
 import sys
 
-from mcap.reader import NonSeekingReader, make_reader
+from mcap.reader import make_reader
 
 from simstack.telemetry import schema as S
 from simstack.telemetry.mcaplog import McapLog, read_log
@@ -79,21 +79,15 @@ def test_run_killed_midway_leaves_a_file_readable_to_its_last_chunk(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    # the mcap library's streaming reader reads it in file order (its seeking reader
-    # wants the summary section a killed run never wrote; log-time order would
-    # sort the whole file before yielding) ...
-    cycles = []
+    # the mcap library's standard reader reads it (the file ends in a trailer: a footer without
+    # summary, so its seeking reader reads the data section in order) ...
     with open(path, "rb") as f:
-        try:
-            for schema, channel, msg in NonSeekingReader(f).iter_messages(log_time_order=False):
-                if channel.topic.endswith("/state"):
-                    cycles.append(json.loads(msg.data)["cycle"])
-        except Exception as e:  # the truncated tail
-            assert type(e).__name__ in ("EndOfFile", "RecordLengthLimitExceeded", "McapError"), repr(e)
+        cycles = [json.loads(msg.data)["cycle"] for _, channel, msg in make_reader(f).iter_messages()
+                  if channel.topic.endswith("/state")]
     assert len(cycles) > 500 and cycles == list(range(len(cycles)))  # every complete chunk, in order
-    # ... and so does ours, telling that the tail is missing
+    # ... and so does ours, telling that the run did not close the file
     log = read_log(path)
-    assert not log.complete
+    assert not log.complete and "did not close it" in log.error
     assert [json.loads(m.data)["cycle"] for m in log.messages if m.topic.endswith("/state")] == cycles
 
 

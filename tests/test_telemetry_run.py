@@ -9,7 +9,7 @@ import signal
 import subprocess
 import sys
 
-from mcap.reader import NonSeekingReader
+from mcap.reader import make_reader
 
 from simstack.glidersim.runner import fly
 from simstack.telemetry import schema as S
@@ -75,14 +75,9 @@ def test_simstack_run_killed_midway_leaves_a_readable_log(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the run and its telemetry sidecar
         proc.wait()
-    cycles = []
-    with open(mcap, "rb") as f:
-        try:
-            for _, channel, msg in NonSeekingReader(f).iter_messages(log_time_order=False):
-                if channel.topic.endswith("/state"):
-                    cycles.append(json.loads(msg.data)["cycle"])
-        except Exception as e:
-            assert type(e).__name__ == "EndOfFile", repr(e)
+    with open(mcap, "rb") as f:  # the standard reader: the file ends in a trailer (docs/telemetry.md)
+        cycles = [json.loads(msg.data)["cycle"] for _, channel, msg in make_reader(f).iter_messages()
+                  if channel.topic.endswith("/state")]
     assert len(cycles) > 500 and cycles == list(range(len(cycles)))
     assert not read_log(mcap).complete
 
