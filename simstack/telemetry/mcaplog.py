@@ -73,7 +73,7 @@ _MSG_HEAD = struct.Struct("<BQHIQQ")
 _IDX_HEAD = struct.Struct("<BQHI")
 
 
-def _record_bytes(*recs) -> bytes:
+def _record_bytes(*recs: Any) -> bytes:
     b = RecordBuilder()
     for r in recs:
         r.write(b)
@@ -85,7 +85,7 @@ def _record_bytes(*recs) -> bytes:
 TRAILER = _record_bytes(DataEnd(data_section_crc=0), Footer(summary_start=0, summary_offset_start=0, summary_crc=0)) + MAGIC
 
 
-def _write_all(out, data: bytes) -> None:
+def _write_all(out: Any, data: bytes) -> None:
     """Every byte of ``data`` (a raw file may take a write in parts), then flushed to the OS."""
     view = memoryview(data)
     while view:
