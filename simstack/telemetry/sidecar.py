@@ -469,6 +469,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     slow_s = max(0.0, float(cfg.slow_batch_s))
     t_begin = time.perf_counter()
     cpu_begin = time.process_time()  # after imports and start-up
+    said: set[str] = set()
     try:
         while True:
             try:
@@ -496,7 +497,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             except Exception as e:  # one bad message must not cost the rest of the log
                 sink.report["errors"] = sink.report.get("errors", 0) + 1
                 sink.report["last_error"] = f"{tag}: {type(e).__name__}: {e}"
-                print(f"simstack telemetry: {sink.report['last_error']}", file=sys.stderr, flush=True)
+                if sink.report["last_error"] not in said:  # the same error every batch: one line, counted
+                    said.add(sink.report["last_error"])
+                    print(f"simstack telemetry: {sink.report['last_error']}", file=sys.stderr, flush=True)
             t_busy += time.perf_counter() - t_in
     finally:
         t_close = time.perf_counter()
