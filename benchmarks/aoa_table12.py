@@ -1,4 +1,4 @@
-"""Table XII with the firmware's angle-of-attack estimate off (today) and on (simstack.glidersim.aoa).
+"""Table XII with the firmware's angle-of-attack estimate off (today) and on (drivers.aoa).
 
     python benchmarks/aoa_table12.py [--quick]
 
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import drivers.vehicle as dv
 from simstack.experiments import table12 as t12
-from simstack.glidersim import aoa
+from drivers import aoa
 from simstack.resources import REPO_ROOT
 
 _base = dv.paper_glider

@@ -24,7 +24,7 @@ from drivers.environment import Environment
 from drivers.state import StartState
 from drivers.vehicle import comet
 from simstack.control.kernel.cycle_k import WAKE, fs_cycle
-from simstack.control.kernel.io_layout import C_SIZE, READINGS
+from drivers.protocol import C_SIZE, READINGS
 from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.pack_fs import new_event_buffer, pack_fs
 from simstack.control.mission_file import load_mission

@@ -34,7 +34,7 @@ from drivers.kernel.pack import pack
 from drivers.simdrvr import SimDriver
 from drivers.state import StartState
 from drivers.vehicle import comet
-from simstack.control.kernel.io_layout import COMMANDS, C_SIZE
+from drivers.protocol import COMMANDS, C_SIZE
 from simstack.control.mission_file import load_mission
 from simstack.geo import LocalFrame
 from simstack.glidersim.runner import fly

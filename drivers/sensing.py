@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from drivers.protocol import READINGS
 from simstack.geo import deg_to_ddmm_scalar
 
 TWO_PI = 2.0 * math.pi
@@ -65,12 +66,9 @@ TRUTH_FIELDS: dict[str, tuple[str, str]] = {
     "xs_altitude": ("m", "true height above the seafloor"),
 }
 
-#: What :meth:`Sensing.sense` reads, in the order of its mapping (glider names and units).
-SENSED: tuple[str, ...] = (
-    "m_present_time", "m_depth", "m_pressure", "m_pitch", "m_roll", "m_heading", "m_fin", "m_battpos",
-    "m_de_oil_vol", "m_ballast_pumped", "m_altitude", "m_water_depth", "m_gps_lat", "m_gps_lon", "m_gps_status",
-    "m_gps_on", "m_air_pump", "m_vacuum", "m_battery", "m_coulomb_amphr_total", "m_coulomb_current",
-    "m_lithium_battery_relative_charge")
+#: What :meth:`Sensing.sense` reads, in the order of its mapping (glider names and units): the
+#: interface's readings, declared once in :mod:`drivers.protocol`.
+SENSED: tuple[str, ...] = READINGS
 
 #: Why a template: copying a dict that has every key and then setting the values costs about half of
 #: building the 22-key dict from a literal (measured, CPython 3.11), and ``sense`` runs every cycle.

@@ -110,7 +110,7 @@ class VehicleConfig:
     added_mass_k1: float = 0.2
     added_mass_k2: float = 0.92
     #: the glider's own u_/f_ settings for this vehicle (its autoexec.mi): e.g. u_angle_of_attack as its
-    #: firmware estimates it (simstack.glidersim.aoa); the mission's sensor: lines come after and win
+    #: firmware estimates it (drivers.aoa); the mission's sensor: lines come after and win
     flight_settings: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
@@ -267,8 +267,8 @@ def comet() -> VehicleConfig:
 
 
 def _firmware_settings(name: str) -> tuple[tuple[str, float], ...]:
-    """The preset's firmware settings: its DR angle of attack (simstack.glidersim.aoa, fitted on comet's logs)."""
-    from simstack.glidersim.aoa import flight_settings
+    """The preset's firmware settings: its DR angle of attack (drivers.aoa, fitted on comet's logs)."""
+    from drivers.aoa import flight_settings
 
     return tuple(sorted(flight_settings(name).items()))
 

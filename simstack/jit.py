@@ -31,7 +31,8 @@ __all__ = ["njit", "numba_enabled", "cache_dir"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 #: the sources the compiled cycle is built from (a change in any of them must recompile every kernel)
-KERNEL_SOURCES = ("drivers", "simstack/control", "simstack/glidersim/kernel_loop.py", "simstack/jit.py")
+KERNEL_SOURCES = ("drivers", "simstack/control", "simstack/glidersim/kernel_loop.py", "simstack/jit.py",
+                  "simstack/pymath_k.py")
 _cache_dir: str | None = None
 
 

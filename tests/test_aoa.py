@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from simstack.glidersim.aoa import AOA_CLIP_RAD, COMET_K, PAPER_DR_AOA_RAD, PAPER_K, firmware_aoa, fit_aoa_k, flight_settings
+from drivers.aoa import AOA_CLIP_RAD, COMET_K, PAPER_DR_AOA_RAD, PAPER_K, firmware_aoa, fit_aoa_k, flight_settings
 
 dbdreader = pytest.importorskip("dbdreader")
 COMET = Path(__file__).resolve().parents[1] / "data" / "comet"

@@ -33,7 +33,7 @@ from drivers.sensing import SENSED, SensorNoise
 from drivers.simdrvr import SimDriver
 from drivers.state import StartState
 from drivers.vehicle import comet
-from simstack.control.kernel.io_layout import R_SIZE, READINGS
+from drivers.protocol import R_SIZE, READINGS
 from simstack.control.mission_file import load_mission
 from simstack.geo import LocalFrame
 from simstack.jit import numba_enabled

@@ -29,7 +29,7 @@ from drivers.environment import Environment  # noqa: E402
 from drivers.state import StartState  # noqa: E402
 from drivers.vehicle import comet  # noqa: E402
 from simstack.control.kernel import fs_layout as L  # noqa: E402
-from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS  # noqa: E402
+from drivers.protocol import COMMANDS, C_SIZE, READINGS  # noqa: E402
 from simstack.control.kernel.events_k import kernel_events  # noqa: E402
 from simstack.control.kernel.pack_fs import (AP_ATTRS, DR_ATTRS, FS_ATTRS, OWNER_ATTRS, SV_ATTRS,  # noqa: E402
                                              new_event_buffer, pack_fs, supported_fs, unpack_fs)

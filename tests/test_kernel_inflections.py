@@ -28,7 +28,7 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import cycle_k
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.events_k import kernel_events
-from simstack.control.kernel.io_layout import COMMANDS, C_SIZE, READINGS
+from drivers.protocol import COMMANDS, C_SIZE, READINGS
 from simstack.control.kernel.pack_fs import new_event_buffer, pack_fs, supported_fs, unpack_fs
 from simstack.control.mission_file import load_mission, parse_mission_text
 from simstack.control.vocabulary import sensor_vocabulary

@@ -1,4 +1,4 @@
-"""simstack.control.kernel.pymath_k.py_hypot against CPython's math.hypot, bit for bit.
+"""simstack.pymath_k.py_hypot against CPython's math.hypot, bit for bit.
 
 Why: CPython's math.hypot is its own algorithm, not libm's hypot (which numba calls); a kernel that
 measures a distance must give the interpreter's float to the last bit.
@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from simstack.control.kernel.pymath_k import py_hypot
+from simstack.pymath_k import py_hypot
 
 
 def _same(a: float, b: float) -> bool:

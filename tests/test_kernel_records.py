@@ -181,7 +181,7 @@ def test_every_record_field_has_its_schema_source_and_an_unknown_one_is_refused(
     """The kernel's column map is the schema's: each fs. / dr. field reads the F slot pack_fs packs that
     attribute into (checked on a packed flight software), each sensor. field its reading; a field whose
     source the kernel does not know leaves the run to the Python engine, which says which field."""
-    from simstack.control.kernel.io_layout import READINGS
+    from drivers.protocol import READINGS
     from simstack.control.kernel.pack_fs import pack_fs
     from simstack.cycle_schema import FIELDS_BY_NAME, FLIGHT_SOFTWARE, RECORD_FIELDS, CycleField
     from simstack.glidersim import compiled

@@ -171,7 +171,7 @@ def test_pitch_oscillator_equals_the_python_one_on_random_swings():
 
 def test_py_square_is_cpythons_power_not_a_product():
     """x ** 2 as CPython computes it (libm pow), which x * x is not for ~1e-3 of values."""
-    from simstack.control.kernel.pymath_k import py_square
+    from simstack.pymath_k import py_square
 
     rng = random.Random(5)
     xs = [rng.uniform(-1.0, 1.0) * 10.0 ** rng.uniform(-8.0, 3.0) for _ in range(100000)]
@@ -202,7 +202,7 @@ class KernelShadow:
 
     def __init__(self, drv) -> None:
         from drivers.kernel.pack import pack
-        from simstack.control.kernel.io_layout import COMMANDS, C_SIZE
+        from drivers.protocol import COMMANDS, C_SIZE
 
         self.drv, self.pack, self.commands, self.c_size = drv, pack, COMMANDS, C_SIZE
         self.arrays = None
@@ -312,8 +312,8 @@ def test_send_and_advance_equal_the_python_driver_on_nsb3(case):
 
 
 def _commands(**values: float) -> tuple[np.ndarray, np.ndarray]:
-    """C and changed (io_layout) for the commands given by name."""
-    from simstack.control.kernel.io_layout import COMMANDS, C_SIZE
+    """C and changed (drivers.protocol) for the commands given by name."""
+    from drivers.protocol import COMMANDS, C_SIZE
 
     C = np.full(C_SIZE, math.nan)
     changed = np.zeros(C_SIZE, dtype=np.bool_)

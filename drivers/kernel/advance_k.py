@@ -23,7 +23,7 @@ from drivers.kernel.layout import (AIR_PUMP, BATT, COMMAND_LATENCY, FIN, GPS_MAX
                                    Q_LEN, Q_OIL, T, WAKE, Z)
 from drivers.kernel.motors_k import motor_command
 from drivers.kernel.substeps_k import integrate
-from simstack.control.kernel.io_layout import C_AIR_PUMP, C_BATTPOS, C_DE_OIL_VOL, C_FIN, C_GPS_ON, C_SIZE
+from drivers.protocol import C_AIR_PUMP, C_BATTPOS, C_DE_OIL_VOL, C_FIN, C_GPS_ON, C_SIZE
 from simstack.jit import njit
 
 MAX_ADVANCE_S = 3600.0  #: s: as drivers.simdrvr.MAX_ADVANCE_S
@@ -31,7 +31,7 @@ MAX_ADVANCE_S = 3600.0  #: s: as drivers.simdrvr.MAX_ADVANCE_S
 
 @njit
 def _command(D: np.ndarray, P: np.ndarray, k: int, v: float) -> None:
-    """One command of Actuators.apply: ``k`` its index in the commands ``C`` (io_layout), ``v`` its
+    """One command of Actuators.apply: ``k`` its index in the commands ``C`` (drivers.protocol), ``v`` its
     finite value (rad, in, cc, 0/1)."""
     if k == C_FIN:
         motor_command(D, P, FIN, v)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from drivers.kernel.layout import OSC_INV_OMEGA_D, OSC_OMEGA_D, OSC_RAMP_K, OSC_SIGMA, OSC_WN2, SNAP_PITCH, SNAP_RATE
-from simstack.control.kernel.pymath_k import py_square
+from simstack.pymath_k import py_square
 from simstack.jit import njit
 
 

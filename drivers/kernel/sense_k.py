@@ -2,7 +2,7 @@
 
 Why: the flight software reads the sensors every cycle; over the arrays of
 :mod:`drivers.kernel.layout` the readings go into ``R`` (the order of
-:mod:`simstack.control.kernel.io_layout`, i.e. ``drivers.sensing.SENSED``) with the same
+:mod:`drivers.protocol`, i.e. ``drivers.sensing.SENSED``) with the same
 floating-point operations as the Python method: the altimeter, the GPS fix (DDMM.mmm as
 :func:`simstack.geo.deg_to_ddmm_scalar` computes it) and
 :meth:`drivers.energy.EnergyIntegrator.step_values` inlined over ``D[E_*]`` (``E_T_LAST`` nan: the
@@ -23,7 +23,7 @@ from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS,
                                    GPS_ACQUIRE_S, GPS_LAT, GPS_LON, GPS_MAX_DEPTH, GPS_ON, GPS_UP_S, LAT0, LON0,
                                    M_LAT, M_LON, PITCH, PSI, PUMP_POS, RHO_G, ROLL0, ROLL_FIN, T, VACUUM,
                                    WATER_DEPTH, X, Y, Z)
-from simstack.control.kernel import io_layout as IO
+from drivers import protocol as IO
 from simstack.jit import njit
 
 _G = ENERGY_G  #: m/s2: the battery model's gravity (a compile-time constant)
@@ -79,7 +79,7 @@ def battery_step(D: np.ndarray, P: np.ndarray, t_s: float, pumped_cc: float, bat
 
 @njit
 def sense(D: np.ndarray, P: np.ndarray, R: np.ndarray) -> None:
-    """Sensing.sense without noise: the readings into ``R`` (io_layout order); a GPS fix (the GPS on,
+    """Sensing.sense without noise: the readings into ``R`` (drivers.protocol.READINGS order); a GPS fix (the GPS on,
     the antenna out for GPS_ACQUIRE_S) into D[GPS_LAT] / D[GPS_LON]; the battery charged."""
     z = D[Z]
     depth = z

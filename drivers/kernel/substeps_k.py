@@ -28,7 +28,7 @@ from drivers.kernel.layout import (AT_SURFACE, BATT, BATT_MOVING, DB_DZ, DYN_ACT
                                    WAKE, WATER_DEPTH, WN_POS, X, Y, Z)
 from drivers.kernel.motors_k import motor_rate_at, motor_step, motor_time_to_target, static_pitch_in
 from drivers.kernel.pitch_k import after_parabola, after_ramp, free_swing, parabola_nodes, snap_envelope, time_to_snap
-from simstack.control.kernel.pymath_k import py_square
+from simstack.pymath_k import py_square
 from simstack.jit import njit
 
 TWO_PI = 2.0 * math.pi  #: as drivers.integrator.TWO_PI

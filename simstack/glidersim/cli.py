@@ -53,7 +53,7 @@ def _field(spec: str):
     if s == "meandering_jet":
         raise UserError("--field meandering_jet is dimensionless (section VI.A); the Glider Simulator needs "
                         "a field in m/s: paper_3d_jet, dimensional_jet or uniform:U,V")
-    from simstack.guidance.cli import make_field
+    from simstack.ocean.factory import make_field
     return make_field(s)
 
 

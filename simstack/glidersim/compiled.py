@@ -33,9 +33,9 @@ import numpy as np
 
 from simstack.control.kernel.events_k import kernel_events
 from simstack.control.kernel.fs_layout import EV_LEN
-from simstack.control.kernel.io_layout import COMMANDS
+from drivers.protocol import COMMANDS
 from simstack.cycle_schema import FIELDS_BY_NAME, RECORD_FIELDS
-from simstack.glidersim.record import CycleState
+from simstack.glidersim.record import TRUTH_EVERY, CycleState
 from simstack.jit import numba_enabled
 
 __all__ = ["why_not", "CompiledLoop", "answer_plan", "record_sources", "CHUNK_CYCLES", "AUTO_MIN_MISSION_S",
@@ -88,7 +88,7 @@ def record_sources() -> tuple[np.ndarray, tuple[str, ...]]:
     """
     from drivers.kernel import layout as DL
     from simstack.control.kernel import fs_layout as FL
-    from simstack.control.kernel.io_layout import READINGS
+    from drivers.protocol import READINGS
     from simstack.control.kernel.pack_fs import DR_ATTRS, FS_ATTRS
     from simstack.glidersim import kernel_loop as K
 
@@ -144,8 +144,6 @@ class CompiledLoop:
 
     # ------------------------------------------------------------ the runner's numbers
     def _pack_runner(self) -> None:
-        from simstack.glidersim.runner import TRUTH_EVERY
-
         K, fl, RN = self.K, self.flight, self.RN
         trk, fs = fl.track, fl.fs
         RN[K.RN_N] = fl.n

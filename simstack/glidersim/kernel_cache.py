@@ -5,7 +5,9 @@ version) peaks at ~250 MiB more than the process that asks for it; ``simstack pa
 peak near 470 MiB on its first run instead of ~235 (issue 14 asks for <= 400 MiB). Compiled in a
 short child that exits, the memory is returned at once, and the run that asked loads the cached
 code (:func:`simstack.jit.cache_dir`) as every later run does. The child flies a few minutes of the
-built-in straight mission with ``engine="compiled"``, which compiles every kernel the loop calls.
+built-in straight mission with ``engine="compiled"``, which compiles every kernel the loop calls
+(:mod:`simstack.glidersim.compile_child`: it flies, so it sits above the runner; this module only
+spawns it and so stays below the compiled engine that asks).
 
 ``python -m simstack.glidersim.kernel_cache`` compiles (if needed) and says where the cache is.
 """
@@ -19,7 +21,7 @@ from typing import Any
 
 __all__ = ["ensure_compiled", "is_cached"]
 
-_CHILD = "SIMSTACK_KERNEL_COMPILE_CHILD"  #: set in the compile child (it compiles, it does not spawn another)
+CHILD_ENV = "SIMSTACK_KERNEL_COMPILE_CHILD"  #: set in the compile child (it compiles, it does not spawn another)
 
 
 def is_cached(dispatcher: Any) -> bool:
@@ -35,34 +37,21 @@ def ensure_compiled(kernel_loop: Any) -> str:
     """Compile the kernels in a child process unless the cache has them; returns what was done."""
     from simstack.jit import cache_dir
 
-    if os.environ.get(_CHILD) == "1":
+    if os.environ.get(CHILD_ENV) == "1":
         return "compiling (the compile child)"
     if not cache_dir():
         return "no writable cache: the kernels compile in this process"
     if is_cached(kernel_loop.fly_cycles):
         return "cached"
-    r = subprocess.run([sys.executable, "-m", "simstack.glidersim.kernel_cache", "--child"], capture_output=True,
-                       text=True, env={**os.environ, _CHILD: "1"})
+    r = subprocess.run([sys.executable, "-m", "simstack.glidersim.compile_child"], capture_output=True,
+                       text=True, env={**os.environ, CHILD_ENV: "1"})
     if r.returncode != 0:  # the run then compiles in-process: slower to start, the same numbers
         return f"the compile child failed ({r.stderr.strip().splitlines()[-1:] or r.returncode})"
     return "compiled in a child process"
 
 
-def _compile_here() -> None:
-    from drivers.vehicle import paper_glider
-    from simstack.glidersim.runner import fly
-    from simstack.glidersim.tactical import straight_mission
-
-    res = fly(straight_mission(), vehicle=paper_glider(), record=False, max_mission_s=600.0, engine="compiled")
-    if res.meta["engine"] != "compiled":
-        raise SystemExit(f"kernel_cache: the compiled engine did not fly: {res.meta['engine_why']}")
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if args == ["--child"]:
-        _compile_here()
-        return 0
+def main() -> int:
+    """Compile the kernels unless cached and say where the cache is."""
     from simstack.glidersim import kernel_loop
     from simstack.jit import cache_dir
 

@@ -31,8 +31,8 @@ from drivers.kernel.advance_k import advance, send
 from drivers.kernel.sense_k import ddmm, sense
 from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.cycle_k import ddmm_to_deg, fs_cycle
-from simstack.control.kernel.io_layout import C_SIZE, R_SIZE
-from simstack.control.kernel.pymath_k import py_hypot  # CPython's math.hypot: numba's (libm's) differs in the last bit
+from drivers.protocol import C_SIZE, R_SIZE
+from simstack.pymath_k import py_hypot  # CPython's math.hypot: numba's (libm's) differs in the last bit
 from simstack.jit import njit
 
 __all__ = ["fly_cycles", "RN_SIZE", "LIMIT", "WAKE", "END_TIME", "NEED_PLAN", "V_SIZE"]

@@ -24,6 +24,9 @@ from drivers.sensing import TRUTH_ROW_FIELDS
 from simstack.cycle_schema import RECORD_FIELDS, source_attributes
 
 CHUNK = 4096
+#: Without records or observers the truth is read every TRUTH_EVERY cycles (and at events and the end):
+#: both engines' rule.
+TRUTH_EVERY = 8
 
 _FIELD_INDEX: dict[str, int] = {n: i for i, n in enumerate(RECORD_FIELDS)}
 

@@ -46,13 +46,10 @@ from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX
 from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
 from simstack.cycle_schema import RECORD_FIELDS
 from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree
-from simstack.glidersim.record import CHUNK, CycleState, Recorder, RowBuilder, RunValues
+from simstack.glidersim.record import CHUNK, TRUTH_EVERY, CycleState, Recorder, RowBuilder, RunValues
 from simstack.ocean.base import EnvironmentLimit
 
 __all__ = ["fly", "RunResult", "RECORD_FIELDS", "CHUNK", "CycleState", "make_driver", "RunnerError"]
-
-#: Without records or observers the truth is read every TRUTH_EVERY cycles (and at events and the end).
-TRUTH_EVERY = 8
 
 
 class RunnerError(ValueError):

@@ -46,10 +46,10 @@ _PAPER_BASE = {"paper_3d_jet": PAPER_TABLE11, "dimensional_jet": PAPER_TABLE11, 
 # ---------------------------------------------------------------------------
 
 def make_field(spec: str, frame: LocalFrame | None = None):
-    """A current field from its command-line name or file(s) (``simstack.ocean.factory.make_field``)."""
-    from simstack.ocean.factory import make_field as _make
+    """A current field from its command-line name or file(s), imported when first asked for (xarray)."""
+    from simstack.ocean.factory import make_field as from_spec
 
-    return _make(spec, frame=frame)
+    return from_spec(spec, frame=frame)
 
 
 def parse_origin(text: str | None) -> LocalFrame | None:

@@ -16,7 +16,7 @@ History of the stored records (each regeneration is one deliberate model change,
    2026-12-16; every one of those changes left them bit-identical (the driver split, the runner
    pipeline, the cycle schema, the mission vocabulary, the line reader, the battery model);
 2. regenerated when the presets began to dead-reckon with their firmware's angle of attack
-   (``simstack.glidersim.aoa``, issue 15): with ``FIRMWARE_AOA`` off the new code reproduced record 1
+   (``drivers.aoa``, issue 15): with ``FIRMWARE_AOA`` off the new code reproduced record 1
    bit-for-bit (all fields); with it on, comet's DR error at the end of the 6 h goes from 52 to 16 m
    (max 1048 -> 735 m) and the Table XI list is built for DR 0.342 m/s instead of 0.420.
 

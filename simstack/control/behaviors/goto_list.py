@@ -62,7 +62,7 @@ class GotoList(Behavior):
 
     def on_activate(self, fs) -> None:
         if not self.xy and self.inline:
-            from simstack.control.flight import deg_to_ddmm_scalar
+            from simstack.geo import deg_to_ddmm_scalar
             self.xy = [fs.ddmm_to_lmc(y, x) if u == 2 else (x, y) for u, x, y in self.inline]
             self.wpt_ddmm = [(deg_to_ddmm_scalar(lo), deg_to_ddmm_scalar(la))
                              for la, lo in (fs.lmc_to_deg(x, y) for x, y in self.xy)]

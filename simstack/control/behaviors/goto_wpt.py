@@ -39,7 +39,7 @@ class GotoWpt(Behavior):
                        else (self.wx_arg, self.wy_arg))
         wx, wy = self.xy
         lat, lon = fs.lmc_to_deg(wx, wy)
-        from simstack.control.flight import deg_to_ddmm_scalar
+        from simstack.geo import deg_to_ddmm_scalar
         fs.set_waypoint(0, wx, wy, deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon))
         self.start_xy = (fs.dr.x, fs.dr.y)
 

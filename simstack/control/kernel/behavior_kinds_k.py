@@ -18,7 +18,7 @@ from simstack.control.kernel import fs_layout as FL
 from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, inflection, want_bpump,
                                                     want_fin, want_heading, want_pitch)
 from simstack.control.kernel.behavior_start_k import stop_condition
-from simstack.control.kernel.pymath_k import py_hypot
+from simstack.pymath_k import py_hypot
 from simstack.jit import njit
 
 __all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_step", "goto_wpt_step",

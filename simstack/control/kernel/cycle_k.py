@@ -2,7 +2,7 @@
 
 Why: the Python cycle costs ~9 us, more than a whole cycle's budget at 10,000 mission-h per CPU-minute.
 :func:`fs_cycle` does the same floating-point operations on the same values over ``F`` / ``R`` / ``C``
-(:mod:`simstack.control.kernel.fs_layout`, :mod:`simstack.control.kernel.io_layout`) and the behaviours'
+(:mod:`simstack.control.kernel.fs_layout`, :mod:`drivers.protocol`) and the behaviours'
 ``BK`` / ``BS`` / ``BD``, so numba can compile it. It flies only cycles in which Python reports no
 event (or only the yo's inflections, which it writes into the event buffer ``EV``); on anything
 else (the first cycle, a GPS fix, the dive, no origin yet, the abort sequence, a
@@ -19,7 +19,7 @@ import numpy as np
 from simstack.control.dead_reckoning import AWAITING_FIX, MISSION_START, UNDERWATER
 from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import fs_layout as L
-from simstack.control.kernel import io_layout as IO
+from drivers import protocol as IO
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
 from simstack.control.kernel.behavior_api_k import reset_requests
 from simstack.control.kernel.behaviors_k import behaviors_step
