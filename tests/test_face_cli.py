@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from simstack.resources import REPO_ROOT, shipped
-from simstack.telemetry.cli_hooks import LOCAL_ENDPOINT
+from simstack.telemetry import LOCAL_ENDPOINT
 from simstack.telemetry.mcaplog import read_log
 from simstack.telemetry.observer import telemetry_observers
 from simstack.telemetry.replay import default_connect

@@ -152,3 +152,12 @@ def test_batch_encoder_writes_the_bytes_of_the_row_encoder():
     assert json.loads(got[250])["x_behavior"] == 'yo "100%"'
     with pytest.raises(ValueError, match="rows: expected shape"):
         enc.encode_batch(0, t[:3], rows[:2])
+
+
+def test_the_glider_name_comes_from_the_option_or_the_mission_file():
+    assert S.glider_name(None, "/some/where/nsb3.mi") == "nsb3"
+    assert S.glider_name(None, "my mission (2).mi") == "my_mission__2_"
+    assert S.glider_name(None, "--.mi") == "glider" and S.glider_name(None, None) == "glider"
+    assert S.glider_name("comet", "nsb3.mi") == "comet"
+    with pytest.raises(ValueError, match="glider name"):
+        S.glider_name("no spaces", None)

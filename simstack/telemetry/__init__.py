@@ -8,7 +8,11 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["telemetry_observers", "TelemetryObservers", "read_log"]
+__all__ = ["telemetry_observers", "TelemetryObservers", "read_log", "LOCAL_ENDPOINT"]
+
+#: Where ``simstack listen`` listens and ``simstack run`` connects when neither is told otherwise
+#: (here, not beside the Zenoh session code: ``--help`` shows it without importing zenoh).
+LOCAL_ENDPOINT = "tcp/127.0.0.1:7447"
 
 
 def __getattr__(name: str) -> Any:  # lazy: the CLI should not import zenoh/mcap to print --help

@@ -15,9 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..observer import RunObserver
-
-#: Where ``simstack listen`` listens and ``simstack run`` connects by default.
-LOCAL_ENDPOINT = "tcp/127.0.0.1:7447"
+from . import LOCAL_ENDPOINT
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,18 +33,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="Zenoh endpoint to listen on (repeatable; default tcp/127.0.0.1 on a free port)")
     g.add_argument("--fix-every", type=float, default=20.0, metavar="S",
                    help="seconds of mission time between foxglove.LocationFix track points (0: every cycle; default 20)")
-
-
-def _glider_name(args: argparse.Namespace) -> str:
-    import re
-
-    from .schema import check_glider_name
-
-    if getattr(args, "glider", None):
-        return check_glider_name(args.glider)
-    stem = Path(str(getattr(args, "mission", "glider"))).stem or "glider"
-    name = re.sub(r"[^A-Za-z0-9_\-]", "_", stem)[:64].lstrip("_-") or "glider"
-    return check_glider_name(name)
 
 
 def _mission_files(args: argparse.Namespace) -> dict[str, str]:
@@ -80,7 +66,9 @@ def make_observers(args: argparse.Namespace) -> list[RunObserver]:
     from simstack.limits import FIX_EVERY_S
     FIX_EVERY_S.check(fix_every, "--fix-every")  # the limit the service checks too
     try:
-        glider = _glider_name(args)
+        from .schema import glider_name
+
+        glider = glider_name(getattr(args, "glider", None), getattr(args, "mission", None))
         connect = args.connect if args.connect is not None else [LOCAL_ENDPOINT]
         obs = telemetry_observers(
             glider=glider,

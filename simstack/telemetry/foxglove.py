@@ -221,9 +221,9 @@ def make_observers(args: Any) -> list[Any]:
 
 def _glider(args: Any) -> str:
     try:
-        from .cli_hooks import _glider_name
+        from .schema import glider_name
 
-        return _glider_name(args)
+        return glider_name(getattr(args, "glider", None), getattr(args, "mission", None))
     except (ImportError, ValueError):
         return "glider"
 

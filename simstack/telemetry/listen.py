@@ -200,7 +200,7 @@ def run_cli(args) -> int:
                 raise UserError(f"--jsonl {args.jsonl}: cannot create ({e.strerror})") from None
         listen_eps = args.listen
         if not args.connect and not listen_eps:
-            from .cli_hooks import LOCAL_ENDPOINT
+            from . import LOCAL_ENDPOINT
 
             listen_eps = [LOCAL_ENDPOINT]  # where simstack run connects by default
         progress: dict[str, Any] = {"received": 0}

@@ -102,7 +102,7 @@ def replay(
 
 def default_connect(connect: Sequence[str] | None, listen: Sequence[str] | None) -> list[str]:
     """Like ``simstack run``: connect to where ``simstack listen`` listens unless told otherwise."""
-    from .cli_hooks import LOCAL_ENDPOINT
+    from . import LOCAL_ENDPOINT
 
     if connect:
         return list(connect)

@@ -18,6 +18,7 @@ import json
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 from simstack.cycle_schema import CYCLE_FIELDS
@@ -36,6 +37,15 @@ def check_glider_name(name: str) -> str:
             f"glider name {name!r}: use 1-64 letters, digits, '_' or '-' (starting with a letter or digit)"
         )
     return name
+
+
+def glider_name(glider: str | None, mission: str | None) -> str:
+    """The glider's name in keys and topics: ``glider`` if given (checked), else the mission file's stem
+    made usable (a pilot's ``nsb3.mi`` flies as ``nsb3``), else ``glider``."""
+    if glider:
+        return check_glider_name(glider)
+    stem = Path(str(mission or "glider")).stem or "glider"
+    return check_glider_name(re.sub(r"[^A-Za-z0-9_\-]", "_", stem)[:64].lstrip("_-") or "glider")
 
 
 def state_key(glider: str) -> str:
