@@ -1,0 +1,98 @@
+"""Issue 23: under docs/serve-secure.json5 an ordinary user's wildcard sees nothing meant for the service.
+
+Real ``simstack serve`` with the documented secure configuration, real Zenoh
+client sessions logged in as an ordinary user. On main the configuration
+denied queryables only on ``simstack/serve`` and ``simstack/serve/**``; Zenoh
+matches ACL rules by key-expression *inclusion*, so a queryable on ``**`` or
+``simstack/*/submit`` (not included in ``simstack/serve/**``) received every
+submitted mission text: 10 of 12 wildcard forms did.
+"""
+
+from __future__ import annotations
+
+import json
+
+import zenoh
+
+from simstack.telemetry import serve
+from test_telemetry_support import wait_for
+from test_trust_serve import MAFILES, NSB3, _client, _creds, _secure, _start, _stop
+
+PILOT = ("pilot", "pilot-pw")
+
+#: key expressions intersecting the service's keys (simstack/serve/{submit,status,cancel}), as an
+#: ordinary user would try them; ``$*`` is Zenoh's sub-chunk wildcard
+WILDCARDS = ["**", "simstack/**", "simstack/*", "simstack/*/submit", "*/serve/*", "*/serve/**",
+             "simstack/serve/*", "simstack/serve/**", "*/*/*", "**/submit", "simstack/$*rv$*/**", "s$*/**"]
+
+
+class _Spy:
+    """One session per wildcard, so that one allowed declaration cannot hand its session's other
+    declarations a query (a Zenoh session dispatches what it receives to every local match)."""
+
+    def __init__(self, ep: str, key: str):
+        self.key = key
+        self.got: list[str] = []
+        self.session = _client(ep, PILOT)
+        self.q = self.session.declare_queryable(key, self._on_query)
+        self.s = self.session.declare_subscriber(key, lambda s: self.got.append(f"sample {s.key_expr}"))
+
+    def _on_query(self, q) -> None:
+        n = len(q.payload.to_bytes()) if q.payload is not None else 0
+        self.got.append(f"query {q.key_expr} ({n} bytes)")
+
+    def close(self) -> None:
+        self.q.undeclare()
+        self.s.undeclare()
+        self.session.close()
+
+
+def test_an_ordinary_users_wildcards_receive_nothing_while_a_client_is_served(tmp_path):
+    """12 wildcard forms, each declared as a queryable and a subscriber by a logged-in ordinary user,
+    receive no query and no sample, while a client (same kind of user) submits a mission, follows
+    its status to the end, gets the run's summary and watches its telemetry and liveliness; the
+    same user cannot publish fake telemetry either."""
+    proc, ep = _start(tmp_path, "--config", str(_secure(tmp_path)), "--workers", "1")
+    spies = [_Spy(ep, k) for k in WILDCARDS]
+    watcher = _client(ep, PILOT)
+    states: list[dict] = []
+    alive: list[str] = []
+    try:
+        def on_state(s) -> None:
+            states.append(json.loads(s.payload.to_bytes()))
+
+        # declared after the spies on the same router: once these receive, the spies' declarations
+        # have been handled too
+        wsub = watcher.declare_subscriber("simstack/*/state", on_state)
+        lsub = watcher.liveliness().declare_subscriber("simstack/*/alive", lambda s: alive.append(str(s.kind)))
+        creds = _creds(tmp_path)
+        job = serve.submit(NSB3, MAFILES, "nsb3", options={"max_hours": 0.05, "mcap": False},
+                           connect=[ep], config=creds)
+        assert job["ok"], job
+        glider = job["glider"]
+        wait_for(lambda: states, 60)
+        forger = _client(ep, PILOT)  # its own session: a spy would hear its own put locally
+        forger.put(f"simstack/{glider}/state", json.dumps({"glider": glider, "fake": True}).encode())
+        forger.close()
+
+        def finished():
+            st = serve.status(job["run"], connect=[ep], config=creds)
+            return st if st["ok"] and st["runs"][0]["state"] in ("done", "failed") else None
+
+        st = wait_for(finished, 120)["runs"][0]
+        assert st["state"] == "done" and st["summary"]["cycles"] > 0, st
+        assert serve.status(connect=[ep], config=creds)["runs"][0]["run"] == job["run"]
+        wait_for(lambda: len(states) >= st["summary"]["cycles"], 30)  # every cycle's state reached the client
+        wait_for(lambda: "SampleKind.DELETE" in alive, 30)  # the run's token came and went
+        assert "SampleKind.PUT" in alive, alive
+        leaks = {sp.key: sp.got[:3] for sp in spies if sp.got}
+        assert leaks == {}, f"{len(leaks)} of {len(WILDCARDS)} wildcards received something: {leaks}"
+        assert all(  # no fake telemetry from an ordinary user
+            s.get("glider") == glider and not s.get("fake") for s in states), [s for s in states if s.get('fake')]
+        wsub.undeclare()
+        lsub.undeclare()
+    finally:
+        for sp in spies:
+            sp.close()
+        watcher.close()
+        _stop(proc)
