@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import json
 
-import zenoh
+import pytest
 
+from simstack.cli import main
 from simstack.telemetry import serve
-from test_telemetry_support import wait_for
+from simstack.telemetry.zsession import AuthenticationError
+from test_telemetry_support import free_port, wait_for
 from test_trust_serve import MAFILES, NSB3, _client, _creds, _secure, _start, _stop
 
 PILOT = ("pilot", "pilot-pw")
@@ -96,3 +98,29 @@ def test_an_ordinary_users_wildcards_receive_nothing_while_a_client_is_served(tm
             sp.close()
         watcher.close()
         _stop(proc)
+
+
+def test_wrong_or_missing_credentials_say_authentication_failed(tmp_path, capsys):
+    """On main both gave only 'Unable to connect to any of [...]', as if nothing listened there."""
+    proc, ep = _start(tmp_path, "--config", str(_secure(tmp_path)), "--workers", "1")
+    wrong = tmp_path / "wrong.json5"
+    wrong.write_text('{ transport: { auth: { usrpwd: { user: "pilot", password: "not-it" } } } }')
+    listen = ["listen", "--connect", ep, "--mode", "client", "--timeout", "0.5", "simstack/*/state"]
+    try:
+        assert main([*listen, "--config", str(wrong)]) == 2
+        err = capsys.readouterr().err
+        assert "authentication failed" in err and "'pilot'" in err and str(wrong) in err, err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+        assert main(listen) == 2
+        err = capsys.readouterr().err
+        assert "authentication failed" in err and "without a user and password" in err and "--config" in err, err
+        with pytest.raises(AuthenticationError, match=f"authentication failed.*{wrong.name}"):
+            serve.status(connect=[ep], config=wrong)
+        assert main([*listen, "--config", str(_creds(tmp_path))]) == 0  # the right ones get in
+        assert "subscribed" in capsys.readouterr().err
+    finally:
+        _stop(proc)
+    nobody = f"tcp/127.0.0.1:{free_port()}"  # nothing listens: that is not called an authentication failure
+    assert main(["listen", "--connect", nobody, "--mode", "client", "--timeout", "0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "authentication" not in err and "Unable to connect" in err, err

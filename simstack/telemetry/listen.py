@@ -58,15 +58,17 @@ def listen(
     quiet: bool = False,
     out: IO[str] = sys.stdout,
     progress: dict[str, Any] | None = None,
+    config_file: str | None = None,
 ) -> dict[str, Any]:
     """Receive until ``count`` samples or ``timeout_s``; return counts per key.
 
-    ``progress``: a dict kept up to date with ``received`` (readable after an interrupt)."""
+    ``progress``: a dict kept up to date with ``received`` (readable after an interrupt).
+    ``config_file``: a JSON5 Zenoh configuration, e.g. the credentials for a simstack serve --config."""
     import zenoh
 
     from .zsession import open_session
 
-    session = open_session(connect, listen_endpoints, mode)
+    session = open_session(connect, listen_endpoints, mode, config_file=config_file)
     log = None
     cids: dict[str, int] = {}
     if record:
@@ -188,7 +190,7 @@ def run_cli(args) -> int:
                 progress=progress,
                 keyexpr=args.keyexpr, connect=args.connect or (), listen_endpoints=listen_eps,
                 mode=args.mode, count=args.count, timeout_s=args.timeout, interval_s=args.interval,
-                jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-",
+                jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-", config_file=args.config,
             )
         except ValueError as e:  # bad endpoint or key expression, or the port is taken
             raise UserError(_open_error(str(e), listen_eps)) from None
@@ -218,6 +220,9 @@ def register(sub) -> None:
     p.add_argument("--jsonl", metavar="FILE", help="write every sample as a JSON line ('-' = stdout)")
     p.add_argument("--record", metavar="FILE.mcap", help="also record the samples into an MCAP file")
     p.add_argument("--quiet", action="store_true", help="no status lines")
+    p.add_argument("--config", metavar="FILE", help="JSON5 Zenoh configuration, e.g. the credentials for a "
+                   "simstack serve --config: { transport: { auth: { usrpwd: { user: ..., password: ... } } } } "
+                   "(docs/security.md)")
     p.set_defaults(func=run_cli)
 
 

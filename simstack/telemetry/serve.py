@@ -537,7 +537,7 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
             for k in ("mode", "connect/endpoints", "scouting/multicast/enabled"):
                 base.insert_json5(k, conf.get_json(k))
             conf = base
-        session = open_config(conf, what=f"client of {list(connect)}")
+        session = open_config(conf, what=f"client of {list(connect)}", credentials=config)
     if only_router is None:
         only_router = own
     try:
@@ -562,13 +562,9 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
 
 def zenoh_config_file(path: str | os.PathLike):
     """A ``zenoh.Config`` from a JSON5 file, or ValueError naming the file."""
-    import zenoh
+    from .zsession import config_file
 
-    try:
-        return zenoh.Config.from_file(str(path))
-    except Exception as e:  # zenoh.ZError: a syntax error, an unknown key
-        msg = str(e).strip().split("\n")[0] if str(e).strip() else type(e).__name__
-        raise ValueError(f"{path}: not a Zenoh configuration: {msg}") from None
+    return config_file(path)
 
 
 def submit(mission: str, mafiles: Mapping[str, str] | None = None, name: str = "mission", *,

@@ -13,7 +13,10 @@ share it across (the runners' worker processes each open their own).
 from __future__ import annotations
 
 import json
+import os
 import re
+import socket
+from pathlib import Path
 from typing import Sequence
 
 import zenoh
@@ -88,16 +91,97 @@ def tune_transport(conf: zenoh.Config, drop_wait_us: int = 5000, queue_batches: 
 
 
 def open_session(connect: Sequence[str] = (), listen: Sequence[str] | None = None, mode: str = "peer",
-                 usrpwd: tuple[str, str] | None = None) -> zenoh.Session:
-    """Open a session with :func:`make_config`; ValueError (naming the endpoints) if Zenoh cannot."""
-    return open_config(make_config(connect, listen, mode, usrpwd=usrpwd), what=f"listen {list(listen or DEFAULT_LISTEN if mode == 'peer' else [])}, connect {list(connect)}")
+                 usrpwd: tuple[str, str] | None = None, config_file: str | None = None) -> zenoh.Session:
+    """Open a session with :func:`make_config`; ValueError (naming the endpoints) if Zenoh cannot.
+
+    ``config_file``: a JSON5 Zenoh configuration (credentials ``transport/auth/usrpwd``, TLS;
+    docs/security.md) under simstack's own settings.
+    """
+    conf = make_config(connect, listen, mode, usrpwd=usrpwd)
+    if config_file is not None:
+        conf = over_file(conf, config_file)
+    return open_config(conf, what=f"listen {list(listen or DEFAULT_LISTEN if mode == 'peer' else [])}, connect {list(connect)}",
+                       credentials=f"--config {config_file}" if config_file is not None else None)
 
 
-def open_config(conf: zenoh.Config, what: str = "") -> zenoh.Session:
-    """``zenoh.open`` with its error (a port in use, an unknown protocol) as one clear ValueError."""
+def config_file(path: str | os.PathLike) -> zenoh.Config:
+    """A ``zenoh.Config`` from a JSON5 file, or ValueError naming the file."""
+    if not Path(path).is_file():
+        raise ValueError(f"{path}: no such file (a JSON5 Zenoh configuration, see docs/security.md)")
+    try:
+        return zenoh.Config.from_file(str(path))
+    except Exception as e:  # zenoh.ZError: a syntax error, an unknown key
+        msg = str(e).strip().split("\n")[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"{path}: not a Zenoh configuration: {msg}") from None
+
+
+#: what simstack decides in a session's configuration, whatever a --config file says
+_OWN_KEYS = ("mode", "connect/endpoints", "listen/endpoints", "scouting/multicast/enabled",
+             "connect/exit_on_failure", "connect/timeout_ms")
+
+
+def over_file(conf: zenoh.Config, path: str | os.PathLike) -> zenoh.Config:
+    """The configuration of file ``path`` with ``conf``'s mode, endpoints and scouting on top."""
+    base = config_file(path)
+    for k in _OWN_KEYS:
+        try:
+            base.insert_json5(k, conf.get_json(k))
+        except Exception:  # a key ``conf`` leaves at Zenoh's default (a client's listen endpoints)
+            pass
+    return base
+
+
+class AuthenticationError(ValueError):
+    """A router that answers but refuses the session: user/password wrong or missing."""
+
+
+def open_config(conf: zenoh.Config, what: str = "", credentials: str | os.PathLike | None = None) -> zenoh.Session:
+    """``zenoh.open`` with its error (a port in use, an unknown protocol) as one clear ValueError.
+
+    A router that accepts the TCP connection but refuses the Zenoh session is
+    (for a simstack serve --config) an authentication failure: that raises
+    :class:`AuthenticationError` saying so, naming ``credentials`` -- where the
+    user/password came from (a file or an option) -- and the user tried.
+    """
     try:
         return zenoh.open(conf)
     except Exception as e:  # zenoh.ZError
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        refused = _refusing_endpoint(conf) if "Unable to connect" in msg else None
+        if refused is not None:
+            raise AuthenticationError(f"cannot open a Zenoh session ({what}): {_auth_failure(conf, refused, credentials)}") from None
         raise ValueError(f"cannot open a Zenoh session ({what}): {msg}") from None
 
+
+def _auth_failure(conf: zenoh.Config, endpoint: str, credentials: str | os.PathLike | None) -> str:
+    """One line: who was refused by ``endpoint``, and where to set the user and password."""
+    try:
+        user = json.loads(conf.get_json("transport/auth/usrpwd/user"))
+    except Exception:
+        user = None
+    if user:
+        where = f" in {credentials}" if credentials else ""
+        return (f"authentication failed: {endpoint} answers but refused user {user!r} "
+                f"(wrong user or password{where}; the router's users file must hold {user}:PASSWORD)")
+    hint = f"{credentials} gives none" if credentials else "none given"
+    return (f"authentication failed: {endpoint} answers but refused a session without a user and password "
+            f"({hint}: pass a credentials file with transport/auth/usrpwd user and password, e.g. --config "
+            "pilot.json5; docs/security.md)")
+
+
+def _refusing_endpoint(conf: zenoh.Config, timeout_s: float = 2.0) -> str | None:
+    """The first tcp/tls connect endpoint that accepts a TCP connection (Zenoh then refused the session)."""
+    try:
+        endpoints = json.loads(conf.get_json("connect/endpoints"))
+    except Exception:
+        return None
+    for ep in endpoints if isinstance(endpoints, list) else ():
+        m = re.match(r"^(tcp|tls)/\[?([^\]]+?)\]?:(\d+)(#.*)?$", str(ep))
+        if not m:
+            continue
+        try:
+            with socket.create_connection((m.group(2), int(m.group(3))), timeout=timeout_s):
+                return str(ep)
+        except OSError:  # nothing listens there: not an authentication failure
+            continue
+    return None
