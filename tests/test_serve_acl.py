@@ -11,13 +11,15 @@ submitted mission text: 10 of 12 wildcard forms did.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 
 from simstack.cli import main
 from simstack.telemetry import serve
 from simstack.telemetry.zsession import AuthenticationError
-from test_telemetry_support import free_port, wait_for
+from test_telemetry_support import env, free_port, wait_for
 from test_trust_serve import MAFILES, NSB3, _client, _creds, _secure, _start, _stop
 
 PILOT = ("pilot", "pilot-pw")
@@ -111,6 +113,8 @@ def test_wrong_or_missing_credentials_say_authentication_failed(tmp_path, capsys
         err = capsys.readouterr().err
         assert "authentication failed" in err and "'pilot'" in err and str(wrong) in err, err
         assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+        assert main([*listen[:3], *listen[5:], "--config", str(wrong)]) == 2  # a peer (the default mode) too
+        assert "authentication failed" in capsys.readouterr().err
         assert main(listen) == 2
         err = capsys.readouterr().err
         assert "authentication failed" in err and "without a user and password" in err and "--config" in err, err
@@ -124,3 +128,15 @@ def test_wrong_or_missing_credentials_say_authentication_failed(tmp_path, capsys
     assert main(["listen", "--connect", nobody, "--mode", "client", "--timeout", "0.5"]) == 2
     err = capsys.readouterr().err
     assert "authentication" not in err and "Unable to connect" in err, err
+
+
+def test_a_service_whose_own_user_is_refused_does_not_start(tmp_path):
+    """On main it started, and every run flew with its telemetry refused (one stderr line per run)."""
+    cfg = _secure(tmp_path)
+    (tmp_path / "users.txt").write_text("pilot:pilot-pw\n")  # the service's own line forgotten
+    res = subprocess.run([sys.executable, "-m", "simstack", "serve", "--listen", f"tcp/127.0.0.1:{free_port()}",
+                          "--logs", str(tmp_path / "logs"), "--config", str(cfg)],
+                         capture_output=True, text=True, env=env(), cwd=tmp_path, timeout=60)
+    err = res.stderr.strip()
+    assert res.returncode == 2 and len(err.splitlines()) == 1, (res.returncode, err)
+    assert "authentication failed" in err and "'simstack-service'" in err and "users.txt" in err, err

@@ -240,6 +240,17 @@ class Service:
         except Exception:
             pass
         self.session = open_config(conf, what=f"router, listen {self.listen}")
+        if self._usrpwd is not None:  # refused, the workers would fly every run with no telemetry
+            from .zsession import AuthenticationError, check_login
+
+            try:
+                check_login(self.worker_endpoint, self._usrpwd, f"--config {self.config}")
+            except AuthenticationError:
+                self.session.close()
+                users = conf.get_json("transport/auth/usrpwd/dictionary_file")
+                raise ValueError(f"--config {self.config}: authentication failed for the service's own user "
+                                 f"{self._usrpwd[0]!r} (its workers log in with it): the users file {users} must hold "
+                                 f"the line {self._usrpwd[0]}:<the password in {self.config.name}>") from None
         for key, fn in ((SUBMIT_KEY, self._on_submit), (STATUS_KEY, self._on_status), (CANCEL_KEY, self._on_cancel)):
             self._queryables.append(self.session.declare_queryable(key, self._wrap(fn)))
 

@@ -100,6 +100,8 @@ def open_session(connect: Sequence[str] = (), listen: Sequence[str] | None = Non
     conf = make_config(connect, listen, mode, usrpwd=usrpwd)
     if config_file is not None:
         conf = over_file(conf, config_file)
+        if connect:  # logging in to a router that is up: a refusal is an error, not a retry in the background
+            conf.insert_json5("connect/exit_on_failure", "true")
     return open_config(conf, what=f"listen {list(listen or DEFAULT_LISTEN if mode == 'peer' else [])}, connect {list(connect)}",
                        credentials=f"--config {config_file}" if config_file is not None else None)
 
@@ -131,6 +133,12 @@ def over_file(conf: zenoh.Config, path: str | os.PathLike) -> zenoh.Config:
     return base
 
 
+def check_login(endpoint: str, usrpwd: tuple[str, str], credentials: str | None = None) -> None:
+    """Open and close a client session to ``endpoint`` as ``usrpwd``: AuthenticationError if refused."""
+    open_config(make_config(connect=[endpoint], mode="client", usrpwd=usrpwd),
+                what=f"client of {endpoint}", credentials=credentials).close()
+
+
 class AuthenticationError(ValueError):
     """A router that answers but refuses the session: user/password wrong or missing."""
 
@@ -147,7 +155,9 @@ def open_config(conf: zenoh.Config, what: str = "", credentials: str | os.PathLi
         return zenoh.open(conf)
     except Exception as e:  # zenoh.ZError
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        refused = _refusing_endpoint(conf) if "Unable to connect" in msg else None
+        # a client gets "Unable to connect to any of [...]", a peer "Received a close message ... in
+        # response to an OpenSyn" (the handshake step that carries the user and password)
+        refused = _refusing_endpoint(conf) if "Unable to connect" in msg or "OpenSyn" in msg else None
         if refused is not None:
             raise AuthenticationError(f"cannot open a Zenoh session ({what}): {_auth_failure(conf, refused, credentials)}") from None
         raise ValueError(f"cannot open a Zenoh session ({what}): {msg}") from None
