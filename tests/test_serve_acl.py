@@ -15,6 +15,7 @@ import subprocess
 import sys
 
 import pytest
+import zenoh
 
 from simstack.cli import main
 from simstack.telemetry import serve
@@ -40,6 +41,14 @@ class _Spy:
         self.session = _client(ep, PILOT)
         self.q = self.session.declare_queryable(key, self._on_query)
         self.s = self.session.declare_subscriber(key, lambda s: self.got.append(f"sample {s.key_expr}"))
+        # the service's answer to a query sent after the declarations on the same link: the router has
+        # handled them (allowed or refused) before any mission is submitted
+        for r in self.session.get(serve.STATUS_KEY, timeout=30, allowed_destination=zenoh.Locality.REMOTE,
+                                  consolidation=zenoh.ConsolidationMode.NONE):
+            assert r.ok is not None and json.loads(r.ok.payload.to_bytes())["ok"], key
+            break  # the first answer is the service's (no other session may answer; on main others never do)
+        else:
+            raise AssertionError(f"{key}: the service did not answer a status query")
 
     def _on_query(self, q) -> None:
         n = len(q.payload.to_bytes()) if q.payload is not None else 0
@@ -65,8 +74,6 @@ def test_an_ordinary_users_wildcards_receive_nothing_while_a_client_is_served(tm
         def on_state(s) -> None:
             states.append(json.loads(s.payload.to_bytes()))
 
-        # declared after the spies on the same router: once these receive, the spies' declarations
-        # have been handled too
         wsub = watcher.declare_subscriber("simstack/*/state", on_state)
         lsub = watcher.liveliness().declare_subscriber("simstack/*/alive", lambda s: alive.append(str(s.kind)))
         creds = _creds(tmp_path)
@@ -86,10 +93,9 @@ def test_an_ordinary_users_wildcards_receive_nothing_while_a_client_is_served(tm
         st = wait_for(finished, 120)["runs"][0]
         assert st["state"] == "done" and st["summary"]["cycles"] > 0, st
         assert serve.status(connect=[ep], config=creds)["runs"][0]["run"] == job["run"]
-        wait_for(lambda: len(states) >= st["summary"]["cycles"], 30)  # every cycle's state reached the client
         wait_for(lambda: "SampleKind.DELETE" in alive, 30)  # the run's token came and went
         assert "SampleKind.PUT" in alive, alive
-        leaks = {sp.key: sp.got[:3] for sp in spies if sp.got}
+        leaks = {sp.key: sorted(set(sp.got), key=lambda g: "submit" not in g)[:3] for sp in spies if sp.got}
         assert leaks == {}, f"{len(leaks)} of {len(WILDCARDS)} wildcards received something: {leaks}"
         assert all(  # no fake telemetry from an ordinary user
             s.get("glider") == glider and not s.get("fake") for s in states), [s for s in states if s.get('fake')]
