@@ -115,15 +115,15 @@ def test_wrong_or_missing_credentials_say_authentication_failed(tmp_path, capsys
     wrong.write_text('{ transport: { auth: { usrpwd: { user: "pilot", password: "not-it" } } } }')
     listen = ["listen", "--connect", ep, "--mode", "client", "--timeout", "0.5", "simstack/*/state"]
     try:
+        assert main(listen) == 2
+        err = capsys.readouterr().err
+        assert "authentication failed" in err and "without a user and password" in err and "--config" in err, err
         assert main([*listen, "--config", str(wrong)]) == 2
         err = capsys.readouterr().err
         assert "authentication failed" in err and "'pilot'" in err and str(wrong) in err, err
         assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
         assert main([*listen[:3], *listen[5:], "--config", str(wrong)]) == 2  # a peer (the default mode) too
         assert "authentication failed" in capsys.readouterr().err
-        assert main(listen) == 2
-        err = capsys.readouterr().err
-        assert "authentication failed" in err and "without a user and password" in err and "--config" in err, err
         with pytest.raises(AuthenticationError, match=f"authentication failed.*{wrong.name}"):
             serve.status(connect=[ep], config=wrong)
         assert main([*listen, "--config", str(_creds(tmp_path))]) == 0  # the right ones get in
@@ -140,9 +140,14 @@ def test_a_service_whose_own_user_is_refused_does_not_start(tmp_path):
     """On main it started, and every run flew with its telemetry refused (one stderr line per run)."""
     cfg = _secure(tmp_path)
     (tmp_path / "users.txt").write_text("pilot:pilot-pw\n")  # the service's own line forgotten
-    res = subprocess.run([sys.executable, "-m", "simstack", "serve", "--listen", f"tcp/127.0.0.1:{free_port()}",
-                          "--logs", str(tmp_path / "logs"), "--config", str(cfg)],
-                         capture_output=True, text=True, env=env(), cwd=tmp_path, timeout=60)
-    err = res.stderr.strip()
-    assert res.returncode == 2 and len(err.splitlines()) == 1, (res.returncode, err)
-    assert "authentication failed" in err and "'simstack-service'" in err and "users.txt" in err, err
+    proc = subprocess.Popen([sys.executable, "-m", "simstack", "serve", "--listen", f"tcp/127.0.0.1:{free_port()}",
+                             "--logs", str(tmp_path / "logs"), "--config", str(cfg)],
+                            stderr=subprocess.PIPE, text=True, env=env(), cwd=tmp_path)
+    try:
+        err = proc.stderr.readline().strip()  # the error, or on main "listening on ..."
+        assert "authentication failed" in err and "'simstack-service'" in err and "users.txt" in err, err
+        assert proc.wait(timeout=60) == 2 and not proc.stderr.read().strip(), err  # exit 2, one line
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
