@@ -20,7 +20,7 @@ import zenoh
 from simstack.cli import main
 from simstack.telemetry import serve
 from simstack.telemetry.zsession import AuthenticationError
-from test_telemetry_support import env, free_port, wait_for
+from test_telemetry_support import REPO, env, free_port, wait_for
 from test_trust_serve import MAFILES, NSB3, _client, _creds, _secure, _start, _stop
 
 PILOT = ("pilot", "pilot-pw")
@@ -151,3 +151,37 @@ def test_a_service_whose_own_user_is_refused_does_not_start(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_every_key_an_ordinary_session_may_declare_is_disjoint_from_the_services():
+    """The rule the configuration rests on, checked on the file itself: whatever every session may
+    declare (subscribers, liveliness) is disjoint from the service's keys, no such session may declare
+    a queryable or put, it may query exactly the service's keys, and a run's telemetry keys
+    (simstack.telemetry.schema) fall under what it may subscribe to."""
+    from simstack.telemetry import schema as S
+    from simstack.telemetry.zsession import config_file
+
+    acl = json.loads(config_file(REPO / "docs" / "serve-secure.json5").get_json("access_control"))
+    assert acl["enabled"] and acl["default_permission"] == "deny"
+    rules = {r["id"]: r for r in acl["rules"]}
+    everyone = [s["id"] for s in acl["subjects"] if not any(v for k, v in s.items() if k != "id")]  # no condition: all
+    assert len(everyone) == 1
+    mine = [rules[r] for p in acl["policies"] if everyone[0] in p["subjects"] for r in p["rules"]]
+    assert all(r["permission"] == "allow" for r in mine)
+    service = [zenoh.KeyExpr(k) for k in (serve.SUBMIT_KEY, serve.STATUS_KEY, serve.CANCEL_KEY)]
+    allowed: dict[str, set[str]] = {}
+    for r in mine:
+        for m in r["messages"]:
+            for f in r["flows"]:
+                allowed.setdefault(f"{f} {m}", set()).update(r["key_exprs"])
+    assert "ingress declare_queryable" not in allowed and "ingress put" not in allowed, allowed
+    assert allowed["ingress query"] == {str(k) for k in service}
+    for what in ("ingress declare_subscriber", "ingress declare_liveliness_subscriber", "ingress liveliness_query"):
+        for k in allowed[what]:
+            assert not any(zenoh.KeyExpr(k).intersects(s) for s in service), (what, k)
+    glider = "nsb3-r1"
+    for k in S.glider_keys(glider):
+        assert any(zenoh.KeyExpr(a).includes(zenoh.KeyExpr(k)) for a in allowed["ingress declare_subscriber"]), k
+        assert any(zenoh.KeyExpr(a).includes(zenoh.KeyExpr(k)) for a in allowed["egress put"]), k
+    assert any(zenoh.KeyExpr(a).includes(zenoh.KeyExpr(S.alive_key(glider)))
+               for a in allowed["ingress declare_liveliness_subscriber"])
