@@ -222,7 +222,7 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no status lines")
     p.add_argument("--config", metavar="FILE", help="JSON5 Zenoh configuration, e.g. the credentials for a "
                    "simstack serve --config: { transport: { auth: { usrpwd: { user: ..., password: ... } } } } "
-                   "(docs/security.md)")
+                   "(docs/security.md); with --connect it connects once, so a refused login is an error (exit 2)")
     p.set_defaults(func=run_cli)
 
 
