@@ -240,6 +240,17 @@ class Service:
         except Exception:
             pass
         self.session = open_config(conf, what=f"router, listen {self.listen}")
+        if self._usrpwd is not None:  # refused, the workers would fly every run with no telemetry
+            from .zsession import AuthenticationError, check_login
+
+            try:
+                check_login(self.worker_endpoint, self._usrpwd, f"--config {self.config}")
+            except AuthenticationError:
+                self.session.close()
+                users = conf.get_json("transport/auth/usrpwd/dictionary_file")
+                raise ValueError(f"--config {self.config}: authentication failed for the service's own user "
+                                 f"{self._usrpwd[0]!r} (its workers log in with it): the users file {users} must hold "
+                                 f"the line {self._usrpwd[0]}:<the password in {self.config.name}>") from None
         for key, fn in ((SUBMIT_KEY, self._on_submit), (STATUS_KEY, self._on_status), (CANCEL_KEY, self._on_cancel)):
             self._queryables.append(self.session.declare_queryable(key, self._wrap(fn)))
 
@@ -537,7 +548,7 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
             for k in ("mode", "connect/endpoints", "scouting/multicast/enabled"):
                 base.insert_json5(k, conf.get_json(k))
             conf = base
-        session = open_config(conf, what=f"client of {list(connect)}")
+        session = open_config(conf, what=f"client of {list(connect)}", credentials=config)
     if only_router is None:
         only_router = own
     try:
@@ -562,13 +573,9 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
 
 def zenoh_config_file(path: str | os.PathLike):
     """A ``zenoh.Config`` from a JSON5 file, or ValueError naming the file."""
-    import zenoh
+    from .zsession import config_file
 
-    try:
-        return zenoh.Config.from_file(str(path))
-    except Exception as e:  # zenoh.ZError: a syntax error, an unknown key
-        msg = str(e).strip().split("\n")[0] if str(e).strip() else type(e).__name__
-        raise ValueError(f"{path}: not a Zenoh configuration: {msg}") from None
+    return config_file(path)
 
 
 def submit(mission: str, mafiles: Mapping[str, str] | None = None, name: str = "mission", *,
