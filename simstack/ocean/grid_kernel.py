@@ -24,30 +24,17 @@ zero -- the usual land treatment (Parcels, OpenDrift).
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
+
+from simstack.jit import njit
 
 OK, OUTSIDE_XY, OUTSIDE_Z, OUTSIDE_T, ON_LAND = 0, 1, 2, 3, 4
 STATUS_TEXT = {OUTSIDE_XY: "outside the grid", OUTSIDE_Z: "deeper than the deepest level",
                OUTSIDE_T: "outside the time span", ON_LAND: "on land (or outside the data's coverage)"}
 
-_numba = None
-if os.environ.get("SIMSTACK_NO_NUMBA", "") in ("", "0"):
-    try:
-        import numba as _numba  # type: ignore
-    except ImportError:  # pragma: no cover
-        _numba = None
 
-if _numba is not None:
-    _jit = _numba.njit(cache=True, fastmath=False, error_model="numpy")
-else:  # pragma: no cover
-
-    def _jit(f):
-        return f
-
-
-@_jit
+@njit
 def _bracket(params, off, n, v):
     """(i, w, ok): v lies in [a[i], a[i+1]] with weight w on a[i+1] (binary search on the ascending axis)."""
     if n == 1:
@@ -68,7 +55,7 @@ def _bracket(params, off, n, v):
     return a, (v - x0) / (params[off + a + 1] - x0), True
 
 
-@_jit
+@njit
 def grid_uv(codes, params, x, y, z, t):
     """(u, v, status) of the packed grid at one point; u = v = nan unless status == 0."""
     nx = codes[0]
@@ -139,7 +126,7 @@ def grid_uv(codes, params, x, y, z, t):
     return u, v, 0
 
 
-@_jit
+@njit
 def grid_uv_many(codes, params, x, y, z, t, u, v, status):
     """``grid_uv`` over flat arrays (outputs filled in place); returns the number of bad points."""
     bad = 0
@@ -153,7 +140,7 @@ def grid_uv_many(codes, params, x, y, z, t, u, v, status):
     return bad
 
 
-@_jit
+@njit
 def grid_current(codes, params, x, y, z, t):
     """(u, v) for the planner's kernel: nan where the point is not in the field (the edge is then impassable)."""
     u, v, s = grid_uv(codes, params, x, y, z, t)
@@ -168,7 +155,7 @@ def pack(x_m, y_m, z_m, t_s, u, v, water) -> tuple[np.ndarray, np.ndarray]:
     return codes, np.ascontiguousarray(np.concatenate(parts))
 
 
-@_jit
+@njit
 def grid_bottom(codes, params, bottom, x, y):
     """Water depth (m) at (x, y): 0 if the nearest node is land or the point is outside the grid, else the
     bottom depths of the cell's water corners, bilinear weights renormalised over them. ``bottom`` (ny, nx)

@@ -20,25 +20,18 @@ stays what a scalar implementation would report.
 from __future__ import annotations
 
 import math
-import os
 import types
 from dataclasses import dataclass
 
 import numpy as np
 
+from simstack.jit import njit, numba_enabled
 from simstack.ocean.base import CurrentField, SumField, UniformCurrent
 from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
 from simstack.planner.traveltime import DEFAULT_DEPTH_PROFILE, SPEED_TOL, TIME_PASSES, n_passes
 
-_numba = None
-HAVE_NUMBA = False
-if os.environ.get("SIMSTACK_NO_NUMBA", "") in ("", "0"):  # set SIMSTACK_NO_NUMBA=1 to try the fallback
-    try:  # optional accelerator
-        import numba as _numba  # type: ignore
-
-        HAVE_NUMBA = True
-    except ImportError:  # pragma: no cover - depends on the environment
-        pass
+#: The kernels run compiled (numba there and not switched off with SIMSTACK_NO_NUMBA=1).
+HAVE_NUMBA = numba_enabled()
 
 PART_UNIFORM, PART_JET, PART_WIND = 0, 1, 2
 
@@ -49,14 +42,6 @@ PART_UNIFORM, PART_JET, PART_WIND = 0, 1, 2
 #: passable although the glider, diving at its real rate, cannot hold the track there (solve_ivp of the
 #: time-linear dive, tests/test_gridded_plan.py). A compile-time constant: the analytic kernels are unchanged.
 EVERY_PASS_DECIDES = False
-
-if HAVE_NUMBA:
-    _jit = _numba.njit(cache=True, fastmath=False, error_model="numpy")
-else:  # pragma: no cover
-
-    def _jit(f):
-        return f
-
 
 @dataclass(frozen=True)
 class CompiledField:
@@ -97,7 +82,7 @@ def compile_field(field: CurrentField) -> CompiledField | None:
     return CompiledField(np.array(codes, dtype=np.int64), np.array(rows, dtype=np.float64))
 
 
-@_jit
+@njit
 def _current(codes, params, x, y, z, t):
     """(u, v) of the compiled field; the same arithmetic as simstack.ocean."""
     u = 0.0
@@ -135,7 +120,7 @@ def _current(codes, params, x, y, z, t):
     return u, v
 
 
-@_jit
+@njit
 def _speed(cu, cv, ex, ey, V):
     cp = ex * cu + ey * cv
     disc = cp * cp + V * V - (cu * cu + cv * cv)
@@ -145,7 +130,7 @@ def _speed(cu, cv, ex, ey, V):
     return 0.0 if v <= SPEED_TOL * V else v  # rounding residue (see traveltime.SPEED_TOL); a NaN stays NaN
 
 
-@_jit
+@njit
 def _edge_time(codes, params, x0, y0, x1, y1, t0, V, zc, zd, n, h0, h_min, h_max, eps, tau, npass):
     """(travel time s or inf, current points evaluated) of one element in n dives, npass passes each.
 
@@ -225,7 +210,7 @@ def _edge_time(codes, params, x0, y0, x1, y1, t0, V, zc, zd, n, h0, h_min, h_max
     return tl, calls
 
 
-@_jit
+@njit
 def _edge_time_cfg(codes, params, cfg, x0, y0, x1, y1, t0):
     """``_edge_time`` with the fixed arguments packed into ``cfg`` = [V, zc, zd, n, h0, h_min,
     h_max, eps, tau, npass]: fewer arguments, so a call from Python costs less dispatch."""
@@ -233,7 +218,7 @@ def _edge_time_cfg(codes, params, cfg, x0, y0, x1, y1, t0):
                       cfg[4], cfg[5], cfg[6], cfg[7], cfg[8], int(cfg[9]))
 
 
-@_jit
+@njit
 def _edges_from(codes, params, x0, y0, xs, ys, t0, V, zc, zd, n, h0, h_min, h_max, eps, tau, npass, out):
     """Travel times of edges from (x0, y0) to each (xs[i], ys[i]) into ``out``; total points."""
     calls = 0
@@ -261,7 +246,7 @@ def _rebind(f, name: str, **swap):
     g.update(swap)
     nf = types.FunctionType(py.__code__, g, name, py.__defaults__, py.__closure__)
     nf.__qualname__ = name
-    return _jit(nf)
+    return njit(nf)
 
 
 _GRID_KERNELS = None
