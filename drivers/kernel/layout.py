@@ -24,7 +24,7 @@ Units are the driver's (SI, cc, inches, rad); each name says what it holds.
 
 from __future__ import annotations
 
-# -- D: the truth (drvB's glide / current / sensing read and write these; drvA too)
+# -- D: the truth (glide_k, current_k, sense_k and substeps_k read and write these; advance_k too)
 T = 0  #: s: driver clock (SimDriver.t)
 T_START = 1  #: s: clock at the start
 X = 2  #: m east, environment frame
@@ -66,7 +66,7 @@ CURRENT_POINTS = 37  #: points evaluated in them
 GPS_LAT = 38  #: DDMM.mmm of the last fix (69696969 none)
 GPS_LON = 39  #: DDMM.mmm
 
-# -- D: actuators and the latency queue (drvA)
+# -- D: actuators and the latency queue (advance_k, motors_k)
 PUMP_POS = 40  #: cc (motor block 0: POS, TARGET, MOVING)
 PUMP_TARGET = 41  #: cc
 PUMP_MOVING = 42  #: 0/1
@@ -81,7 +81,7 @@ AIR_PUMP = 50  #: 0/1
 GPS_UP_S = 51  #: s the GPS has been on with the antenna out
 Q_LEN = 52  #: commands in the latency queue (rows of Q)
 
-# -- D: the battery pack (drvB)
+# -- D: the battery pack (sense_k)
 E_AMPHR = 53  #: Ah: m_coulomb_amphr_total
 E_CURRENT = 54  #: A: m_coulomb_current
 E_I_AVG = 55  #: A: _i_avg

@@ -42,6 +42,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from drivers.protocol import GliderDriver
 from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX
 from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
 from simstack.cycle_schema import RECORD_FIELDS
@@ -88,7 +89,8 @@ def _load(mission: Any) -> Any:
     return mission
 
 
-def make_driver(vehicle: Any = None, environment: Any = None, start: Any = None, **driver_kwargs: Any) -> Any:
+def make_driver(vehicle: Any = None, environment: Any = None, start: Any = None,
+                **driver_kwargs: Any) -> GliderDriver:
     """The default driver: comet in still, 1000 m deep water at the paper's origin, unless told otherwise."""
     from drivers.environment import Environment
     from drivers.simdrvr import SimDriver
@@ -146,7 +148,7 @@ def _check_options(speed: float | None, max_mission_s: float | None, record: boo
     return every
 
 
-def _latency_and_overrun(drv: Any, cycle_overrun_s: float | None,
+def _latency_and_overrun(drv: GliderDriver, cycle_overrun_s: float | None,
                          command_latency_s: float | None) -> tuple[float, float]:
     """(command latency s, cycle overrun s): the caller's, else the vehicle's, else 0; the latency set
     on the driver (its actuators hold the one command queue)."""
@@ -164,7 +166,7 @@ def _latency_and_overrun(drv: Any, cycle_overrun_s: float | None,
     return lat, float(cycle_overrun_s)
 
 
-def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, str]], drv: Any) -> FlightSoftware:
+def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, str]], drv: GliderDriver) -> FlightSoftware:
     """The flight software for ``mission``, holding the fix GliderDOS had when the mission started:
     a fix from the driver's GPS model (as every later fix; DDMM.mmm as the receiver reports it)."""
     lat_ddmm, lon_ddmm = drv.initial_fix()
@@ -178,7 +180,7 @@ def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, st
                                        vehicle_settings=_factory_settings(drv.vehicle))
 
 
-def _run_meta(mission: Any, fs: FlightSoftware, drv: Any, overrun_s: float, latency_s: float,
+def _run_meta(mission: Any, fs: FlightSoftware, drv: GliderDriver, overrun_s: float, latency_s: float,
               speed: float | None, max_mission_s: float | None) -> dict[str, Any]:
     """What ``on_start`` tells the observers (and ``RunResult.meta``)."""
     env = drv.env
@@ -241,7 +243,7 @@ class _Track:
 class _Flight:
     """The cycle loop: sense, cycle the flight software, observe / record, actuate, advance."""
 
-    def __init__(self, fs: FlightSoftware, drv: Any, observers: _Observers, every: int, overrun_s: float,
+    def __init__(self, fs: FlightSoftware, drv: GliderDriver, observers: _Observers, every: int, overrun_s: float,
                  speed: float | None, max_mission_s: float | None, cancel: Any) -> None:
         self.fs, self.drv, self.obs, self.every = fs, drv, observers, every
         self.speed, self.max_mission_s, self.cancel = speed, max_mission_s, cancel
@@ -428,7 +430,7 @@ def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str,
 def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: Any = None,
         observers: Sequence[Any] = (), speed: float | None = None, max_mission_s: float | None = None,
         cancel: Any = None, record: bool | int = True, settings: Sequence[tuple[str, float, str]] = (),
-        driver: Any = None, cycle_overrun_s: float | None = None,
+        driver: GliderDriver | None = None, cycle_overrun_s: float | None = None,
         command_latency_s: float | None = None, engine: str = "auto") -> RunResult:
     """Fly ``mission`` (a parsed Mission, or a path to a .mi) and return the :class:`RunResult`.
 
