@@ -33,7 +33,9 @@ def _create_excl(path: Path) -> int:
 
 
 def _probe(fd: int) -> None:
-    os.write(fd, b"\0" * PROBE_BYTES)
+    left = memoryview(b"\0" * PROBE_BYTES)
+    while left:  # a short write is not a failure: the next one says why (ENOSPC, EFBIG)
+        left = left[os.write(fd, left):]
     os.fsync(fd)
     os.ftruncate(fd, 0)
 

@@ -37,8 +37,8 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from simstack.campaign.config import load_campaign
-    from simstack.campaign.loop import CampaignFailed, load_resume, run_campaign
-    from simstack.campaign.report import write_figure, write_markdown, write_mcap
+    from simstack.campaign.loop import CampaignFailed, kept_on_disk, load_resume, run_campaign
+    from simstack.outfiles import OutputWriteError
 
     if (args.scenario is None) == (args.resume is None):
         raise UserError("give a campaign file, or --resume DIR (not both)")
@@ -67,15 +67,18 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr, flush=True)
     try:
         res = run_campaign(cfg, out, resume=args.resume is not None, say=say, live=live)
+        md, fig, mcap = _write_report(res, out)
     except CampaignFailed as e:
         print(f"simstack campaign: {e}", file=sys.stderr)
+        return 1
+    except OutputWriteError as e:  # a full disk, a read-only file system: what is complete stays usable
+        print(f"simstack campaign: {e}; kept in {out}: {kept_on_disk(cfg, out)}; once the folder can be "
+              f"written, `simstack campaign --resume {out}` goes on from there (and writes the report)",
+              file=sys.stderr)
         return 1
     finally:
         if live is not None:
             live.close()
-    fig = write_figure(res, out / "tracks.png")
-    md = write_markdown(res, out / "report.md", fig)
-    mcap = write_mcap(res, out / "campaign.mcap")
     say(f"report {md}, figure {fig}, MCAP {mcap} (open in Foxglove)")
     if args.json:
         print(json.dumps(res.to_dict()))
@@ -85,3 +88,17 @@ def run(args: argparse.Namespace) -> int:
                 f"from the goal after {s.travel_time_d:.3f} d, {s.surfacings} surfacings, {s.replans} re-plans, "
                 f"{s.distance_km:.1f} km")
     return 0
+
+
+def _write_report(res, out: Path) -> tuple[Path, Path, Path]:
+    """report.md, tracks.png and campaign.mcap, each named if it cannot be written."""
+    from simstack.campaign.report import write_figure, write_markdown, write_mcap
+    from simstack.outfiles import writing
+
+    with writing(out / "tracks.png", discard=(out / "tracks.png",)) as p:
+        fig = write_figure(res, p)
+    with writing(out / "report.md", discard=(out / "report.md",)) as p:
+        md = write_markdown(res, p, fig)
+    with writing(out / "campaign.mcap", discard=(out / "campaign.mcap.tmp",)) as p:
+        mcap = write_mcap(res, p)
+    return md, fig, mcap

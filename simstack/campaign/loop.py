@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shutil
 import time
 from dataclasses import dataclass, field
@@ -38,13 +37,16 @@ from simstack.campaign.config import CampaignConfig, Strategy, load_campaign
 from simstack.campaign.forecast import DAY_S, ForecastCoverageError, ForecastSource, Issue, IssuedForecasts, \
     TruthWithError, field_time_range
 from simstack.campaign.planning import plan_from_fix
+from simstack.campaign.state import STATE_FORMAT, check_meta, fresh_state, load_state, read_meta, write_meta, \
+    write_state
 from simstack.campaign.strategies import build_leg, leg_needs_plan, surfacing_for
 from simstack.errors import UserError
 from simstack.geo import ddmm_to_deg
+from simstack.logtargets import LogTargetError
+from simstack.outfiles import OutputWriteError, check_output_dir, writing
 
 #: m_present_time of departure (s since 1970): the epoch the Glider Simulator's runs use by default
 EPOCH_S = 1.5652224e9
-STATE_FORMAT = "simstack-campaign-state-1"
 RECORD_EVERY = 5  # cycles between recorded rows of a leg's flight (4 s cycles: 20 s)
 
 
@@ -171,44 +173,48 @@ def vehicle_tactics(cfg: CampaignConfig):
 # state on disk
 # ---------------------------------------------------------------------------
 
-def _write_json(path: Path, obj: Any) -> None:
-    """Atomic: a kill leaves the old file or the new one, never half of one."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=1, allow_nan=True) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-
-
-def _fresh_state(cfg: CampaignConfig) -> dict:
-    x, y = cfg.scenario.start_m
-    return {"format": STATE_FORMAT, "t_s": 0.0, "x_m": float(x), "y_m": float(y), "fix_x_m": float(x),
-            "fix_y_m": float(y), "legs": [], "done": False, "arrived": False, "end_reason": "",
-            "surfacings": 0, "plans": 0, "distance_m": 0.0, "m_water_vx": 0.0, "m_water_vy": 0.0}
+def check_folder(out: Path) -> None:
+    """Before anything is planned or flown: ``out`` new or empty, and a folder simstack can create and write in
+    (``UserError``, exit 2). Leaves nothing behind: the folder is made by :func:`prepare_folder`."""
+    if out.exists() and out.is_dir() and any(out.iterdir()):
+        raise UserError(f"{out}: campaign folder exists and is not empty (use --resume {out} to continue it, "
+                        f"or another --out)")
+    check_output_dir(out, "campaign folder", keep=False)
 
 
 def prepare_folder(cfg: CampaignConfig, out: Path) -> None:
     """A new campaign folder with copies of the campaign and scenario files (what ``--resume`` reads)."""
-    if out.exists() and any(out.iterdir()):
-        raise UserError(f"{out}: campaign folder exists and is not empty (use --resume {out} to continue it, "
-                        f"or another --out)")
-    (out / "config").mkdir(parents=True, exist_ok=True)
+    check_folder(out)
     import tomllib
 
     sname = tomllib.loads(cfg.text)["scenario"]
-    (out / "config" / "campaign.toml").write_text(cfg.text, encoding="utf-8")
     sp = out / "config" / sname
-    sp.parent.mkdir(parents=True, exist_ok=True)
-    sp.write_text(cfg.scenario_text, encoding="utf-8")
-    _write_json(out / "campaign.json", {"format": STATE_FORMAT, "name": cfg.name, "source": str(cfg.path),
-                                        "data_dir": str(Path(cfg.path).resolve().parent),
-                                        "strategies": [s.slug for s in cfg.strategies]})
+    with writing(sp):
+        sp.parent.mkdir(parents=True, exist_ok=True)
+        sp.write_text(cfg.scenario_text, encoding="utf-8")
+    with writing(out / "config" / "campaign.toml") as p:
+        p.write_text(cfg.text, encoding="utf-8")
+    write_meta(out, cfg)
 
 
 def load_resume(out: Path) -> CampaignConfig:
     """The campaign of a folder written by :func:`prepare_folder` (the copies, not the user's files now)."""
     if not (out / "campaign.json").is_file() or not (out / "config" / "campaign.toml").is_file():
         raise UserError(f"{out}: not a campaign folder (no campaign.json / config/campaign.toml)")
-    meta = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
-    return load_campaign(out / "config" / "campaign.toml", data_dir=meta.get("data_dir"))
+    meta = read_meta(out)
+    cfg = load_campaign(out / "config" / "campaign.toml", data_dir=meta["data_dir"])
+    check_meta(meta, cfg, out)
+    return cfg
+
+
+def resume_states(cfg: CampaignConfig, out: Path) -> dict[str, dict]:
+    """Every strategy's state in ``out`` checked before anything flies (a strategy with none starts afresh)."""
+    states = {}
+    for s in cfg.strategies:
+        p = out / s.slug / "state.json"
+        if p.exists():
+            states[s.slug] = load_state(p, cfg, out)
+    return states
 
 
 # ---------------------------------------------------------------------------
@@ -266,23 +272,28 @@ def _save_flight(res, frame, t0_s: float, leg_dir: Path) -> None:
     a = res.arrays
     tx, ty = frame.to_xy(ddmm_to_deg(a["xs_lat"]), ddmm_to_deg(a["xs_lon"]))
     dx, dy = frame.to_xy(ddmm_to_deg(a["m_lat"]), ddmm_to_deg(a["m_lon"]))
-    np.savez_compressed(leg_dir / "flight.npz", t_s=a["t_s"] + t0_s, true_x_m=tx, true_y_m=ty, dr_x_m=dx, dr_y_m=dy,
-                        depth_m=a["xs_depth"], m_water_vx=a["m_water_vx"], m_water_vy=a["m_water_vy"],
-                        xs_water_vx=a["xs_water_vx"], xs_water_vy=a["xs_water_vy"])
+    with writing(leg_dir / "flight.npz") as f:
+        np.savez_compressed(f, t_s=a["t_s"] + t0_s, true_x_m=tx, true_y_m=ty, dr_x_m=dx, dr_y_m=dy,
+                            depth_m=a["xs_depth"], m_water_vx=a["m_water_vx"], m_water_vy=a["m_water_vy"],
+                            xs_water_vx=a["xs_water_vx"], xs_water_vy=a["xs_water_vy"])
     ev = [{"t_s": float(t) + t0_s, "kind": k, "detail": {kk: (vv if isinstance(vv, (int, float, str, bool))
                                                               or vv is None else str(vv)) for kk, vv in d.items()}}
           for t, k, d in res.events]
-    (leg_dir / "events.json").write_text(json.dumps(ev) + "\n", encoding="utf-8")
+    with writing(leg_dir / "events.json") as f:
+        f.write_text(json.dumps(ev) + "\n", encoding="utf-8")
 
 
 def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource, out: Path, *,
                  resume: bool = False, say: Callable[[str], None] = lambda s: None,
-                 memo: dict | None = None, live: Any = None) -> StrategyResult:
+                 memo: dict | None = None, live: Any = None, state: dict | None = None) -> StrategyResult:
     """Fly one strategy's campaign (or go on with it) in ``out/<slug>/``; return its result.
 
     ``memo``: plans and lists already made in this run, by (forecast, fix, time[, method]):
     the open loop's plan is the re-planned strategies' first, and the planner
-    and list builder are deterministic, so they are made once.
+    and list builder are deterministic, so they are made once. ``state``: the strategy's state as
+    :func:`resume_states` checked it (else read and checked here with ``resume``). A file that cannot be
+    written raises :class:`simstack.outfiles.OutputWriteError`; ``state.json`` then holds the last
+    completed leg.
     """
     from drivers.environment import Environment
     from drivers.state import StartState
@@ -296,9 +307,12 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     memo = {} if memo is None else memo
 
     sdir = out / strategy.slug
-    sdir.mkdir(parents=True, exist_ok=True)
+    with writing(sdir):
+        sdir.mkdir(parents=True, exist_ok=True)
     spath = sdir / "state.json"
-    st = json.loads(spath.read_text(encoding="utf-8")) if resume and spath.exists() else _fresh_state(cfg)
+    if state is None:
+        state = load_state(spath, cfg, out) if resume and spath.exists() else fresh_state(cfg)
+    st = state
     for d in sdir.glob("leg*"):  # legs past the state did not finish: flown again
         if d.is_dir() and int(d.name[3:]) > len(st["legs"]):
             shutil.rmtree(d)
@@ -311,7 +325,8 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     while not st["done"]:
         leg = len(st["legs"]) + 1
         ldir = sdir / f"leg{leg:02d}"
-        ldir.mkdir(parents=True, exist_ok=True)
+        with writing(ldir):
+            ldir.mkdir(parents=True, exist_ok=True)
         now = cfg.departure_s + st["t_s"]
         fix = (st["fix_x_m"], st["fix_y_m"])
         info: dict[str, Any] = {"leg": leg, "start_t_s": st["t_s"], "start_fix_m": list(fix)}
@@ -330,7 +345,8 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
                 plan_s = time.perf_counter() - t
                 fc.check_covers(now, float(lp.path.t_s[-1]), f"the plan of leg {leg}")
                 path, fc_field = lp.path, fc.field
-                path.write(ldir / "plan.csv")
+                with writing(ldir / "plan.csv") as f:
+                    path.write(f)
                 st["plans"] += 1
                 info |= {"forecast": fc.label, "forecast_issued_d": fc.issued_s / DAY_S,
                          "planned_travel_time_d": float(path.t_s[-1] - path.t_s[0]) / DAY_S,
@@ -342,19 +358,22 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
                 if dkey not in memo:
                     memo[dkey] = create_dr_list(fc_field, path, tac, strategy.method, origin=frame)
                 dr = memo[dkey]
-            lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
-                           field=fc_field, tactics=tac, surface_every_s=every, dr=dr,
-                           band_m=(cfg.climb_to_m, cfg.dive_to_m))
+            with writing(ldir / "mission"):
+                lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
+                               field=fc_field, tactics=tac, surface_every_s=every, dr=dr,
+                               band_m=(cfg.climb_to_m, cfg.dive_to_m))
             list_s = time.perf_counter() - t
         except (NoPathError, DRListFailed, ForecastCoverageError, CurrentsError) as e:
             st |= {"done": True, "end_reason": f"leg {leg}: {type(e).__name__}: {e}"}
             shutil.rmtree(ldir)
-            _write_json(spath, st)
+            write_state(spath, st)
             break
         if lm.dr is not None:
-            lm.dr.write(ldir / "drlist.csv")
+            with writing(ldir / "drlist.csv") as f:
+                lm.dr.write(f)
             if strategy.guidance == "heading-list":
-                lm.dr.heading_list().write(ldir / "heading_list.csv")
+                with writing(ldir / "heading_list.csv") as f:
+                    lm.dr.heading_list().write(f)
         # fly it in the truth from where the glider really is
         env = Environment(truth(), frame, field_t0_s=now, water_depth_m=cfg.water_depth_m)
         start = StartState(time_s=EPOCH_S + st["t_s"], x_m=st["x_m"], y_m=st["y_m"])
@@ -362,7 +381,11 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
         t = time.perf_counter()
         try:
             # the glider's own logs of the leg, as it would send them home: Dinkum .dbd (+ .cac cache)
-            dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg)
+            try:
+                with writing(ldir / "dbd"):
+                    dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg)
+            except LogTargetError as e:
+                raise OutputWriteError(ldir / "dbd", str(e)) from None
             mission = load_mission(lm.mission_path)
             observers: list[Any] = [dinkum]
             if live is not None:  # the Foxglove live view: this strategy's channels, this leg's waypoints
@@ -375,9 +398,12 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
                       record=RECORD_EVERY, max_mission_s=remaining, observers=observers)
         except CurrentsError as e:  # e.g. the glider flew out of the truth's files: the leg is lost, say where
             st |= {"done": True, "end_reason": f"leg {leg}: the truth has no current where the glider went: {e}"}
-            _write_json(spath, st)
+            write_state(spath, st)
             break
         fly_s = time.perf_counter() - t
+        lost = [e for e in res.observer_errors if e.startswith(type(dinkum).__name__)]
+        if lost:  # the glider's own logs of the leg are part of what the campaign leaves: the leg is not done
+            raise OutputWriteError(ldir / "dbd", f"the glider's Dinkum log failed: {lost[0]}")
         _save_flight(res, frame, st["t_s"], ldir)
         s = res.summary()
         leg_t = float(res.arrays["t_s"][-1]) if len(res.arrays["t_s"]) else 0.0
@@ -392,7 +418,8 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
                  "fix_m": list(gfix) if gfix else None, "fix_to_goal_m": err,
                  "end_true_m": [float(end_x), float(end_y)], "m_water_vx": water[0], "m_water_vy": water[1],
                  "planning_s": plan_s, "listing_s": list_s, "flying_s": fly_s, "wall_s_mission": s["wall_s"]}
-        (ldir / "leg.json").write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
+        with writing(ldir / "leg.json") as f:
+            f.write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
         st["legs"].append(info)
         st["t_s"] += leg_t
         st["surfacings"] += int(s["surfacings"])
@@ -412,10 +439,24 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
             st |= {"done": True, "end_reason": "open loop: the list is done"}
         elif gfix is None:
             st |= {"done": True, "end_reason": f"leg {leg} ended without a GPS fix ({s['end_reason']})"}
-        _write_json(spath, st)
+        write_state(spath, st)
         say(f"  {strategy.name}: leg {leg} {leg_t / 3600:.1f} h, fix {err / 1000:.2f} km from the goal"
             + (f"; {st['end_reason']}" if st["done"] else ""))
     return result_of(strategy, st)
+
+
+def kept_on_disk(cfg: CampaignConfig, out: Path) -> str:
+    """What a campaign that stopped on a write error leaves complete: each strategy's legs in its state.json."""
+    parts = []
+    for s in cfg.strategies:
+        p = out / s.slug / "state.json"
+        try:
+            st = load_state(p, cfg, out) if p.exists() else None
+        except UserError:
+            st = None
+        n = len(st["legs"]) if st else 0
+        parts.append(f"{s.name}: {n} leg{'s' if n != 1 else ''} complete" + (" (done)" if st and st["done"] else ""))
+    return "; ".join(parts)
 
 
 def result_of(strategy: Strategy, st: dict) -> StrategyResult:
@@ -445,7 +486,12 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
     source = make_source(cfg)
     memo: dict = {}
     t = time.perf_counter()
-    if not resume:
+    states: dict[str, dict] = {}
+    if resume:
+        states = resume_states(cfg, out)  # every state checked before any strategy flies
+        check_output_dir(out, "campaign folder")
+    else:
+        check_folder(out)
         preflight(cfg, source, memo)
         prepare_folder(cfg, out)
     pre = time.perf_counter() - t
@@ -453,5 +499,6 @@ def run_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = False,
     for s in cfg.strategies:
         say(f"{s.name} ({s.guidance}{' ' + s.method if s.guidance != 'straight' else ''}, "
             f"{'re-planned every surfacing' if s.replan and s.guidance != 'straight' else 'open loop' if s.guidance != 'straight' else 'goto the goal'})")
-        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo, live=live))
+        results.append(fly_strategy(cfg, s, source, out, resume=resume, say=say, memo=memo, live=live,
+                                    state=states.get(s.slug) if resume else None))
     return CampaignResult(cfg, out, results, time.perf_counter() - t0, pre, source.describe())

@@ -53,8 +53,9 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from .dataset import build_dataset, write_dataset
-    from .runner import dask_client, load_or_prepare, out_dir_for, run_members
+    from simstack.outfiles import OutputWriteError, check_output_dir, writing
+
+    from .runner import out_dir_for
     from .spec import load_spec
     from .store import MemberStore
 
@@ -79,12 +80,29 @@ def run(args: argparse.Namespace) -> int:
                                    text=spec.text + f"\n# --perturbation-scale {args.perturbation_scale!r}\n")
     n = args.members or spec.members
     out = out_dir_for(spec, args.out)
+    check_output_dir(out, "--out")  # before the cluster starts or anything flies: exit 2
     store = MemberStore(out)
-    (out / "spec.toml").write_text(spec.text, encoding="utf-8")
     study = hashlib.sha1((spec.text + spec.scenario.read_text(encoding="utf-8")).encode()).hexdigest()[:12]
     inputs = [{**m, "study": study} for m in spec.member_inputs(n)]
+    try:
+        with writing(out / "spec.toml") as p:
+            p.write_text(spec.text, encoding="utf-8")
+        return _fly_and_write(args, spec, n, inputs, store, out, say, t0)
+    except OutputWriteError as e:  # a full disk, a read-only file system: the members on disk stay usable
+        kept = store.kept(inputs)
+        print(f"simstack ensemble: {e}; kept in {store.dir}: {kept} of {n} members complete; once the folder "
+              f"can be written, the same command with --resume flies only the other {n - kept} and writes the "
+              f"Dataset", file=sys.stderr, flush=True)
+        return 1
+
+
+def _fly_and_write(args: argparse.Namespace, spec, n: int, inputs: list, store, out: Path, say, t0: float) -> int:
+    """Fly the members not on disk, then write the Dataset and figures (OutputWriteError if a file cannot be)."""
+    from simstack.outfiles import writing
+
+    from .dataset import build_dataset, write_dataset
     from .members import run_batch, run_one
-    from .runner import warm_workers
+    from .runner import dask_client, load_or_prepare, run_members, warm_workers
 
     with dask_client(args.scheduler, args.workers) as client:
         warming = warm_workers(client)  # the workers warm up while this process plans
@@ -93,17 +111,21 @@ def run(args: argparse.Namespace) -> int:
         nw = len(client.scheduler_info().get("workers", {}))
         say(f"{n} members ({spec.simulator} simulator{', vectorised' if args.vectorised else ''}) on "
             f"{nw} Dask workers" + (f" at {args.scheduler}" if args.scheduler else " (LocalCluster)"))
-        run = run_members(client, inputs, shared, store, resume=args.resume, progress=True,
+        run = run_members(client, inputs, shared, store, resume=args.resume, progress=True, say=say,
                           chunk=min(args.batch, -(-n // max(nw, 1))) if args.vectorised else 1, task=run_batch if args.vectorised else run_one)
     ds = build_dataset(run.records, shared, spec_text=spec.text, arrival_radius_m=spec.arrival_radius_m,
                        attrs={"workers": run.workers, "computed": run.computed, "reused": run.reused,
                               "wall_s": run.wall_s, "vectorised": int(args.vectorised)})
-    path = write_dataset(ds, out / ("ensemble.zarr" if args.format == "zarr" else "ensemble.nc"))
+    path = out / ("ensemble.zarr" if args.format == "zarr" else "ensemble.nc")
+    with writing(path):
+        write_dataset(ds, path)
     figures = []
     if not args.no_figures:
         from .figures import plot_arrival_map, plot_spread
 
-        figures = [str(plot_arrival_map(ds, out / "arrival_map.png")), str(plot_spread(ds, out / "spread.png"))]
+        for f, plot in (("arrival_map.png", plot_arrival_map), ("spread.png", plot_spread)):
+            with writing(out / f, discard=(out / f,)):
+                figures.append(str(plot(ds, out / f)))
     a = ds.attrs
     glider_hours = float(a.get("summary_glider_hours", 0.0))
     wall = time.perf_counter() - t0

@@ -181,7 +181,8 @@ def write_dataset(ds, path: str | Path) -> Path:
                             "or write NetCDF (--format netcdf)") from None
         ds.to_zarr(path, mode="w")
         return path
-    tmp = path.with_name(path.name + ".tmp")
-    ds.to_netcdf(tmp, engine="netcdf4")
-    tmp.replace(path)
-    return path
+    # made in memory, then written whole (temp file, fsync, rename): a full disk is named with the OS's reason
+    # (the NetCDF library writing a file itself says only "HDF error") and never leaves half a Dataset
+    from simstack.outfiles import atomic_write_bytes
+
+    return atomic_write_bytes(path, bytes(ds.to_netcdf(engine="netcdf4")))

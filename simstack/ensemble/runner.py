@@ -25,7 +25,7 @@ from typing import Any, Callable, Iterator, Sequence, TextIO
 from simstack.errors import UserError
 
 from .members import RESULT_FIELDS, SharedPlan, run_one, warm_up
-from .store import MemberStore
+from .store import MemberStore, jsonable
 
 
 @dataclass
@@ -159,13 +159,17 @@ class ProgressBar:
 def run_members(client: Any, inputs: Sequence[dict[str, Any]], shared: SharedPlan, store: MemberStore, *,
                 resume: bool = False, progress: bool = True, chunk: int = 1,
                 task: Callable[..., list[dict[str, Any]]] = run_one,
-                on_result: Callable[[dict[str, Any]], None] | None = None) -> EnsembleRun:
+                on_result: Callable[[dict[str, Any]], None] | None = None,
+                say: Callable[[str], None] = lambda msg: None) -> EnsembleRun:
     """Fly every member not already in ``store`` (with ``resume``) on the cluster behind ``client``.
 
     Members go out in tasks of ``chunk`` (1 for the Glider Simulator; the
     vectorised Simple Simulator flies a chunk at once); ``task(members,
     shared) -> [result, ...]``. Each result is stored the moment its task
-    finishes. Returns the records of all members, in member order.
+    finishes (a file that cannot be written raises
+    :class:`simstack.outfiles.OutputWriteError`; the members stored before stay
+    complete). Damaged member files are flown again, said in one line to ``say``.
+    Returns the records of all members, in member order.
     """
     from distributed import as_completed
 
@@ -179,6 +183,10 @@ def run_members(client: Any, inputs: Sequence[dict[str, Any]], shared: SharedPla
         else:
             todo.append(m)
     reused = len(records)
+    if store.unusable:
+        bad = store.unusable
+        say(f"{len(bad)} damaged member file{'s' if len(bad) > 1 else ''} in {store.dir}, flown again: "
+            + "; ".join(bad[:3]) + ("; ..." if len(bad) > 3 else ""))
     workers = len(client.scheduler_info().get("workers", {}))
     bar = ProgressBar(len(inputs), done=reused, enabled=progress)
     failed: list[int] = []
@@ -217,17 +225,32 @@ def run_members(client: Any, inputs: Sequence[dict[str, Any]], shared: SharedPla
                        failed_members=sorted(failed))
 
 
+def _plan_sha(spec_text: str, shared: Any) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps([spec_text, shared], sort_keys=True, allow_nan=True).encode()).hexdigest()
+
+
 def load_or_prepare(spec, store: MemberStore, resume: bool, say: Callable[[str], None]) -> SharedPlan:
-    """The shared plan: reused from ``plan.json`` with ``resume`` (same spec text), else computed and saved."""
+    """The shared plan: reused from ``plan.json`` with ``resume`` (same spec text), else computed and saved.
+
+    ``plan.json`` holds a checksum of what it says: a damaged or edited file (truncated, wrong types) is
+    planned again -- and said so -- rather than flown (planning takes seconds and gives the same plan)."""
     from .members import prepare
 
-    if resume:
+    if resume and (store.out / "plan.json").exists():
         d = store.read_json("plan.json")
-        if isinstance(d, dict) and d.get("spec_text") == spec.text:
+        ok = isinstance(d, dict) and d.get("sha256") == _plan_sha(d.get("spec_text"), d.get("shared"))
+        if not ok:
+            say(f"{store.out / 'plan.json'}: damaged (not the plan simstack wrote: truncated, edited or of "
+                f"an older version); planned again")
+        elif d["spec_text"] == spec.text:
             say(f"plan and DR list reused from {store.out / 'plan.json'}")
             return SharedPlan.from_json(d["shared"])
     shared = prepare(spec, say=say)
-    store.write_json("plan.json", {"spec_text": spec.text, "shared": shared.to_json()})
+    body = jsonable(shared.to_json())  # the checksum is of what plan.json holds
+    store.write_json("plan.json", {"spec_text": spec.text, "shared": body, "sha256": _plan_sha(spec.text, body)})
     return shared
 
 
