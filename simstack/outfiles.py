@@ -108,8 +108,9 @@ def atomic_write_json(path: str | os.PathLike, obj: Any, **dumps: Any) -> Path:
 def check_output_dir(path: str | os.PathLike, what: str, *, keep: bool = True) -> Path:
     """Prove ``path`` can be created and written (a probe file written, fsync-ed, removed) before any flight.
 
-    Raises :class:`UserError` (exit 2) naming the folder and why. ``keep=False``: folders this check
-    created are removed again (a run that fails its other checks leaves nothing behind)."""
+    Raises :class:`UserError` (exit 2) naming the folder and why; the folders this check created are then
+    removed again (a refused run leaves nothing behind), and also after a pass with ``keep=False`` (for a
+    caller whose other checks come first, the folder made later)."""
     from simstack.logtargets import LogTargetError, check_dir_writable
 
     d = Path(path)
@@ -120,13 +121,15 @@ def check_output_dir(path: str | os.PathLike, what: str, *, keep: bool = True) -
     while not a.exists() and a != a.parent:
         missing.append(a)
         a = a.parent
+    ok = False
     try:
         check_dir_writable(d, what)
+        ok = True
     except LogTargetError as e:
         raise UserError(f"{e}; expected a folder simstack can create and write in (free space, write "
                         "permission, a file system mounted read-write)") from None
     finally:
-        if not keep:
+        if not (ok and keep):
             for m in missing:  # deepest first
                 with contextlib.suppress(OSError):
                     m.rmdir()
