@@ -36,7 +36,11 @@ def _limited(limit_bytes: int):
 
 
 def _simstack(args: list[str], cwd: Path, limit: int | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(SIMSTACK + args, cwd=cwd, env=ENV, capture_output=True, text=True, timeout=600,
+    """``simstack ARGS`` in ``cwd``; with ``limit`` no file can grow past that many bytes. The limited child
+    runs uncompiled (SIMSTACK_NO_NUMBA=1): numba's own machine-code cache, on a machine where it is cold,
+    would hit the same limit in the compiler instead of in the output this test is about."""
+    env = {**ENV, "SIMSTACK_NO_NUMBA": "1"} if limit else ENV
+    return subprocess.run(SIMSTACK + args, cwd=cwd, env=env, capture_output=True, text=True, timeout=600,
                           preexec_fn=_limited(limit) if limit else None)
 
 
