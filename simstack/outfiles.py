@@ -72,10 +72,13 @@ def _fsync_dir(d: Path) -> None:
         os.close(fd)
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True) -> Path:
     """Write ``data`` to ``path`` all or nothing: temp file in the same folder, fsync, os.replace, fsync folder.
 
-    Raises :class:`OutputWriteError` (the temp file removed, an old ``path`` untouched) if any step fails."""
+    Raises :class:`OutputWriteError` (the temp file removed, an old ``path`` untouched) if any step fails.
+    ``durable=False`` skips the two fsyncs: still all or nothing against a kill or a full disk, not
+    against a power cut (for many small files a reader checks anyway: 1-2 ms a file instead of 7-17 ms on
+    ext4 here: benchmarks/outfiles.py)."""
     p = Path(path)
     with writing(p):
         # O_EXCL on a fresh name (two writers never share a temp file); mode 0o666 less the umask, as open()
@@ -85,24 +88,26 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
                 f.flush()
-                os.fsync(f.fileno())
+                if durable:
+                    os.fsync(f.fileno())
             os.replace(tmp, p)
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
-        _fsync_dir(p.parent)
+        if durable:
+            _fsync_dir(p.parent)
     return p
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+def atomic_write_text(path: str | os.PathLike, text: str, *, durable: bool = True) -> Path:
     """:func:`atomic_write_bytes` of ``text`` in UTF-8."""
-    return atomic_write_bytes(path, text.encode("utf-8"))
+    return atomic_write_bytes(path, text.encode("utf-8"), durable=durable)
 
 
-def atomic_write_json(path: str | os.PathLike, obj: Any, **dumps: Any) -> Path:
+def atomic_write_json(path: str | os.PathLike, obj: Any, *, durable: bool = True, **dumps: Any) -> Path:
     """:func:`atomic_write_bytes` of ``json.dumps(obj, **dumps)`` and a final newline."""
-    return atomic_write_text(path, json.dumps(obj, **dumps) + "\n")
+    return atomic_write_text(path, json.dumps(obj, **dumps) + "\n", durable=durable)
 
 
 def check_output_dir(path: str | os.PathLike, what: str, *, keep: bool = True) -> Path:

@@ -7,8 +7,13 @@ truth and forecast, and writes into the campaign folder (``--out``, default
 events; ``report.md``, ``tracks.png`` (tracks over the truth's current) and
 ``campaign.mcap`` (both tracks and every plan as Foxglove GeoJSON).
 A killed campaign goes on from its last completed surfacing with
-``--resume DIR``. The format of the file is in ``simstack/campaign/config.py``
-(example: ``missions/campaign_jet.toml``).
+``--resume DIR``; a damaged or foreign ``state.json`` there is refused with
+one line (delete it to fly that strategy again from its start). The folder
+is proved writable before anything is planned or flown (exit 2); a write
+that fails later (a full disk) ends the run with exit 1, naming the file and
+the legs that are complete, from which ``--resume`` goes on. The format
+of the file is in ``simstack/campaign/config.py`` (example:
+``missions/campaign_jet.toml``).
 """
 
 from __future__ import annotations

@@ -7,7 +7,11 @@ perturbed by the member's seed, with its own departure time, start position,
 vehicle parameters and current correction, as the spec says. Members run as
 tasks on a Dask cluster (a LocalCluster of one process per core unless
 ``--scheduler`` names one); each result is kept under ``OUT/members/`` as it
-arrives, so ``--resume`` after an interruption flies only what is missing.
+arrives, so ``--resume`` after an interruption flies only what is missing
+(a damaged member file or plan is made again, and said so). The output
+folder is proved writable before the cluster starts (exit 2); a write that
+fails later (a full disk) ends the run with exit 1, naming the file and how
+many members are complete on disk.
 The Dataset (``OUT/ensemble.nc``) holds per member the inputs, the true and
 dead-reckoned end positions, arrival time, DR error, surfacings and any
 error; ``OUT/arrival_map.png`` and ``OUT/spread.png`` show where they ended.

@@ -69,8 +69,13 @@ class MemberStore:
         return rec
 
     def save(self, inputs: dict[str, Any], result: dict[str, Any]) -> None:
-        """Raises :class:`simstack.outfiles.OutputWriteError` naming the file if it cannot be written."""
-        atomic_write_json(self.path(int(inputs["member"])), {"inputs": jsonable(inputs), "result": jsonable(result)})
+        """Raises :class:`simstack.outfiles.OutputWriteError` naming the file if it cannot be written.
+
+        Not fsync-ed (``durable=False``): thousands of members would pay 7-17 ms each
+        (benchmarks/outfiles.py); a member file a power
+        cut left empty does not parse and is flown again by ``--resume``, as any damaged one."""
+        atomic_write_json(self.path(int(inputs["member"])), {"inputs": jsonable(inputs), "result": jsonable(result)},
+                          durable=False)
 
     def write_json(self, name: str, obj: Any) -> Path:
         return atomic_write_json(self.out / name, jsonable(obj))
