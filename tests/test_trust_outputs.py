@@ -183,6 +183,17 @@ def test_campaign_on_a_full_disk_is_refused_before_flying(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_campaign_resume_on_a_full_disk_is_refused_before_flying(tmp_path, tiny):
+    out = tmp_path / "out"
+    shutil.copytree(tiny, out)
+    (out / "report.md").unlink()
+    r = _simstack(["campaign", "--resume", "out"], tmp_path, limit=2_000)
+    line = _one_line(r.stderr)
+    assert r.returncode == 2, r.stderr
+    assert "campaign folder out: cannot write in the folder (File too large)" in line, line
+    assert not (out / "report.md").exists()
+
+
 def test_campaign_disk_full_at_the_report_keeps_the_legs_and_resume_writes_it(tmp_path, tiny):
     """100 kB per file: every leg file fits, the figure (~200 kB) does not. Exit 1 naming tracks.png and what
     is complete; --resume (room again) writes the report without flying the leg again."""
@@ -303,3 +314,19 @@ def test_ensemble_disk_full_at_the_dataset_keeps_the_members_and_resume_mends_da
     with xr.open_dataset(out / "ensemble.nc") as ds:
         assert list(ds["completed"].values) == [1, 1, 1]
         assert json.loads(m1.read_text())["result"]["end_x_m"] == float(ds["end_x_m"].values[1])
+
+
+def test_ensemble_member_that_cannot_be_written_ends_the_run_with_what_is_kept(tmp_path):
+    """A member's file cannot be written (here: a folder holds its name): exit 1 naming that file and the
+    members complete on disk, the cluster shut down, no Dataset."""
+    _ensemble_spec(tmp_path)
+    blocked = tmp_path / "out" / "members" / "m000001.json"
+    (blocked / "x").mkdir(parents=True)
+    r = _simstack(_ensemble("out"), tmp_path)
+    line = _one_line("\n".join(ln for ln in r.stderr.splitlines() if not ln.startswith("ensemble")))
+    assert r.returncode == 1, r.stderr
+    kept = sorted(p.name for p in (tmp_path / "out" / "members").glob("m*.json") if p.is_file())
+    assert "m000001.json" not in kept
+    assert f"out/members/m000001.json: cannot write (" in line, line
+    assert f"kept in out/members: {len(kept)} of 3 members complete" in line, line
+    assert not (tmp_path / "out" / "ensemble.nc").exists()
