@@ -23,7 +23,7 @@ from simstack.outfiles import atomic_write_json
 
 STATE_FORMAT = "simstack-campaign-state-1"
 
-#: key -> (types accepted, what a pilot reads in the message)
+#: the keys every state holds, by kind (m_water_vx/vy may be NaN: a leg without a fix has no estimate)
 _NUMBERS = ("t_s", "x_m", "y_m", "fix_x_m", "fix_y_m", "distance_m", "m_water_vx", "m_water_vy")
 _FINITE = ("t_s", "x_m", "y_m", "fix_x_m", "fix_y_m", "distance_m")
 _COUNTS = ("surfacings", "plans")
@@ -94,7 +94,7 @@ def _state_problem(st: Any, cfg: Any) -> str | None:
         return f"'end_reason' is {st['end_reason']!r}, not text"
     if not isinstance(st["legs"], list):
         return f"'legs' is {st['legs']!r}, not a list"
-    if not 0.0 <= st["t_s"] <= cfg.max_s + 86_400.0:
+    if not 0.0 <= st["t_s"] <= cfg.max_s + 3600.0:  # the last leg may end a surfacing past max_days
         return f"'t_s' {st['t_s']!r} s lies outside the campaign's 0 to {cfg.max_s:g} s"
     for i, leg in enumerate(st["legs"], start=1):
         if not isinstance(leg, dict) or leg.get("leg") != i:

@@ -248,6 +248,9 @@ def load_or_prepare(spec, store: MemberStore, resume: bool, say: Callable[[str],
         elif d["spec_text"] == spec.text:
             say(f"plan and DR list reused from {store.out / 'plan.json'}")
             return SharedPlan.from_json(d["shared"])
+        else:
+            say(f"{store.out / 'plan.json'}: made for another spec (the spec changed since); planned again, "
+                f"and members whose inputs changed are flown again")
     shared = prepare(spec, say=say)
     body = jsonable(shared.to_json())  # the checksum is of what plan.json holds
     store.write_json("plan.json", {"spec_text": spec.text, "shared": body, "sha256": _plan_sha(spec.text, body)})
