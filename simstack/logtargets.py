@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 __all__ = ["LogTargetError", "claim_new_file", "claim_unique", "check_dir_writable", "claim_number",
-           "log_failures", "write_whole", "PROBE_BYTES"]
+           "log_failures", "PROBE_BYTES"]
 
 #: bytes written (then truncated away) to prove a target takes data before the flight
 PROBE_BYTES = 4096
@@ -133,27 +133,6 @@ def claim_number(directories: Sequence[Path], stem: str, start: int, limit: int 
                 c.unlink(missing_ok=True)
             n += 1
     raise LogTargetError(f"{stem}: no free mission number up to {limit} in {', '.join(map(str, directories))}")
-
-
-def write_whole(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` as the file ``path`` whole or not at all.
-
-    Why: a file cut by a full disk or a file size limit is worse than none (a
-    ``.dbd`` that dbdreader cannot open hides the complete ones beside it). The
-    bytes go to a hidden temporary name in the same folder, which is renamed
-    to ``path`` once complete; on an OSError the temporary file is removed
-    (freeing its space) and the error raised with ``filename`` = ``path``.
-    """
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")  # two runs into one folder: one temporary each
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-        os.replace(tmp, p)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise OSError(e.errno, e.strerror, str(p)) from None
-    return p
 
 
 def log_failures(observers: Iterable[Any], summary: dict[str, Any]) -> list[str]:

@@ -23,7 +23,7 @@ from typing import Any, Iterator
 
 from simstack.errors import UserError
 
-__all__ = ["OutputWriteError", "atomic_write_bytes", "atomic_write_text", "atomic_write_json", "writing",
+__all__ = ["OutputWriteError", "write_whole", "atomic_write_bytes", "atomic_write_text", "atomic_write_json", "writing",
            "check_output_dir", "describe_os_error"]
 
 
@@ -72,17 +72,18 @@ def _fsync_dir(d: Path) -> None:
         os.close(fd)
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True) -> Path:
-    """Write ``data`` to ``path`` all or nothing: temp file in the same folder, fsync, os.replace, fsync folder.
+def write_whole(path: str | os.PathLike, data: bytes, *, durable: bool = False) -> Path:
+    """Write ``data`` as the file ``path`` whole or not at all: a temp file in the same folder, renamed
+    over ``path`` once complete (``durable``: fsync-ed first, and the folder after).
 
-    Raises :class:`OutputWriteError` (the temp file removed, an old ``path`` untouched) if any step fails.
-    ``durable=False`` skips the two fsyncs: still all or nothing against a kill or a full disk, not
-    against a power cut (for many small files a reader checks anyway: 1-2 ms a file instead of 7-17 ms on
-    ext4 here: benchmarks/outfiles.py)."""
+    Why: a file cut by a full disk or a file size limit is worse than none (a ``.dbd`` that dbdreader
+    cannot open hides the complete ones beside it; a half ``state.json`` stops a resume). On an OSError
+    the temp file is removed (freeing its space), an old ``path`` is untouched and the error is raised
+    with ``filename`` = ``path``."""
     p = Path(path)
-    with writing(p):
-        # O_EXCL on a fresh name (two writers never share a temp file); mode 0o666 less the umask, as open()
-        tmp = p.with_name(f".{p.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    # O_EXCL on a fresh name (two writers never share a temp file); mode 0o666 less the umask, as open()
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
         try:
             with os.fdopen(fd, "wb") as f:
@@ -95,9 +96,21 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = 
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
-        if durable:
-            _fsync_dir(p.parent)
+    except OSError as e:
+        raise OSError(e.errno, e.strerror, str(p)) from None
+    if durable:
+        _fsync_dir(p.parent)
     return p
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True) -> Path:
+    """:func:`write_whole`, durable by default; a failure is an :class:`OutputWriteError` naming ``path``.
+
+    ``durable=False`` skips the two fsyncs: still all or nothing against a kill or a full disk, not
+    against a power cut (for many small files a reader checks anyway: 1-2 ms a file instead of 7-17 ms on
+    ext4 here: benchmarks/outfiles.py)."""
+    with writing(path):
+        return write_whole(path, data, durable=durable)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str, *, durable: bool = True) -> Path:

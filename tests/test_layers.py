@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("drivers.protocol",),               # the interface: the flight software and the hardware both import it
     ("drivers",),                        # the hardware (and the simulated world around it)
     ("simstack.control",),               # the flight software: never the hardware, only its interface
-    ("simstack.cycle_schema", "simstack.observer", "simstack.logtargets"),
+    ("simstack.cycle_schema", "simstack.observer", "simstack.logtargets", "simstack.outfiles"),
     ("simstack.planner",),
     ("simstack.guidance",),
     ("simstack.glidersim", "simstack.dinkum"),

@@ -383,7 +383,8 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
             # the glider's own logs of the leg, as it would send them home: Dinkum .dbd (+ .cac cache)
             try:
                 with writing(ldir / "dbd"):
-                    dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg)
+                    dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg,
+                                          say_errors=False)
             except LogTargetError as e:
                 raise OutputWriteError(ldir / "dbd", str(e)) from None
             mission = load_mission(lm.mission_path)
@@ -402,6 +403,7 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
             break
         fly_s = time.perf_counter() - t
         lost = [e for e in res.observer_errors if e.startswith(type(dinkum).__name__)]
+        lost += [dinkum.report["error"]] if dinkum.report.get("error") else []
         if lost:  # the glider's own logs of the leg are part of what the campaign leaves: the leg is not done
             raise OutputWriteError(ldir / "dbd", f"the glider's Dinkum log failed: {lost[0]}")
         _save_flight(res, frame, st["t_s"], ldir)

@@ -36,7 +36,7 @@ import numpy as np
 
 from simstack.dinkum.names import DinkumName, fileopen_time_str
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
-from simstack.logtargets import write_whole
+from simstack.outfiles import write_whole
 from simstack.textio import TextFileError, read_lines
 
 __all__ = ["DbaFile", "write_dba", "read_dba"]

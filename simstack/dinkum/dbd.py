@@ -32,7 +32,7 @@ import numpy as np
 
 from simstack.dinkum.names import DinkumName, fileopen_time_str
 from simstack.dinkum.sensor_list import SensorList
-from simstack.logtargets import write_whole
+from simstack.outfiles import write_whole
 
 __all__ = ["ENCODING_VER", "KNOWN_BYTES", "WrittenFile", "encode_cycles", "dbd_header", "write_dbd", "ENG_EXTENSIONS"]
 

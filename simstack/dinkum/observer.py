@@ -129,7 +129,10 @@ class DinkumLogger(NullObserver):
         mission_number: int = 0,
         sensors: Sequence[DinkumSensor] | None = None,
         segment_on: Iterable[str] = ("surfacing", "dive"),
+        say_errors: bool = True,
     ) -> None:
+        """``say_errors``: print a failed write's one line on stderr (off where the caller says it, e.g. a
+        campaign that fails the leg); it is in ``report["error"]`` either way."""
         if dbd_dir is None and dba_dir is None:
             raise ValueError("DinkumLogger needs dbd_dir and/or dba_dir")
         if sbd_sensors and dbd_dir is None:
@@ -172,6 +175,7 @@ class DinkumLogger(NullObserver):
         self._consts: dict[str, float] = {}
         #: ``error``: set (one line) when a file could not be written; the logger then stops
         self.report: dict[str, Any] = {}
+        self._say_errors = say_errors
         self._stopped = False
 
     # -- RunObserver ---------------------------------------------------------
@@ -301,7 +305,8 @@ class DinkumLogger(NullObserver):
             self.report["error"] = (
                 f"Dinkum log {e.filename or self.dbd_dir or self.dba_dir}: {e.strerror or e} (errno {e.errno}); "
                 f"logging stopped, kept {what}")
-            print(f"simstack: {self.report['error']}", file=sys.stderr, flush=True)
+            if self._say_errors:
+                print(f"simstack: {self.report['error']}", file=sys.stderr, flush=True)
 
     def _setup(self, state: Mapping[str, Any]) -> None:
         """Fix the sensor list at the first cycle: the table's sensors the state carries, then unknown keys.
