@@ -3,7 +3,8 @@
 On a glider the flight software knows only its sensors; here the driver
 (``drivers``) alone knows the true position, current and glide. The boundary
 is held by code, not convention: nothing under ``simstack/control`` imports
-``drivers`` (or the runner, which holds both sides), names an ``xs_`` field,
+``drivers`` (or the runner, which holds both sides) other than the interface both sides share
+(``drivers.protocol``: the sensors' and commands' names), names an ``xs_`` field,
 or reaches for a ``truth`` / ``truth_row`` attribute. The check parses every
 module (imports, names, attributes, string constants), so a mutation that
 hands the flight software the true current (``drv.uc``, ``truth()["xs_water_vx"]``)
@@ -21,6 +22,8 @@ from simstack.cycle_schema import CYCLE_FIELDS, FLIGHT_SOFTWARE, TRUTH
 
 CONTROL = Path(__file__).resolve().parents[1] / "simstack" / "control"
 FORBIDDEN_MODULES = ("drivers", "simstack.glidersim", "simstack.cycle_schema")
+#: The interface between the flight software and the hardware: names of readings and commands, no truth.
+ALLOWED_MODULES = ("drivers.protocol",)
 TRUTH_NAMES = {f.name for f in CYCLE_FIELDS if f.visibility == TRUTH}
 
 
@@ -32,8 +35,10 @@ def violations(source: str, where: str) -> list[str]:
         if isinstance(node, ast.Import):
             mods = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module:
-            mods = [node.module]
+            mods = [f"{node.module}.{a.name}" for a in node.names]
         for m in mods:
+            if any(m == a or m.startswith(a + ".") for a in ALLOWED_MODULES):
+                continue
             if any(m == f or m.startswith(f + ".") for f in FORBIDDEN_MODULES):
                 bad.append(f"{where}:{node.lineno}: imports {m}")
         text = None
@@ -60,6 +65,8 @@ def test_the_flight_software_reads_no_truth_and_imports_no_driver():
 
 @pytest.mark.parametrize("mutation", [
     "from drivers.simdrvr import SimDriver\n",
+    "from drivers import simdrvr\n",
+    "from drivers import protocol, sensing\n",
     "import drivers\n",
     "def f(s):\n    return s['xs_water_vx']\n",
     "def f(drv):\n    return drv.truth()\n",
