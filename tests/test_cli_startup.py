@@ -61,7 +61,5 @@ def test_help_and_unknown_command_through_main(capsys):
     assert e.value.code == 0
     out = capsys.readouterr().out
     assert all(name in out for name in cli.COMMAND_INDEX)
-    with pytest.raises(SystemExit) as e:
-        cli.main(["no-such-command"])
-    assert e.value.code == 2
+    assert cli.main(["no-such-command"]) == 2  # a usage error is returned as exit 2, like any bad input
     assert "invalid choice: 'no-such-command'" in capsys.readouterr().err

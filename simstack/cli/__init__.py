@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -66,8 +67,16 @@ COMMAND_INDEX: dict[str, tuple[str, str]] = {
 from simstack.errors import UserError  # noqa: E402,F401  (re-exported: the CLI prints it)
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (the house rule for bad input), exit 2; ``--help`` shows the
+    usage. Subcommand parsers inherit the class (``add_subparsers`` builds them with the parent's)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="simstack",
         description=(
             "Plan a time-optimal Slocum glider path through a current forecast, turn it "
@@ -111,7 +120,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv[0] if argv else "")
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # a usage error (its one line printed) is bad input like any other: the exit code
+        if not e.code:       # --help: argparse's own exit, as before
+            raise
+        return int(e.code) if isinstance(e.code, int) else 2
     from simstack.resources import resolve_args
 
     resolve_args(args)  # missions/... from any folder: the repository's own copy

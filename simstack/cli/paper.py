@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -36,6 +35,8 @@ DEFAULT_SCENARIO = Path("missions") / "table11.toml"
 
 
 def register(sub) -> None:
+    from simstack.limits import SPEED, WATER_DEPTH_M, arg
+
     p = sub.add_parser(
         "paper",
         help="the paper's Table XI scenario end to end: plan, DR list, Simple and Glider Simulator, Zenoh + MCAP",
@@ -50,9 +51,9 @@ def register(sub) -> None:
                    help="heading detection for the DR list (default OPT, Brent)")
     p.add_argument("--out", default="logs/paper", metavar="DIR",
                    help="where the path, DR list and mission files go (default logs/paper)")
-    p.add_argument("--speed", default="max", metavar="max|FACTOR",
+    p.add_argument("--speed", type=arg(SPEED, words={"max": None}), default="max", metavar="max|FACTOR",
                    help="Glider Simulator pace: max (default) or a factor x real time")
-    p.add_argument("--water-depth", type=float, default=4000.0, metavar="M",
+    p.add_argument("--water-depth", type=arg(WATER_DEPTH_M), default=4000.0, metavar="M",
                    help="water depth for the Glider Simulator (default 4000 m: open ocean)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     from simstack.telemetry import cli_hooks
@@ -72,11 +73,7 @@ def run(args: argparse.Namespace) -> int:
     from simstack.planner import NoPathError, ScenarioError, load_scenario, plan_scenario
     from simstack.telemetry import cli_hooks
 
-    from simstack.glidersim.cli import parse_speed
-
-    speed = parse_speed(args.speed)
-    if not (math.isfinite(args.water_depth) and args.water_depth > 0):
-        raise UserError(f"--water-depth {args.water_depth}: must be a positive depth in m")
+    speed = args.speed  # None: 'max'; the option's type checked its range (simstack.limits.SPEED)
     try:
         scn = load_scenario(args.scenario)
     except ScenarioError as e:

@@ -12,6 +12,7 @@ import math
 from typing import Any, Iterable
 
 from simstack.control.behaviors import BEHAVIOR_CLASSES, Behavior, BehaviorConfigError
+from simstack.control.sensor_ranges import setting_refusal
 from simstack.control.sensors import SENSORS
 from simstack.control.vocabulary import INERT_SETTINGS, SETTABLE_PREFIXES, sensor_vocabulary
 
@@ -50,6 +51,9 @@ def settings_from_overrides(overrides: Iterable[tuple[str, float, str]]
         v = float(value)
         if not math.isfinite(v):
             raise MissionConfigError(f"{where}: sensor {name} must be a finite number, got {value!r}")
+        refused = setting_refusal(low, v, where)  # its physical range, or its unit's plausibility bound
+        if refused:
+            raise MissionConfigError(refused)
         given[low] = v
         if low in out:
             out[low] = v

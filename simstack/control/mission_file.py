@@ -209,7 +209,7 @@ def _behavior_spec(i: int, b: _Beh, notes: list[str]) -> BehaviorSpec:
         if aname not in args:
             args[aname] = v
     _check_blocks(b, args)
-    return BehaviorSpec(b.name, i, args, dict(b.blocks), b.file, b.line, tuple(b.files))
+    return BehaviorSpec(b.name, i, args, dict(b.blocks), b.file, b.line, tuple(b.files), dict(b.first_row_lines))
 
 
 # ----------------------------------------------------------------------------

@@ -27,6 +27,7 @@ class _Beh:
     ma_args: dict[str, ArgValue] = field(default_factory=dict)
     blocks: dict[str, list[tuple[float, ...]]] = field(default_factory=dict)
     block_lines: dict[str, int] = field(default_factory=dict)
+    first_row_lines: dict[str, int] = field(default_factory=dict)  # block -> line of its first row
     files: list[str] = field(default_factory=list)
 
 
@@ -97,6 +98,7 @@ def _parse_ma(text: str, label: str, b: _Beh) -> None:
             row = tuple(_number(label, lineno, c, f"<{block}> {col}") for c, col in zip(cells, spec.columns))
             _check_row(block, row, label, lineno)
             b.blocks[block].append(row)
+            b.first_row_lines.setdefault(block, lineno)
             continue
         raise _err(label, lineno, f"expected b_arg: lines or <start:...>/<end:...> markers, found {s!r}")
     if not header_seen:

@@ -57,7 +57,8 @@ class BehaviorSpec:
 
     ``index`` is its position in the mission (0 = first = highest priority).
     ``blocks`` maps a block name (``waypoints``, ``headings``) to its rows.
-    ``source_files`` are the files it was read from (.mi, then its .ma).
+    ``source_files`` are the files it was read from (.mi, then its .ma);
+    ``first_row_lines`` maps a block to the line of its first row (in the last source file).
     """
 
     name: str
@@ -67,6 +68,7 @@ class BehaviorSpec:
     file: str
     line: int
     source_files: tuple[str, ...]
+    first_row_lines: dict[str, int] = field(default_factory=dict)
 
     def __getitem__(self, arg: str) -> float:
         """The argument's value: ``beh["d_target_depth"]``."""

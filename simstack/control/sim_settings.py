@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from simstack.geo import ddmm_to_deg
+from simstack.limits import WATER_DEPTH_M
 
 __all__ = ["SimulatorSettings", "simulator_settings", "DEPTH_WAVELENGTH_M"]
 
@@ -42,6 +43,8 @@ class SimulatorSettings:
     water_speed_mps: float | None = None
     water_direction_rad: float = 0.0
     depth_wavelength_m: float = DEPTH_WAVELENGTH_M
+    #: where s_ini_lat and s_ini_lon are set ('FILE:LINE: sensor s_ini_lat', ...): an error names the line
+    start_where: tuple[str, str] | None = None
 
     @property
     def start(self) -> tuple[float, float] | None:
@@ -57,7 +60,7 @@ class SimulatorSettings:
         if delta == 0.0:
             return avg
         k = 2.0 * math.pi / (self.depth_wavelength_m if self.depth_wavelength_m > 0 else DEPTH_WAVELENGTH_M)
-        lo = max(avg - delta, 1.0)
+        lo = max(avg - delta, WATER_DEPTH_M.lo)  # the least water --water-depth accepts
 
         def depth(x_m: float, y_m: float) -> float:
             return max(avg + delta * math.sin(k * x_m) * math.cos(k * y_m), lo)
@@ -73,7 +76,10 @@ class SimulatorSettings:
 
 def simulator_settings(mission: Any) -> SimulatorSettings:
     """The s_ settings of a parsed mission (``mission.sensors``: name -> setting with ``.value``)."""
-    s = {k.lower(): float(v.value) for k, v in getattr(mission, "sensors", {}).items()}
+    sensors = {k.lower(): v for k, v in getattr(mission, "sensors", {}).items()}
+    s = {k: float(v.value) for k, v in sensors.items()}
+    where = tuple(f"{sensors[k].file}:{sensors[k].line}: sensor {k}" if k in sensors else k
+                  for k in ("s_ini_lat", "s_ini_lon"))
     return SimulatorSettings(
         start_lat_deg=_deg(s.get("s_ini_lat"), 90.0),
         start_lon_deg=_deg(s.get("s_ini_lon"), 180.0),
@@ -82,12 +88,16 @@ def simulator_settings(mission: Any) -> SimulatorSettings:
         water_speed_mps=s.get("s_water_speed"),
         water_direction_rad=s.get("s_water_direction", 0.0),
         depth_wavelength_m=s.get("s_water_depth_wavelength", DEPTH_WAVELENGTH_M),
+        start_where=where,
     )
 
 
 def _deg(v: float | None, limit: float) -> float | None:
-    """Decimal degrees from a value in degrees or, beyond +-limit, DDMM.mmm; None if unset or impossible."""
+    """Decimal degrees from a value in degrees or, beyond +-limit, DDMM.mmm; None if unset.
+
+    A value beyond the globe even as DDMM.mmm is returned as read: the start's check
+    (:func:`simstack.limits.check_origin`) refuses it at its line, rather than the run silently
+    starting somewhere else."""
     if v is None:
         return None
-    d = float(ddmm_to_deg(v)) if abs(v) > limit else v
-    return d if abs(d) <= limit else None
+    return float(ddmm_to_deg(v)) if abs(v) > limit else v

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -27,22 +26,24 @@ from simstack.errors import UserError
 
 
 def register(sub) -> None:
+    from simstack.limits import BATCH_MEMBERS, MEMBERS, PERTURBATION_SCALE, WORKERS, arg
+
     p = sub.add_parser(
         "ensemble",
         help="an ensemble / Monte Carlo of one plan on Dask: perturbed forecast, departure, start, vehicle",
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("spec", metavar="SPEC.toml", help="ensemble spec (e.g. missions/ensemble_table11.toml)")
-    p.add_argument("--members", type=int, metavar="N", help="number of members (default: the spec's)")
-    p.add_argument("--workers", type=int, metavar="W", help="LocalCluster worker processes (default: the cores)")
+    p.add_argument("--members", type=arg(MEMBERS, integer=True), metavar="N", help="number of members (default: the spec's)")
+    p.add_argument("--workers", type=arg(WORKERS, integer=True), metavar="W", help="LocalCluster worker processes (default: the cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler (tcp://HOST:8786) instead")
     p.add_argument("--out", metavar="DIR", help="output directory (default logs/ensemble/<name>)")
     p.add_argument("--resume", action="store_true", help="keep the members already in DIR/members, fly the rest")
     p.add_argument("--format", choices=("netcdf", "zarr"), default="netcdf", help="Dataset format (default netcdf)")
     p.add_argument("--vectorised", action="store_true",
                    help="Simple Simulator only: fly the members in numpy batches (for thousands of members)")
-    p.add_argument("--batch", type=int, default=256, metavar="M", help="largest number of members per vectorised task (default 256; fewer so every worker gets one)")
-    p.add_argument("--perturbation-scale", type=float, default=1.0, metavar="F",
+    p.add_argument("--batch", type=arg(BATCH_MEMBERS, integer=True), default=256, metavar="M", help="largest number of members per vectorised task (default 256; fewer so every worker gets one)")
+    p.add_argument("--perturbation-scale", type=arg(PERTURBATION_SCALE), default=1.0, metavar="F",
                    help="multiply the spec's forecast perturbation by F (default 1)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true",
@@ -63,17 +64,9 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     spec = load_spec(args.spec)
-    if args.members is not None and args.members < 1:
-        raise UserError(f"--members {args.members}: expected a positive number of members")
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers {args.workers}: expected a positive number of worker processes")
-    if not (math.isfinite(args.perturbation_scale) and args.perturbation_scale >= 0):
-        raise UserError(f"--perturbation-scale {args.perturbation_scale}: expected a number >= 0")
     if args.vectorised and spec.simulator != "simple":
         raise UserError(f"{args.spec}: --vectorised flies the Simple Simulator; the spec says simulator = "
                         f"\"{spec.simulator}\"")
-    if args.batch < 1:
-        raise UserError(f"--batch {args.batch}: expected a positive number of members per task")
     if args.perturbation_scale != 1.0:
         spec = dataclasses.replace(spec, forecast=spec.forecast.scaled(args.perturbation_scale),
                                    text=spec.text + f"\n# --perturbation-scale {args.perturbation_scale!r}\n")

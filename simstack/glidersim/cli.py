@@ -63,24 +63,6 @@ def _origin(text: str | None) -> tuple[float, float] | None:
     return None if text is None else parse_latlon(text, "--origin", example="54.3161,7.4098")
 
 
-def parse_speed(text: str) -> float | None:
-    """``--speed``: 'max' (None, as fast as possible) or a positive factor x real time."""
-    if text == "max":
-        return None
-    try:
-        v = float(text)
-    except ValueError:
-        raise UserError(f"--speed must be 'max' or a factor x real time (e.g. 100), got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise UserError(f"--speed factor must be positive, got {text!r}")
-    return v
-
-
-def _positive(name: str, v: float | None) -> None:
-    if v is not None and not (math.isfinite(v) and v > 0):
-        raise UserError(f"{name} must be positive, got {v!r}")
-
-
 def _sets(items: list[str] | None) -> list[tuple[str, float, str]]:
     """``--set NAME=VALUE`` -> (name, value, where) settings of u_/c_/f_ sensors (checked by the flight software)."""
     out = []
@@ -135,13 +117,7 @@ def _mission_from_path(path: Path, args: argparse.Namespace) -> tuple[Any, dict[
                 print(f"simstack run: {m.notes[0]}", file=sys.stderr, flush=True)
                 return m, hints
             m = load_mission(path, known_sensors=sensor_vocabulary())  # names and units checked at file:line
-            for b in m.behaviors:  # default start: the first waypoint of the first goto_list
-                if b.name == "goto_list" and b.blocks.get("waypoints"):
-                    from simstack.geo import ddmm_to_deg
-                    lon, lat = b.blocks["waypoints"][0]
-                    hints["origin"] = (float(ddmm_to_deg(lat)), float(ddmm_to_deg(lon)))
-                    break
-            return m, hints
+            return m, hints  # its start: s_ini_lat / s_ini_lon, else its first waypoint (limits.run_origin)
         if suffix == ".csv":
             from simstack.guidance.common import GuidanceError
             from simstack.guidance.lists import read_dr_list, read_heading_list, sniff_list_kind
@@ -225,12 +201,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _check_run_options(args: argparse.Namespace) -> float | None:
-    """The options that need no mission, checked against :mod:`simstack.limits`; returns the speed."""
-    speed = parse_speed(args.speed)
-    for name, v in (("--cycle", args.cycle), ("--max-hours", args.max_hours), ("--water-depth", args.water_depth)):
-        _positive(name, v)
-    if args.command_latency is not None and not (math.isfinite(args.command_latency) and args.command_latency >= 0):
-        raise UserError(f"--command-latency must be >= 0 s, got {args.command_latency}")
+    """The options that need no mission, checked against :mod:`simstack.limits` (as the service checks a
+    submission's; the options' argparse types check the same limits); returns the speed (None: 'max')."""
+    speed = args.speed
     from simstack import limits
     limits.check_run({"speed": speed, "cycle_s": args.cycle, "cycle_overrun_ms": args.cycle_overrun_ms,
                       "command_latency_s": args.command_latency, "max_hours": args.max_hours,
@@ -284,14 +257,15 @@ def _build_environment(args: argparse.Namespace, mission: Any, hints: dict[str, 
         field = _field(args.field or "none")
     water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
     vehicle = _run_vehicle(args, hints)
-    origin = _origin(args.origin) or sim.start or hints["origin"]
-    if origin is None:
+    listed = (*hints["origin"], f"{args.mission}: the list's origin") if hints["origin"] else None
+    start = limits.run_origin(_origin(args.origin), "--origin", sim, mission, listed)
+    if start is None:
         if Path(args.mission).suffix.lower() == ".ma":
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
-        origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
-    limits.check_run({}, mission, _sets(args.set), (*origin, "--origin" if args.origin else
-                                                    (limits.mission_start(mission) or (0, 0, "the start"))[2]))
+        start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
+    limits.check_run({}, mission, _sets(args.set), start)  # each error names the option or file:line it came from
+    origin = start[:2]
     frame = hints.get("frame") or LocalFrame(*origin)
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)
     t0 = args.field_t0 * 86400.0 if args.field_t0 is not None else (hints["field_t0_s"] or 0.0)
@@ -380,8 +354,6 @@ def _json_default(o: Any) -> Any:
 def _tactical(args: argparse.Namespace) -> int:
     from simstack.glidersim.tactical import tactical_data
 
-    _positive("--hours", args.hours)
-    _positive("--cycle", args.cycle)
     if not 0 <= args.climb_to < args.dive_to:
         raise UserError(f"need 0 <= --climb-to < --dive-to, got {args.climb_to}, {args.dive_to}")
     try:
@@ -405,6 +377,9 @@ def _tactical(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
+    from simstack.limits import (COMMAND_LATENCY_S, CYCLE_OVERRUN_MS, CYCLE_S, DEPTH_M, FIELD_T0_DAYS, MAX_HOURS,
+                                 PITCH_DEG, SPEED, WATER_DEPTH_M, WPT_DIST_M, arg)
+
     p = sub.add_parser(
         "run", help="fly a mission (.mi, DR list / heading list .csv, goto_list .ma) in the Glider Simulator",
         description="Fly a mission in the Glider Simulator: the emulated Slocum flight software over a "
@@ -419,25 +394,25 @@ def register(sub) -> None:
     p.add_argument("mission", help="mission .mi (mafiles/ beside missions/), DR / heading list .csv, or goto_list .ma")
     p.add_argument("--field", default=None, help=f"current field: {FIELDS_HELP.replace(' (default)', '')} "
                    "(default: the mission's s_water_speed / s_water_direction if set, else none)")
-    p.add_argument("--field-t0", type=float, default=None, metavar="DAYS",
+    p.add_argument("--field-t0", type=arg(FIELD_T0_DAYS), default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
                    help="start position and LMC origin, decimal degrees (default: a list's origin, else the "
                         "mission's s_ini_lat/s_ini_lon, else the first waypoint of the mission's first goto_list, else 36.0,-70.0)")
-    p.add_argument("--water-depth", type=float, default=None, metavar="M",
+    p.add_argument("--water-depth", type=arg(WATER_DEPTH_M), default=None, metavar="M",
                    help="water depth (m; default the mission's s_water_depth_avg (+- s_water_depth_delta), else 1000)")
-    p.add_argument("--max-hours", type=float, default=None, metavar="H",
+    p.add_argument("--max-hours", type=arg(MAX_HOURS), default=None, metavar="H",
                    help="stop after this much mission time (default: lists twice their planned time + 6 h; "
                         ".mi / .ma missions 24 h -- a mission like nsb3 never ends by itself)")
-    p.add_argument("--speed", default="max", help="'max' (default: as fast as possible) or a factor x real time")
+    p.add_argument("--speed", type=arg(SPEED, words={"max": None}), default="max", help="'max' (default: as fast as possible) or a factor x real time")
     p.add_argument("--engine", default="auto", choices=("auto", "python", "compiled"),
                    help="the cycle loop: compiled (numba, the same numbers bit for bit, ~8x faster), python, or "
                         "auto (default: compiled for runs of 16 h and more)")
-    p.add_argument("--cycle", type=float, default=None, metavar="S", help="u_cycle_time (s; default the mission's, else 4)")
-    p.add_argument("--cycle-overrun-ms", type=float, default=None, metavar="MS",
+    p.add_argument("--cycle", type=arg(CYCLE_S), default=None, metavar="S", help="u_cycle_time (s; default the mission's, else 4)")
+    p.add_argument("--cycle-overrun-ms", type=arg(CYCLE_OVERRUN_MS), default=None, metavar="MS",
                    help="how long each cycle runs past u_cycle_time (default: the vehicle preset's; "
                         "comet 466 ms as its logs show, paper glider 0)")
-    p.add_argument("--command-latency", type=float, default=None, metavar="S",
+    p.add_argument("--command-latency", type=arg(COMMAND_LATENCY_S), default=None, metavar="S",
                    help="seconds from a cycle's sensor reading to its commands reaching the motors (default: the "
                         "vehicle preset's; comet 7.5 s, fitted on its logs, paper glider 0)")
     p.add_argument("--vehicle", default=None, help="comet or paper (default: comet for .mi, paper for lists)")
@@ -446,9 +421,9 @@ def register(sub) -> None:
                    "inertia, closer to a real glider through inflections, ~2x the CPU")
     p.add_argument("--current-correction", type=int, choices=(0, 1), default=None,
                    help="override the mission's u_use_current_correction")
-    p.add_argument("--climb-to", type=float, default=5.0, metavar="M", help="lists: commanded climb-to depth (5 m)")
-    p.add_argument("--dive-to", type=float, default=100.0, metavar="M", help="lists: commanded dive-to depth (100 m)")
-    p.add_argument("--wpt-dist", type=float, default=None, metavar="M",
+    p.add_argument("--climb-to", type=arg(DEPTH_M), default=5.0, metavar="M", help="lists: commanded climb-to depth (5 m)")
+    p.add_argument("--dive-to", type=arg(DEPTH_M), default=100.0, metavar="M", help="lists: commanded dive-to depth (100 m)")
+    p.add_argument("--wpt-dist", type=arg(WPT_DIST_M), default=None, metavar="M",
                    help="DR lists: list_when_wpt_dist (default 1%% of the shortest leg, 10-500 m)")
     p.add_argument("--set", action="append", metavar="SENSOR=VALUE",
                    help="set a u_/c_/f_ sensor after the mission's own sensor: lines (repeatable), "
@@ -466,11 +441,11 @@ def register(sub) -> None:
                     "from the logged profile, the depths actually reached and the DR and true speeds "
                     "(distance between consecutive dive-to peaks over time).")
     t.add_argument("--vehicle", default="paper", help="paper (default) or comet")
-    t.add_argument("--climb-to", type=float, default=5.0, metavar="M", help="commanded climb-to depth (5 m)")
-    t.add_argument("--dive-to", type=float, default=100.0, metavar="M", help="commanded dive-to depth (100 m)")
-    t.add_argument("--pitch-deg", type=float, default=26.0, help="servo pitch of dives and climbs (deg, 26)")
-    t.add_argument("--hours", type=float, default=12.0, help="mission length (h, 12)")
-    t.add_argument("--cycle", type=float, default=None, metavar="S", help="u_cycle_time (s, default 4)")
+    t.add_argument("--climb-to", type=arg(DEPTH_M), default=5.0, metavar="M", help="commanded climb-to depth (5 m)")
+    t.add_argument("--dive-to", type=arg(DEPTH_M), default=100.0, metavar="M", help="commanded dive-to depth (100 m)")
+    t.add_argument("--pitch-deg", type=arg(PITCH_DEG), default=26.0, help="servo pitch of dives and climbs (deg, 26)")
+    t.add_argument("--hours", type=arg(MAX_HOURS), default=12.0, help="mission length (h, 12)")
+    t.add_argument("--cycle", type=arg(CYCLE_S), default=None, metavar="S", help="u_cycle_time (s, default 4)")
     t.add_argument("--set", action="append", metavar="SENSOR=VALUE",
                    help="set a u_/c_/f_ sensor of the flight software (repeatable), e.g. u_angle_of_attack=0.09")
     t.add_argument("--json", action="store_true",

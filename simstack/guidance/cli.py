@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -167,25 +166,27 @@ def step_control(args) -> StepControl:
 
 
 def _add_field_options(p: argparse.ArgumentParser, list_input: bool = False) -> None:
+    from simstack.limits import DEPTH_M, STEP_EPS, STEP_FRACTION, STEP_TAU, VEHICLE_SPEED_MPS, arg
+
     g = p.add_argument_group("ocean and vehicle (defaults: the paper's Table XI for paper_3d_jet)")
     g.add_argument("--scenario", metavar="FILE", help="scenario TOML (field, tactics, origin); options below override it")
     g.add_argument("--field", metavar="NAME", help=FIELD_HELP + " (default paper_3d_jet)")
-    g.add_argument("--v-sim", type=float, metavar="M/S",
+    g.add_argument("--v-sim", type=arg(VEHICLE_SPEED_MPS), metavar="M/S",
                    help="speed the glider really makes through water (Table XI: 0.382)")
-    g.add_argument("--v-dr", type=float, metavar="M/S",
+    g.add_argument("--v-dr", type=arg(VEHICLE_SPEED_MPS), metavar="M/S",
                    help="speed the glider's dead reckoning believes (Table XI: 0.342)"
                    + ("; default: the list's own" if list_input else ""))
-    g.add_argument("--climb-to", type=float, metavar="M", help="depth the glider turns up at (Table XI: 2.52)")
-    g.add_argument("--dive-to", type=float, metavar="M", help="depth the glider turns down at (Table XI: 102.48)")
+    g.add_argument("--climb-to", type=arg(DEPTH_M), metavar="M", help="depth the glider turns up at (Table XI: 2.52)")
+    g.add_argument("--dive-to", type=arg(DEPTH_M), metavar="M", help="depth the glider turns down at (Table XI: 102.48)")
     g.add_argument("--origin", metavar="LAT,LON",
                    help="lat/lon (decimal degrees) of the local x/y origin, for the .ma file and lat/lon output")
     a = p.add_argument_group("Simple Simulator accuracy (Table III / eq 5)")
     d = DEFAULT_STEP_CONTROL
-    a.add_argument("--eps", type=float, help=f"velocity error tolerance, m/s (default {d.eps})")
-    a.add_argument("--h0", type=float, help=f"first step, fraction of a dive interval (default {d.h0})")
-    a.add_argument("--h-min", type=float, help=f"smallest step (default {d.h_min})")
-    a.add_argument("--h-max", type=float, help=f"largest step (default {d.h_max})")
-    a.add_argument("--tau", type=float, help=f"safety factor in (0, 1] (default {d.tau})")
+    a.add_argument("--eps", type=arg(STEP_EPS), help=f"velocity error tolerance, m/s (default {d.eps})")
+    a.add_argument("--h0", type=arg(STEP_FRACTION), help=f"first step, fraction of a dive interval (default {d.h0})")
+    a.add_argument("--h-min", type=arg(STEP_FRACTION), help=f"smallest step (default {d.h_min})")
+    a.add_argument("--h-max", type=arg(STEP_FRACTION), help=f"largest step (default {d.h_max})")
+    a.add_argument("--tau", type=arg(STEP_TAU), help=f"safety factor in (0, 1] (default {d.tau})")
 
 
 def _labels(field) -> tuple[str, str]:
@@ -246,10 +247,6 @@ def _dr_list(args: argparse.Namespace) -> int:
         raise UserError("--json prints to stdout: write the lists to files, not '-'")
     if args.ma and origin is None:
         raise UserError("--ma needs the lat/lon of the local origin: add --origin LAT,LON (or a --scenario with one)")
-    if not (math.isfinite(args.xtol_rad) and args.xtol_rad > 0):
-        raise UserError(f"--xtol-rad must be a positive angle, got {args.xtol_rad}")
-    if args.n_segments < 1:
-        raise UserError(f"--n-segments must be >= 1, got {args.n_segments}")
     try:
         dr = create_dr_list(field, path, tactics, args.method, bracket=args.bracket, xtol_rad=args.xtol_rad,
                             n_segments=args.n_segments, control=ctl, origin=origin, sim_mean=args.sim_mean)
@@ -434,6 +431,8 @@ def _sniff(path: str) -> str:
 # ---------------------------------------------------------------------------
 
 def register(sub) -> None:
+    from simstack.limits import N_SEGMENTS as SEGMENTS_LIMIT, WPT_DIST_M, XTOL_RAD as XTOL_LIMIT, arg
+
     p = sub.add_parser(
         "dr-list",
         help="turn a planned path into a DR waypoint list / timed heading list (CALC, SIM or OPT headings)",
@@ -462,20 +461,20 @@ def register(sub) -> None:
                    help="heading detection: CALC, SIM or OPT (default OPT)")
     p.add_argument("--bracket", type=str.lower, choices=BRACKETS, default="brent",
                    help="OPT's 1-D search: golden, fibonacci or brent (default brent, fewest simulations)")
-    p.add_argument("--xtol-rad", type=float, default=XTOL_RAD,
+    p.add_argument("--xtol-rad", type=arg(XTOL_LIMIT), default=XTOL_RAD,
                    help=f"OPT heading tolerance in radians (default {XTOL_RAD})")
     p.add_argument("--sim-mean", choices=SIM_MEANS, default="length",
                    help="how SIM averages its heading sequence: length (weighted by sub-segment length: the mean "
                         "heading along the element, default) or samples (plain mean over the sequence; biased "
                         "towards the short steps in the wind layer)")
-    p.add_argument("--n-segments", type=int, default=N_SEGMENTS,
+    p.add_argument("--n-segments", type=arg(SEGMENTS_LIMIT, integer=True), default=N_SEGMENTS,
                    help=f"dives per leg in the travel-time / SIM heading simulation (default {N_SEGMENTS})")
     p.add_argument("-o", "--output", metavar="FILE",
                    help="DR waypoint list CSV to write ('-' = stdout; default <path>_dr_<method>.csv "
                         "unless only --ma / --heading-list are asked for)")
     p.add_argument("--heading-list", metavar="FILE", help="also write the timed heading list CSV")
     p.add_argument("--ma", metavar="FILE", help="also write the DR list as a Slocum goto_list .ma file (needs --origin)")
-    p.add_argument("--wpt-dist", type=float, metavar="M",
+    p.add_argument("--wpt-dist", type=arg(WPT_DIST_M), metavar="M",
                    help="list_when_wpt_dist of the .ma (default 1%% of the shortest DR leg, 10-500 m)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--vehicle", metavar="NAME", help="build the list with the tactics measured on this Glider "

@@ -23,6 +23,8 @@ from simstack.errors import UserError
 
 
 def register(sub) -> None:
+    from simstack.limits import DEPTH_M, GRID_KM, SECTORS, VEHICLE_SPEED_MPS, arg
+
     p = sub.add_parser(
         "plan",
         help="plan a time-optimal path for a scenario file (A*TVE + smoothing)",
@@ -38,15 +40,15 @@ def register(sub) -> None:
     f.add_argument("--start", metavar="LAT,LON", help="start position (decimal degrees); the local x/y origin")
     f.add_argument("--goal", metavar="LAT,LON", help="goal position (decimal degrees)")
     f.add_argument("--start-time", metavar="ISO8601", help="departure, UTC (e.g. 2019-03-07T15:00:00Z)")
-    f.add_argument("--grid-km", type=float, default=2.0, metavar="K", help="grid spacing in km (default 2)")
-    f.add_argument("--v-sim", type=float, metavar="M/S", help="speed through water (default Table XI: 0.382)")
-    f.add_argument("--v-dr", type=float, metavar="M/S", help="speed the dead reckoning believes (default 0.342)")
-    f.add_argument("--climb-to", type=float, metavar="M", help="climb-to depth (default 2.52)")
-    f.add_argument("--dive-to", type=float, metavar="M", help="dive-to depth (default 102.48)")
-    f.add_argument("--min-water-depth", type=float, metavar="M",
+    f.add_argument("--grid-km", type=arg(GRID_KM), default=2.0, metavar="K", help="grid spacing in km (default 2)")
+    f.add_argument("--v-sim", type=arg(VEHICLE_SPEED_MPS), metavar="M/S", help="speed through water (default Table XI: 0.382)")
+    f.add_argument("--v-dr", type=arg(VEHICLE_SPEED_MPS), metavar="M/S", help="speed the dead reckoning believes (default 0.342)")
+    f.add_argument("--climb-to", type=arg(DEPTH_M), metavar="M", help="climb-to depth (default 2.52)")
+    f.add_argument("--dive-to", type=arg(DEPTH_M), metavar="M", help="dive-to depth (default 102.48)")
+    f.add_argument("--min-water-depth", type=arg(DEPTH_M), metavar="M",
                    help="water shallower than this is impassable (3-D files; default: the dive-to depth)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object on stdout")
-    p.add_argument("--sectors", type=int, metavar="N", help="override the graph's n-sector structure (1, 2, 3, ...)")
+    p.add_argument("--sectors", type=arg(SECTORS, integer=True), metavar="N", help="override the graph's n-sector structure (1, 2, 3, ...)")
     p.add_argument("--no-smooth", action="store_true", help="skip smoothing")
     p.add_argument("--no-write", action="store_true", help="do not write path files")
     p.set_defaults(func=run)
@@ -65,9 +67,6 @@ def run(args: argparse.Namespace) -> int:
     from simstack.planner.plan import plan_scenario
     from simstack.planner.scenario import ScenarioError, load_scenario
 
-    if args.sectors is not None:
-        from simstack.limits import SECTORS
-        SECTORS.check(args.sectors, "--sectors")
     if args.field is not None:
         if args.scenario is not None:
             raise UserError("give a SCENARIO or --field FILE --start --goal --start-time, not both")

@@ -21,6 +21,8 @@ LOCAL_ENDPOINT = "tcp/127.0.0.1:7447"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from simstack.limits import FIX_EVERY_S, arg
+
     g = parser.add_argument_group("telemetry (Zenoh) and MCAP log")
     g.add_argument("--glider", default=None, metavar="NAME",
                    help="glider name in key expressions simstack/NAME/... and the log name (default: the mission's)")
@@ -33,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help=f"Zenoh endpoint to connect to (repeatable; default {LOCAL_ENDPOINT}, where simstack listen listens)")
     g.add_argument("--listen", action="append", default=None, metavar="ENDPOINT",
                    help="Zenoh endpoint to listen on (repeatable; default tcp/127.0.0.1 on a free port)")
-    g.add_argument("--fix-every", type=float, default=20.0, metavar="S",
+    g.add_argument("--fix-every", type=arg(FIX_EVERY_S), default=20.0, metavar="S",
                    help="seconds of mission time between foxglove.LocationFix track points (0: every cycle; default 20)")
 
 

@@ -166,10 +166,6 @@ def _open_error(msg: str, listen_eps) -> str:
 def run_cli(args) -> int:
     from ..errors import UserError
 
-    if args.count is not None and args.count < 1:
-        raise UserError(f"--count {args.count}: must be at least 1")
-    if args.timeout is not None and not args.timeout > 0:
-        raise UserError(f"--timeout {args.timeout}: must be > 0 seconds")
     fh = None
     try:
         if args.jsonl:
@@ -205,6 +201,8 @@ def run_cli(args) -> int:
 
 
 def register(sub) -> None:
+    from simstack.limits import LISTEN_S, SAMPLE_COUNT, STATUS_PERIOD_S, arg
+
     p = sub.add_parser(
         "listen", help="subscribe to simstack telemetry and print / record it",
         description="Subscribe to simstack telemetry. Without --connect/--listen it listens on "
@@ -212,9 +210,9 @@ def register(sub) -> None:
                     "simstack serve on this machine use --connect tcp/127.0.0.1:7447.")
     p.add_argument("keyexpr", nargs="?", default=f"{S.KEY_ROOT}/**", help="Zenoh key expression (default: %(default)s)")
     add_zenoh_arguments(p)
-    p.add_argument("--count", type=int, default=None, metavar="N", help="stop after N samples (exit 1 if fewer arrive)")
-    p.add_argument("--timeout", type=float, default=None, metavar="S", help="stop after S seconds")
-    p.add_argument("--interval", type=float, default=1.0, metavar="S", help="status line period per glider (s)")
+    p.add_argument("--count", type=arg(SAMPLE_COUNT, integer=True), default=None, metavar="N", help="stop after N samples (exit 1 if fewer arrive)")
+    p.add_argument("--timeout", type=arg(LISTEN_S), default=None, metavar="S", help="stop after S seconds")
+    p.add_argument("--interval", type=arg(STATUS_PERIOD_S), default=1.0, metavar="S", help="status line period per glider (s)")
     p.add_argument("--jsonl", metavar="FILE", help="write every sample as a JSON line ('-' = stdout)")
     p.add_argument("--record", metavar="FILE.mcap", help="also record the samples into an MCAP file")
     p.add_argument("--quiet", action="store_true", help="no status lines")

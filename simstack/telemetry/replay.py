@@ -21,17 +21,21 @@ from typing import Any, Callable, Sequence
 from . import schema as S
 
 
+def _rate_type():
+    """``--rate``'s argparse type: 'max' (None) or a factor x real time within ``limits.SPEED`` (as ``run --speed``)."""
+    from simstack.limits import SPEED, arg
+
+    return arg(SPEED, words={"max": None})
+
+
 def parse_rate(text: str) -> float | None:
-    """``max`` -> None, else a positive number (x real time)."""
-    if text.strip().lower() == "max":
-        return None
+    """``max`` -> None, else a factor x real time (ValueError naming ``--rate`` outside ``limits.SPEED``)."""
+    from argparse import ArgumentTypeError
+
     try:
-        r = float(text)
-    except ValueError:
-        raise ValueError(f"--rate {text!r}: expected a number (x real time) or 'max'") from None
-    if not r > 0 or r != r or r == float("inf"):
-        raise ValueError(f"--rate {text!r}: must be > 0 (or 'max')")
-    return r
+        return _rate_type()(text)
+    except ArgumentTypeError as e:
+        raise ValueError(f"--rate {text!r}: {e}") from None
 
 
 def replay(
@@ -112,10 +116,7 @@ def run_cli(args) -> int:
     """Replay each named log in turn (a shell glob may name several), connecting like ``simstack run``."""
     from ..errors import UserError
 
-    try:
-        rate = parse_rate(args.rate)
-    except ValueError as e:
-        raise UserError(str(e)) from None
+    rate = args.rate  # the option's type parsed it (None: 'max')
     paths = [Path(f) for f in args.file]
     for path in paths:
         if not path.is_file():
@@ -174,6 +175,8 @@ def _to_foxglove(view: Any) -> Callable[[str, bytes, int], None]:
 
 
 def register(sub) -> None:
+    from simstack.limits import SUBSCRIBER_WAIT_S, arg
+
     from .listen import add_zenoh_arguments
 
     p = sub.add_parser(
@@ -182,9 +185,9 @@ def register(sub) -> None:
                     "connects to tcp/127.0.0.1:7447 (where simstack listen listens) unless --connect/--listen say "
                     "otherwise.")
     p.add_argument("file", metavar="FILE.mcap", nargs="+", help="one or more logs (e.g. logs/paper-*.mcap)")
-    p.add_argument("--rate", default="1", metavar="R", help="R x real time, or 'max' (default: %(default)s)")
+    p.add_argument("--rate", type=_rate_type(), default="1", metavar="R", help="R x real time, or 'max' (default: %(default)s)")
     add_zenoh_arguments(p)
-    p.add_argument("--wait", type=float, default=2.0, metavar="S",
+    p.add_argument("--wait", type=arg(SUBSCRIBER_WAIT_S), default=2.0, metavar="S",
                    help="with --connect: wait up to S s for a subscriber before starting (default: %(default)s)")
     p.add_argument("--drop", action="store_true", help="drop samples a slow subscriber cannot take (default: block)")
     p.add_argument("--foxglove", nargs="?", const="", default=None, metavar="[HOST:]PORT",

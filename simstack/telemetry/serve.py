@@ -621,6 +621,8 @@ def run_cli(args) -> int:
 
 
 def register(sub) -> None:
+    from simstack.limits import GRACE_S, MAX_HOURS, QUEUED_RUNS, SUBMISSION_BYTES, SUBMISSIONS_PER_MIN, WORKERS, arg
+
     p = sub.add_parser(
         "serve", help="a service on Zenoh that flies submitted missions (submit / status / cancel)",
         description=(f"Fly missions submitted over Zenoh. Queryables: {SUBMIT_KEY} (JSON: mission, mafiles, name, "
@@ -630,19 +632,19 @@ def register(sub) -> None:
                    help=f"Zenoh endpoint to listen on (repeatable; default {DEFAULT_LISTEN}; "
                         "tcp/0.0.0.0:7447 to accept other machines)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT", help="Zenoh router/peer to connect to (repeatable)")
-    p.add_argument("--workers", type=int, default=2, help="runs flying at once (default: %(default)s)")
-    p.add_argument("--max-bytes", type=int, default=1_000_000, help="largest submission accepted (default: %(default)s)")
-    p.add_argument("--max-hours", type=float, default=240.0, help="longest mission flown, hours (default: %(default)s)")
+    p.add_argument("--workers", type=arg(WORKERS, integer=True), default=2, help="runs flying at once (default: %(default)s)")
+    p.add_argument("--max-bytes", type=arg(SUBMISSION_BYTES, integer=True), default=1_000_000, help="largest submission accepted (default: %(default)s)")
+    p.add_argument("--max-hours", type=arg(MAX_HOURS), default=240.0, help="longest mission flown, hours (default: %(default)s)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="fly the runs as tasks on this Dask scheduler (tcp://HOST:8786) instead of local processes")
     p.add_argument("--logs", default="logs/serve", help="directory for the runs' MCAP logs (default: %(default)s)")
     p.add_argument("--config", default=None, metavar="FILE",
                    help="JSON5 Zenoh configuration: access control, user/password authentication, TLS "
                         "(docs/security.md; default: none, loopback only)")
-    p.add_argument("--max-queued", type=int, default=16, help="runs waiting for a worker before submissions "
+    p.add_argument("--max-queued", type=arg(QUEUED_RUNS, integer=True), default=16, help="runs waiting for a worker before submissions "
                    "are answered 'busy' (default: %(default)s)")
-    p.add_argument("--rate", type=float, default=30.0, help="submissions a minute one client may make "
+    p.add_argument("--rate", type=arg(SUBMISSIONS_PER_MIN), default=30.0, help="submissions a minute one client may make "
                    "(default: %(default)s; the service as a whole takes 4x that)")
-    p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to end before it is "
+    p.add_argument("--grace", type=arg(GRACE_S), default=5.0, help="seconds a cancelled run has to end before it is "
                    "killed; shutdown waits this long in all (default: %(default)s)")
     p.set_defaults(func=run_cli)

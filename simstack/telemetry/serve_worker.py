@@ -81,18 +81,13 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     mission = parse_mission_text(spec["mission"], spec.get("mafiles") or {}, name=spec["name"],
                                  known_sensors=sensor_vocabulary())
     sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; the options override them
-    origin = opts.get("origin")
-    where = "options.origin (--origin)"
-    if origin is None and sim.start is not None:
-        origin, where = sim.start, "the mission's s_ini_lat / s_ini_lon"
-    if origin is None:
-        start = limits.mission_start(mission)  # as simstack run: the first waypoint of the first goto_list
-        if start is not None:
-            origin, where = start[:2], start[2]
-    if origin is None:
-        origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
-    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts),
-                     (float(origin[0]), float(origin[1]), where), label=limits.service_label)
+    # as simstack run: the option, s_ini_lat / s_ini_lon, the first waypoint of the first goto_list
+    start = limits.run_origin(opts.get("origin"), "options.origin (--origin)", sim, mission)
+    if start is None:
+        start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
+    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts), start,
+                     label=limits.service_label)
+    origin = start[:2]
     frame = LocalFrame(float(origin[0]), float(origin[1]))
     field_spec = opts.get("field")
     if field_spec is None and sim.current_east_north() is not None:
