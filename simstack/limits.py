@@ -278,12 +278,14 @@ def mission_start(mission) -> tuple[float, float, str] | None:
 
 
 def run_origin(given: tuple[float, float] | None, given_where: str, sim, mission,
-               list_origin: tuple[float, float, str] | None = None) -> tuple[float, float, str, str] | None:
+               list_origin: tuple[float, float, str] | None = None, first_waypoint: bool = True
+               ) -> tuple[float, float, str, str] | None:
     """(lat, lon, where the latitude is set, where the longitude is) of a run's start, in the order
     ``simstack run`` and ``simstack serve`` both take it: the option (``given``), the mission's
     ``s_ini_lat`` / ``s_ini_lon`` (``sim``: :func:`simstack.control.sim_settings.simulator_settings`;
     named at their file:line), a list's own origin, the first waypoint of the first goto_list
-    (:func:`mission_start`). None if nothing sets it. Why one function: an error must name the
+    (:func:`mission_start`; not with ``first_waypoint=False``: a bare .ma's list starts after the start).
+    None if nothing sets it. Why one function: an error must name the
     option or file line the start really came from, not the next one in the order."""
     if given is not None:
         return float(given[0]), float(given[1]), given_where, given_where
@@ -291,5 +293,5 @@ def run_origin(given: tuple[float, float] | None, given_where: str, sim, mission
         lat_where, lon_where = sim.start_where or ("s_ini_lat", "s_ini_lon")
         return (float(sim.start[0]), float(sim.start[1]), f"{lat_where} (the run's start)",
                 f"{lon_where} (the run's start)")
-    start = list_origin or mission_start(mission)
+    start = list_origin or (mission_start(mission) if first_waypoint else None)
     return None if start is None else (float(start[0]), float(start[1]), start[2], start[2])

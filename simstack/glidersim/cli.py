@@ -258,9 +258,10 @@ def _build_environment(args: argparse.Namespace, mission: Any, hints: dict[str, 
     water_depth = args.water_depth if args.water_depth is not None else (sim.water_depth() or 1000.0)
     vehicle = _run_vehicle(args, hints)
     listed = (*hints["origin"], f"{args.mission}: the list's origin") if hints["origin"] else None
-    start = limits.run_origin(_origin(args.origin), "--origin", sim, mission, listed)
+    bare_ma = Path(args.mission).suffix.lower() == ".ma"  # its first waypoint is the first leg's end
+    start = limits.run_origin(_origin(args.origin), "--origin", sim, mission, listed, first_waypoint=not bare_ma)
     if start is None:
-        if Path(args.mission).suffix.lower() == ".ma":
+        if bare_ma:
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
         start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
