@@ -49,12 +49,12 @@ class Limit:
         lo = f"> {self.lo:g}" if self.lo_open else f">= {self.lo:g}"
         return f"{self.name} {lo} and <= {self.hi:g} {self.unit}".rstrip()
 
-    def expected(self, v: object, shown: str | None = None) -> str | None:
-        """None if ``v`` is within the range, else 'expected <range> (<why>), got <v>' (``shown``: as typed)."""
+    def expected(self, v: object) -> str | None:
+        """None if ``v`` is within the range, else 'expected <range> (<why>), got <v>'."""
         if self.ok(v):
             return None
         why = f" ({self.why})" if self.why else ""
-        got = shown if shown is not None else repr(v)
+        got = repr(v)
         number = not isinstance(v, bool) and isinstance(v, (int, float))
         if not number or not math.isfinite(v):
             return f"expected a finite number, {self.describe()}{why}, got {got}"
@@ -99,7 +99,7 @@ class Bounded:
             either = " or ".join([*(repr(w) for w, _ in self.words), "an integer" if self.integer else "a number"])
             why = f" ({self.limit.why})" if self.limit.why else ""
             raise ArgumentTypeError(f"expected {either}: {self.limit.describe()}{why}, got {s!r}") from None
-        msg = self.limit.expected(v, shown=repr(s))
+        msg = self.limit.expected(v)  # worded as the service words the same value (tests/test_trust_serve.py)
         if msg is not None:
             raise ArgumentTypeError(msg)
         return v

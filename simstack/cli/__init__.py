@@ -68,11 +68,12 @@ from simstack.errors import UserError  # noqa: E402,F401  (re-exported: the CLI 
 
 
 class _OneLineParser(argparse.ArgumentParser):
-    """argparse whose usage errors are one line (the house rule for bad input), exit 2; ``--help`` shows the
-    usage. Subcommand parsers inherit the class (``add_subparsers`` builds them with the parent's)."""
+    """argparse whose usage errors are one line (the house rule for bad input), exit 2, worded as a
+    :class:`UserError` is; ``--help`` shows the usage. Subcommand parsers inherit the class
+    (``add_subparsers`` builds them with the parent's)."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
