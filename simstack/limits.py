@@ -25,8 +25,8 @@ __all__ = ["Limit", "SPEED", "CYCLE_S", "CYCLE_OVERRUN_MS", "COMMAND_LATENCY_S",
            "XTOL_RAD", "N_SEGMENTS", "STEP_FRACTION", "STEP_EPS", "STEP_TAU", "PITCH_DEG", "SAMPLE_COUNT",
            "LISTEN_S", "STATUS_PERIOD_S", "SUBSCRIBER_WAIT_S", "WORKERS", "SUBMISSION_BYTES", "QUEUED_RUNS",
            "SUBMISSIONS_PER_MIN", "GRACE_S", "MEMBERS", "BATCH_MEMBERS", "PERTURBATION_SCALE", "Bounded", "arg",
-           "RUN_OPTIONS", "check_heading",
-           "check_uniform_spec", "check_origin", "check_run", "mission_start", "run_origin", "cli_label", "service_label", "ALL"]
+           "RUN_OPTIONS", "check_heading", "check_uniform_spec", "check_origin", "check_run", "mission_start",
+           "run_origin", "cli_label", "service_label", "ALL"]
 
 
 @dataclass(frozen=True)

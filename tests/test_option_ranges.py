@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from simstack.cli import build_parser, main
+from simstack.control.autoexec import read_autoexec
 from simstack.control.mission_file import load_mission
 from simstack.control.sensor_ranges import SENSOR_LIMITS, sensor_limit, setting_refusal
 from simstack.control.sensors import SENSORS
@@ -157,13 +158,13 @@ def test_every_public_missions_sensor_lines_are_within_their_ranges():
     n = 0
     for mi in sorted((REPO / "tests" / "data" / "missions").rglob("*.mi")):
         try:
-            m = load_mission(mi, known_sensors=voc)
+            m = read_autoexec(mi) if mi.name.lower() == "autoexec.mi" else load_mission(mi, known_sensors=voc)
         except ValueError:  # a file the parser refuses for another reason (tests/test_real_missions.py)
             continue
         for s in m.sensors.values():
             n += 1
             assert setting_refusal(s.name, s.value, f"{mi}:{s.line}") is None
-    assert n > 100
+    assert n > 300
 
 
 def test_a_sensor_line_beyond_its_range_is_refused_at_its_line_by_cli_and_service(tmp_path, capsys):

@@ -405,7 +405,8 @@ def register(sub) -> None:
     p.add_argument("--max-hours", type=arg(MAX_HOURS), default=None, metavar="H",
                    help="stop after this much mission time (default: lists twice their planned time + 6 h; "
                         ".mi / .ma missions 24 h -- a mission like nsb3 never ends by itself)")
-    p.add_argument("--speed", type=arg(SPEED, words={"max": None}), default="max", help="'max' (default: as fast as possible) or a factor x real time")
+    p.add_argument("--speed", type=arg(SPEED, words={"max": None}), default="max",
+                   help="'max' (default: as fast as possible) or a factor x real time")
     p.add_argument("--engine", default="auto", choices=("auto", "python", "compiled"),
                    help="the cycle loop: compiled (numba, the same numbers bit for bit, ~8x faster), python, or "
                         "auto (default: compiled for runs of 16 h and more)")
