@@ -222,3 +222,26 @@ def test_a_first_waypoint_near_the_pole_is_reported_at_its_ma_line(tmp_path, cap
     assert main(["run", str(mi), *QUIET, "--max-hours", "0.01"]) == 2
     err = capsys.readouterr().err
     assert f"goto_l10.ma:{i + 1}: first waypoint of goto_list (the run's start) latitude: expected" in err, err
+
+
+@pytest.mark.parametrize("edit,words", [
+    (lambda t: t.replace("members = 24", "members = 24\nwater_depth_m = 0.001"),
+     "water_depth_m: expected a water depth >= 1 and <= 11000 m"),
+    (lambda t: t.replace('simulator = "simple"', 'simulator = "glider"')
+     + "\n[vehicle]\ndr_angle_of_attack_deg = { uniform = [0.0, 40.0] }\n",
+     "[vehicle] dr_angle_of_attack_deg: expected -28.65 to 28.65 deg"),
+])
+def test_ensemble_specs_meet_the_same_ranges_at_their_line(tmp_path, edit, words):
+    from simstack.ensemble.spec import SpecError, load_spec
+
+    data = REPO / "tests" / "data" / "ensemble"
+    text = edit((data / "short_simple.toml").read_text().replace(
+        'scenario = "short_scenario.toml"', f'scenario = "{(data / "short_scenario.toml").as_posix()}"'))
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    with pytest.raises(SpecError) as e:
+        load_spec(p)
+    msg = str(e.value)
+    line = int(msg.split(":")[1])
+    assert msg.startswith(f"{p}:") and words in msg, msg
+    assert words.split(": ")[0].split("] ")[-1] in text.splitlines()[line - 1]

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from simstack.errors import UserError
+from simstack.limits import WATER_DEPTH_M
 from simstack.textio import TextFileError, read_text, split_lines, toml_line
 
 FORMAT = "simstack-ensemble-1"
@@ -240,6 +241,18 @@ def _varied(r: _Reader, t: dict, table: str, key: str, default: Any, *, boolean:
     return Varied(kind, vals)
 
 
+def _check_aoa(r: _Reader, v: Varied) -> None:
+    """The DR angle of attack (deg) within u_angle_of_attack's range: every value it can take (a normal
+    distribution's mean), so a member is not flown only to be refused by the flight software."""
+    from simstack.control.sensor_ranges import sensor_limit
+
+    lim = sensor_limit("u_angle_of_attack")
+    for x in v.values[:1] if v.kind == "normal" else v.values:
+        if not lim.ok(math.radians(x)):
+            raise r.error("vehicle", DR_AOA_KEY, f"expected {math.degrees(lim.lo):.4g} to {math.degrees(lim.hi):.4g} "
+                                                 f"deg (u_angle_of_attack: {lim.why}), got {x:g}")
+
+
 def _unknown(r: _Reader, t: dict, table: str | None, known: set[str]) -> None:
     for k in t:
         if k not in known:
@@ -282,6 +295,8 @@ def load_spec(path: str | Path) -> EnsembleSpec:
     max_hours = _number(r, data, None, "max_hours", 0.0, nonneg=True)
     radius = _number(r, data, None, "arrival_radius_km", 5.0, positive=True)
     depth = _number(r, data, None, "water_depth_m", 4000.0, positive=True)
+    if not WATER_DEPTH_M.ok(depth):  # the limit simstack run --water-depth has
+        raise r.error(None, "water_depth_m", WATER_DEPTH_M.expected(depth))
     record_every = _number(r, data, None, "record_every", 15, positive=True, integer=True)
 
     def table(name: str) -> dict:
@@ -312,6 +327,8 @@ def load_spec(path: str | Path) -> EnsembleSpec:
                if fl.type in ("float", "float | None") and fl.name != "name"}
     _unknown(r, veh, "vehicle", numeric | {"preset", DR_AOA_KEY})
     vehicle = {k: _varied(r, veh, "vehicle", k, None) for k in veh if k != "preset"}
+    if DR_AOA_KEY in vehicle:
+        _check_aoa(r, vehicle[DR_AOA_KEY])
     gd = table("guidance")
     _unknown(r, gd, "guidance", {"current_correction"})
     cc = _varied(r, gd, "guidance", "current_correction", False, boolean=True)
