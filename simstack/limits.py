@@ -236,28 +236,18 @@ def service_label(key: str) -> str:
     return f"options.{key} ({RUN_OPTIONS[key][0]})"
 
 
-def check_run(values: dict, mission=None, settings=(), origin=None, label=cli_label) -> None:
+def check_run(values: dict, origin=None, label=cli_label) -> None:
     """Every limit of one Glider Simulator run, for ``simstack run`` and ``simstack serve`` alike.
 
     ``values``: option key (:data:`RUN_OPTIONS`) -> number or None (not given).
-    ``mission``: a parsed mission (each ``sensor:`` line is checked against the
-    sensor's range at file:line). ``settings``: (sensor, value, where) as ``--set``
-    gives them. ``origin``: (lat, lon, where[, where of the longitude]) of the start, if
-    known (:func:`run_origin`). Raises UserError.
+    ``origin``: (lat, lon, where[, where of the longitude]) of the start, if known
+    (:func:`run_origin`). Raises UserError. The mission's ``sensor:`` lines and the
+    ``--set`` settings meet their sensors' ranges in the flight software's layer
+    (:func:`simstack.control.sensor_ranges.check_settings`), which both callers call too.
     """
     for key, v in values.items():
         if v is not None and key in RUN_OPTIONS:
             RUN_OPTIONS[key][1].check(v, label(key))
-    # the sensors' ranges are the flight software's table (imported here, not at the top: this module is
-    # the bottom layer, which the control package itself imports)
-    from simstack.control.sensor_ranges import setting_refusal
-
-    lines = [(s.name, s.value, f"{s.file}:{s.line}: sensor {s.name}")
-             for s in getattr(mission, "sensors", {}).values()] if mission is not None else []
-    for name, v, where in [*settings, *lines]:
-        refused = setting_refusal(name, v, where)
-        if refused:
-            raise UserError(refused)
     if origin is not None:
         lat, lon, where, *lon_where = origin
         check_origin(lat, lon, where, *lon_where)

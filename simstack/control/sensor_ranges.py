@@ -9,21 +9,23 @@ within half the Earth's circumference, ...), and a sensor whose unit has no boun
 general one: finite and within 1e12 (the largest real settings are Iridium phone numbers, ~1e11).
 
 One check, :func:`setting_refusal`, serves the flight software's settings
-(:func:`simstack.control.flight_settings.settings_from_overrides`), ``simstack run`` and the
-service (:func:`simstack.limits.check_run`), so all three refuse the same values in the same words.
+(:func:`simstack.control.flight_settings.settings_from_overrides`, at the first cycle), and
+``simstack run`` and the service before any work (:func:`check_settings`), so all three refuse the
+same values in the same words.
 """
 
 from __future__ import annotations
 
 import math
 from types import MappingProxyType
-from typing import Mapping
+from typing import Any, Iterable, Mapping
 
 from simstack.control.behavior_args import unit_family
 from simstack.control.vocabulary import sensor_vocabulary
+from simstack.errors import UserError
 from simstack.limits import CYCLE_S, VEHICLE_SPEED_MPS, WATER_DEPTH_M, Limit
 
-__all__ = ["SENSOR_LIMITS", "UNIT_BOUNDS", "GENERAL_BOUND", "sensor_limit", "setting_refusal"]
+__all__ = ["SENSOR_LIMITS", "UNIT_BOUNDS", "GENERAL_BOUND", "sensor_limit", "setting_refusal", "check_settings"]
 
 _PI = math.pi
 
@@ -127,3 +129,14 @@ def setting_refusal(name: str, value: object, where: str) -> str | None:
     <unit> (<why>), got <value>'. ``where``: ``FILE:LINE: sensor NAME`` or ``--set NAME=VALUE``."""
     msg = sensor_limit(name).expected(value)
     return None if msg is None else f"{where}: {msg}"
+
+
+def check_settings(settings: Iterable[tuple[str, float, str]] = (), mission: Any = None) -> None:
+    """``--set`` settings (name, value, where) and every ``sensor:`` line of ``mission`` within their
+    sensors' ranges; UserError naming the first that is not (``FILE:LINE: sensor NAME: expected ...``)."""
+    lines = [(s.name, s.value, f"{s.file}:{s.line}: sensor {s.name}")
+             for s in getattr(mission, "sensors", {}).values()] if mission is not None else []
+    for name, v, where in [*settings, *lines]:
+        refused = setting_refusal(name, v, where)
+        if refused:
+            raise UserError(refused)

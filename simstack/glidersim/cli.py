@@ -265,7 +265,9 @@ def _build_environment(args: argparse.Namespace, mission: Any, hints: dict[str, 
             raise UserError(f"{args.mission}: a .ma file has no start position; give --origin LAT,LON")
         from simstack.geo import PAPER_ORIGIN
         start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
-    limits.check_run({}, mission, _sets(args.set), start)  # each error names the option or file:line it came from
+    from simstack.control.sensor_ranges import check_settings
+    check_settings(_sets(args.set), mission)  # --set and sensor: lines, named as given / at file:line
+    limits.check_run({}, start)  # the start, named at the option or file:line it came from
     origin = start[:2]
     frame = hints.get("frame") or LocalFrame(*origin)
     sx, sy = hints["start_xy"] if "frame" in hints else (0.0, 0.0)

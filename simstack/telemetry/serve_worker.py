@@ -72,6 +72,7 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     from drivers.vehicle import comet, paper_glider
     from simstack import limits
     from simstack.control.mission_file import parse_mission_text
+    from simstack.control.sensor_ranges import check_settings
     from simstack.control.sim_settings import simulator_settings
     from simstack.control.vocabulary import sensor_vocabulary
     from simstack.geo import PAPER_ORIGIN, LocalFrame
@@ -85,8 +86,9 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     start = limits.run_origin(opts.get("origin"), "options.origin (--origin)", sim, mission)
     if start is None:
         start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
-    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts), start,
-                     label=limits.service_label)
+    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, label=limits.service_label)
+    check_settings(settings_of(opts), mission)  # as simstack run: each sensor: line at file:line
+    limits.check_run({}, start)
     origin = start[:2]
     frame = LocalFrame(float(origin[0]), float(origin[1]))
     field_spec = opts.get("field")
