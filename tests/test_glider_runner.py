@@ -140,6 +140,31 @@ def test_cancel_and_paced_speed_stop_cleanly():
         fly(straight_mission(), speed=-1)
 
 
+def test_a_run_stopped_before_its_first_cycle_says_where_the_glider_is():
+    """Ctrl-C (or the service's cancel) in the very first sensor read: the run still ends with a
+    summary, its positions the start's (the service once failed such a cancel with a TypeError)."""
+    from drivers.state import StartState
+
+    class StopsAtOnce(SimDriver):
+        def sense(self):
+            raise KeyboardInterrupt
+
+    ends = []
+
+    class End(NullObserver):
+        def on_end(self, summary):
+            ends.append(summary)
+
+    frame = PAPER_ORIGIN
+    drv = StopsAtOnce(paper_glider(), Environment(UniformCurrent(0.0, 0.0), frame), StartState(x_m=250.0, y_m=-40.0))
+    with pytest.raises(KeyboardInterrupt):
+        fly(straight_mission(), driver=drv, observers=[End()])
+    (s,) = ends
+    assert s["end_reason"] == "interrupted" and s["cycles"] == 0
+    lat, lon = frame.to_latlon(250.0, -40.0)
+    assert math.isclose(s["final_true"]["lat"], lat, abs_tol=1e-9) and math.isclose(s["final_true"]["lon"], lon, abs_tol=1e-9)
+
+
 def test_cycle_time_and_overrun():
     res = fly(straight_mission(), vehicle=paper_glider(), max_mission_s=1200.0,
               settings=[("u_cycle_time", 2.0, "test")], cycle_overrun_s=0.465)

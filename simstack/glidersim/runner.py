@@ -16,9 +16,8 @@ readings) to a driver satisfying :class:`drivers.protocol.GliderDriver`
 fix through the driver's GPS model), :func:`_run_meta`, :class:`_Flight`
 (the cycle loop, its observers, record and track), :func:`_summary`.
 
-Without records or observers the truth is read only every
-:data:`TRUTH_EVERY` cycles, at events and at the end (distance, end
-position), which is what makes ``record=False`` the fastest mode.
+Without records or observers the truth is read only every :data:`TRUTH_EVERY` cycles, at events and
+at the end (distance, end position), which is what makes ``record=False`` the fastest mode.
 
 The observers (telemetry, logs, progress) get ``on_cycle(t_s, state)`` with
 the state *at the time of the sensor reading* (believed and true position of
@@ -26,9 +25,8 @@ the same instant, so their difference is the DR error), as a
 :class:`CycleState`: a read-only mapping over the record row, whose fields
 are those of the one cycle schema (:mod:`simstack.cycle_schema`).
 
-Clock: simulated time only. ``speed=None`` runs as fast as possible; a
-number paces the loop at that many times real time against the wall clock.
-Records: see :mod:`simstack.glidersim.record`.
+Clock: simulated time only. ``speed=None`` runs as fast as possible; a number paces the loop at that
+many times real time against the wall clock. Records: see :mod:`simstack.glidersim.record`.
 """
 
 from __future__ import annotations
@@ -339,11 +337,9 @@ class _Flight:
         finally:
             self.n = n  # also when interrupted: the cycles flown
 
-    def _observe(self, s: Mapping[str, float]) -> None:
-        """The truth at this instant: distances, DR error, events; the row to the record / observers."""
-        fs, trk, dr = self.fs, self.track, self.fs.dr
-        truth = self.drv.truth_row()
-        ix, iy = self.rows.truth_xy
+    def true_position(self) -> tuple[float, float, tuple[float, ...]]:
+        """The true position (m) in the flight software's frame, and the truth row it is in."""
+        fs, truth, (ix, iy) = self.fs, self.drv.truth_row(), self.rows.truth_xy
         tx, ty = truth[ix], truth[iy]
         if not self.same_frame:  # true position in the flight software's frame
             ilat, ilon = self.rows.truth_latlon
@@ -352,6 +348,12 @@ class _Flight:
             moved = list(truth)
             moved[ix], moved[iy] = tx, ty
             truth = tuple(moved)
+        return tx, ty, truth
+
+    def _observe(self, s: Mapping[str, float]) -> None:
+        """The truth at this instant: distances, DR error, events; the row to the record / observers."""
+        fs, trk, dr = self.fs, self.track, self.fs.dr
+        tx, ty, truth = self.true_position()
         if trk.prev_tx is not None:
             trk.dist_true += math.hypot(tx - trk.prev_tx, ty - trk.prev_ty)
         trk.prev_tx, trk.prev_ty = tx, ty
@@ -401,6 +403,8 @@ def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str,
     """Where it ended (at the final surfacing: belief before the fix corrected it; else now), distances."""
     fs, trk, t = flight.fs, flight.track, flight.t
     dr = fs.dr
+    if trk.prev_tx is None:  # stopped (cancelled, Ctrl-C) before its first cycle: where it still is
+        trk.prev_tx, trk.prev_ty, _ = flight.true_position()
     snap = trk.snap
     at_surface_end = snap is not None and dr.state in (AWAITING_FIX, AWAITING_POSTFIX)
     if at_surface_end:
