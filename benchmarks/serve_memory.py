@@ -1,67 +1,217 @@
-"""Does ``simstack serve`` give memory back after runs? RSS of the service process around 50 big submissions.
+"""Does ``simstack serve`` keep its memory bounded? RSS of a real service process under short sessions and submissions.
 
-Issue 16 measured 50 x 933 kB submissions adding 47 MB of RSS that never
-returned (every mission text was kept in the run table). Run:
-``python benchmarks/serve_memory.py`` -- prints RSS before, at the peak
-and after the runs, in MB.
+Starts ``simstack serve`` on a free loopback port (its own process, as a
+user would), then
+
+(a) ``--sessions`` short client sessions (default 1000), each one status
+    query with a ~11 kB payload (larger than the status request limit: the
+    service reads it and answers with an error, as it would a stray client);
+(b) ``--submissions`` submissions (default 600) of comet's nsb3 with its
+    .ma files, each from a fresh session, ``max_hours`` small; the service
+    queues them (a "busy" reply is retried), ``--workers`` fly at once;
+
+then idles. It prints the service's RSS (the service process alone; its
+worker processes separately) at the start, after each phase and after 10 s
+and 30 s idle, and the figures against the targets of issue 23: RSS <= 150
+MB after the phases and back within 20 MB of its start after idle.
+
+Run: ``python benchmarks/serve_memory.py`` (about 10-20 minutes on 2 busy
+cores; ``--submissions 100`` for a quicker look, ``--config FILE`` for the
+secure configuration, ``--cancel`` to cancel each run as soon as it is
+submitted instead of flying it).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
+import signal
+import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "tests"))
 
 from simstack.telemetry import serve  # noqa: E402
-from test_telemetry_support import free_port  # noqa: E402
+
+TARGET_MB = 150.0
+RETURN_MB = 20.0
 
 
-def rss_mb() -> float:
-    for line in Path("/proc/self/status").read_text().split("\n"):
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return float("nan")
+def _rss_proc_mb(pid: int) -> float:
+    """VmRSS of one process from /proc, MB (0 when it has gone)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().split("\n"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
 
 
-def main() -> None:
-    nsb3 = (REPO / "missions" / "comet" / "missions" / "nsb3.mi").read_text()
-    mas = {p.name: p.read_text() for p in (REPO / "missions" / "comet" / "mafiles").glob("*.ma")}
-    big = nsb3 + "# " + "x" * 920_000 + "\n"
-    body = json.dumps({"mission": big, "mafiles": mas, "name": "big",
-                       "options": {"max_hours": 0.005, "mcap": False}}).encode()
-    with tempfile.TemporaryDirectory() as tmp:
-        svc = serve.Service([f"tcp/127.0.0.1:{free_port()}"], logs_dir=Path(tmp) / "logs", workers=2,
-                            max_queued=100, client_rate_per_min=1e6, total_rate_per_min=1e6)
-        svc.open()
+def rss_mb(pid: int) -> tuple[float, float, int]:
+    """(service RSS MB, sum of its children's RSS MB, number of children)."""
+    try:
+        import psutil
+    except ImportError:
+        psutil = None
+    if psutil is not None:
         try:
-            cold = rss_mb()
-            svc._on_submit(body)  # warm-up: the first check imports the flight software (numpy, drivers)
-            while any(r.state in ("queued", "running") for r in svc.runs.values()):
-                time.sleep(0.2)
-            before, peak = rss_mb(), 0.0
-            for _ in range(50):
-                svc._on_submit(body)
-                peak = max(peak, rss_mb())
-            while any(r.state in ("queued", "running") for r in svc.runs.values()):
-                time.sleep(0.2)
-                peak = max(peak, rss_mb())
-            import gc
-            gc.collect()
-            after = rss_mb()
+            p = psutil.Process(pid)
+            kids = p.children(recursive=True)
+            own = p.memory_info().rss / 2**20
+            total = 0.0
+            for k in kids:
+                try:
+                    total += k.memory_info().rss / 2**20
+                except psutil.NoSuchProcess:
+                    pass
+            return own, total, len(kids)
+        except psutil.NoSuchProcess:
+            return 0.0, 0.0, 0
+    kids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if int((d / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    kids.append(int(d.name))
+            except (OSError, IndexError, ValueError):
+                pass
+    return _rss_proc_mb(pid), sum(_rss_proc_mb(k) for k in kids), len(kids)
+
+
+class Service:
+    """A ``simstack serve`` process on a free port; its log drained (and counted) by a thread."""
+
+    def __init__(self, tmp: Path, workers: int, config: str | None):
+        import socket
+
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        self.ep = f"tcp/127.0.0.1:{port}"
+        cmd = [sys.executable, "-m", "simstack", "serve", "--listen", self.ep, "--logs", str(tmp / "logs"),
+               "--workers", str(workers), "--max-queued", "8", "--rate", "1000000", "--grace", "5"]
+        if config:
+            cmd += ["--config", config]
+        env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        self.proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, env=env, cwd=tmp)
+        first = self.proc.stderr.readline().decode()
+        if "listening on" not in first:
+            raise SystemExit(f"simstack serve did not start: {first.strip()}")
+        self.lines = 0
+        threading.Thread(target=self._drain, daemon=True).start()
+
+    def _drain(self) -> None:
+        for _ in self.proc.stderr:
+            self.lines += 1
+
+    def rss(self) -> tuple[float, float, int]:
+        return rss_mb(self.proc.pid)
+
+    def stop(self) -> None:
+        self.proc.send_signal(signal.SIGTERM)
+        try:
+            self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+def _report(label: str, svc: Service, t0: float, rows: list) -> float:
+    own, kids, n = svc.rss()
+    rows.append((label, own))
+    print(f"{time.monotonic() - t0:7.1f} s  {label:<34} service RSS {own:7.1f} MB   workers: {n} holding {kids:6.1f} MB",
+          flush=True)
+    return own
+
+
+def phase_sessions(svc: Service, n: int, kw: dict) -> dict:
+    """n fresh client sessions, one status query each with a ~11 kB payload."""
+    payload = (b'{"run": "r1", "pad": "' + b"x" * 11_000 + b'"}')
+    out: dict[str, int] = {}
+    for _ in range(n):
+        r = serve.request(serve.STATUS_KEY, payload, connect=[svc.ep], timeout_s=60, **kw)
+        k = "ok" if r.get("ok") else (r.get("error") or "?")[:40]
+        out[k] = out.get(k, 0) + 1
+    return out
+
+
+def phase_submissions(svc: Service, n: int, max_hours: float, cancel: bool, kw: dict) -> dict:
+    """n submissions of nsb3 (fresh session each), retried while the service says busy; then wait for the last run."""
+    mi = (REPO / "missions" / "comet" / "missions" / "nsb3.mi").read_text()
+    ma = {p.name: p.read_text() for p in sorted((REPO / "missions" / "comet" / "mafiles").glob("*.ma"))}
+    opts = {"max_hours": max_hours, "speed": None, "water_depth_m": 45, "origin": [54.3161, 7.4098]}
+    counts: dict[str, int] = {"accepted": 0, "busy retries": 0}
+    last = None
+    for _ in range(n):
+        while True:
+            r = serve.submit(mi, ma, "nsb3", options=opts, connect=[svc.ep], timeout_s=60, **kw)
+            if r.get("ok"):
+                counts["accepted"] += 1
+                last = r["run"]
+                if cancel:
+                    serve.cancel(last, connect=[svc.ep], timeout_s=60, **kw)
+                break
+            if not str(r.get("error", "")).startswith("busy"):
+                raise SystemExit(f"submission refused: {r.get('error')}")
+            counts["busy retries"] += 1
+            time.sleep(0.25)
+    deadline = time.monotonic() + 600
+    while last is not None and time.monotonic() < deadline:  # runs are started in order: the last one ends last
+        s = serve.status(last, connect=[svc.ep], timeout_s=60, **kw)
+        if s.get("ok") and s["runs"][0]["state"] not in ("queued", "running"):
+            break
+        time.sleep(0.5)
+    states: dict[str, int] = {}
+    s = serve.status(connect=[svc.ep], timeout_s=60, **kw)
+    for run in s.get("runs", []):
+        states[run["state"]] = states.get(run["state"], 0) + 1
+    counts["runs the service remembers"] = len(s.get("runs", []))
+    counts.update({f"state {k}": v for k, v in sorted(states.items())})
+    counts["status reply bytes"] = len(json.dumps(s))
+    return counts
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sessions", type=int, default=1000)
+    ap.add_argument("--submissions", type=int, default=600)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--max-hours", type=float, default=0.002, help="mission hours each run flies (default 0.002)")
+    ap.add_argument("--cancel", action="store_true", help="cancel each run right after it is submitted")
+    ap.add_argument("--config", default=None, help="a Zenoh JSON5 config for the service (e.g. docs/serve-secure.json5)")
+    ap.add_argument("--client-config", default=None, help="the clients' JSON5 config (credentials) with --config")
+    args = ap.parse_args()
+    kw = {"config": args.client_config} if args.client_config else {}
+    rows: list = []
+    with tempfile.TemporaryDirectory() as tmp:
+        svc = Service(Path(tmp), args.workers, args.config)
+        t0 = time.monotonic()
+        try:
+            time.sleep(1.0)
+            start = _report("start", svc, t0, rows)
+            print("   ", phase_sessions(svc, args.sessions, kw), flush=True)
+            after_a = _report(f"after {args.sessions} sessions", svc, t0, rows)
+            print("   ", phase_submissions(svc, args.submissions, args.max_hours, args.cancel, kw), flush=True)
+            after_b = _report(f"after {args.submissions} submissions", svc, t0, rows)
+            time.sleep(10)
+            idle10 = _report("after 10 s idle", svc, t0, rows)
+            time.sleep(20)
+            idle30 = _report("after 30 s idle", svc, t0, rows)
         finally:
             svc.stop()
-            svc.close()
-    print(f"service RSS {cold:.1f} MB cold, {before:.1f} MB after one warm-up run")
-    print(f"50 submissions of {len(body) / 1e3:.0f} kB: RSS before {before:.1f} MB, peak {peak:.1f} MB, "
-          f"after {after:.1f} MB (+{after - before:.1f} MB kept; the texts themselves would be "
-          f"{50 * len(big) / 1e6:.0f} MB)")
+    peak_after = max(after_a, after_b)
+    ok1, ok2 = peak_after <= TARGET_MB, idle30 - start <= RETURN_MB
+    print(f"target: RSS <= {TARGET_MB:.0f} MB after the phases: {peak_after:.1f} MB  {'met' if ok1 else 'NOT met'}")
+    print(f"target: within {RETURN_MB:.0f} MB of the start after idle: {idle30 - start:+.1f} MB "
+          f"(10 s: {idle10 - start:+.1f} MB)  {'met' if ok2 else 'NOT met'}")
+    return 0 if ok1 and ok2 else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
