@@ -168,6 +168,22 @@ class Run:
     proc: subprocess.Popen | None = None
     cancel_requested: bool = False
 
+    def retire(self) -> None:
+        """A finished run keeps its record (state, times, progress, summary, error) and nothing else.
+
+        The mission and .ma texts, the options and the worker's process (its
+        pipes) are dropped: a service that has flown thousands of runs holds
+        only their small records, at most ``max_runs_kept`` of them.
+        """
+        self.spec = {"name": self.spec["name"]}
+        proc, self.proc = self.proc, None
+        for pipe in (getattr(proc, "stdin", None), getattr(proc, "stdout", None)):
+            try:
+                if pipe is not None:
+                    pipe.close()
+            except (OSError, ValueError):
+                pass
+
     def public(self) -> dict[str, Any]:
         return S.jsonable({
             "run": self.run, "glider": self.glider, "name": self.spec["name"], "state": self.state,
@@ -295,7 +311,8 @@ class Service:
         with self._lock:
             if rid is not None:
                 if rid not in self.runs:
-                    raise SubmissionError(f"status: no run {rid!r}")
+                    raise SubmissionError(f"status: no run {rid!r} (the service remembers its last "
+                                          f"{self.max_runs_kept} finished runs)")
                 runs = [self.runs[rid].public()]
             else:
                 runs = [r.public() for r in self.runs.values()]
@@ -310,6 +327,7 @@ class Service:
                 raise SubmissionError(f"cancel: no run {rid!r}")
             if run.state == "queued":
                 run.state, run.ended = "cancelled", time.time()
+                run.retire()
             elif run.state == "running" and run.proc is not None:
                 run.cancel_requested = True
                 self._ask_to_cancel(run.proc)
@@ -416,10 +434,7 @@ class Service:
                 run.error = result.get("error")
             run.ended = time.time()
             _log_line(f"end {run.run}: {run.glider} {run.state}" + (f": {run.error}" if run.error else ""))
-            try:
-                run.proc.stdin.close()
-            except OSError:
-                pass
+            run.retire()
         self._schedule()
 
     # -- life ------------------------------------------------------------------
@@ -472,35 +487,59 @@ class _RateLimit:
     """Token buckets: per client (best effort: keyed by the id a client declares) and for the service as a whole.
 
     The whole-service bucket is the hard guarantee -- a client that lies about
-    its id still cannot submit faster than ``total_per_min``.
+    its id still cannot submit faster than ``total_per_min``. A client's
+    bucket is per-session state: once it has refilled to its burst it says
+    nothing a missing bucket would not, so it is dropped (every fresh session
+    has a new id; without this the table grows with every session ever seen).
     """
+
+    #: client buckets kept before the full ones are swept out
+    SWEEP_AT = 256
+    #: hard cap: a flood of distinct ids that are all still draining resets the client buckets
+    MAX_CLIENTS = 10_000
 
     def __init__(self, client_per_min: float, total_per_min: float):
         self.client_rate, self.total_rate = client_per_min / 60.0, total_per_min / 60.0
         self.client_burst, self.total_burst = max(1.0, client_per_min), max(1.0, total_per_min)  # a minute's worth
+        self._total = (self.total_burst, time.monotonic())
         self._buckets: dict[str, tuple[float, float]] = {}
         self._lock = threading.Lock()
 
-    def _take(self, key: str, rate: float, burst: float, now: float) -> bool:
-        level, t = self._buckets.get(key, (burst, now))
-        level = min(burst, level + (now - t) * rate)
-        if level < 1.0:
-            self._buckets[key] = (level, now)
-            return False
-        self._buckets[key] = (level - 1.0, now)
-        return True
+    @staticmethod
+    def _level(bucket: tuple[float, float], rate: float, burst: float, now: float) -> float:
+        level, t = bucket
+        return min(burst, level + max(0.0, now - t) * rate)
 
-    def take(self, client: str) -> None:
-        now = time.monotonic()
+    def _sweep(self, now: float) -> None:
+        self._buckets = {k: b for k, b in self._buckets.items()
+                         if self._level(b, self.client_rate, self.client_burst, now) < self.client_burst}
+        if len(self._buckets) > self.MAX_CLIENTS:
+            self._buckets.clear()
+
+    def clients(self) -> int:
+        """Client buckets held now (the per-session state of the rate limit)."""
+        return len(self._buckets)
+
+    def take(self, client: str, now: float | None = None) -> None:
+        """One submission from ``client``; SubmissionError 'busy' when a bucket is empty. ``now``: monotonic s."""
+        now = time.monotonic() if now is None else now
         with self._lock:
-            if len(self._buckets) > 10_000:
-                self._buckets.clear()
-            if not self._take("\0all", self.total_rate, self.total_burst, now):
+            if len(self._buckets) >= self.SWEEP_AT:
+                self._sweep(now)
+            total = self._level(self._total, self.total_rate, self.total_burst, now)
+            if total < 1.0:
+                self._total = (total, now)
                 raise SubmissionError("busy: the service takes at most "
                                       f"{self.total_rate * 60:g} submissions a minute; try again shortly")
-            if not self._take(client, self.client_rate, self.client_burst, now):
+            level = self._level(self._buckets.get(client, (self.client_burst, now)), self.client_rate,
+                                self.client_burst, now)
+            if level < 1.0:
+                self._total = (total, now)
+                self._buckets[client] = (level, now)
                 raise SubmissionError(f"busy: at most {self.client_rate * 60:g} submissions a minute "
                                       "from one client; try again shortly")
+            self._total = (total - 1.0, now)
+            self._buckets[client] = (level - 1.0, now)
 
 
 def _local_endpoint(ep: str) -> str:
