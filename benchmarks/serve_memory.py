@@ -3,22 +3,26 @@
 Starts ``simstack serve`` on a free loopback port (its own process, as a
 user would), then
 
-(a) ``--sessions`` short client sessions (default 1000), each one status
-    query with a ~11 kB payload (larger than the status request limit: the
-    service reads it and answers with an error, as it would a stray client);
+(a) ``--sessions`` short client sessions (default 1000), each opening a
+    session, sending one status query with a ~11 kB payload (larger than the
+    status request limit: the service reads it and answers with an error, as
+    it would a stray client) and closing;
 (b) ``--submissions`` submissions (default 600) of comet's nsb3 with its
-    .ma files, each from a fresh session, ``max_hours`` small; the service
-    queues them (a "busy" reply is retried), ``--workers`` fly at once;
+    .ma files (~11 kB), each from a fresh session; every ``--fly-every``-th
+    flies ``--max-hours``, the others are cancelled once accepted (most
+    while queued), so the run table fills with finished runs of both kinds
+    in minutes; a "busy" reply is retried;
 
 then idles. It prints the service's RSS (the service process alone; its
 worker processes separately) at the start, after each phase and after 10 s
 and 30 s idle, and the figures against the targets of issue 23: RSS <= 150
-MB after the phases and back within 20 MB of its start after idle.
+MB after the phases and back within 20 MB of its start after idle. Exit 1
+when a target is not met.
 
-Run: ``python benchmarks/serve_memory.py`` (about 10-20 minutes on 2 busy
-cores; ``--submissions 100`` for a quicker look, ``--config FILE`` for the
-secure configuration, ``--cancel`` to cancel each run as soon as it is
-submitted instead of flying it).
+Run: ``python benchmarks/serve_memory.py`` (3-6 minutes on 2 busy cores;
+``--secure`` for docs/serve-secure.json5 with a logged-in pilot,
+``--fly-every 1`` to fly every submission, ``--submissions 100`` for a
+quicker look).
 """
 
 from __future__ import annotations
@@ -141,39 +145,38 @@ def phase_sessions(svc: Service, n: int, kw: dict) -> dict:
     return out
 
 
-def phase_submissions(svc: Service, n: int, max_hours: float, cancel: bool, kw: dict) -> dict:
-    """n submissions of nsb3 (fresh session each), retried while the service says busy; then wait for the last run."""
+def phase_submissions(svc: Service, n: int, max_hours: float, fly_every: int, kw: dict) -> dict:
+    """n submissions of nsb3 (fresh session each), retried while the service says busy; every ``fly_every``-th
+    flies, the others are cancelled as soon as they are accepted (most while queued, some just started); then
+    wait until no run is queued or running."""
     mi = (REPO / "missions" / "comet" / "missions" / "nsb3.mi").read_text()
     ma = {p.name: p.read_text() for p in sorted((REPO / "missions" / "comet" / "mafiles").glob("*.ma"))}
     opts = {"max_hours": max_hours, "speed": None, "water_depth_m": 45, "origin": [54.3161, 7.4098]}
     counts: dict[str, int] = {"accepted": 0, "busy retries": 0}
-    last = None
-    for _ in range(n):
+    for i in range(n):
         while True:
             r = serve.submit(mi, ma, "nsb3", options=opts, connect=[svc.ep], timeout_s=60, **kw)
             if r.get("ok"):
                 counts["accepted"] += 1
-                last = r["run"]
-                if cancel:
-                    serve.cancel(last, connect=[svc.ep], timeout_s=60, **kw)
+                if not fly_every or i % fly_every:
+                    serve.cancel(r["run"], connect=[svc.ep], timeout_s=60, **kw)
                 break
             if not str(r.get("error", "")).startswith("busy"):
                 raise SystemExit(f"submission refused: {r.get('error')}")
             counts["busy retries"] += 1
             time.sleep(0.25)
     deadline = time.monotonic() + 600
-    while last is not None and time.monotonic() < deadline:  # runs are started in order: the last one ends last
-        s = serve.status(last, connect=[svc.ep], timeout_s=60, **kw)
-        if s.get("ok") and s["runs"][0]["state"] not in ("queued", "running"):
+    while True:
+        s = serve.status(connect=[svc.ep], timeout_s=60, **kw)
+        states: dict[str, int] = {}
+        for run in s.get("runs", []):
+            states[run["state"]] = states.get(run["state"], 0) + 1
+        if not (states.get("queued") or states.get("running")) or time.monotonic() > deadline:
             break
-        time.sleep(0.5)
-    states: dict[str, int] = {}
-    s = serve.status(connect=[svc.ep], timeout_s=60, **kw)
-    for run in s.get("runs", []):
-        states[run["state"]] = states.get(run["state"], 0) + 1
+        time.sleep(1.0)
     counts["runs the service remembers"] = len(s.get("runs", []))
     counts.update({f"state {k}": v for k, v in sorted(states.items())})
-    counts["status reply bytes"] = len(json.dumps(s))
+    counts["status reply kB"] = len(json.dumps(s)) // 1000
     return counts
 
 
@@ -183,21 +186,28 @@ def main() -> int:
     ap.add_argument("--submissions", type=int, default=600)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-hours", type=float, default=0.002, help="mission hours each run flies (default 0.002)")
-    ap.add_argument("--cancel", action="store_true", help="cancel each run right after it is submitted")
-    ap.add_argument("--config", default=None, help="a Zenoh JSON5 config for the service (e.g. docs/serve-secure.json5)")
-    ap.add_argument("--client-config", default=None, help="the clients' JSON5 config (credentials) with --config")
+    ap.add_argument("--fly-every", type=int, default=10,
+                    help="fly every N-th submission, cancel the others once accepted (default 10; 1: fly all, 0: none)")
+    ap.add_argument("--secure", action="store_true",
+                    help="serve with docs/serve-secure.json5 (login + access control); the clients log in as a pilot")
     args = ap.parse_args()
-    kw = {"config": args.client_config} if args.client_config else {}
     rows: list = []
     with tempfile.TemporaryDirectory() as tmp:
-        svc = Service(Path(tmp), args.workers, args.config)
+        config, kw = None, {}
+        if args.secure:
+            config = str(Path(tmp) / "serve-secure.json5")
+            Path(config).write_text((REPO / "docs" / "serve-secure.json5").read_text())
+            (Path(tmp) / "users.txt").write_text("simstack-service:change-me\npilot:pilot-pw\n")
+            (Path(tmp) / "pilot.json5").write_text('{ transport: { auth: { usrpwd: { user: "pilot", password: "pilot-pw" } } } }')
+            kw = {"config": str(Path(tmp) / "pilot.json5")}
+        svc = Service(Path(tmp), args.workers, config)
         t0 = time.monotonic()
         try:
             time.sleep(1.0)
             start = _report("start", svc, t0, rows)
             print("   ", phase_sessions(svc, args.sessions, kw), flush=True)
             after_a = _report(f"after {args.sessions} sessions", svc, t0, rows)
-            print("   ", phase_submissions(svc, args.submissions, args.max_hours, args.cancel, kw), flush=True)
+            print("   ", phase_submissions(svc, args.submissions, args.max_hours, args.fly_every, kw), flush=True)
             after_b = _report(f"after {args.submissions} submissions", svc, t0, rows)
             time.sleep(10)
             idle10 = _report("after 10 s idle", svc, t0, rows)

@@ -38,7 +38,8 @@ def test_finished_runs_keep_a_small_record_capped_oldest_dropped(tmp_path):
             assert serve.cancel(r["run"], connect=[ep])["state"] == "cancelled"
             queued.append(r["run"])
         assert serve.cancel(slow["run"], connect=[ep])["ok"]
-        wait_for(lambda: _state(ep, slow["run"]) == "cancelled", 60)
+        # cancelled, or killed after the grace period on a loaded machine: finished either way
+        wait_for(lambda: _state(ep, slow["run"]) not in ("queued", "running"), 120)
         flown = serve.submit(marked, MAFILES, "flown", options={"max_hours": 0.02, "mcap": False}, connect=[ep])
         assert flown["ok"], flown
         wait_for(lambda: _state(ep, flown["run"]) not in ("queued", "running"), 120)
@@ -84,3 +85,19 @@ def test_rate_limit_forgets_a_client_once_its_bucket_has_refilled():
         rl.take(f"other-{i}", now=100.5)
     with pytest.raises(serve.SubmissionError, match="busy"):
         rl.take("greedy", now=100.6)
+
+
+def test_freed_memory_is_given_back_once_after_a_burst_when_the_service_is_quiet(tmp_path):
+    svc = serve.Service([f"tcp/127.0.0.1:{free_port()}"], logs_dir=tmp_path / "logs")
+    t0 = svc._busy_at
+    assert not svc._give_back_memory(now=t0 + 100)  # nothing has happened since the last trim
+    svc._busy_at = t0 + 1  # a query
+    assert not svc._give_back_memory(now=t0 + 1 + svc.TRIM_IDLE_S / 2)  # still busy: not yet
+    assert svc._give_back_memory(now=t0 + 1 + svc.TRIM_IDLE_S)  # quiet: trimmed
+    assert not svc._give_back_memory(now=t0 + 50)  # once per burst
+    trimmed = svc._trimmed_at
+    for k in range(1, 100):  # steady load from then on, never quiet: trimmed again after TRIM_EVERY_S
+        svc._busy_at = trimmed + k
+        if svc._give_back_memory(now=trimmed + k):
+            break
+    assert k == svc.TRIM_EVERY_S, k

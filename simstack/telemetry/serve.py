@@ -230,6 +230,7 @@ class Service:
         self.session = None
         self._queryables: list[Any] = []
         self.executor = executor  # None: a local process per run; else e.g. simstack.ensemble.executor.DaskExecutor
+        self._busy_at = self._trimmed_at = time.monotonic()  # last query or run end; last heap trim
 
     # -- zenoh -----------------------------------------------------------------
     def open(self) -> None:
@@ -247,6 +248,10 @@ class Service:
         # the router's queue towards each subscriber drops on its own (DROP travels
         # with the sample): it needs the same room as the publishers' queues
         tune_transport(conf)
+        # no shared memory: with it (zenoh's default) the router fills a 16 MiB pool of its own and maps a
+        # segment of every local client that sends more than 3 kB (a submission is ~11 kB) -- RSS a
+        # long-lived service never gets back; over TCP on loopback a submission costs microseconds more
+        conf.insert_json5("transport/shared_memory/enabled", "false")
 
         self._usrpwd = None  # with user/password authentication the workers log in as the service itself
         try:
@@ -255,12 +260,16 @@ class Service:
                 self._usrpwd = (user, pw)
         except Exception:
             pass
+        from .serve_worker import preload
+
+        preload()  # the submission check's flight software, loaded before the first client waits for it
         self.session = open_config(conf, what=f"router, listen {self.listen}")
         for key, fn in ((SUBMIT_KEY, self._on_submit), (STATUS_KEY, self._on_status), (CANCEL_KEY, self._on_cancel)):
             self._queryables.append(self.session.declare_queryable(key, self._wrap(fn)))
 
     def _wrap(self, fn):
         def handler(query) -> None:
+            self._busy_at = time.monotonic()
             try:
                 payload = query.payload.to_bytes() if query.payload is not None else None
                 if fn == self._on_submit:  # rate limit before any parsing: a flood costs nothing
@@ -432,7 +441,7 @@ class Service:
                 run.state = "cancelled" if run.cancel_requested and result.get("state") != "failed" else result.get("state", "failed")
                 run.summary = result.get("summary")
                 run.error = result.get("error")
-            run.ended = time.time()
+            run.ended, self._busy_at = time.time(), time.monotonic()
             _log_line(f"end {run.run}: {run.glider} {run.state}" + (f": {run.error}" if run.error else ""))
             run.retire()
         self._schedule()
@@ -444,9 +453,31 @@ class Service:
               f"{CANCEL_KEY}; {self.workers} workers", file=sys.stderr, flush=True)
         try:
             while not self._stop.wait(0.5):
-                pass
+                self._give_back_memory()
         finally:
             self.close()
+
+    #: quiet seconds after a burst before freed memory is returned to the OS; and at most this long under load
+    TRIM_IDLE_S, TRIM_EVERY_S = 2.0, 30.0
+
+    def _give_back_memory(self, now: float | None = None) -> bool:
+        """After a burst (queries, run ends), return the C heap's free pages to the OS: RSS falls back.
+
+        Python frees a submission's objects at once, but glibc keeps the pages
+        in the arena of the Zenoh thread that parsed it; ``malloc_trim`` (see
+        :mod:`simstack.heap`) hands them back. Done once the service has been
+        quiet for TRIM_IDLE_S, or every TRIM_EVERY_S under steady load; True
+        when it trimmed. ``now``: monotonic s.
+        """
+        from simstack import heap
+
+        now = time.monotonic() if now is None else now
+        busy, trimmed = self._busy_at, self._trimmed_at
+        if busy <= trimmed or (now - busy < self.TRIM_IDLE_S and now - trimmed < self.TRIM_EVERY_S):
+            return False
+        self._trimmed_at = now
+        heap.trim()
+        return True
 
     def stop(self) -> None:
         self._stop.set()

@@ -115,6 +115,21 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     return {"mission": mission, "vehicle": vehicle, "environment": env, "start": StartState(x_m=0.0, y_m=0.0)}
 
 
+#: the smallest submission build_run takes (a mission of one sensor: line, every option at its default)
+_PRELOAD = {"mission": "sensor: u_cycle_time(s) 4\n", "name": "preload", "options": {}}
+
+
+def preload() -> None:
+    """Check a minimal submission once: loads the flight software the submission check needs.
+
+    The service calls this at start, so a broken install fails there and not
+    at the first submission, and the service's memory at start is its
+    working set (numpy, drivers, the parser: ~16 MB that the first check
+    would otherwise add).
+    """
+    build_run(_PRELOAD)
+
+
 def main() -> int:
     line = sys.stdin.readline()
     try:
