@@ -107,7 +107,8 @@ class Service:
         self.proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, env=env, cwd=tmp)
         first = self.proc.stderr.readline().decode()
         if "listening on" not in first:
-            raise SystemExit(f"simstack serve did not start: {first.strip()}")
+            self.proc.kill()
+            raise SystemExit(f"simstack serve did not start: {first.strip()} {self.proc.stderr.read().decode()[-2000:]}")
         self.lines = 0
         threading.Thread(target=self._drain, daemon=True).start()
 
