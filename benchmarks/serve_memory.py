@@ -21,8 +21,8 @@ when a target is not met.
 
 Run: ``python benchmarks/serve_memory.py`` (3-6 minutes on 2 busy cores;
 ``--secure`` for docs/serve-secure.json5 with a logged-in pilot,
-``--fly-every 1`` to fly every submission, ``--submissions 100`` for a
-quicker look).
+``--fly-every 1`` to fly every submission, ``--pad-kb 920`` for big
+submissions, ``--submissions 100`` for a quicker look).
 """
 
 from __future__ import annotations
@@ -146,11 +146,11 @@ def phase_sessions(svc: Service, n: int, kw: dict) -> dict:
     return out
 
 
-def phase_submissions(svc: Service, n: int, max_hours: float, fly_every: int, kw: dict) -> dict:
+def phase_submissions(svc: Service, n: int, max_hours: float, fly_every: int, kw: dict, pad_kb: int = 0) -> dict:
     """n submissions of nsb3 (fresh session each), retried while the service says busy; every ``fly_every``-th
     flies, the others are cancelled as soon as they are accepted (most while queued, some just started); then
     wait until no run is queued or running."""
-    mi = (REPO / "missions" / "comet" / "missions" / "nsb3.mi").read_text()
+    mi = (REPO / "missions" / "comet" / "missions" / "nsb3.mi").read_text() + ("# " + "x" * pad_kb * 1000 + "\n" if pad_kb else "")
     ma = {p.name: p.read_text() for p in sorted((REPO / "missions" / "comet" / "mafiles").glob("*.ma"))}
     opts = {"max_hours": max_hours, "speed": None, "water_depth_m": 45, "origin": [54.3161, 7.4098]}
     counts: dict[str, int] = {"accepted": 0, "busy retries": 0}
@@ -178,6 +178,9 @@ def phase_submissions(svc: Service, n: int, max_hours: float, fly_every: int, kw
     counts["runs the service remembers"] = len(s.get("runs", []))
     counts.update({f"state {k}": v for k, v in sorted(states.items())})
     counts["status reply kB"] = len(json.dumps(s)) // 1000
+    failed = [run.get("error") for run in s.get("runs", []) if run["state"] == "failed"]
+    if failed:
+        counts["a failed run's error"] = failed[0]
     return counts
 
 
@@ -189,6 +192,8 @@ def main() -> int:
     ap.add_argument("--max-hours", type=float, default=0.002, help="mission hours each run flies (default 0.002)")
     ap.add_argument("--fly-every", type=int, default=10,
                     help="fly every N-th submission, cancel the others once accepted (default 10; 1: fly all, 0: none)")
+    ap.add_argument("--pad-kb", type=int, default=0,
+                    help="kB of comment added to each mission text (e.g. 920: issue 16's 931 kB submissions)")
     ap.add_argument("--secure", action="store_true",
                     help="serve with docs/serve-secure.json5 (login + access control); the clients log in as a pilot")
     args = ap.parse_args()
@@ -208,7 +213,7 @@ def main() -> int:
             start = _report("start", svc, t0, rows)
             print("   ", phase_sessions(svc, args.sessions, kw), flush=True)
             after_a = _report(f"after {args.sessions} sessions", svc, t0, rows)
-            print("   ", phase_submissions(svc, args.submissions, args.max_hours, args.fly_every, kw), flush=True)
+            print("   ", phase_submissions(svc, args.submissions, args.max_hours, args.fly_every, kw, args.pad_kb), flush=True)
             after_b = _report(f"after {args.submissions} submissions", svc, t0, rows)
             time.sleep(10)
             idle10 = _report("after 10 s idle", svc, t0, rows)

@@ -219,6 +219,8 @@ class Service:
         self.config = Path(config) if config is not None else None
         if self.config is not None and not self.config.is_file():
             raise ValueError(f"--config {self.config}: no such file (a JSON5 Zenoh configuration, see docs/security.md)")
+        if max_runs_kept < 1:
+            raise ValueError(f"--keep-runs {max_runs_kept}: expected at least 1 (the finished runs status answers for)")
         if max_queued < 0 or not client_rate_per_min > 0 or not total_rate_per_min > 0 or not grace_s > 0:
             raise ValueError("--max-queued must be >= 0; the rates and the grace period must be positive")
         self.max_queued = int(max_queued)
@@ -672,7 +674,8 @@ def run_cli(args) -> int:
         svc = Service(args.listen or [DEFAULT_LISTEN], args.connect or (), workers=args.workers,
                       max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs, config=args.config,
                       max_queued=args.max_queued, client_rate_per_min=args.rate,
-                      total_rate_per_min=4 * args.rate, grace_s=args.grace, executor=executor)
+                      total_rate_per_min=4 * args.rate, grace_s=args.grace, executor=executor,
+                      max_runs_kept=args.keep_runs)
     except ValueError as e:
         raise UserError(str(e)) from None
 
@@ -713,6 +716,8 @@ def register(sub) -> None:
                    "are answered 'busy' (default: %(default)s)")
     p.add_argument("--rate", type=float, default=30.0, help="submissions a minute one client may make "
                    "(default: %(default)s; the service as a whole takes 4x that)")
+    p.add_argument("--keep-runs", type=int, default=1000, help="finished runs whose record (state, summary, "
+                   "error) status still answers; the oldest is dropped (default: %(default)s)")
     p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to end before it is "
                    "killed; shutdown waits this long in all (default: %(default)s)")
     p.set_defaults(func=run_cli)
