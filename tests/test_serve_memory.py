@@ -74,15 +74,17 @@ def test_rate_limit_forgets_a_client_once_its_bucket_has_refilled():
     for i in range(1000):  # a thousand short sessions, each with its own id, one submission each
         rl.take(f"session-{i}", now=0.0)
     assert rl.clients() == 1000  # all still draining at t = 0: each is state that matters
-    rl.take("later", now=61.0)  # every earlier bucket has refilled: they say nothing, so they go
-    assert rl.clients() == 1
+    for i in range(1000):  # a minute later, a thousand more: every earlier bucket has refilled and goes
+        rl.take(f"later-{i}", now=61.0)
+    assert rl.clients() == 1000  # the later ones only (the earlier ones kept would make 2000)
 
     for _ in range(6):
         rl.take("greedy", now=100.0)
     with pytest.raises(serve.SubmissionError, match="busy"):
         rl.take("greedy", now=100.0)
-    for i in range(300):  # enough sessions to sweep: a draining bucket is kept, the client still waits
+    for i in range(3000):  # enough sessions to sweep: a draining bucket is kept, the client still waits
         rl.take(f"other-{i}", now=100.5)
+    assert rl.clients() <= 3001
     with pytest.raises(serve.SubmissionError, match="busy"):
         rl.take("greedy", now=100.6)
 

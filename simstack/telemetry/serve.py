@@ -526,7 +526,7 @@ class _RateLimit:
     has a new id; without this the table grows with every session ever seen).
     """
 
-    #: client buckets kept before the full ones are swept out
+    #: client buckets kept before the full ones are first swept out (then: twice what a sweep left)
     SWEEP_AT = 256
     #: hard cap: a flood of distinct ids that are all still draining resets the client buckets
     MAX_CLIENTS = 10_000
@@ -536,6 +536,7 @@ class _RateLimit:
         self.client_burst, self.total_burst = max(1.0, client_per_min), max(1.0, total_per_min)  # a minute's worth
         self._total = (self.total_burst, time.monotonic())
         self._buckets: dict[str, tuple[float, float]] = {}
+        self._sweep_at = self.SWEEP_AT
         self._lock = threading.Lock()
 
     @staticmethod
@@ -548,6 +549,7 @@ class _RateLimit:
                          if self._level(b, self.client_rate, self.client_burst, now) < self.client_burst}
         if len(self._buckets) > self.MAX_CLIENTS:
             self._buckets.clear()
+        self._sweep_at = max(self.SWEEP_AT, 2 * len(self._buckets))  # many draining clients: sweep less often
 
     def clients(self) -> int:
         """Client buckets held now (the per-session state of the rate limit)."""
@@ -557,7 +559,7 @@ class _RateLimit:
         """One submission from ``client``; SubmissionError 'busy' when a bucket is empty. ``now``: monotonic s."""
         now = time.monotonic() if now is None else now
         with self._lock:
-            if len(self._buckets) >= self.SWEEP_AT:
+            if len(self._buckets) >= self._sweep_at:
                 self._sweep(now)
             total = self._level(self._total, self.total_rate, self.total_burst, now)
             if total < 1.0:
