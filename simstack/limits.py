@@ -23,7 +23,7 @@ __all__ = ["Limit", "SPEED", "CYCLE_S", "CYCLE_OVERRUN_MS", "COMMAND_LATENCY_S",
            "FIX_EVERY_S", "FIELD_T0_DAYS", "CURRENT_MPS", "VEHICLE_SPEED_MPS", "HEADING_DEG", "LATITUDE_DEG",
            "LONGITUDE_DEG", "POSITION_M", "GRID_VERTICES", "SECTORS", "DEPTH_M", "GRID_KM", "WPT_DIST_M",
            "XTOL_RAD", "N_SEGMENTS", "STEP_FRACTION", "STEP_EPS", "STEP_TAU", "PITCH_DEG", "SAMPLE_COUNT",
-           "LISTEN_S", "STATUS_PERIOD_S", "SUBSCRIBER_WAIT_S", "WORKERS", "SUBMISSION_BYTES", "QUEUED_RUNS",
+           "LISTEN_S", "STATUS_PERIOD_S", "SUBSCRIBER_WAIT_S", "WORKERS", "SUBMISSION_BYTES", "QUEUED_RUNS", "KEPT_RUNS",
            "SUBMISSIONS_PER_MIN", "GRACE_S", "MEMBERS", "BATCH_MEMBERS", "PERTURBATION_SCALE", "Bounded", "arg",
            "RUN_OPTIONS", "check_heading", "check_uniform_spec", "check_origin", "check_run", "mission_start",
            "run_origin", "cli_label", "service_label", "ALL"]
@@ -172,6 +172,7 @@ WORKERS = Limit("worker processes", 1, 1024, "", why="beyond the machine's cores
 SUBMISSION_BYTES = Limit("a submission size", 100, 100_000_000, "bytes", why="a mission with its .ma "
                          "files is ~10 kB; the parser reads at most 2 MB of text")
 QUEUED_RUNS = Limit("queued runs", 0, 100_000, "")
+KEPT_RUNS = Limit("finished runs kept", 1, 1_000_000, "", why="each keeps a record of a few kB")
 SUBMISSIONS_PER_MIN = Limit("submissions a minute", 0.01, 1_000_000.0, "")
 GRACE_S = Limit("a grace period", 0.1, 3600.0, "s", why="a cancelled run's time to end before it is killed")
 MEMBERS = Limit("ensemble members", 1, 1_000_000, "", why="a million members is years of core time")
