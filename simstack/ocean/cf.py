@@ -45,6 +45,9 @@ TIME_UNITS_S = {"second": 1.0, "seconds": 1.0, "sec": 1.0, "secs": 1.0, "s": 1.0
                 "hour": 3600.0, "hours": 3600.0, "hr": 3600.0, "hrs": 3600.0, "h": 3600.0,
                 "day": 86400.0, "days": 86400.0, "d": 86400.0}
 CALENDARS = ("", "standard", "gregorian", "proleptic_gregorian")
+#: Farthest a time may lie from its units' reference date (10,000 years in s): no forecast or
+#: observation does; a fill value (9.97e36) or garbled units does, and overflows the int64 milliseconds.
+MAX_TIME_OFFSET_S = 10_000 * 365.25 * 86400.0
 
 LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "lon_rho", "x")
 LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "lat_rho", "y")
@@ -232,6 +235,10 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
     vals = np.atleast_1d(np.asarray(var.values, dtype=float))
     if not np.all(np.isfinite(vals)):
         raise CurrentsError(f"{where}: time {var.name!r} has missing values")
+    far = np.flatnonzero(np.abs(vals) * scale > MAX_TIME_OFFSET_S)
+    if len(far):  # beyond it the milliseconds overflow int64 silently, or it is a fill value read as a time
+        raise CurrentsError(f"{where}: time {var.name!r} has {len(far)} value(s) more than 10,000 years from its "
+                            f"reference date (first {vals[far[0]]:.6g} {m.group(1)} at index {far[0]}; units {units!r})")
     ms = np.rint(vals * scale * 1000.0).astype(np.int64)
     return ref + ms.astype("timedelta64[ms]"), how
 

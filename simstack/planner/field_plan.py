@@ -20,6 +20,8 @@ import numpy as np
 
 from simstack.errors import UserError
 from simstack.geo import LocalFrame
+from simstack.limits import GRID_VERTICES
+from simstack.planner.graph import grid_shape, vertex_count_text, vertices_within_cap
 from simstack.planner.plan import ScenarioPlan, plan_scenario
 from simstack.planner.scenario import Scenario
 from simstack.tactics import PAPER_TABLE11, Tactics
@@ -52,6 +54,43 @@ class FieldPlan:
         return d
 
 
+def _aligned(lo: float, hi: float, grid: float) -> tuple[float, float]:
+    """The grid's range inside [lo, hi] on multiples of ``grid`` (vertices aligned on the start, x = 0);
+    for a spacing so fine that lo / grid overflows, [lo, hi] itself (its count is refused all the same)."""
+    a, b = lo / grid, hi / grid
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return lo, hi
+    return math.ceil(a) * grid, math.floor(b) * grid
+
+
+def _grid_km_for(width_m: float, height_m: float, vertices: float) -> float:
+    """The finest grid spacing (km) at which an area of width x height m has at most ``vertices`` vertices."""
+    w, h = max(width_m, 0.0), max(height_m, 0.0)
+    if w * h == 0.0:
+        return max(w, h) / max(vertices - 1.0, 1.0) / 1000.0
+    u = (-(w + h) + math.sqrt((w + h) ** 2 + 4.0 * w * h * (vertices - 1.0))) / (2.0 * w * h)  # 1 / spacing
+    return 1.0 / u / 1000.0
+
+
+def check_grid_size(x_range: tuple[float, float], y_range: tuple[float, float], grid_km: float,
+                    area_m: tuple[float, float], source: str) -> None:
+    """``--grid-km`` over the file's area under the scenarios' vertex cap (``limits.GRID_VERTICES``),
+    refused before the graph allocates it (0.01 km over the HYCOM Cape Hatteras file wanted 4.3 GiB)."""
+    nx, ny = grid_shape(x_range, y_range, grid_km * 1000.0)
+    if nx >= 2 and ny >= 2 and vertices_within_cap(nx, ny):
+        return
+    w_km, h_km = area_m[0] / 1000.0, area_m[1] / 1000.0
+    where = f"--grid-km {grid_km:g} over {source} ({w_km:.4g} x {h_km:.4g} km)"
+    if nx < 2 or ny < 2:
+        raise UserError(f"{where} makes {max(nx, 0)} x {max(ny, 0)} vertices: expected at least 2 x 2; "
+                        f"use a --grid-km of {min(w_km, h_km) / 2:.3g} or finer")
+    fine = _grid_km_for(area_m[0], area_m[1], GRID_VERTICES.hi)
+    step = 10.0 ** (math.floor(math.log10(fine)) - 1)  # two significant digits, rounded up
+    coarser = float(f"{math.ceil(fine * 1.0001 / step) * step:.2g}")
+    raise UserError(f"{where} makes {vertex_count_text(nx, ny)} vertices: expected {GRID_VERTICES.describe()} "
+                    f"({GRID_VERTICES.why.split(';')[0]}, as for a scenario); use --grid-km {coarser:g} or coarser")
+
+
 def field_scenario(field_spec, start: tuple[float, float], goal: tuple[float, float], start_time: str, *,
                    grid_km: float = 2.0, sectors: int = 3, tactics: Tactics | None = None,
                    min_water_depth_m: float | None = None, smooth: bool = True) -> tuple[Scenario, object]:
@@ -59,8 +98,8 @@ def field_scenario(field_spec, start: tuple[float, float], goal: tuple[float, fl
     from simstack.ocean.factory import open_field_files
 
     tac = tactics or PAPER_TABLE11
-    if not (math.isfinite(grid_km) and grid_km > 0):
-        raise UserError(f"--grid-km must be positive, got {grid_km}")
+    if not (math.isfinite(grid_km * 1000.0) and grid_km > 0):
+        raise UserError(f"--grid-km: expected a positive, finite spacing in km, got {grid_km:g}")
     if sectors < 1:
         raise UserError(f"--sectors must be >= 1, got {sectors}")
     frame = LocalFrame(*start)
@@ -72,8 +111,8 @@ def field_scenario(field_spec, start: tuple[float, float], goal: tuple[float, fl
                         f"{field.datetime(lo)}..{field.datetime(hi)} UTC ({field.sources[0]})")
     g = grid_km * 1000.0
     x0, x1, y0, y1 = field.bounds_xy_m
-    xr = (math.ceil(x0 / g) * g, math.floor(x1 / g) * g)
-    yr = (math.ceil(y0 / g) * g, math.floor(y1 / g) * g)
+    xr, yr = _aligned(x0, x1, g), _aligned(y0, y1, g)
+    check_grid_size(xr, yr, grid_km, (x1 - x0, y1 - y0), field.sources[0])
     gx, gy = (float(v) for v in frame.to_xy(*goal))
     for what, (lat, lon), (px, py) in (("--start", start, (0.0, 0.0)), ("--goal", goal, (gx, gy))):
         if not (xr[0] <= px <= xr[1] and yr[0] <= py <= yr[1]):

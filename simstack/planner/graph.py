@@ -125,6 +125,30 @@ def _segments_intersect(ax, ay, bx, by, cx, cy, dx, dy):
     return proper | touch
 
 
+def grid_shape(x_range: tuple[float, float], y_range: tuple[float, float], grid: float) -> tuple[int, int]:
+    """(nx, ny) vertices of the grid over an area: the one count that the graph allocates and that the
+    scenario loader and ``plan --field`` check against ``limits.GRID_VERTICES`` before it does."""
+    def count(a: float, b: float) -> int:
+        steps = (float(b) - float(a)) / float(grid) * (1 + 1e-12)
+        return int(math.floor(min(steps, 1e300))) + 1  # a denormal grid's inf steps: still far over any cap
+
+    return count(*x_range), count(*y_range)
+
+
+def vertices_within_cap(nx: int, ny: int) -> bool:
+    """``nx * ny`` within ``limits.GRID_VERTICES`` -- exact for any count (a 1e-300 km grid's count is an int
+    too large for a float, which ``Limit.ok`` would overflow on)."""
+    from simstack.limits import GRID_VERTICES
+
+    n = nx * ny
+    return nx >= 1 and ny >= 1 and n <= GRID_VERTICES.hi and GRID_VERTICES.ok(n)
+
+
+def vertex_count_text(nx: int, ny: int) -> str:
+    """'nx x ny = n' for a message, short for an absurd count."""
+    return f"{nx} x {ny} = {nx * ny}" if nx * ny < 10**12 else f"about 10^{len(str(nx * ny)) - 1}"
+
+
 class GridGraph:
     """The n-sector grid over an area, with obstacles; vertices indexed (i, j) or i * ny + j."""
 
@@ -143,8 +167,7 @@ class GridGraph:
             raise ValueError(f"grid size must be positive, got {grid!r}")
         if not (x_max > x_min and y_max > y_min):
             raise ValueError(f"area must have x_max > x_min and y_max > y_min, got x {x_range}, y {y_range}")
-        nx = int(math.floor((x_max - x_min) / grid * (1 + 1e-12))) + 1
-        ny = int(math.floor((y_max - y_min) / grid * (1 + 1e-12))) + 1
+        nx, ny = grid_shape((x_min, x_max), (y_min, y_max), grid)
         if nx < 2 or ny < 2:
             raise ValueError(f"grid {grid} is coarser than the area ({nx} × {ny} vertices)")
         self.x_min, self.y_min, self.grid = x_min, y_min, grid

@@ -31,7 +31,7 @@ import numpy as np
 from simstack.geo import LocalFrame
 from simstack.ocean.base import CurrentField, SumField, UniformCurrent
 from simstack.ocean.jet import PAPER_JET, DimensionalJet, MeanderingJet, WindSurfaceLayer
-from simstack.planner.graph import GridGraph, Obstacles
+from simstack.planner.graph import GridGraph, Obstacles, grid_shape, vertex_count_text, vertices_within_cap
 from simstack.planner.traveltime import (
     DEFAULT_ACCURACY,
     DEFAULT_DEPTH_PROFILE,
@@ -300,10 +300,10 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if (x_range[1] - x_range[0]) < grid or (y_range[1] - y_range[0]) < grid:
         raise r.error("area", None, f"grid {grid} is coarser than the area")
     # vertices as GridGraph counts them, refused before anything is allocated (50 m: 82 M, 4.8 GB)
-    nx, ny = (int(math.floor((b - a) / grid * (1 + 1e-12))) + 1 for a, b in (x_range, y_range))
-    if not GRID_VERTICES.ok(nx * ny):
+    nx, ny = grid_shape(x_range, y_range, grid)
+    if not vertices_within_cap(nx, ny):
         raise r.error("area", _key_present(area, "grid"), f"expected {GRID_VERTICES.describe()} "
-                      f"({GRID_VERTICES.why}), got {nx} x {ny} = {nx * ny}")
+                      f"({GRID_VERTICES.why}), got {vertex_count_text(nx, ny)}")
     if not SECTORS.ok(sectors):
         raise r.error("area", "sectors", f"expected {SECTORS.describe()}, got {sectors!r}")
     r.check_unknown("area", area)
