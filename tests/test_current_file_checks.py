@@ -119,7 +119,8 @@ def test_sparse_gigabyte_variables_are_refused_before_they_are_read(tmp_path, ca
 
 
 def test_a_coordinate_declaring_gigabytes_is_refused_before_it_is_read(tmp_path, capsys):
-    """A 500-million-node longitude, unwritten: xarray's default index alone would read 3.7 GiB."""
+    """A 500-million-node longitude, unwritten: xarray's default index alone would read 3.7 GiB. Without a
+    window the velocity's declared size is refused first; with one, the coordinate's own."""
     path = tmp_path / "longlon.nc"
     with netCDF4.Dataset(path, "w") as d:
         for n, size in (("time", 2), ("lat", 4), ("lon", 500_000_000)):
@@ -131,7 +132,10 @@ def test_a_coordinate_declaring_gigabytes_is_refused_before_it_is_read(tmp_path,
         d.createVariable("lon", "f8", ("lon",))
         for n in ("u", "v"):
             d.createVariable(n, "f4", ("time", "lat", "lon")).units = "m/s"
-    _refused(capsys, ["currents", str(path)], "longlon.nc", "'lon' declares lon 500000000 values", "MAX_FIELD_BYTES")
+    _refused(capsys, ["currents", str(path)], "longlon.nc", "time 2 x lat 4 x lon 500000000 each", "MAX_FIELD_BYTES")
+    with address_space_cap(), pytest.raises(CurrentsError, match=r"longlon.nc: coordinate 'lon' declares lon "
+                                                                 r"500000000 values .* \(MAX_COORD_BYTES\)"):
+        open_currents(path, bbox=(20.0, 21.0, -80.0, -79.0))  # a window: the coordinate must be read to find it
 
 
 def test_plan_field_takes_the_scenarios_vertex_cap(tmp_path, capsys):
@@ -214,7 +218,7 @@ def test_the_budget_counts_the_window_and_every_file(tmp_path, monkeypatch):
     full, hfr = open_currents(GOMSURF), open_currents(HFR2019)
     per_hour = 2 * validate.FLOAT_BYTES * full.u[0].size
     monkeypatch.setattr(validate, "MAX_FIELD_BYTES", 96 * per_hour)
-    with pytest.raises(CurrentsError, match=r"97 time\(s\) x 1 level\(s\) x 51 x 64 nodes each"):
+    with pytest.raises(CurrentsError, match=r"water_u and water_v: time 97 x depth 1 x lat 51 x lon 64 each"):
         open_currents(GOMSURF)
     w = open_currents(GOMSURF, time_window=("2020-11-02T10:30:00Z", "2020-11-02T12:00:00Z"),
                       epoch=str(full.epoch))

@@ -60,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  land / no data: {d['land']}; {100 * d['land_fraction']:.1f} % of the nodes")
     if "coverage" in d:
         print(f"  coverage: {d['coverage']}")
+    if "decoding" in d:
+        print(f"  decoding: {d['decoding']}")
     if d["water_depth_m"]:
         wd = d["water_depth_m"]
         print(f"  water depth (last level with data): {wd['min']:g} .. {wd['max']:g} m")

@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import glob as _glob
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -53,6 +52,7 @@ from simstack.ocean import cf, validate
 from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
 from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
+from simstack.ocean.reader import Part, read_file
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
@@ -92,235 +92,6 @@ def expand_paths(paths: str | Path | Sequence[str | Path]) -> list[Path]:
     if not out:
         raise CurrentsError("no current file given")
     return out
-
-
-# ---------------------------------------------------------------------------- reading one file
-
-@dataclass
-class _Part:
-    """One velocity component read from one file, on its native grid."""
-
-    kind: str  # "u" or "v"
-    path: Path
-    choice: cf.Choice
-    units: str
-    times: np.ndarray  # datetime64[ms], (nt,)
-    time_how: str
-    data: np.ndarray  # (nt, nz, ny, nx) m/s, NaN = no data
-    lon: np.ndarray  # (nx,) or (ny, nx)
-    lat: np.ndarray
-    depth: np.ndarray  # (nz,) m, positive down (one 0 for a surface field)
-    depth_name: str | None
-    grid_relative: bool
-    angle: np.ndarray | None
-    mask: np.ndarray | None  # (ny, nx) True = water
-    mask_how: str
-
-
-def _open_kwargs(opener) -> dict:
-    """No default indexes where xarray can skip them (2025.07+): an index reads its coordinate whole at open,
-    before :func:`validate.check_declared` could refuse a sparse coordinate of gigabytes."""
-    import inspect
-
-    return {"create_default_indexes": False} if "create_default_indexes" in inspect.signature(opener).parameters else {}
-
-
-def _open(path: Path):
-    import xarray as xr
-
-    if not path.exists():
-        raise CurrentsError(f"{path}: no such file")
-    try:
-        if path.is_dir():
-            consolidated = (path / ".zmetadata").exists() or (path / "zarr.json").exists() and \
-                '"consolidated_metadata"' in (path / "zarr.json").read_text(encoding="utf-8")
-            return xr.open_zarr(path, decode_times=False, consolidated=consolidated, **_open_kwargs(xr.open_zarr))
-        return xr.open_dataset(path, decode_times=False, **_open_kwargs(xr.open_dataset))
-    except Exception as e:  # any backend's failure to parse is one bad-input line
-        msg = str(e).splitlines()[0].split(". ")[0] if str(e) else type(e).__name__
-        raise CurrentsError(f"{path}: not a readable NetCDF/Zarr file ({msg})") from None
-
-
-def _window_isel(ds, lon_name, lat_name, lon, lat, bbox) -> dict:
-    """isel over the 1-D lon/lat dims that keeps bbox = (lat_min, lat_max, lon_min, lon_max) plus one node."""
-    if bbox is None or lon.ndim != 1:
-        return {}
-    lat_min, lat_max, lon_min, lon_max = bbox
-    sel = {}
-    for name, a, lo, hi in ((lon_name, lon, lon_min, lon_max), (lat_name, lat, lat_min, lat_max)):
-        idx = np.flatnonzero((a >= lo) & (a <= hi))
-        if len(idx) == 0:
-            inside = np.flatnonzero(a <= hi)
-            idx = inside[-1:] if len(inside) else np.array([0])
-        i0, i1 = max(int(idx.min()) - 1, 0), min(int(idx.max()) + 2, len(a))
-        sel[ds[name].dims[0]] = slice(i0, i1)
-    return sel
-
-
-def _time_slice(times: np.ndarray, window: tuple[np.datetime64, np.datetime64] | None) -> slice | None:
-    """The times of one file (monotonic) that a ``time_window`` needs: those inside it and the nearest one
-    on each side -- a superset of what :func:`open_currents` keeps of all files, read before the data."""
-    if window is None or len(times) < 2:
-        return None
-    a, b = window
-    idx = list(np.flatnonzero((times >= a) & (times <= b)))
-    before, after = np.flatnonzero(times < a), np.flatnonzero(times > b)
-    if len(before):
-        idx.append(int(before[np.argmax(times[before])]))
-    if len(after):
-        idx.append(int(after[np.argmin(times[after])]))
-    return slice(min(idx), max(idx) + 1)
-
-
-def _show_ms(v: float) -> str:
-    return str(np.datetime64(int(v), "ms")) + "Z"
-
-
-@dataclass
-class _Component:
-    """What one velocity variable of a file will be read as, decided before its data is read."""
-
-    kind: str
-    choice: cf.Choice
-    units: str
-    factor: float
-    tdim: str | None
-    zdim: str | None
-    zname: str | None
-    times: np.ndarray
-    time_how: str
-    tsel: slice | None
-    shape: tuple[int, int, int, int]  # (nt, nz, ny, nx) as it will be read
-
-
-def _read_file(path: Path, bbox=None, time_window=None, used_bytes: int = 0) -> list[_Part]:
-    """The velocity parts of one file. Its axes and the size of what it would read are checked
-    (:mod:`simstack.ocean.validate`) before any data variable is read; ``used_bytes`` is what the
-    files before it took, so a glob of many files meets the same budget as one."""
-    ds = _open(path)
-    try:
-        where = str(path)
-        cf.refuse_roms(ds, where)
-        cu, cv = cf.find_velocity(ds, where)
-        if cu is None and cv is None:
-            raise CurrentsError(f"{where}: no velocity variable (expected standard_name "
-                                "eastward/northward_sea_water_velocity, or uo/vo, water_u/water_v, u/v, U/V)")
-        lon_name, lat_name = cf.find_lon_lat(ds, where)
-        validate.check_declared(ds, [lon_name, lat_name], where)
-        lon = np.asarray(ds[lon_name].values, dtype=float)
-        lat = np.asarray(ds[lat_name].values, dtype=float)
-        if lon.ndim == 1 and lat.ndim == 1 and ds[lon_name].dims[0] != ds[lat_name].dims[0]:
-            xdim, ydim = ds[lon_name].dims[0], ds[lat_name].dims[0]
-        elif lon.ndim == 2 and lat.shape == lon.shape and ds[lon_name].dims == ds[lat_name].dims:
-            ydim, xdim = ds[lon_name].dims
-        else:
-            raise CurrentsError(f"{where}: longitude {lon_name!r} {ds[lon_name].dims} / latitude {lat_name!r} "
-                                f"{ds[lat_name].dims} must be 1-D along two dimensions or the same 2-D grid "
-                                "(tracks and unstructured meshes are not supported)")
-        validate.check_lon_lat(lon, lat, lon_name, lat_name, where)
-        isel = _window_isel(ds, lon_name, lat_name, lon, lat, bbox)
-        if isel:
-            ds = ds.isel(isel)
-            lon = np.asarray(ds[lon_name].values, dtype=float)
-            lat = np.asarray(ds[lat_name].values, dtype=float)
-        comps: list[_Component] = []
-        for kind, ch in (("u", cu), ("v", cv)):
-            if ch is None:
-                continue
-            var = ds[ch.name]
-            units = cf.attr(var, "units")
-            factor = cf.speed_factor(units, f"{where}: {ch.name}")
-            dims = var.dims
-            if xdim not in dims or ydim not in dims:
-                raise CurrentsError(f"{where}: {ch.name} has dims {dims}, not the lon/lat dims ({ydim}, {xdim})")
-            zname = cf.find_depth(ds, dims, where)
-            zdim = ds[zname].dims[0] if zname is not None else None
-            tname = cf.find_time(ds, dims, where)
-            if tname is None:
-                raise CurrentsError(f"{where}: no time coordinate for {ch.name} (expected a variable with "
-                                    "standard_name time or units '<unit> since <date>', e.g. time, time_counter)")
-            validate.check_declared(ds, [zname, tname], where)
-            times, time_how = cf.decode_time(ds[tname], where)
-            validate.check_axis(times.astype(np.int64), tname, "time", where, show=_show_ms)
-            others = [n for n, tv in ds.variables.items() if n != tname and " since " in cf.attr(tv, "units")]
-            if others:
-                time_how += "; not used: " + ", ".join(f"{n!r} ({cf.attr(ds[n], 'units')})" for n in others)
-            tdim = ds[tname].dims[0] if ds[tname].ndim == 1 else None
-            for d in dims:
-                if d not in (xdim, ydim, zdim, tdim) and var.sizes[d] != 1:
-                    raise CurrentsError(f"{where}: {ch.name} has an extra dimension {d!r} of size {var.sizes[d]} "
-                                        "(expected time, depth, lat, lon)")
-            if tdim in dims and var.sizes[tdim] != len(times):
-                raise CurrentsError(f"{where}: {len(times)} times but {ch.name} has {var.sizes[tdim]}")
-            tsel = _time_slice(times, time_window) if tdim in dims else None
-            nt = (tsel.stop - tsel.start) if tsel is not None else (var.sizes[tdim] if tdim in dims else 1)
-            nz = var.sizes[zdim] if zdim in dims else 1
-            comps.append(_Component(kind, ch, units, factor, tdim, zdim, zname, times, time_how, tsel,
-                                    (nt, nz, var.sizes[ydim], var.sizes[xdim])))
-        _check_size(comps, lon, lat, lon_name, lat_name, used_bytes, where)
-        angle = None
-        for an in cf.ANGLE_NAMES:
-            if an in ds.variables and set(ds[an].dims) == {ydim, xdim}:
-                a = np.asarray(ds[an].transpose(ydim, xdim).values, dtype=float)
-                if cf.attr(ds[an], "units").lower().startswith("deg"):
-                    a = np.radians(a)
-                angle = a
-                break
-        mask, mask_how = None, ""
-        for n, var in ds.variables.items():
-            sn = cf.attr(var, "standard_name")
-            if (sn in cf.MASK_STANDARD_NAMES or n in cf.MASK_NAMES) and set(var.dims) >= {ydim, xdim}:
-                m = var
-                for d in var.dims:
-                    if d not in (ydim, xdim):
-                        m = m.isel({d: 0})
-                m = np.asarray(m.transpose(ydim, xdim).values, dtype=float) > 0
-                water_is_one = cf.MASK_STANDARD_NAMES.get(sn, True)
-                mask = m if water_is_one else ~m
-                mask_how = f"mask variable {n!r}" + (f" ({sn})" if sn else "")
-                break
-        parts = []
-        for c in comps:
-            var = ds[c.choice.name]
-            times = c.times
-            if c.tsel is not None:
-                var, times = var.isel({c.tdim: c.tsel}), times[c.tsel]
-            for d in var.dims:
-                if d not in (xdim, ydim, c.zdim, c.tdim):
-                    var = var.isel({d: 0})
-            order = [d for d in (c.tdim, c.zdim, ydim, xdim) if d is not None and d in var.dims]
-            data = np.asarray(var.transpose(*order).values, dtype=np.float64) * c.factor
-            validate.check_speeds(data, c.choice.name, c.units, where)
-            if c.tdim is None or c.tdim not in order:
-                data = data[None]
-            if c.zdim is None or c.zdim not in order:
-                data = data[:, None]
-            depth = np.zeros(1)
-            if c.zname is not None and c.zdim in order:
-                depth = validate.check_depth(cf.depth_values(ds[c.zname], where), c.zname, where)
-            if len(times) != data.shape[0]:
-                raise CurrentsError(f"{where}: {len(times)} times but {c.choice.name} has {data.shape[0]}")
-            rel = cf.attr(var, "standard_name") in cf.GRID_RELATIVE or not c.choice.how.startswith("standard_name")
-            parts.append(_Part(c.kind, path, c.choice, c.units, times, c.time_how, data, lon, lat, depth, c.zname,
-                               rel, angle, mask, mask_how))
-        return parts
-    finally:
-        ds.close()
-
-
-def _check_size(comps: list[_Component], lon, lat, lon_name: str, lat_name: str, used_bytes: int,
-                where: str) -> None:
-    """The float64 bytes the components will take -- on a curvilinear grid also its regular resampling --
-    against the budget, before their data is read."""
-    need = sum(validate.FLOAT_BYTES * math.prod(c.shape) for c in comps)
-    nt, nz, ny, nx = comps[0].shape
-    detail = (f"{' and '.join(c.choice.name for c in comps)}: {nt} time(s) x {nz} level(s) x {ny} x {nx} nodes"
-              + (" each" if len(comps) > 1 else ""))
-    if lon.ndim == 2 and not validate.separable(lon, lat):
-        ry, rx = validate.resampled_shape(lon, lat, lon_name, lat_name, where)
-        need += sum(validate.FLOAT_BYTES * c.shape[0] * c.shape[1] * ry * rx for c in comps)
-        detail += f", resampled onto {ry} x {rx} regular nodes"
-    validate.check_budget(need, used_bytes, where, detail)
 
 
 # ---------------------------------------------------------------------------- the field
@@ -533,7 +304,7 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-6)
 
 
-def _stack(parts: list[_Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[_Part]]:
+def _stack(parts: list[Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[Part]]:
     ps = [p for p in parts if p.kind == kind]
     times = np.concatenate([p.times for p in ps])
     data = np.concatenate([p.data for p in ps], axis=0)
@@ -586,9 +357,9 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         raise CurrentsError(f"land must be 'auto', 'nan' or 'zero', got {land!r}")
     files = expand_paths(paths)
     window = None if time_window is None else tuple(cf.parse_iso_time(s, "time_window") for s in time_window)
-    parts: list[_Part] = []
+    parts: list[Part] = []
     for f in files:
-        parts.extend(_read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
+        parts.extend(read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
     kinds = {p.kind for p in parts}
     if kinds != {"u", "v"}:
         missing = "northward (v)" if "v" not in kinds else "eastward (u)"
@@ -611,7 +382,10 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         hi = min(int(np.searchsorted(tu, b, "left")) + 1, len(tu))
         sl = slice(min(lo, keep.min()) if len(keep) else lo, max(hi, keep.max() + 1) if len(keep) else hi)
         tu, U, V = tu[sl], U[sl], V[sl]
+    notes = list(dict.fromkeys(n for p in parts for n in p.notes))
     report: dict = {
+        **({"decoding": "; ".join(notes[:5]) + (f"; +{len(notes) - 5} more" if len(notes) > 5 else "")}
+           if notes else {}),
         "u": {"variable": ref.choice.name, "how": ref.choice.how, "units": ref.units},
         "v": {"variable": pv[0].choice.name, "how": pv[0].choice.how, "units": pv[0].units},
         "time": ref.time_how + ("" if len(tu) > 1 else "; one time: held steady"),

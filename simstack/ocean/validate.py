@@ -22,7 +22,7 @@ import numpy as np
 from simstack.limits import CURRENT_MPS, WATER_DEPTH_M
 from simstack.ocean.cf import CurrentsError
 
-__all__ = ["MAX_FIELD_BYTES", "FLOAT_BYTES", "check_declared", "check_axis", "check_depth", "check_lon_lat",
+__all__ = ["MAX_FIELD_BYTES", "MAX_COORD_BYTES", "FLOAT_BYTES", "check_declared", "check_declared_velocity", "check_axis", "check_depth", "check_lon_lat",
            "check_budget", "check_speeds", "separable", "resampled_shape", "gib"]
 
 #: Float64 bytes of U and V together (all files, after the window) the reader accepts. Why 1 GiB: while
@@ -30,6 +30,9 @@ __all__ = ["MAX_FIELD_BYTES", "FLOAT_BYTES", "check_declared", "check_axis", "ch
 #: 146 MiB of U+V -> 700 MiB peak RSS above the interpreter), so 1 GiB peaks near 5 GiB -- a workstation's
 #: share, not the whole machine. A larger file is refused with its size and how to cut a window out of it.
 MAX_FIELD_BYTES = 1 << 30
+#: Float64 bytes of one coordinate (lon, lat, depth, time, mask, angle) read to find a window: decoding a
+#: time axis holds about four copies of it, and no real grid has 16 million nodes along one axis.
+MAX_COORD_BYTES = MAX_FIELD_BYTES // 8
 FLOAT_BYTES = 8
 #: Plausible horizontal coordinates (degrees); beyond them is a fill value read as a position.
 LAT_RANGE_DEG = (-90.0, 90.0)
@@ -50,7 +53,8 @@ def _float_bytes(shape: Sequence[int]) -> int:
 
 
 def check_declared(ds, names: Sequence[str], where: str) -> None:
-    """Refuse a coordinate (lon, lat, depth, time, mask, angle) whose declared size alone is over the budget.
+    """Refuse a coordinate (lon, lat, depth, time, mask, angle) whose declared size is over
+    :data:`MAX_COORD_BYTES`.
 
     Checked on the declared shape, before ``.values`` reads it: an unwritten variable in NetCDF-4 is
     sparse, so a 44 kB file can declare gigabytes."""
@@ -59,11 +63,21 @@ def check_declared(ds, names: Sequence[str], where: str) -> None:
             continue
         var = ds.variables[n]
         need = _float_bytes(var.shape)
-        if need > MAX_FIELD_BYTES:
+        if need > MAX_COORD_BYTES:
             dims = " x ".join(f"{d} {s}" for d, s in zip(var.dims, var.shape))
-            raise CurrentsError(f"{where}: variable {n!r} declares {dims} values ({gib(need)} as float64), over "
-                                f"simstack's {gib(MAX_FIELD_BYTES)} budget for a current file (MAX_FIELD_BYTES); "
+            raise CurrentsError(f"{where}: coordinate {n!r} declares {dims} values ({gib(need)} as float64), over "
+                                f"simstack's {gib(MAX_COORD_BYTES)} for one coordinate (MAX_COORD_BYTES); "
                                 f"{SUBSET_HINT}")
+
+
+def check_declared_velocity(ds, names: Sequence[str], used_bytes: int, where: str) -> None:
+    """Without a window, the velocity variables' whole declared size against :data:`MAX_FIELD_BYTES` --
+    before any coordinate is read, so a file of sparse gigabytes costs nothing to refuse."""
+    names = [n for n in dict.fromkeys(names) if n is not None]
+    need = sum(_float_bytes(ds.variables[n].shape) for n in names)
+    v = ds.variables[names[0]]
+    shape = " x ".join(f"{d} {s}" for d, s in zip(v.dims, v.shape))
+    check_budget(need, used_bytes, where, f"{' and '.join(names)}: {shape}" + (" each" if len(names) > 1 else ""))
 
 
 def _show(v: float) -> str:
