@@ -40,8 +40,9 @@ err = io.StringIO()
 t = time.perf_counter()
 with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
     rc = main({argv!r})
-print(json.dumps({{"rc": rc, "s": time.perf_counter() - t, "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                  "base_mib": base / 1024, "err": err.getvalue().strip()[:110]}}))
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({{"rc": rc, "s": time.perf_counter() - t, "peak_mib": peak / 1024, "base_mib": base / 1024,
+                  "err": err.getvalue().strip()[:110]}}))
 """
 
 
@@ -115,7 +116,8 @@ def main() -> None:
         dense, uv = dense_file(tmp / "dense.nc", args.mib)
         t = time.perf_counter()
         r = child(["currents", str(dense)])
-        print(f"synthetic 3-D file, U+V {uv / 2**20:.0f} MiB as float64: exit {r['rc']}, {time.perf_counter() - t:.1f} s, "
+        print(f"synthetic 3-D file, U+V {uv / 2**20:.0f} MiB as float64: exit {r['rc']}, "
+              f"{time.perf_counter() - t:.1f} s, "
               f"peak {r['peak_mib']:.0f} MiB, {(r['peak_mib'] - r['base_mib']) * 2**20 / uv:.2f} x U+V above the "
               f"interpreter (MAX_FIELD_BYTES assumes about 5)")
 

@@ -165,11 +165,14 @@ def test_plan_field_takes_the_scenarios_vertex_cap(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("src,var,edit,message", [
-    (GOMSURF, "lat", lambda a: np.r_[a[:10], a[9], a[11:]], r"latitude 'lat' repeats the value [\d.]+ at indexes 9 and 10"),
-    (GOMSURF, "lon", lambda a: np.r_[a[:20], a[20:][::-1]], r"longitude 'lon' is not monotonic: it falls .* at index 21"),
+    (GOMSURF, "lat", lambda a: np.r_[a[:10], a[9], a[11:]],
+     r"latitude 'lat' repeats the value [\d.]+ at indexes 9 and 10"),
+    (GOMSURF, "lon", lambda a: np.r_[a[:20], a[20:][::-1]],
+     r"longitude 'lon' is not monotonic: it falls .* at index 21"),
     (GOMSURF, "lon", lambda a: np.where(np.arange(len(a)) == 5, np.nan, a), "longitude 'lon' has 1 missing"),
     (GOMSURF, "lat", lambda a: np.where(np.arange(len(a)) == 0, 9.96921e36, a), r"outside -90\.\.90"),
-    (GOMSURF, "time", lambda a: np.r_[a[:30], a[29], a[31:]], r"time 'time' repeats the value \S+Z at indexes 29 and 30"),
+    (GOMSURF, "time", lambda a: np.r_[a[:30], a[29], a[31:]],
+     r"time 'time' repeats the value \S+Z at indexes 29 and 30"),
     (GOMSURF, "time", lambda a: np.r_[a[:30], a[50], a[31:50], a[30], a[51:]], "time 'time' is not monotonic"),
     (GOMSURF, "time", lambda a: np.where(np.arange(len(a)) == 3, 9.96921e36, a), "more than 10,000 years"),
     (HATTERAS, "depth", lambda a: np.r_[a[:5], a[7], a[6], a[5], a[8:]], "depth 'depth' is not monotonic"),

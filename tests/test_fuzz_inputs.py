@@ -352,9 +352,10 @@ def mutate_current(spec: dict, rng: random.Random) -> list[str]:
             shear = rng.choice([0.0, 0.0, 0.2, -0.5, 1e-9])
             LO = LO + shear * (LA - np.nanmean(LA))
             dims = la["dims"] + lo["dims"]
-            for n, a, sn in (("nav_lat", LA, "latitude"), ("nav_lon", LO, "longitude")):
+            for n, a, sn, units in (("nav_lat", LA, "latitude", "degrees_north"),
+                                    ("nav_lon", LO, "longitude", "degrees_east")):
                 spec["vars"][n] = {"dtype": np.dtype("f8"), "dims": list(dims), "data": a,
-                                   "attrs": {"standard_name": sn, "units": f"degrees_{'north' if sn[1] == 'a' else 'east'}"}}
+                                   "attrs": {"standard_name": sn, "units": units}}
             done.append(f"lat/lon as 2-D, shear {shear}")
         elif vel:  # packing and values: scale_factor garbled, a block of extreme values
             n = rng.choice(vel)

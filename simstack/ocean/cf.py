@@ -238,7 +238,8 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
     far = np.flatnonzero(np.abs(vals) * scale > MAX_TIME_OFFSET_S)
     if len(far):  # beyond it the milliseconds overflow int64 silently, or it is a fill value read as a time
         raise CurrentsError(f"{where}: time {var.name!r} has {len(far)} value(s) more than 10,000 years from its "
-                            f"reference date (first {vals[far[0]]:.6g} {m.group(1)} at index {far[0]}; units {units!r})")
+                            f"reference date (first {vals[far[0]]:.6g} {m.group(1)} at index {far[0]}; "
+                            f"units {units!r})")
     ms = np.rint(vals * scale * 1000.0).astype(np.int64)
     return ref + ms.astype("timedelta64[ms]"), how
 

@@ -1,6 +1,6 @@
 """Checks on a current file's axes and declared sizes, made before its data is read.
 
-Why a module of its own: the reader (:mod:`simstack.ocean.gridded`) is the
+Why a module of its own: the reader (:mod:`simstack.ocean.reader`) is the
 one door through which ``simstack currents``, ``plan --field`` and
 ``run --field`` (and campaigns, ensembles, the DR list) open a file. A file
 whose latitudes are all equal, or that declares sparse 18 GiB variables,
@@ -22,15 +22,17 @@ import numpy as np
 from simstack.limits import CURRENT_MPS, WATER_DEPTH_M
 from simstack.ocean.cf import CurrentsError
 
-__all__ = ["MAX_FIELD_BYTES", "MAX_COORD_BYTES", "FLOAT_BYTES", "check_declared", "check_declared_velocity", "check_axis", "check_depth", "check_lon_lat",
-           "check_budget", "check_speeds", "separable", "resampled_shape", "gib"]
+__all__ = ["MAX_FIELD_BYTES", "MAX_COORD_BYTES", "FLOAT_BYTES", "check_declared", "check_declared_velocity",
+           "check_axis", "check_depth", "check_lon_lat", "check_budget", "check_speeds", "separable",
+           "resampled_shape", "gib"]
 
 #: Float64 bytes of U and V together (all files, after the window) the reader accepts. Why 1 GiB: while
 #: assembling, the reader holds about five such copies (raw + float64 + masks + the bottom gather; measured
-#: 146 MiB of U+V -> 700 MiB peak RSS above the interpreter), so 1 GiB peaks near 5 GiB -- a workstation's
-#: share, not the whole machine. A larger file is refused with its size and how to cut a window out of it.
+#: by benchmarks/current_checks.py: 149 MiB of U+V -> 4.8x that in peak RSS above the interpreter), so 1 GiB
+#: peaks near 5 GiB -- a workstation's share, not the whole machine. A larger file is refused with its size
+#: and how to cut a window out of it.
 MAX_FIELD_BYTES = 1 << 30
-#: Float64 bytes of one coordinate (lon, lat, depth, time, mask, angle) read to find a window: decoding a
+#: Float64 bytes of one coordinate (lon, lat, depth, time) read to find a window: decoding a
 #: time axis holds about four copies of it, and no real grid has 16 million nodes along one axis.
 MAX_COORD_BYTES = MAX_FIELD_BYTES // 8
 FLOAT_BYTES = 8
@@ -53,7 +55,7 @@ def _float_bytes(shape: Sequence[int]) -> int:
 
 
 def check_declared(ds, names: Sequence[str], where: str) -> None:
-    """Refuse a coordinate (lon, lat, depth, time, mask, angle) whose declared size is over
+    """Refuse a coordinate (lon, lat, depth, time) whose declared size is over
     :data:`MAX_COORD_BYTES`.
 
     Checked on the declared shape, before ``.values`` reads it: an unwritten variable in NetCDF-4 is
