@@ -299,15 +299,13 @@ def mutate_current(spec: dict, rng: random.Random) -> list[str]:
             a = np.asarray(spec["vars"][n]["data"])
             spec["vars"][n]["attrs"]["_FillValue"] = a.dtype.type(rng.choice(list(a.flat[:: max(a.size // 7, 1)])))
             done.append(f"{n} _FillValue")
-        elif op == 7:  # declared sizes far over the budget: a dimension x 10^k, the data left unwritten
-            from simstack.ocean.validate import MAX_FIELD_BYTES
-
+        elif op == 7:  # declared sizes far over any budget (4 GiB and more), the data left unwritten
             if not vel:
                 continue
             dims = spec["vars"][vel[0]]["dims"]
             d = rng.choice(dims)
             now = 16 * int(np.prod([spec["dims"][x] for x in dims]))
-            grow = int(np.ceil(rng.choice([4, 40, 4000]) * MAX_FIELD_BYTES / now))
+            grow = int(np.ceil(rng.choice([4, 40, 4000]) * 2**30 / now))
             spec["dims"][d] *= grow
             size = spec["dims"][d]
             for n, v in spec["vars"].items():  # the coordinate along it rewritten (plausibly) or left unwritten
