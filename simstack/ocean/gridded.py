@@ -42,17 +42,17 @@ from __future__ import annotations
 
 import glob as _glob
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
 import numpy as np
 
 from simstack.geo import LocalFrame, metres_per_degree
-from simstack.ocean import cf
+from simstack.ocean import cf, validate
 from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
 from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
+from simstack.ocean.reader import Part, read_file
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
@@ -92,149 +92,6 @@ def expand_paths(paths: str | Path | Sequence[str | Path]) -> list[Path]:
     if not out:
         raise CurrentsError("no current file given")
     return out
-
-
-# ---------------------------------------------------------------------------- reading one file
-
-@dataclass
-class _Part:
-    """One velocity component read from one file, on its native grid."""
-
-    kind: str  # "u" or "v"
-    path: Path
-    choice: cf.Choice
-    units: str
-    times: np.ndarray  # datetime64[ms], (nt,)
-    time_how: str
-    data: np.ndarray  # (nt, nz, ny, nx) m/s, NaN = no data
-    lon: np.ndarray  # (nx,) or (ny, nx)
-    lat: np.ndarray
-    depth: np.ndarray  # (nz,) m, positive down (one 0 for a surface field)
-    depth_name: str | None
-    grid_relative: bool
-    angle: np.ndarray | None
-    mask: np.ndarray | None  # (ny, nx) True = water
-    mask_how: str
-
-
-def _open(path: Path):
-    import xarray as xr
-
-    if not path.exists():
-        raise CurrentsError(f"{path}: no such file")
-    try:
-        if path.is_dir():
-            consolidated = (path / ".zmetadata").exists() or (path / "zarr.json").exists() and \
-                '"consolidated_metadata"' in (path / "zarr.json").read_text(encoding="utf-8")
-            return xr.open_zarr(path, decode_times=False, consolidated=consolidated)
-        return xr.open_dataset(path, decode_times=False)
-    except Exception as e:  # any backend's failure to parse is one bad-input line
-        msg = str(e).splitlines()[0].split(". ")[0] if str(e) else type(e).__name__
-        raise CurrentsError(f"{path}: not a readable NetCDF/Zarr file ({msg})") from None
-
-
-def _window_isel(ds, lon_name, lat_name, bbox):
-    """isel over the 1-D lon/lat dims that keeps bbox = (lat_min, lat_max, lon_min, lon_max) plus one node."""
-    if bbox is None or ds[lon_name].ndim != 1:
-        return {}
-    lat_min, lat_max, lon_min, lon_max = bbox
-    sel = {}
-    for name, lo, hi in ((lon_name, lon_min, lon_max), (lat_name, lat_min, lat_max)):
-        a = np.asarray(ds[name].values, dtype=float)
-        idx = np.flatnonzero((a >= lo) & (a <= hi))
-        if len(idx) == 0:
-            inside = np.flatnonzero(a <= hi)
-            idx = inside[-1:] if len(inside) else np.array([0])
-        i0, i1 = max(int(idx.min()) - 1, 0), min(int(idx.max()) + 2, len(a))
-        sel[ds[name].dims[0]] = slice(i0, i1)
-    return sel
-
-
-def _read_file(path: Path, bbox=None) -> list[_Part]:
-    ds = _open(path)
-    try:
-        where = str(path)
-        cf.refuse_roms(ds, where)
-        cu, cv = cf.find_velocity(ds, where)
-        if cu is None and cv is None:
-            raise CurrentsError(f"{where}: no velocity variable (expected standard_name "
-                                "eastward/northward_sea_water_velocity, or uo/vo, water_u/water_v, u/v, U/V)")
-        lon_name, lat_name = cf.find_lon_lat(ds, where)
-        isel = _window_isel(ds, lon_name, lat_name, bbox)
-        if isel:
-            ds = ds.isel(isel)
-        lon = np.asarray(ds[lon_name].values, dtype=float)
-        lat = np.asarray(ds[lat_name].values, dtype=float)
-        if lon.ndim == 1:
-            xdim, ydim = ds[lon_name].dims[0], ds[lat_name].dims[0]
-        elif lon.ndim == 2 and lat.shape == lon.shape:
-            ydim, xdim = ds[lon_name].dims
-        else:
-            raise CurrentsError(f"{where}: longitude {lon_name!r} / latitude {lat_name!r} must be 1-D or the same 2-D grid")
-        angle = None
-        for an in cf.ANGLE_NAMES:
-            if an in ds.variables and set(ds[an].dims) == {ydim, xdim}:
-                a = np.asarray(ds[an].transpose(ydim, xdim).values, dtype=float)
-                if cf.attr(ds[an], "units").lower().startswith("deg"):
-                    a = np.radians(a)
-                angle = a
-                break
-        mask, mask_how = None, ""
-        for n, var in ds.variables.items():
-            sn = cf.attr(var, "standard_name")
-            if (sn in cf.MASK_STANDARD_NAMES or n in cf.MASK_NAMES) and set(var.dims) >= {ydim, xdim}:
-                m = var
-                for d in var.dims:
-                    if d not in (ydim, xdim):
-                        m = m.isel({d: 0})
-                m = np.asarray(m.transpose(ydim, xdim).values, dtype=float) > 0
-                water_is_one = cf.MASK_STANDARD_NAMES.get(sn, True)
-                mask = m if water_is_one else ~m
-                mask_how = f"mask variable {n!r}" + (f" ({sn})" if sn else "")
-                break
-        parts = []
-        for kind, ch in (("u", cu), ("v", cv)):
-            if ch is None:
-                continue
-            var = ds[ch.name]
-            units = cf.attr(var, "units")
-            factor = cf.speed_factor(units, f"{where}: {ch.name}")
-            dims = var.dims
-            if xdim not in dims or ydim not in dims:
-                raise CurrentsError(f"{where}: {ch.name} has dims {dims}, not the lon/lat dims ({ydim}, {xdim})")
-            zname = cf.find_depth(ds, dims, where)
-            zdim = ds[zname].dims[0] if zname is not None else None
-            tname = cf.find_time(ds, dims, where)
-            if tname is None:
-                raise CurrentsError(f"{where}: no time coordinate for {ch.name} (expected a variable with "
-                                    "standard_name time or units '<unit> since <date>', e.g. time, time_counter)")
-            times, time_how = cf.decode_time(ds[tname], where)
-            others = [n for n, tv in ds.variables.items() if n != tname and " since " in cf.attr(tv, "units")]
-            if others:
-                time_how += "; not used: " + ", ".join(f"{n!r} ({cf.attr(ds[n], 'units')})" for n in others)
-            tdim = ds[tname].dims[0] if ds[tname].ndim == 1 else None
-            for d in dims:
-                if d not in (xdim, ydim, zdim, tdim) and var.sizes[d] != 1:
-                    raise CurrentsError(f"{where}: {ch.name} has an extra dimension {d!r} of size {var.sizes[d]} "
-                                        "(expected time, depth, lat, lon)")
-            for d in dims:
-                if d not in (xdim, ydim, zdim, tdim):
-                    var = var.isel({d: 0})
-            order = [d for d in (tdim, zdim, ydim, xdim) if d is not None and d in var.dims]
-            data = np.asarray(var.transpose(*order).values, dtype=np.float64) * factor
-            if tdim is None or tdim not in order:
-                data = data[None]
-            if zdim is None or zdim not in order:
-                data = data[:, None]
-            depth = cf.depth_values(ds[zname], where) if zname is not None and zdim in order else np.zeros(1)
-            if len(times) != data.shape[0]:
-                raise CurrentsError(f"{where}: {len(times)} times but {ch.name} has {data.shape[0]}")
-            rel = cf.attr(var, "standard_name") in cf.GRID_RELATIVE or not ch.how.startswith("standard_name")
-            parts.append(_Part(kind, path, ch, units, times, time_how, data, lon, lat, depth, zname, rel,
-                               angle, mask, mask_how))
-        return parts
-    finally:
-        ds.close()
 
 
 # ---------------------------------------------------------------------------- the field
@@ -447,7 +304,7 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and np.allclose(a, b, rtol=0, atol=1e-6)
 
 
-def _stack(parts: list[_Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[_Part]]:
+def _stack(parts: list[Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[Part]]:
     ps = [p for p in parts if p.kind == kind]
     times = np.concatenate([p.times for p in ps])
     data = np.concatenate([p.data for p in ps], axis=0)
@@ -480,10 +337,6 @@ def _resample_curvilinear(lon2, lat2, u, v, water):
     return lon1, lat1, np.where(w1, uu, np.nan), np.where(w1, vv, np.nan)
 
 
-def _separable(lon2: np.ndarray, lat2: np.ndarray) -> bool:
-    return bool(np.allclose(lon2, lon2[:1, :], atol=1e-7) and np.allclose(lat2, lat2[:, :1], atol=1e-7))
-
-
 def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame | None = None,
                   epoch: str | np.datetime64 | None = None, bbox: tuple[float, float, float, float] | None = None,
                   time_window: tuple[str, str] | None = None, land: str = "auto") -> GriddedCurrent:
@@ -503,9 +356,10 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
     if land not in ("auto", "nan", "zero"):
         raise CurrentsError(f"land must be 'auto', 'nan' or 'zero', got {land!r}")
     files = expand_paths(paths)
-    parts: list[_Part] = []
+    window = None if time_window is None else tuple(cf.parse_iso_time(s, "time_window") for s in time_window)
+    parts: list[Part] = []
     for f in files:
-        parts.extend(_read_file(f, bbox))
+        parts.extend(read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
     kinds = {p.kind for p in parts}
     if kinds != {"u", "v"}:
         missing = "northward (v)" if "v" not in kinds else "eastward (u)"
@@ -521,14 +375,17 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
                                 "files from different products, are not supported)")
     if U.shape != V.shape:
         raise CurrentsError(f"{ref.path}: U {U.shape} and V {V.shape} differ in shape")
-    if time_window is not None:
-        a, b = (cf.parse_iso_time(s, "time_window") for s in time_window)
+    if window is not None:
+        a, b = window
         keep = np.flatnonzero((tu >= a) & (tu <= b))
         lo = max(int(np.searchsorted(tu, a, "right")) - 1, 0)
         hi = min(int(np.searchsorted(tu, b, "left")) + 1, len(tu))
         sl = slice(min(lo, keep.min()) if len(keep) else lo, max(hi, keep.max() + 1) if len(keep) else hi)
         tu, U, V = tu[sl], U[sl], V[sl]
+    notes = list(dict.fromkeys(n for p in parts for n in p.notes))
     report: dict = {
+        **({"decoding": "; ".join(notes[:5]) + (f"; +{len(notes) - 5} more" if len(notes) > 5 else "")}
+           if notes else {}),
         "u": {"variable": ref.choice.name, "how": ref.choice.how, "units": ref.units},
         "v": {"variable": pv[0].choice.name, "how": pv[0].choice.how, "units": pv[0].units},
         "time": ref.time_how + ("" if len(tu) > 1 else "; one time: held steady"),
@@ -553,7 +410,7 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         how_land = "exact zeros at every time (0-filled land)"
     report["land"] = how_land
     if lon.ndim == 2:
-        if _separable(lon, lat):
+        if validate.separable(lon, lat):
             lon, lat = lon[0], lat[:, 0]
             report["grid_kind"] = "2-D lon/lat that is rectilinear"
         else:
