@@ -146,9 +146,8 @@ def test_plan_field_takes_the_scenarios_vertex_cap(tmp_path, capsys):
     err = _refused(capsys, argv + ["0.01"], "--grid-km 0.01", "hycom_glby0.08", "12490 x 14200 = 177358000 vertices",
                    "<= 1e+06")
     coarser = float(re.search(r"use --grid-km ([\d.]+) or coarser", err).group(1))
-    for g in ("1e-300", "1e-320"):  # counts beyond a float: still one line, not an OverflowError
-        _refused(capsys, argv + [g], "--grid-km", "vertices: expected grid vertices")
-    _refused(capsys, argv + ["1e308"], "--grid-km", "finite")
+    for g in ("1e-300", "1e-320", "1e308"):  # the option's own range says it first (a scenario's below: the cap)
+        _refused(capsys, argv + [g], "--grid-km", "expected a grid spacing >= 0.01 and <= 1000 km")
     _refused(capsys, argv + ["1000"], "expected at least 2 x 2")
     from simstack.limits import GRID_VERTICES
     from simstack.planner.field_plan import field_scenario
