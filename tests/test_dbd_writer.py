@@ -176,8 +176,9 @@ def test_sbd_subset(run_files):
 
 
 def test_pure_python_reader_agrees(run_files):
-    """dbdreader's pure-Python decoder (no C extension) reads the same values."""
-    from dbdreader import _dbdreader as pure
+    """dbdreader's pure-Python decoder (no C extension) reads the same values (dbdreader >= 0.6 has one;
+    0.5, the one numpy 1.26 can have, has only the C reader, which the other tests read with)."""
+    pure = pytest.importorskip("dbdreader._dbdreader", reason="dbdreader < 0.6 has no pure-Python decoder")
 
     states, _, inline, _ = run_files
     w = [w for w in inline.written if w.path.suffix == ".dbd"][1]
