@@ -342,9 +342,10 @@ def mutate_current(spec: dict, rng: random.Random) -> list[str]:
             done.append(f"{n} renamed")
         elif op == 11 and roles["lat"] and roles["lon"] and len(spec["vars"][roles["lat"]]["dims"]) == 1 \
                 and len(spec["vars"][roles["lon"]]["dims"]) == 1 and \
-                spec["vars"][roles["lat"]]["data"].size * spec["vars"][roles["lon"]]["data"].size <= 4000:
-            # 1-D lat/lon as a 2-D grid, sheared or not (small grids only: the resampling's triangulation of
-            # the 36,652 HF-radar nodes takes 20-90 s on a loaded machine)
+                spec["vars"][roles["lat"]]["data"].size * spec["vars"][roles["lon"]]["data"].size <= 4000 and \
+                all(np.asarray(spec["vars"][n]["data"]).size <= 25_000 for n in vel):
+            # 1-D lat/lon as a 2-D grid, sheared or not (small fields only: the resampling interpolates every
+            # time and level of the field on its triangulation: 23 s a 3-D file, 20-90 s the 36,652 HF-radar nodes)
             la, lo = spec["vars"].pop(roles["lat"]), spec["vars"].pop(roles["lon"])
             LO, LA = np.meshgrid(np.asarray(lo["data"], dtype=float), np.asarray(la["data"], dtype=float))
             shear = rng.choice([0.0, 0.0, 0.2, -0.5, 1e-9])

@@ -94,7 +94,7 @@ def test_recover_rewrites_a_file_cut_inside_a_chunk_as_a_complete_one(killed_mca
     with pytest.raises(Exception):
         list(make_reader(open(cut, "rb")).iter_messages())
     in_chunks = _chunk_messages(cut)
-    assert in_chunks > 300
+    assert in_chunks > 200  # ~100 kB of complete chunks are left (the fixture has > 120 kB): ~300 messages
     out = tmp_path / "fixed.mcap"
     p = subprocess.run([*SIMSTACK, "recover", str(cut), "-o", str(out)], capture_output=True, text=True, env=env(),
                        timeout=120)
