@@ -33,7 +33,7 @@ def service(tmp_path_factory):
     yield ep, tmp
     proc.send_signal(signal.SIGTERM)
     try:
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=120) == 0
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -48,7 +48,7 @@ def test_submit_streams_logs_and_reports(service):
     mi, ma = _mission()
     lis = subprocess.Popen(
         [sys.executable, "-m", "simstack", "listen", "simstack/srv1/state", "--connect", ep, "--quiet",
-         "--jsonl", str(tmp / "srv1.jsonl"), "--timeout", "40", "--count", "999999"],
+         "--jsonl", str(tmp / "srv1.jsonl"), "--timeout", "120", "--count", "999999"],
         stderr=subprocess.PIPE, env=env(), cwd=tmp,
     )
     try:
@@ -57,7 +57,7 @@ def test_submit_streams_logs_and_reports(service):
                          options={"max_hours": 1.0, "speed": 4000, "water_depth_m": 45, "origin": [54.3161, 7.4098]})
         assert r["ok"] and r["glider"] == "srv1" and r["keys"]["state"] == "simstack/srv1/state", r
         done = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] not in ("queued", "running") else None)(
-            serve.status(r["run"], connect=[ep])), timeout=40, step=0.2)
+            serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)
         run = done["runs"][0]
         assert run["state"] == "done", run
         assert run["summary"]["mission"] == "nsb3" and abs(run["summary"]["mission_hours"] - 1.0) < 0.01
@@ -65,7 +65,7 @@ def test_submit_streams_logs_and_reports(service):
         assert log.complete
         logged = [m.data for m in log.messages if m.topic == "simstack/srv1/state"]
         assert "nsb3.mi" in log.attachments and "mafiles/goto_l10.ma" in log.attachments
-        wait_for(lambda: (tmp / "srv1.jsonl").exists() and sum(1 for _ in open(tmp / "srv1.jsonl")) >= len(logged), timeout=20)
+        wait_for(lambda: (tmp / "srv1.jsonl").exists() and sum(1 for _ in open(tmp / "srv1.jsonl")) >= len(logged), timeout=120)
     finally:
         lis.kill()
         lis.wait()
@@ -80,12 +80,14 @@ def test_cancel_a_running_mission(service):
     mi, ma = _mission()
     r = serve.submit(mi, ma, "nsb3", connect=[ep], options={"max_hours": 200, "speed": 500, "water_depth_m": 45})
     assert r["ok"], r
-    wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles", 0) > 5, step=0.2)
+    wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles", 0) > 5, timeout=120, step=0.2)
     c = serve.cancel(r["run"], connect=[ep])
     assert c["ok"] and c["run"] == r["run"]
     s = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] != "running" else None)(
-        serve.status(r["run"], connect=[ep])), timeout=30, step=0.2)["runs"][0]
-    assert s["state"] == "cancelled" and s["summary"]["end_reason"] == "cancelled"
+        serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)["runs"][0]
+    # a loaded machine may take longer than the service's grace period to close the log: the worker
+    # answered the cancel, so it is not killed for it (on main: killed -9, "failed")
+    assert s["state"] == "cancelled" and s["error"] is None and s["summary"]["end_reason"] == "cancelled", s
     assert s["summary"]["mission_hours"] < 200
     assert read_log(s["mcap"]).complete  # the log of a cancelled run is closed properly
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import time
 
 import pytest
 from mcap.reader import make_reader
@@ -29,11 +28,13 @@ def _state_cycles(path) -> list[int]:
 def test_a_sidecar_slower_than_the_simulation_still_logs_every_cycle(tmp_path):
     """The sidecar sleeps before every batch (its test hook: a sidecar starved of CPU), the
     hand-off queue holds two batches: the simulation outruns it many times over. Without
-    the wait, most batches would be dropped; with it, the log has every cycle 0..N-1."""
+    the wait, most batches would be dropped; with it, the log has every cycle 0..N-1. The stall
+    time is a ceiling far above any batch's (a loaded machine can starve the sidecar for seconds,
+    and the claim here is the wait, not the stall rule)."""
     n = 20000
     mcap = tmp_path / "slow.mcap"
     cfg = SinkConfig(glider="slow1", zenoh=False, mcap_path=str(mcap), slow_batch_s=0.02)
-    obs = TelemetryObserver(cfg, queue_batches=2)
+    obs = TelemetryObserver(cfg, queue_batches=2, stall_s=120.0)
     fly_synthetic([obs], n)
     assert _state_cycles(mcap) == list(range(n))  # the mcap library's seeking reader: a complete file
     log = read_log(mcap)
@@ -46,7 +47,8 @@ def test_a_sidecar_slower_than_the_simulation_still_logs_every_cycle(tmp_path):
 
 def test_a_stopped_sidecar_holds_the_run_once_then_costs_only_cycles(tmp_path):
     """SIGSTOP the sidecar (log on): the simulation waits ``stall_s`` for it, once, then drops
-    whole counted batches without waiting; after SIGCONT the log resumes and is finished."""
+    whole counted batches without waiting; after SIGCONT the log resumes and is finished (the end
+    waits for a live sidecar however long it was stopped: no stall rule once the run is over)."""
     mcap = tmp_path / "stopped.mcap"
     n = 40000
     states = [synthetic_state(k) for k in range(n)]
@@ -55,8 +57,8 @@ def test_a_stopped_sidecar_holds_the_run_once_then_costs_only_cycles(tmp_path):
     o.on_start({})
     for t, st in states[:1000]:
         o.on_cycle(t, st)
-    wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0)
-    time.sleep(0.5)  # let the sidecar take what it was given
+    wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0 and o._q.empty(), 120)  # it took what it was given
+    stalls_before = o.sidecar_stalls  # (a loaded machine may starve the sidecar for stall_s before the stop)
     os.kill(o._proc.pid, signal.SIGSTOP)
     try:
         for t, st in states[1000:]:
@@ -65,7 +67,8 @@ def test_a_stopped_sidecar_holds_the_run_once_then_costs_only_cycles(tmp_path):
         os.kill(o._proc.pid, signal.SIGCONT)
     o.on_end({})
     rep = o.report
-    assert rep["sidecar_stalls"] == 1  # one stall, detected once: later batches did not wait for it
+    # one stall while stopped, detected once: later batches did not wait for it
+    assert rep["sidecar_stalls"] - stalls_before == 1
     dropped = rep["dropped_cycles"]
     assert dropped > 0
     cycles = _state_cycles(mcap)
@@ -82,7 +85,7 @@ def test_a_killed_sidecar_is_never_waited_for(tmp_path):
     o.on_start({})
     for t, st in states[:1000]:
         o.on_cycle(t, st)
-    wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0)
+    wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0, 120)
     os.kill(o._proc.pid, signal.SIGKILL)
     o._proc.wait()
     for t, st in states[1000:]:

@@ -11,6 +11,7 @@ restarted at r1.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -180,23 +181,92 @@ def test_mission_texts_the_cli_refuses_are_refused_at_submit(tmp_path, capsys, e
 
 def test_a_slow_run_is_cancelled_at_once_and_shutdown_is_fast(tmp_path):
     """speed 0.01 (the floor): one 4 s cycle takes 400 s of wall time. On main a worker sat in one
-    time.sleep, cancel could not reach it, and shutdown waited 30 s per worker."""
+    time.sleep, cancel could not reach it, and shutdown waited 30 s per worker. Waited on events, with
+    ceilings far below 400 s: the worker itself ends each run "cancelled" with its summary (a worker
+    stuck in its sleep could only be killed, and a killed run has no summary)."""
     proc, ep = _start(tmp_path, "--workers", "2", "--grace", "3")
     try:
         slow = {"max_hours": 1, "speed": 0.01, "mcap": False}
         a = serve.submit(NSB3, MAFILES, "slow", options=slow, connect=[ep])
         b = serve.submit(NSB3, MAFILES, "slow", options=slow, connect=[ep])
         assert a["ok"] and b["ok"], (a, b)
-        wait_for(lambda: serve.status(a["run"], connect=[ep])["runs"][0]["state"] == "running", 30)
-        wait_for(lambda: (serve.status(a["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 30)
-        t0 = time.monotonic()
+        wait_for(lambda: (serve.status(a["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
         assert serve.cancel(a["run"], connect=[ep])["ok"]
-        wait_for(lambda: serve.status(a["run"], connect=[ep])["runs"][0]["state"] == "cancelled", 10)
-        assert time.monotonic() - t0 < 10
-        wait_for(lambda: serve.status(b["run"], connect=[ep])["runs"][0]["state"] == "running", 30)
+        ra = wait_for(lambda: (lambda r: r if r["state"] != "running" else None)(
+            serve.status(a["run"], connect=[ep])["runs"][0]), 120, 0.2)
+        assert ra["state"] == "cancelled" and ra["error"] is None, ra
+        assert ra["summary"]["end_reason"] == "cancelled" and ra["summary"]["mission_hours"] < 0.01, ra["summary"]
+        wait_for(lambda: (serve.status(b["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
     finally:
-        took = _stop(proc, within_s=20)
-    assert took < 15, took  # one grace period (3 s) for all, plus start-up of nothing
+        _stop(proc, within_s=120)
+    log = proc.stderr.read().decode()
+    # shutdown cancelled b, and b's worker ended it itself: not killed
+    assert f"end {b['run']}: {b['glider']} cancelled\n" in log and "kill " not in log, log
+
+
+def _pids_of_children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def test_a_worker_that_does_not_answer_the_cancel_is_killed_after_the_grace(tmp_path):
+    """A hung worker (SIGSTOP: it cannot read the cancel) is killed once the grace period is up; the
+    run is cancelled (that is what was asked) and says it was killed."""
+    proc, ep = _start(tmp_path, "--workers", "1", "--grace", "1")
+    try:
+        r = serve.submit(NSB3, MAFILES, "hung", options={"max_hours": 1, "speed": 0.01, "mcap": False}, connect=[ep])
+        assert r["ok"], r
+        wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
+        (worker,) = _pids_of_children(proc.pid)
+        os.kill(worker, signal.SIGSTOP)
+        assert serve.cancel(r["run"], connect=[ep])["ok"]
+        s = wait_for(lambda: (lambda x: x if x["state"] != "running" else None)(
+            serve.status(r["run"], connect=[ep])["runs"][0]), 120, 0.2)
+        assert s["state"] == "cancelled" and "killed" in s["error"] and s["summary"] is None, s
+    finally:
+        _stop(proc, within_s=120)
+    assert f"kill {r['run']}: {r['glider']}: it did not answer the cancel" in proc.stderr.read().decode()
+
+
+def test_a_worker_that_answered_the_cancel_may_take_longer_than_the_grace_to_close(tmp_path):
+    """A loaded machine, made certain: the run's log writer (its sidecar) is stopped for three grace
+    periods while the worker closes the log. The worker answered the cancel, so it is not killed:
+    the run ends cancelled, with its summary and a complete MCAP log (on main: killed -9, "failed")."""
+    from simstack.telemetry.mcaplog import read_log
+
+    proc, ep = _start(tmp_path, "--workers", "1", "--grace", "1")
+    try:
+        r = serve.submit(NSB3, MAFILES, "slowclose", options={"max_hours": 1, "speed": 50}, connect=[ep])
+        assert r["ok"], r
+        wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
+        (worker,) = _pids_of_children(proc.pid)
+        sidecars = wait_for(lambda: _pids_of_children(worker), 120)
+        for pid in sidecars:
+            os.kill(pid, signal.SIGSTOP)
+        try:
+            assert serve.cancel(r["run"], connect=[ep])["ok"]
+            # three grace periods of wall time at least: on main the worker is killed by now. (A sleep, but
+            # one that cannot fail the fixed code however loaded the machine: nothing may happen in it.)
+            time.sleep(3.0)
+        finally:
+            for pid in sidecars:
+                os.kill(pid, signal.SIGCONT)
+        s = wait_for(lambda: (lambda x: x if x["state"] != "running" else None)(
+            serve.status(r["run"], connect=[ep])["runs"][0]), 120, 0.2)
+        assert s["state"] == "cancelled" and s["error"] is None, s
+        assert s["summary"]["end_reason"] == "cancelled"
+        assert read_log(s["mcap"]).complete
+    finally:
+        _stop(proc, within_s=120)
+    assert "kill " not in proc.stderr.read().decode()
 
 
 def test_a_full_queue_and_a_flood_get_a_clear_busy_answer(tmp_path):

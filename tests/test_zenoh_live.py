@@ -141,8 +141,7 @@ def test_a_stopped_sidecar_costs_cycles_not_the_run(tmp_path):
         o.on_start({})
         for t, st in states[:1000]:
             o.on_cycle(t, st)
-        wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0)
-        time.sleep(0.5)  # let the sidecar take what it was given
+        wait_for(lambda: mcap.exists() and mcap.stat().st_size > 0 and o._q.empty(), 120)  # it took what it was given
         os.kill(o._proc.pid, signal.SIGSTOP)
         try:
             t0 = time.monotonic()

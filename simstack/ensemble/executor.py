@@ -118,6 +118,10 @@ class DaskRun:
         except Exception:  # the task raised or its worker died: no result line came, the service says so
             return 1
 
+    def poll(self) -> int | None:
+        """None while the task runs, else its exit code (as ``Popen.poll``)."""
+        return self.wait(0) if self.future.done() else None
+
     def kill(self) -> None:
         self.stdin.event.set()
         self.future.cancel()

@@ -165,20 +165,25 @@ class TelemetryObserver(NullObserver):
         except OSError:
             pass
 
+    def _sidecar_alive(self) -> bool:
+        """Running, pipe intact: it can still finish the log."""
+        proc = self._proc
+        return not self._pipe_dead and proc is not None and proc.poll() is None
+
     def _sidecar_progressing(self, since: float = -math.inf) -> bool:
         """Alive, pipe intact, and it took a frame within ``stall_s`` (counted from
         ``since`` at the latest, monotonic s): worth waiting for."""
-        proc = self._proc
-        return (not self._pipe_dead and proc is not None and proc.poll() is None
-                and time.monotonic() - max(self._progress_t, since) < self.stall_s)
+        return self._sidecar_alive() and time.monotonic() - max(self._progress_t, since) < self.stall_s
 
     def _put(self, item: Any, deadline: float = math.inf) -> bool:
         """Queue ``item``; when full, wait for room while the sidecar makes progress
         (an MCAP log is on) and ``deadline`` (monotonic s) is ahead. True if queued.
 
-        In flight (no deadline) a sidecar already stalled gets no wait at all; at
-        the end (a deadline) it gets ``stall_s`` afresh: the run is over, and a
-        sidecar that was stopped and resumed should still finish the log."""
+        In flight (no deadline) a sidecar already stalled gets no wait at all. At
+        the end (a deadline) the stall rule is off: the run is over, nothing is
+        held by waiting, and a live sidecar -- stopped and resumed, or starved of
+        CPU on a loaded machine for longer than ``stall_s`` -- gets until the
+        deadline to finish the log (a stuck one is killed then, as before)."""
         try:
             self._q.put_nowait(item)
             return True
@@ -191,8 +196,13 @@ class TelemetryObserver(NullObserver):
         # it stays out until the sidecar takes a frame again
         if self._full_since < self._progress_t:
             self._full_since = t0
-        since = t0 if deadline < math.inf else self._full_since
-        if not self._sidecar_progressing(since):
+        at_end = deadline < math.inf
+        since = self._full_since
+
+        def worth_waiting() -> bool:
+            return self._sidecar_alive() if at_end else self._sidecar_progressing(since)
+
+        if not worth_waiting():
             return False  # dead or already stalled: no wait at all
         self.handoff_waits += 1
         try:
@@ -204,8 +214,8 @@ class TelemetryObserver(NullObserver):
                 except queue.Full:
                     if time.monotonic() >= deadline:
                         return False
-                    if not self._sidecar_progressing(since):
-                        if not self._pipe_dead and self._proc is not None and self._proc.poll() is None:
+                    if not worth_waiting():
+                        if self._sidecar_alive():
                             self.sidecar_stalls += 1
                         return False
         finally:

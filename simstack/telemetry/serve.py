@@ -59,6 +59,10 @@ _OPTIONS = {
     "mcap": "true (default) or false: write the MCAP log",
 }
 _SUBMIT_FIELDS = ("mission", "mafiles", "name", "glider", "options")
+#: wall s a worker gets to start reading its stdin (a fresh interpreter on a loaded machine can take
+#: many seconds), and a worker that answered a cancel gets to close its logs (its telemetry gives
+#: the log writer TelemetryObserver.close_timeout_s, 60 s, before killing it) -- ceilings, not waits
+_WORKER_CEILING_S = 120.0
 _RUN_ID = re.compile(r"^r[0-9]{1,9}$")
 
 
@@ -167,6 +171,10 @@ class Run:
     error: str | None = None
     proc: subprocess.Popen | None = None
     cancel_requested: bool = False
+    cancel_t: float | None = None  # monotonic s the cancel was sent
+    hello_t: float | None = None  # monotonic s the worker said it reads its stdin
+    answered: bool = False  # the worker heard the cancel (it is stopping and closing its logs)
+    killed: bool = False  # the service killed the worker (it did not end after a cancel)
 
     def public(self) -> dict[str, Any]:
         return S.jsonable({
@@ -310,21 +318,44 @@ class Service:
                 raise SubmissionError(f"cancel: no run {rid!r}")
             if run.state == "queued":
                 run.state, run.ended = "cancelled", time.time()
-            elif run.state == "running" and run.proc is not None:
-                run.cancel_requested = True
-                self._ask_to_cancel(run.proc)
+            elif run.state == "running" and run.proc is not None and not run.cancel_requested:
+                self._ask_to_cancel(run)
+                threading.Thread(target=self._reap, args=(run,), daemon=True).start()
             return {"ok": True, **run.public()}
 
-    def _ask_to_cancel(self, proc: subprocess.Popen) -> None:
-        """Tell a worker to stop; kill it if it has not ended after the grace period."""
+    def _ask_to_cancel(self, run: Run, at: float | None = None) -> None:
+        """Tell a worker to stop (``at``: the monotonic s the grace period counts from)."""
+        run.cancel_requested = True
+        run.cancel_t = time.monotonic() if at is None else at
         try:
-            proc.stdin.write(b"cancel\n")
-            proc.stdin.flush()
+            run.proc.stdin.write(b"cancel\n")
+            run.proc.stdin.flush()
         except (OSError, ValueError):
             pass
-        t = threading.Timer(self.grace_s, lambda: proc.poll() is None and proc.kill())
-        t.daemon = True
-        t.start()
+
+    def _reap(self, run: Run) -> None:
+        """Kill a cancelled worker that is hung, never one that is slow.
+
+        Hung: it has not answered the cancel ``grace_s`` after it could first
+        read it (its ``hello``: a worker still starting on a loaded machine has
+        not read the cancel yet), or it answered and has not ended
+        ``_WORKER_CEILING_S`` later. A worker that answered is closing its logs:
+        killing it then would cut its MCAP short for nothing."""
+        proc, asked = run.proc, run.cancel_t or time.monotonic()
+
+        def ended() -> bool:
+            return proc.poll() is not None
+
+        ok = _until(lambda: ended() or run.hello_t is not None, asked + _WORKER_CEILING_S)
+        ok = ok and _until(lambda: ended() or run.answered, max(asked, run.hello_t or asked) + self.grace_s)
+        ok = ok and _until(ended, time.monotonic() + _WORKER_CEILING_S)
+        if not ok and not ended():
+            with self._lock:
+                run.killed = True
+            _log_line(f"kill {run.run}: {run.glider}: " + ("it did not answer the cancel within the grace period "
+                      f"({self.grace_s:g} s)" if not run.answered else
+                      f"it answered the cancel but had not ended {_WORKER_CEILING_S:g} s later"))
+            proc.kill()
 
     def _new_run_id(self) -> str:
         """``r<N>``, unique across restarts: claimed with O_EXCL as ``<logs>/.runs/r<N>``."""
@@ -401,17 +432,25 @@ class Service:
                 msg = json.loads(line)
             except ValueError:
                 continue
+            if not isinstance(msg, dict):
+                continue
             with self._lock:
                 if "progress" in msg:
                     run.progress = msg["progress"]
+                elif "hello" in msg:
+                    run.hello_t = time.monotonic()
+                elif "cancelling" in msg:
+                    run.answered = True
                 elif "result" in msg:
                     result = msg["result"]
         rc = run.proc.wait()
         with self._lock:
-            if result is None:
+            if result is None and run.killed:  # cancelled, it hung: the service killed it
+                run.state, run.error = "cancelled", "killed: the worker did not end after the cancel (its log may be incomplete)"
+            elif result is None:
                 run.state, run.error = "failed", f"worker exited with code {rc} and no result"
-            else:
-                run.state = "cancelled" if run.cancel_requested and result.get("state") != "failed" else result.get("state", "failed")
+            else:  # the worker's own word: a cancel that came as the mission ended leaves it done
+                run.state = result.get("state", "failed")
                 run.summary = result.get("summary")
                 run.error = result.get("error")
             run.ended = time.time()
@@ -437,30 +476,34 @@ class Service:
         self._stop.set()
 
     def close(self) -> None:
+        now = time.monotonic()  # one grace period for all workers, not one each: the same start, reaped at once
         with self._lock:
-            procs = [r.proc for r in self.runs.values() if r.state == "running" and r.proc is not None]
-            for r in self.runs.values():
-                if r.state == "running":
-                    r.cancel_requested = True
-        for p in procs:
-            try:
-                p.stdin.write(b"cancel\n")
-                p.stdin.flush()
-            except (OSError, ValueError):
-                pass
-        deadline = time.monotonic() + self.grace_s  # one grace period for all workers, not one each
-        for p in procs:
-            try:
-                p.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+            runs = [r for r in self.runs.values() if r.state == "running" and r.proc is not None]
+            for r in runs:
+                if not r.cancel_requested:
+                    self._ask_to_cancel(r, at=now)
+        reapers = [threading.Thread(target=self._reap, args=(r,), daemon=True) for r in runs]
+        for t in reapers:
+            t.start()
+        for t in reapers:
+            t.join()
+        for r in runs:
+            r.proc.wait()
         for q in self._queryables:
             q.undeclare()
         if self.session is not None:
             self.session.close()
         if self.executor is not None:
             self.executor.close()
+
+
+def _until(pred, deadline: float, step_s: float = 0.05) -> bool:
+    """Poll ``pred`` until it is true (True) or ``deadline`` (monotonic s) passes (False)."""
+    while not pred():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(step_s)
+    return True
 
 
 def _log_line(msg: str) -> None:
@@ -643,6 +686,7 @@ def register(sub) -> None:
                    "are answered 'busy' (default: %(default)s)")
     p.add_argument("--rate", type=float, default=30.0, help="submissions a minute one client may make "
                    "(default: %(default)s; the service as a whole takes 4x that)")
-    p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to end before it is "
-                   "killed; shutdown waits this long in all (default: %(default)s)")
+    p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to answer the cancel "
+                   "before it is killed (a run that answered closes its logs however long a loaded machine takes, "
+                   "up to 120 s); shutdown gives all runs one grace period together (default: %(default)s)")
     p.set_defaults(func=run_cli)

@@ -6,7 +6,11 @@ fresh interpreter: no Zenoh session crosses a fork, and the caller's
 submission: mission text, .ma texts, options, glider name, where to publish
 and log -- flies it with telemetry, and prints JSON lines: ``progress``
 (at most twice a second) and a final ``result``. A line ``cancel`` on stdin,
-or stdin closing (the service died), cancels the run.
+or stdin closing (the service died), cancels the run. Two lines tell the
+service the worker is responsive, so that on a loaded machine a slow run is
+never mistaken for a hung one: ``hello`` once it reads stdin, and
+``cancelling`` the moment it has read a cancel (the run then stops within a
+cycle and closes its logs).
 
 Nothing here opens a file named by the network: the mission comes as text,
 the log path is chosen by the service.
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import threading
 import time
@@ -26,14 +31,19 @@ from ..errors import UserError
 from ..observer import NullObserver
 
 
+_EMIT_LOCK = threading.Lock()  # whole lines: the stdin watcher and the flight both emit
+
+
 def _emit(obj: Mapping[str, Any]) -> None:
     from .schema import jsonable
 
-    try:
-        sys.stdout.write(json.dumps(jsonable(dict(obj))) + "\n")
-        sys.stdout.flush()
-    except (BrokenPipeError, OSError):
-        pass
+    line = json.dumps(jsonable(dict(obj))) + "\n"
+    with _EMIT_LOCK:
+        try:
+            sys.stdout.write(line)
+            sys.stdout.flush()
+        except (BrokenPipeError, OSError):
+            pass
 
 
 class _Progress(NullObserver):
@@ -128,9 +138,11 @@ def main() -> int:
         for ln in sys.stdin:
             if ln.strip() == "cancel":
                 cancel.set()
+                _emit({"cancelling": True})  # heard: the service must not take a slow close for a hang
         cancel.set()  # the service is gone: stop flying
 
     threading.Thread(target=watch_stdin, daemon=True).start()
+    _emit({"hello": {"pid": os.getpid()}})  # reading stdin from now on: a cancel is heard
     opts = spec.get("options") or {}
     try:
         from simstack.glidersim.runner import fly
@@ -161,7 +173,10 @@ def main() -> int:
         from simstack.logtargets import log_failures
 
         summary["log_failures"] = log_failures(list(tel), summary)
-        state = "cancelled" if cancel.is_set() else "failed" if summary["log_failures"] else "done"
+        # the flight's own end reason, not the cancel flag: a cancel that came as the mission
+        # ended (or after) leaves a completed run done
+        state = ("failed" if summary["log_failures"] else
+                 "cancelled" if summary.get("end_reason") == "cancelled" else "done")
         _emit({"result": {"state": state, "summary": summary, "telemetry": tel.report,
                           "error": "; ".join(summary["log_failures"]) or None}})
         return 0
