@@ -175,6 +175,7 @@ class Run:
     hello_t: float | None = None  # monotonic s the worker said it reads its stdin
     answered: bool = False  # the worker heard the cancel (it is stopping and closing its logs)
     killed: bool = False  # the service killed the worker (it did not end after a cancel)
+    watcher: threading.Thread | None = None  # reads the worker's lines, records (and logs) its end
 
     def public(self) -> dict[str, Any]:
         return S.jsonable({
@@ -414,7 +415,8 @@ class Service:
             run.proc = self.executor.start(job)
             run.state, run.started = "running", time.time()
             run.spec = {k: v for k, v in run.spec.items() if k not in ("mission", "mafiles")}
-            threading.Thread(target=self._watch, args=(run,), daemon=True).start()
+            run.watcher = threading.Thread(target=self._watch, args=(run,), daemon=True)
+            run.watcher.start()
             return
         run.proc = subprocess.Popen([sys.executable, "-m", "simstack.telemetry.serve_worker"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
@@ -423,7 +425,8 @@ class Service:
         run.state, run.started = "running", time.time()
         # the worker has the texts now: the service keeps no mission text (memory returns after runs)
         run.spec = {k: v for k, v in run.spec.items() if k not in ("mission", "mafiles")}
-        threading.Thread(target=self._watch, args=(run,), daemon=True).start()
+        run.watcher = threading.Thread(target=self._watch, args=(run,), daemon=True)
+        run.watcher.start()
 
     def _watch(self, run: Run) -> None:
         result = None
@@ -487,8 +490,10 @@ class Service:
             t.start()
         for t in reapers:
             t.join()
-        for r in runs:
+        for r in runs:  # every run's end recorded and logged before the service goes
             r.proc.wait()
+            if r.watcher is not None:
+                r.watcher.join(_WORKER_CEILING_S)
         for q in self._queryables:
             q.undeclare()
         if self.session is not None:
