@@ -38,7 +38,7 @@ def dask_service(tmp_path_factory):
     finally:
         proc.send_signal(signal.SIGTERM)
         try:
-            assert proc.wait(timeout=30) == 0
+            assert proc.wait(timeout=120) == 0
         finally:
             if proc.poll() is None:
                 proc.kill()
@@ -61,7 +61,7 @@ def test_a_run_flies_as_a_task_on_the_dask_cluster(dask_service):
                      options={"max_hours": 0.5, "water_depth_m": 45, "origin": [54.3161, 7.4098]})
     assert r["ok"], r
     run = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] not in ("queued", "running") else None)(
-        serve.status(r["run"], connect=[ep])), timeout=60, step=0.2)["runs"][0]
+        serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)["runs"][0]
     assert run["state"] == "done", run
     assert run["summary"]["mission"] == "nsb3" and abs(run["summary"]["mission_hours"] - 0.5) < 0.01
     assert read_log(run["mcap"]).complete
@@ -75,9 +75,9 @@ def test_cancel_reaches_the_task_on_the_cluster(dask_service):
                      options={"max_hours": 200, "speed": 500, "water_depth_m": 45})
     assert r["ok"], r
     wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles", 0) > 5,
-             timeout=60, step=0.2)
+             timeout=120, step=0.2)
     assert serve.cancel(r["run"], connect=[ep])["ok"]
     s = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] != "running" else None)(
-        serve.status(r["run"], connect=[ep])), timeout=30, step=0.2)["runs"][0]
+        serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)["runs"][0]
     assert s["state"] == "cancelled" and s["summary"]["end_reason"] == "cancelled"
     assert s["summary"]["mission_hours"] < 200

@@ -33,13 +33,13 @@ def test_mcap_metadata_counts_the_messages(tmp_path):
 
 def test_replay_of_a_glob_reaches_a_real_listener(tmp_path):
     (a, na), (b, nb) = _log(tmp_path, "ga", 120), _log(tmp_path, "gb", 80)
-    lis = Listener(tmp_path, "simstack/**", "--timeout", "60", "--count", str(na + nb), name="glob")
+    lis = Listener(tmp_path, "simstack/**", "--timeout", "300", "--count", str(na + nb), name="glob")
     try:
         res = subprocess.run(f"{sys.executable} -m simstack replay {tmp_path}/paper-*.mcap --rate max "
                              f"--connect {lis.endpoint}", shell=True, capture_output=True, text=True, env=env())
         assert res.returncode == 0, res.stderr
         assert res.stderr.count("simstack replay: ") == 2
-        rc, err = lis.wait(60)
+        rc, err = lis.wait(300)
     finally:
         lis.kill()
     keys = [s["key"] for s in lis.samples()]
@@ -54,7 +54,7 @@ def test_replay_connects_where_listen_listens_by_default():
 
 
 def test_a_second_listener_says_who_holds_the_port(tmp_path):
-    lis = Listener(tmp_path, "simstack/**", "--timeout", "30", name="first")
+    lis = Listener(tmp_path, "simstack/**", "--timeout", "300", name="first")  # holds the port until killed
     try:
         res = subprocess.run([sys.executable, "-m", "simstack", "listen", "--listen", lis.endpoint, "--timeout", "1"],
                              capture_output=True, text=True, env=env())

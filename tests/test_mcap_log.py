@@ -75,7 +75,7 @@ def test_run_killed_midway_leaves_a_file_readable_to_its_last_chunk(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env(), start_new_session=True,
     )
     try:
-        wait_for(lambda: path.exists() and path.stat().st_size > 150_000, timeout=40)
+        wait_for(lambda: path.exists() and path.stat().st_size > 150_000, timeout=120)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()

@@ -125,14 +125,14 @@ def test_readme_example(folder: Path, line: int, lang: str, body: str):
             first = service.stderr.readline()  # "simstack serve: listening on ...": up before the example asks
             assert "listening on" in first, first + service.stderr.read()
         res = subprocess.run([sys.executable, "-c", code], cwd=folder, env=_env(), capture_output=True, text=True,
-                             timeout=120)
+                             timeout=300)
         _check(res, f"README.md:{line}: python block")
         if service is not None:
             assert res.stdout.split("\n")[0].startswith("True r1")
     finally:
         if service is not None:
             service.terminate()
-            _, err = service.communicate(timeout=30)
+            _, err = service.communicate(timeout=120)
             # one log line per submit and per end
             assert re.search(r"submit r1: nsb3-r1 \(8 mafiles\)", err), err
             assert re.search(r"end r1: nsb3-r1 (cancelled|done)", err), err

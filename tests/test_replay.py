@@ -17,7 +17,7 @@ from test_telemetry_support import Listener, env
 
 def _live_run(tmp_path, glider, n, **kw):
     """A live run with a listener; returns (listener samples, mcap path)."""
-    lis = Listener(tmp_path, f"simstack/{glider}/**", "--timeout", "40", "--count", "999999999", name=f"{glider}-live")
+    lis = Listener(tmp_path, f"simstack/{glider}/**", "--timeout", "300", "--count", "999999999", name=f"{glider}-live")
     mcap = tmp_path / f"{glider}.mcap"
     try:
         with telemetry_observers(glider=glider, mcap_path=mcap, connect=[lis.endpoint], **kw) as obs:
@@ -29,7 +29,7 @@ def _live_run(tmp_path, glider, n, **kw):
             return sum(1 for _ in open(lis.jsonl)) if lis.jsonl.exists() else 0
 
         try:
-            wait_for(lambda: lines() >= expected, timeout=20)
+            wait_for(lambda: lines() >= expected, timeout=120)
         except AssertionError:
             raise AssertionError(f"listener got {lines()} of {expected}: {obs.report}") from None
     finally:
@@ -42,11 +42,11 @@ def test_replay_gives_the_listener_the_live_sequence_byte_for_byte(tmp_path):
     assert live and not any(s["replay"] for s in live)
     n_msgs = len(read_log(mcap).messages)
     assert len(live) == n_msgs
-    lis = Listener(tmp_path, "simstack/rp1/**", "--count", str(n_msgs), "--timeout", "40", name="rp1-replay")
+    lis = Listener(tmp_path, "simstack/rp1/**", "--count", str(n_msgs), "--timeout", "300", name="rp1-replay")
     try:
         res = subprocess.run(
             [sys.executable, "-m", "simstack", "replay", str(mcap), "--rate", "max", "--connect", lis.endpoint],
-            capture_output=True, text=True, env=env(), timeout=60,
+            capture_output=True, text=True, env=env(), timeout=300,
         )
         assert res.returncode == 0, res.stderr
         rc, err = lis.wait()
@@ -65,7 +65,7 @@ def test_replay_keeps_the_pacing_at_rate_R(tmp_path):
     log = read_log(tmp_path / "rp2.mcap")
     sim_span = (log.messages[-1].log_time_ns - log.messages[0].log_time_ns) * 1e-9
     rate = 200.0
-    lis = Listener(tmp_path, "simstack/rp2/**", "--count", str(len(log.messages)), "--timeout", "40", name="rp2")
+    lis = Listener(tmp_path, "simstack/rp2/**", "--count", str(len(log.messages)), "--timeout", "300", name="rp2")
     try:
         res = replay(tmp_path / "rp2.mcap", rate, connect=[lis.endpoint])
         rc, err = lis.wait()

@@ -118,7 +118,7 @@ def test_unknown_run_is_an_error(service):
 
 def test_serve_refuses_a_listen_endpoint_without_a_port():
     res = subprocess.run([sys.executable, "-m", "simstack", "serve", "--listen", "tcp/127.0.0.1:0"],
-                         capture_output=True, text=True, env=env(), timeout=30)
+                         capture_output=True, text=True, env=env(), timeout=300)
     assert res.returncode == 2 and "needs a fixed tcp/HOST:PORT" in res.stderr
 
 

@@ -30,14 +30,14 @@ def nsb3_run() -> dict:
 
 
 def test_listener_and_log_carry_the_runners_own_record(tmp_path):
-    lis = Listener(tmp_path, "simstack/nsb3t/state", "--timeout", "40", "--count", "999999")
+    lis = Listener(tmp_path, "simstack/nsb3t/state", "--timeout", "300", "--count", "999999")
     mcap = tmp_path / "nsb3t.mcap"
     try:
         with telemetry_observers(glider="nsb3t", mcap_path=mcap, connect=[lis.endpoint]) as obs:
             res = fly(**nsb3_run(), observers=obs, max_mission_s=2 * 3600.0, speed=4000.0, record=True)
         n = len(res.arrays["t_s"])
         assert n > 1000 and res.summary()["abort"] is None
-        wait_for(lambda: lis.jsonl.exists() and sum(1 for _ in open(lis.jsonl)) >= n, timeout=20)
+        wait_for(lambda: lis.jsonl.exists() and sum(1 for _ in open(lis.jsonl)) >= n, timeout=120)
     finally:
         lis.kill()
     raw = [s["payload"].encode() for s in lis.samples()]
@@ -71,7 +71,7 @@ def test_simstack_run_killed_midway_leaves_a_readable_log(tmp_path):
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env(), cwd=tmp_path, start_new_session=True,
     )
     try:
-        wait_for(lambda: mcap.exists() and mcap.stat().st_size > 200_000, timeout=40)
+        wait_for(lambda: mcap.exists() and mcap.stat().st_size > 200_000, timeout=120)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the run and its telemetry sidecar
         proc.wait()

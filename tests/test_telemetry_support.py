@@ -40,7 +40,7 @@ class Listener:
         line = self.proc.stderr.readline().decode()
         assert "subscribed" in line, line + self.proc.stderr.read().decode()
 
-    def wait(self, timeout: float = 60) -> tuple[int, str]:
+    def wait(self, timeout: float = 300) -> tuple[int, str]:
         _, err = self.proc.communicate(timeout=timeout)
         return self.proc.returncode, err.decode()
 
@@ -54,7 +54,9 @@ class Listener:
             self.proc.wait()
 
 
-def wait_for(pred, timeout: float = 30.0, step: float = 0.05):
+def wait_for(pred, timeout: float = 120.0, step: float = 0.05):
+    """Poll ``pred`` until true (its value) or fail after ``timeout`` s: a ceiling, generous for a
+    loaded machine (2 cores, load 16) -- it returns as soon as the event happens."""
     t_end = time.monotonic() + timeout
     while time.monotonic() < t_end:
         v = pred()

@@ -41,7 +41,7 @@ def _start(tmp: Path, *extra: str, logs: str = "logs") -> tuple[subprocess.Popen
     return proc, ep
 
 
-def _stop(proc: subprocess.Popen, within_s: float = 30.0) -> float:
+def _stop(proc: subprocess.Popen, within_s: float = 120.0) -> float:
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
     try:
@@ -289,7 +289,7 @@ def test_run_ids_are_unique_across_restarts_and_no_log_is_overwritten(tmp_path):
     try:
         first = serve.submit(NSB3, MAFILES, "nsb3", options=opts, connect=[ep])
         assert first["ok"] and first["run"] == "r1"
-        wait_for(lambda: serve.status(first["run"], connect=[ep])["runs"][0]["state"] == "done", 60)
+        wait_for(lambda: serve.status(first["run"], connect=[ep])["runs"][0]["state"] == "done", 120)
     finally:
         _stop(proc)
     log1 = Path(first["mcap"])
@@ -303,7 +303,7 @@ def test_run_ids_are_unique_across_restarts_and_no_log_is_overwritten(tmp_path):
         assert again["run"] not in ("r1",) and named["run"] not in ("r1", again["run"])
         assert named["mcap"] != first["mcap"]
         for r in (again, named):
-            wait_for(lambda r=r: serve.status(r["run"], connect=[ep])["runs"][0]["state"] in ("done", "failed"), 60)
+            wait_for(lambda r=r: serve.status(r["run"], connect=[ep])["runs"][0]["state"] in ("done", "failed"), 120)
             assert serve.status(r["run"], connect=[ep])["runs"][0]["state"] == "done"
     finally:
         _stop(proc)
@@ -319,7 +319,7 @@ def test_the_service_keeps_no_mission_text_once_a_run_has_started(tmp_path):
         r = svc._on_submit(body.encode())
         run = svc.runs[r["run"]]
         assert "mission" not in run.spec and "mafiles" not in run.spec
-        wait_for(lambda: run.state in ("done", "failed"), 60)
+        wait_for(lambda: run.state in ("done", "failed"), 120)
     finally:
         svc.stop()
         svc.close()

@@ -20,7 +20,7 @@ from test_telemetry_support import Listener, free_port, wait_for
 
 def test_listener_receives_every_cycle_in_order_with_the_logged_bytes(tmp_path):
     n = 1500
-    lis = Listener(tmp_path, "simstack/live1/**", "--count", str(n + 2 * (n * 4 // 20) + 5), "--timeout", "40")
+    lis = Listener(tmp_path, "simstack/live1/**", "--count", str(n + 2 * (n * 4 // 20) + 5), "--timeout", "300")
     try:
         mcap = tmp_path / "live1.mcap"
         with telemetry_observers(glider="live1", mcap_path=mcap, connect=[lis.endpoint]) as obs:
@@ -61,9 +61,7 @@ def test_liveliness_token_while_flying(tmp_path):
         )
         with telemetry_observers(glider="alive1", mcap_path=None, connect=[f"tcp/127.0.0.1:{port}"]) as obs:
             fly_synthetic(obs, 200, speed=800.0)  # ~1 s of wall time
-        t_end = time.monotonic() + 5
-        while time.monotonic() < t_end and len(seen) < 2:
-            time.sleep(0.05)
+        wait_for(lambda: len(seen) >= 2)  # the token's PUT and DELETE
         sub.undeclare()
     assert [k for k, _ in seen] == ["simstack/alive1/alive"] * 2
     assert "PUT" in seen[0][1] and "DELETE" in seen[1][1]
@@ -72,11 +70,13 @@ def test_liveliness_token_while_flying(tmp_path):
 def test_a_stalled_listener_loses_samples_but_not_the_log(tmp_path):
     """Once connected the listener is SIGSTOPped: its socket fills, the publisher
     drops, the run and the log go on (the slowdown is measured in benchmarks/)."""
-    lis = Listener(tmp_path, "simstack/**", "--timeout", "60")
+    lis = Listener(tmp_path, "simstack/**", "--timeout", "300")
     n = 20000
     try:
         mcap = tmp_path / "stall.mcap"
-        with telemetry_observers(glider="stall1", mcap_path=mcap, connect=[lis.endpoint]) as obs:
+        # stall_s: a ceiling far above any batch, so a sidecar starved by a loaded machine is not taken
+        # for a stalled one -- a sidecar blocked by the stopped listener would still drop (and fail this)
+        with telemetry_observers(glider="stall1", mcap_path=mcap, connect=[lis.endpoint], stall_s=120.0) as obs:
             o = obs[0]
             o.on_start({"mission": "stall"})
             states = [synthetic_state(k) for k in range(n)]
@@ -112,12 +112,12 @@ def test_bad_endpoint_is_a_clear_error():
 
 
 def test_listen_record_writes_an_mcap_like_the_runs_own(tmp_path):
-    lis = Listener(tmp_path, "simstack/rec1/**", "--timeout", "40", "--count", "999999", "--record", str(tmp_path / "rec.mcap"))
+    lis = Listener(tmp_path, "simstack/rec1/**", "--timeout", "300", "--count", "999999", "--record", str(tmp_path / "rec.mcap"))
     try:
         with telemetry_observers(glider="rec1", mcap_path=tmp_path / "own.mcap", connect=[lis.endpoint]) as obs:
             fly_synthetic(obs, 300, speed=8000.0)
         n = obs.report["zenoh_puts"]
-        wait_for(lambda: lis.jsonl.exists() and sum(1 for _ in open(lis.jsonl)) >= n, timeout=20)
+        wait_for(lambda: lis.jsonl.exists() and sum(1 for _ in open(lis.jsonl)) >= n, timeout=120)
     finally:
         lis.proc.send_signal(signal.SIGINT)  # ends like Ctrl-C: the recording is closed properly
         lis.wait()
