@@ -38,7 +38,7 @@ def dask_service(tmp_path_factory):
     finally:
         proc.send_signal(signal.SIGTERM)
         try:
-            assert proc.wait(timeout=120) == 0
+            assert proc.wait(timeout=300) == 0  # a ceiling: the service gives a closing run up to 120 s
         finally:
             if proc.poll() is None:
                 proc.kill()

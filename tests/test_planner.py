@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 
 import numpy as np
 import pytest
@@ -303,11 +302,11 @@ def test_enclosed_goal_is_no_path_quickly():
         np.array([[4.3, -1.0], box[1], box[2], [4.3, 1.0]]),
     ]
     g = _small_graph(obstacles=Obstacles(polygons=walls))
-    t = time.perf_counter()
+    # "quickly": no search at all -- only the static reachability check before the search says
+    # "enclosed by obstacles" (a search that ran dry says "every route is blocked"); no wall-clock bound
     with pytest.raises(NoPathError, match="enclosed by obstacles"):
         astar_tve(g, UniformCurrent(0.0, 0.0), (0.2, 0.0), (3.8, 0.0), 0.0, 0.5, 0.0, 0.0)
     assert inner[0, 0] < 3.8 < inner[1, 0]
-    assert time.perf_counter() - t < 5.0  # "quickly": no search at all
 
 
 def test_goal_against_a_current_too_strong_is_no_path():

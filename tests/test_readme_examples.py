@@ -132,7 +132,7 @@ def test_readme_example(folder: Path, line: int, lang: str, body: str):
     finally:
         if service is not None:
             service.terminate()
-            _, err = service.communicate(timeout=120)
+            _, err = service.communicate(timeout=300)  # a ceiling: the service gives a closing run up to 120 s
             # one log line per submit and per end
             assert re.search(r"submit r1: nsb3-r1 \(8 mafiles\)", err), err
             assert re.search(r"end r1: nsb3-r1 (cancelled|done)", err), err

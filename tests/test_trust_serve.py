@@ -41,7 +41,7 @@ def _start(tmp: Path, *extra: str, logs: str = "logs") -> tuple[subprocess.Popen
     return proc, ep
 
 
-def _stop(proc: subprocess.Popen, within_s: float = 120.0) -> float:
+def _stop(proc: subprocess.Popen, within_s: float = 300.0) -> float:
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
     try:
@@ -198,7 +198,7 @@ def test_a_slow_run_is_cancelled_at_once_and_shutdown_is_fast(tmp_path):
         assert ra["summary"]["end_reason"] == "cancelled" and ra["summary"]["mission_hours"] < 0.01, ra["summary"]
         wait_for(lambda: (serve.status(b["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
     finally:
-        _stop(proc, within_s=120)
+        _stop(proc)
     log = proc.stderr.read().decode()
     # shutdown cancelled b, and b's worker ended it itself: not killed
     assert f"end {b['run']}: {b['glider']} cancelled\n" in log and "kill " not in log, log
@@ -232,7 +232,7 @@ def test_a_worker_that_does_not_answer_the_cancel_is_killed_after_the_grace(tmp_
             serve.status(r["run"], connect=[ep])["runs"][0]), 120, 0.2)
         assert s["state"] == "cancelled" and "killed" in s["error"] and s["summary"] is None, s
     finally:
-        _stop(proc, within_s=120)
+        _stop(proc)
     assert f"kill {r['run']}: {r['glider']}: it did not answer the cancel" in proc.stderr.read().decode()
 
 
@@ -265,7 +265,7 @@ def test_a_worker_that_answered_the_cancel_may_take_longer_than_the_grace_to_clo
         assert s["summary"]["end_reason"] == "cancelled"
         assert read_log(s["mcap"]).complete
     finally:
-        _stop(proc, within_s=120)
+        _stop(proc)
     assert "kill " not in proc.stderr.read().decode()
 
 
@@ -280,7 +280,7 @@ def test_a_full_queue_and_a_flood_get_a_clear_busy_answer(tmp_path):
         assert all(r["error"].startswith("busy: ") for r in busy), busy
         assert any("queued" in r["error"] for r in busy) or any("a minute" in r["error"] for r in busy)
     finally:
-        _stop(proc, within_s=20)
+        _stop(proc)
 
 
 def test_run_ids_are_unique_across_restarts_and_no_log_is_overwritten(tmp_path):

@@ -151,7 +151,9 @@ def test_a_stopped_sidecar_costs_cycles_not_the_run(tmp_path):
         finally:
             os.kill(o._proc.pid, signal.SIGCONT)
         o.on_end({})
-    assert fed_s < 30  # it did not wait for the stopped process (no timing claim beyond "returned")
+    # it did not wait for the stopped process (a ceiling, no timing claim: waiting stall_s for each of
+    # the ~150 batches would take 150 s)
+    assert fed_s < 120
     dropped = obs.report["dropped_cycles"]
     assert dropped > 0
     cycles = [json.loads(m.data)["cycle"] for m in read_log(mcap).messages if m.topic.endswith("/state")]
