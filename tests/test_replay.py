@@ -59,7 +59,9 @@ def test_replay_gives_the_listener_the_live_sequence_byte_for_byte(tmp_path):
 
 
 def test_replay_keeps_the_pacing_at_rate_R(tmp_path):
-    """100 cycles of 4 s = 396 s simulated; at R = 200 they must arrive over 1.98 s (+-5 %)."""
+    """100 cycles of 4 s = 396 s simulated; at R = 200 they arrive, in order, over no less than 1.98 s
+    (never early: each message waits for its time). How close to 1.98 s is a figure of the machine's
+    load, not asserted here; the schedule itself is tested exactly on a simulated clock (next test)."""
     with telemetry_observers(glider="rp2", mcap_path=tmp_path / "rp2.mcap", zenoh=False) as obs:
         fly_synthetic(obs, 100)
     log = read_log(tmp_path / "rp2.mcap")
@@ -73,9 +75,47 @@ def test_replay_keeps_the_pacing_at_rate_R(tmp_path):
         lis.kill()
     assert rc == 0, err
     got = lis.samples()
-    assert len(got) == len(log.messages)
-    wall_span = got[-1]["t_wall"] - got[0]["t_wall"]
-    assert abs(wall_span - sim_span / rate) <= 0.05 * sim_span / rate, (wall_span, sim_span / rate, res)
+    assert [(g["key"], g["payload"].encode()) for g in got] == [(m.topic, m.data) for m in log.messages]
+    assert sim_span / rate <= res["wall_s"] < sim_span / rate + 120, res  # paced (a ceiling: not stuck)
+    print(f"replay at {rate:g}x: {res['wall_s']:.3f} s of wall time for {sim_span / rate:.3f} s scheduled")
+
+
+class _SimulatedClock:
+    """``time`` for the replayer: every sleep oversleeps by ``late_s``, as a loaded machine's does."""
+
+    def __init__(self, late_s: float):
+        self.now, self.late_s = 1000.0, late_s
+
+    def perf_counter(self) -> float:
+        return self.now
+
+    monotonic = time = perf_counter
+
+    def sleep(self, s: float) -> None:
+        self.now += max(0.0, s) + self.late_s
+
+
+def test_replay_schedule_is_absolute_so_late_wakeups_do_not_add_up(tmp_path, monkeypatch):
+    """On a clock where every sleep wakes 3 ms late, each message still leaves within 3 ms of
+    t0 + (log_time - log_time_0) / R: lateness does not accumulate (a relative schedule would be
+    ~0.3 s late by the 100th cycle). Exact, whatever the machine's load."""
+    import simstack.telemetry.replay as replay_mod
+    from test_telemetry_support import free_port
+
+    with telemetry_observers(glider="rp3", mcap_path=tmp_path / "rp3.mcap", zenoh=False) as obs:
+        fly_synthetic(obs, 100)
+    log = read_log(tmp_path / "rp3.mcap")
+    clock = _SimulatedClock(late_s=0.003)
+    sent: list[tuple[int, float]] = []
+    monkeypatch.setattr(replay_mod, "time", clock)
+    rate = 200.0
+    replay(tmp_path / "rp3.mcap", rate, listen=[f"tcp/127.0.0.1:{free_port()}"],
+           on_message=lambda topic, data, ns: sent.append((ns, clock.now)))
+    assert len(sent) == len(log.messages)
+    (ns0, t0), late = sent[0], []
+    for ns, t in sent:
+        late.append((t - t0) - (ns - ns0) * 1e-9 / rate)
+    assert min(late) >= -1e-9 and max(late) <= 0.003 + 1e-9, (min(late), max(late))
 
 
 def test_rate_parsing():
