@@ -139,3 +139,25 @@ def test_a_served_mission_is_read_as_the_cli_reads_it(tmp_path):
     run2 = build_run({"mission": mi, "mafiles": mafiles, "name": "nsb3",
                       "options": {"water_depth_m": 60.0, "origin": [54.0, 7.0]}})  # options override
     assert run2["environment"].water_depth_at(0.0, 0.0) == 60.0 and run2["environment"].frame.lat0_deg == 54.0
+
+
+def test_a_query_nobody_answers_in_time_is_a_clear_error_not_a_traceback():
+    """Zenoh's own reply to a query that timed out is the text "Timeout", not JSON: the client says
+    there was no reply (on main: JSONDecodeError, seen when a loaded service took > 10 s to check a
+    submission). A queryable that never answers stands in for the slow service."""
+    import zenoh
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    c = zenoh.Config()
+    c.insert_json5("mode", '"router"')
+    c.insert_json5("listen/endpoints", json.dumps([ep]))
+    c.insert_json5("scouting/multicast/enabled", "false")
+    router = zenoh.open(c)
+    held = []
+    q = router.declare_queryable(serve.STATUS_KEY, held.append)  # keeps the query, never replies
+    try:
+        r = serve.status(connect=[ep], timeout_s=0.5)
+    finally:
+        q.undeclare()
+        router.close()
+    assert r["ok"] is False and "no reply from simstack/serve/status" in r["error"], r

@@ -76,7 +76,9 @@ def test_a_stalled_listener_loses_samples_but_not_the_log(tmp_path):
         mcap = tmp_path / "stall.mcap"
         # stall_s: a ceiling far above any batch, so a sidecar starved by a loaded machine is not taken
         # for a stalled one -- a sidecar blocked by the stopped listener would still drop (and fail this)
-        with telemetry_observers(glider="stall1", mcap_path=mcap, connect=[lis.endpoint], stall_s=120.0) as obs:
+        # close_timeout_s likewise: a starved sidecar may need more than the default 60 s to finish 20000 cycles
+        with telemetry_observers(glider="stall1", mcap_path=mcap, connect=[lis.endpoint], stall_s=120.0,
+                                 close_timeout_s=300.0) as obs:
             o = obs[0]
             o.on_start({"mission": "stall"})
             states = [synthetic_state(k) for k in range(n)]

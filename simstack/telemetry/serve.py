@@ -565,7 +565,7 @@ def _local_endpoint(ep: str) -> str:
 # ---------------------------------------------------------------------------- client
 
 def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Sequence[str] = (DEFAULT_LISTEN,),
-            timeout_s: float = 10.0, session: Any = None, config: str | os.PathLike | None = None,
+            timeout_s: float = 60.0, session: Any = None, config: str | os.PathLike | None = None,
             only_router: bool | None = None) -> dict[str, Any]:
     """Ask the service; returns its JSON reply (``ok`` False with ``error`` for an error reply).
 
@@ -574,6 +574,9 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
     this call opens its own client session): accept a reply only from the
     router the session is connected to -- ``simstack serve`` *is* that router,
     so a reply from any other session on it is an impostor's and is ignored.
+    ``timeout_s``: a ceiling, not a wait (a missing service answers at once with
+    no reply); a submission is checked before the reply, which on a loaded
+    machine can take many seconds.
     """
     from .zsession import make_config, open_config
 
@@ -596,13 +599,18 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
 
         # no consolidation: a reply from an impostor must not stand in for the service's (same key)
         for reply in session.get(key, payload=data, timeout=timeout_s, consolidation=zenoh.ConsolidationMode.NONE):
-            if trusted is not None and str(reply.replier_id.zid) not in trusted:
+            if reply.ok is None and reply.replier_id is None:  # Zenoh's own "Timeout": no answer in time
+                break
+            if trusted is not None and (reply.replier_id is None or str(reply.replier_id.zid) not in trusted):
                 ignored += 1  # another session answering on the service's key: not the service
                 continue
             res = reply.ok if reply.ok is not None else reply.err
-            return json.loads(res.payload.to_bytes())
+            try:
+                return json.loads(res.payload.to_bytes())
+            except ValueError:  # Zenoh's own error reply (the router's "Timeout"): no answer in time
+                break
         extra = f"; ignored {ignored} reply(ies) from sessions that are not the service" if ignored else ""
-        return {"ok": False, "error": f"no reply from {key} within {timeout_s} s (is simstack serve running?){extra}"}
+        return {"ok": False, "error": f"no reply from {key} (waited up to {timeout_s:g} s; is simstack serve running?){extra}"}
     finally:
         if own:
             session.close()
