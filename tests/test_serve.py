@@ -6,6 +6,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -30,6 +31,9 @@ def service(tmp_path_factory):
     )
     line = proc.stderr.readline().decode()
     assert "listening on" in line, line
+    # read the service's stderr all the time: a full pipe would block its next log line
+    drain = threading.Thread(target=lambda: [None for _ in proc.stderr], daemon=True)
+    drain.start()
     yield ep, tmp
     proc.send_signal(signal.SIGTERM)
     try:

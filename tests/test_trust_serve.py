@@ -38,7 +38,19 @@ def _start(tmp: Path, *extra: str, logs: str = "logs") -> tuple[subprocess.Popen
                              *extra], stderr=subprocess.PIPE, env=env(), cwd=tmp)
     line = proc.stderr.readline().decode()
     assert "listening on" in line, line + proc.stderr.read().decode()[-2000:]
+    # the service's stderr (its log, and its workers' and their Zenoh's warnings) is read all the time:
+    # a full pipe would block the service's next log line -- and a kill that comes after it
+    proc.log = []  # type: ignore[attr-defined]
+    proc.drain = threading.Thread(target=lambda: proc.log.extend(ln.decode(errors="replace") for ln in proc.stderr),
+                                  daemon=True)  # type: ignore[attr-defined]
+    proc.drain.start()  # type: ignore[attr-defined]
     return proc, ep
+
+
+def _log(proc: subprocess.Popen) -> str:
+    """The service's log once it has exited."""
+    proc.drain.join(60)  # type: ignore[attr-defined]
+    return "".join(proc.log)  # type: ignore[attr-defined]
 
 
 def _stop(proc: subprocess.Popen, within_s: float = 300.0) -> float:
@@ -199,7 +211,7 @@ def test_a_slow_run_is_cancelled_at_once_and_shutdown_is_fast(tmp_path):
         wait_for(lambda: (serve.status(b["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles"), 120, 0.2)
     finally:
         _stop(proc)
-    log = proc.stderr.read().decode()
+    log = _log(proc)
     # shutdown cancelled b, and b's worker ended it itself: not killed
     assert f"end {b['run']}: {b['glider']} cancelled\n" in log and "kill " not in log, log
 
@@ -233,7 +245,7 @@ def test_a_worker_that_does_not_answer_the_cancel_is_killed_after_the_grace(tmp_
         assert s["state"] == "cancelled" and "killed" in s["error"] and s["summary"] is None, s
     finally:
         _stop(proc)
-    assert f"kill {r['run']}: {r['glider']}: it did not answer the cancel" in proc.stderr.read().decode()
+    assert f"kill {r['run']}: {r['glider']}: it did not answer the cancel" in _log(proc)
 
 
 def test_a_worker_that_answered_the_cancel_may_take_longer_than_the_grace_to_close(tmp_path):
@@ -266,7 +278,7 @@ def test_a_worker_that_answered_the_cancel_may_take_longer_than_the_grace_to_clo
         assert read_log(s["mcap"]).complete
     finally:
         _stop(proc)
-    assert "kill " not in proc.stderr.read().decode()
+    assert "kill " not in _log(proc)
 
 
 def test_a_full_queue_and_a_flood_get_a_clear_busy_answer(tmp_path):

@@ -353,10 +353,10 @@ class Service:
         if not ok and not ended():
             with self._lock:
                 run.killed = True
+            proc.kill()  # first: the log line after it may block on a full stderr
             _log_line(f"kill {run.run}: {run.glider}: " + ("it did not answer the cancel within the grace period "
                       f"({self.grace_s:g} s)" if not run.answered else
                       f"it answered the cancel but had not ended {_WORKER_CEILING_S:g} s later"))
-            proc.kill()
 
     def _new_run_id(self) -> str:
         """``r<N>``, unique across restarts: claimed with O_EXCL as ``<logs>/.runs/r<N>``."""
