@@ -16,9 +16,8 @@ readings) to a driver satisfying :class:`drivers.protocol.GliderDriver`
 fix through the driver's GPS model), :func:`_run_meta`, :class:`_Flight`
 (the cycle loop, its observers, record and track), :func:`_summary`.
 
-Without records or observers the truth is read only every
-:data:`TRUTH_EVERY` cycles, at events and at the end (distance, end
-position), which is what makes ``record=False`` the fastest mode.
+Without records or observers the truth is read only every :data:`TRUTH_EVERY` cycles, at events and
+at the end (distance, end position), which is what makes ``record=False`` the fastest mode.
 
 The observers (telemetry, logs, progress) get ``on_cycle(t_s, state)`` with
 the state *at the time of the sensor reading* (believed and true position of
@@ -26,9 +25,8 @@ the same instant, so their difference is the DR error), as a
 :class:`CycleState`: a read-only mapping over the record row, whose fields
 are those of the one cycle schema (:mod:`simstack.cycle_schema`).
 
-Clock: simulated time only. ``speed=None`` runs as fast as possible; a
-number paces the loop at that many times real time against the wall clock.
-Records: see :mod:`simstack.glidersim.record`.
+Clock: simulated time only. ``speed=None`` runs as fast as possible; a number paces the loop at that
+many times real time against the wall clock. Records: see :mod:`simstack.glidersim.record`.
 """
 
 from __future__ import annotations
@@ -42,17 +40,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from drivers.protocol import GliderDriver
 from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX
 from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
 from simstack.cycle_schema import RECORD_FIELDS
 from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree
-from simstack.glidersim.record import CHUNK, CycleState, Recorder, RowBuilder, RunValues
+from simstack.glidersim.record import CHUNK, TRUTH_EVERY, CycleState, Recorder, RowBuilder, RunValues
 from simstack.ocean.base import EnvironmentLimit
 
 __all__ = ["fly", "RunResult", "RECORD_FIELDS", "CHUNK", "CycleState", "make_driver", "RunnerError"]
-
-#: Without records or observers the truth is read every TRUTH_EVERY cycles (and at events and the end).
-TRUTH_EVERY = 8
 
 
 class RunnerError(ValueError):
@@ -91,7 +87,8 @@ def _load(mission: Any) -> Any:
     return mission
 
 
-def make_driver(vehicle: Any = None, environment: Any = None, start: Any = None, **driver_kwargs: Any) -> Any:
+def make_driver(vehicle: Any = None, environment: Any = None, start: Any = None,
+                **driver_kwargs: Any) -> GliderDriver:
     """The default driver: comet in still, 1000 m deep water at the paper's origin, unless told otherwise."""
     from drivers.environment import Environment
     from drivers.simdrvr import SimDriver
@@ -149,7 +146,7 @@ def _check_options(speed: float | None, max_mission_s: float | None, record: boo
     return every
 
 
-def _latency_and_overrun(drv: Any, cycle_overrun_s: float | None,
+def _latency_and_overrun(drv: GliderDriver, cycle_overrun_s: float | None,
                          command_latency_s: float | None) -> tuple[float, float]:
     """(command latency s, cycle overrun s): the caller's, else the vehicle's, else 0; the latency set
     on the driver (its actuators hold the one command queue)."""
@@ -167,7 +164,7 @@ def _latency_and_overrun(drv: Any, cycle_overrun_s: float | None,
     return lat, float(cycle_overrun_s)
 
 
-def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, str]], drv: Any) -> FlightSoftware:
+def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, str]], drv: GliderDriver) -> FlightSoftware:
     """The flight software for ``mission``, holding the fix GliderDOS had when the mission started:
     a fix from the driver's GPS model (as every later fix; DDMM.mmm as the receiver reports it)."""
     lat_ddmm, lon_ddmm = drv.initial_fix()
@@ -181,7 +178,7 @@ def _start_flight_software(mission: Any, settings: Sequence[tuple[str, float, st
                                        vehicle_settings=_factory_settings(drv.vehicle))
 
 
-def _run_meta(mission: Any, fs: FlightSoftware, drv: Any, overrun_s: float, latency_s: float,
+def _run_meta(mission: Any, fs: FlightSoftware, drv: GliderDriver, overrun_s: float, latency_s: float,
               speed: float | None, max_mission_s: float | None) -> dict[str, Any]:
     """What ``on_start`` tells the observers (and ``RunResult.meta``)."""
     env = drv.env
@@ -244,7 +241,7 @@ class _Track:
 class _Flight:
     """The cycle loop: sense, cycle the flight software, observe / record, actuate, advance."""
 
-    def __init__(self, fs: FlightSoftware, drv: Any, observers: _Observers, every: int, overrun_s: float,
+    def __init__(self, fs: FlightSoftware, drv: GliderDriver, observers: _Observers, every: int, overrun_s: float,
                  speed: float | None, max_mission_s: float | None, cancel: Any) -> None:
         self.fs, self.drv, self.obs, self.every = fs, drv, observers, every
         self.speed, self.max_mission_s, self.cancel = speed, max_mission_s, cancel
@@ -340,11 +337,9 @@ class _Flight:
         finally:
             self.n = n  # also when interrupted: the cycles flown
 
-    def _observe(self, s: Mapping[str, float]) -> None:
-        """The truth at this instant: distances, DR error, events; the row to the record / observers."""
-        fs, trk, dr = self.fs, self.track, self.fs.dr
-        truth = self.drv.truth_row()
-        ix, iy = self.rows.truth_xy
+    def true_position(self) -> tuple[float, float, tuple[float, ...]]:
+        """The true position (m) in the flight software's frame, and the truth row it is in."""
+        fs, truth, (ix, iy) = self.fs, self.drv.truth_row(), self.rows.truth_xy
         tx, ty = truth[ix], truth[iy]
         if not self.same_frame:  # true position in the flight software's frame
             ilat, ilon = self.rows.truth_latlon
@@ -353,6 +348,12 @@ class _Flight:
             moved = list(truth)
             moved[ix], moved[iy] = tx, ty
             truth = tuple(moved)
+        return tx, ty, truth
+
+    def _observe(self, s: Mapping[str, float]) -> None:
+        """The truth at this instant: distances, DR error, events; the row to the record / observers."""
+        fs, trk, dr = self.fs, self.track, self.fs.dr
+        tx, ty, truth = self.true_position()
         if trk.prev_tx is not None:
             trk.dist_true += math.hypot(tx - trk.prev_tx, ty - trk.prev_ty)
         trk.prev_tx, trk.prev_ty = tx, ty
@@ -402,6 +403,8 @@ def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str,
     """Where it ended (at the final surfacing: belief before the fix corrected it; else now), distances."""
     fs, trk, t = flight.fs, flight.track, flight.t
     dr = fs.dr
+    if trk.prev_tx is None:  # stopped (cancelled, Ctrl-C) before its first cycle: where it still is
+        trk.prev_tx, trk.prev_ty, _ = flight.true_position()
     snap = trk.snap
     at_surface_end = snap is not None and dr.state in (AWAITING_FIX, AWAITING_POSTFIX)
     if at_surface_end:
@@ -431,7 +434,7 @@ def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str,
 def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: Any = None,
         observers: Sequence[Any] = (), speed: float | None = None, max_mission_s: float | None = None,
         cancel: Any = None, record: bool | int = True, settings: Sequence[tuple[str, float, str]] = (),
-        driver: Any = None, cycle_overrun_s: float | None = None,
+        driver: GliderDriver | None = None, cycle_overrun_s: float | None = None,
         command_latency_s: float | None = None, engine: str = "auto") -> RunResult:
     """Fly ``mission`` (a parsed Mission, or a path to a .mi) and return the :class:`RunResult`.
 

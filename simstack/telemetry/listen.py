@@ -58,21 +58,33 @@ def listen(
     quiet: bool = False,
     out: IO[str] = sys.stdout,
     progress: dict[str, Any] | None = None,
+    config_file: str | None = None,
 ) -> dict[str, Any]:
     """Receive until ``count`` samples or ``timeout_s``; return counts per key.
 
-    ``progress``: a dict kept up to date with ``received`` (readable after an interrupt)."""
+    ``progress``: a dict kept up to date with ``received`` (readable after an interrupt).
+    ``config_file``: a JSON5 Zenoh configuration, e.g. the credentials for a simstack serve --config."""
     import zenoh
 
     from .zsession import open_session
 
-    session = open_session(connect, listen_endpoints, mode)
     log = None
     cids: dict[str, int] = {}
+    record_error: list[str] = []
     if record:
         from .mcaplog import McapLog
 
-        log = McapLog(record)
+        def stopped(message: str) -> None:  # a full disk: said once, the listener goes on showing
+            record_error.append(message)
+            print(f"simstack listen: {message}", file=sys.stderr, flush=True)
+
+        log = McapLog(record, on_error=stopped)
+    try:
+        session = open_session(connect, listen_endpoints, mode, config_file=config_file)
+    except BaseException:
+        if log is not None:
+            log.close()
+        raise
     sub = session.declare_subscriber(keyexpr, zenoh.handlers.FifoChannel(1 << 17))
     print(f"simstack listen: subscribed to {keyexpr}", file=sys.stderr, flush=True)
     received = 0
@@ -152,7 +164,11 @@ def listen(
             log.close()
         sub.undeclare()
         session.close()
-    return {"received": received, "per_key": per_key, "ended_by": ended_by}
+    out: dict[str, Any] = {"received": received, "per_key": per_key, "ended_by": ended_by}
+    if log is not None:
+        out["recorded"] = log.kept_messages
+        out["record_error"] = record_error[0] if record_error else None
+    return out
 
 
 def _open_error(msg: str, listen_eps) -> str:
@@ -166,11 +182,14 @@ def _open_error(msg: str, listen_eps) -> str:
 def run_cli(args) -> int:
     from ..errors import UserError
 
-    if args.count is not None and args.count < 1:
-        raise UserError(f"--count {args.count}: must be at least 1")
-    if args.timeout is not None and not args.timeout > 0:
-        raise UserError(f"--timeout {args.timeout}: must be > 0 seconds")
     fh = None
+    if args.record:  # claimed before subscribing: an earlier recording is never overwritten
+        from simstack.logtargets import LogTargetError, claim_new_file
+
+        try:
+            claim_new_file(args.record, "--record")
+        except LogTargetError as e:
+            raise UserError(str(e)) from None
     try:
         if args.jsonl:
             try:
@@ -179,7 +198,7 @@ def run_cli(args) -> int:
                 raise UserError(f"--jsonl {args.jsonl}: cannot create ({e.strerror})") from None
         listen_eps = args.listen
         if not args.connect and not listen_eps:
-            from .cli_hooks import LOCAL_ENDPOINT
+            from . import LOCAL_ENDPOINT
 
             listen_eps = [LOCAL_ENDPOINT]  # where simstack run connects by default
         progress: dict[str, Any] = {"received": 0}
@@ -188,7 +207,7 @@ def run_cli(args) -> int:
                 progress=progress,
                 keyexpr=args.keyexpr, connect=args.connect or (), listen_endpoints=listen_eps,
                 mode=args.mode, count=args.count, timeout_s=args.timeout, interval_s=args.interval,
-                jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-",
+                jsonl=fh, record=args.record, quiet=args.quiet or args.jsonl == "-", config_file=args.config,
             )
         except ValueError as e:  # bad endpoint or key expression, or the port is taken
             raise UserError(_open_error(str(e), listen_eps)) from None
@@ -198,13 +217,18 @@ def run_cli(args) -> int:
     finally:
         if fh is not None and fh is not sys.stdout:
             fh.close()
-    print(f"simstack listen: {res['received']} samples ({res['ended_by']})", file=sys.stderr, flush=True)
+    rec = f", {res['recorded']} recorded in {args.record}" if args.record else ""
+    print(f"simstack listen: {res['received']} samples ({res['ended_by']}){rec}", file=sys.stderr, flush=True)
+    if res.get("record_error"):  # the recording stopped midway (said when it happened): not the job asked for
+        return 1
     if args.count is not None and res["received"] < args.count:
         return 1
     return 0
 
 
 def register(sub) -> None:
+    from simstack.limits import LISTEN_S, SAMPLE_COUNT, STATUS_PERIOD_S, arg
+
     p = sub.add_parser(
         "listen", help="subscribe to simstack telemetry and print / record it",
         description="Subscribe to simstack telemetry. Without --connect/--listen it listens on "
@@ -212,12 +236,15 @@ def register(sub) -> None:
                     "simstack serve on this machine use --connect tcp/127.0.0.1:7447.")
     p.add_argument("keyexpr", nargs="?", default=f"{S.KEY_ROOT}/**", help="Zenoh key expression (default: %(default)s)")
     add_zenoh_arguments(p)
-    p.add_argument("--count", type=int, default=None, metavar="N", help="stop after N samples (exit 1 if fewer arrive)")
-    p.add_argument("--timeout", type=float, default=None, metavar="S", help="stop after S seconds")
-    p.add_argument("--interval", type=float, default=1.0, metavar="S", help="status line period per glider (s)")
+    p.add_argument("--count", type=arg(SAMPLE_COUNT, integer=True), default=None, metavar="N", help="stop after N samples (exit 1 if fewer arrive)")
+    p.add_argument("--timeout", type=arg(LISTEN_S), default=None, metavar="S", help="stop after S seconds")
+    p.add_argument("--interval", type=arg(STATUS_PERIOD_S), default=1.0, metavar="S", help="status line period per glider (s)")
     p.add_argument("--jsonl", metavar="FILE", help="write every sample as a JSON line ('-' = stdout)")
     p.add_argument("--record", metavar="FILE.mcap", help="also record the samples into an MCAP file")
     p.add_argument("--quiet", action="store_true", help="no status lines")
+    p.add_argument("--config", metavar="FILE", help="JSON5 Zenoh configuration, e.g. the credentials for a "
+                   "simstack serve --config: { transport: { auth: { usrpwd: { user: ..., password: ... } } } } "
+                   "(docs/security.md); with --connect it connects once, so a refused login is an error (exit 2)")
     p.set_defaults(func=run_cli)
 
 

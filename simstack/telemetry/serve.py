@@ -177,6 +177,22 @@ class Run:
     killed: bool = False  # the service killed the worker (it did not end after a cancel)
     watcher: threading.Thread | None = None  # reads the worker's lines, records (and logs) its end
 
+    def retire(self) -> None:
+        """A finished run keeps its record (state, times, progress, summary, error) and nothing else.
+
+        The mission and .ma texts, the options and the worker's process (its
+        pipes) are dropped: a service that has flown thousands of runs holds
+        only their small records, at most ``max_runs_kept`` of them.
+        """
+        self.spec = {"name": self.spec["name"]}
+        proc, self.proc = self.proc, None
+        for pipe in (getattr(proc, "stdin", None), getattr(proc, "stdout", None)):
+            try:
+                if pipe is not None:
+                    pipe.close()
+            except (OSError, ValueError):
+                pass
+
     def public(self) -> dict[str, Any]:
         return S.jsonable({
             "run": self.run, "glider": self.glider, "name": self.spec["name"], "state": self.state,
@@ -212,6 +228,8 @@ class Service:
         self.config = Path(config) if config is not None else None
         if self.config is not None and not self.config.is_file():
             raise ValueError(f"--config {self.config}: no such file (a JSON5 Zenoh configuration, see docs/security.md)")
+        if max_runs_kept < 1:
+            raise ValueError(f"--keep-runs {max_runs_kept}: expected at least 1 (the finished runs status answers for)")
         if max_queued < 0 or not client_rate_per_min > 0 or not total_rate_per_min > 0 or not grace_s > 0:
             raise ValueError("--max-queued must be >= 0; the rates and the grace period must be positive")
         self.max_queued = int(max_queued)
@@ -223,6 +241,7 @@ class Service:
         self.session = None
         self._queryables: list[Any] = []
         self.executor = executor  # None: a local process per run; else e.g. simstack.ensemble.executor.DaskExecutor
+        self._busy_at = self._trimmed_at = time.monotonic()  # last query or run end; last heap trim
 
     # -- zenoh -----------------------------------------------------------------
     def open(self) -> None:
@@ -240,6 +259,10 @@ class Service:
         # the router's queue towards each subscriber drops on its own (DROP travels
         # with the sample): it needs the same room as the publishers' queues
         tune_transport(conf)
+        # no shared memory: with it (zenoh's default) the router fills a 16 MiB pool of its own and maps a
+        # segment of every local client that sends more than 3 kB (a submission is ~11 kB) -- RSS a
+        # long-lived service never gets back; over TCP on loopback a submission costs microseconds more
+        conf.insert_json5("transport/shared_memory/enabled", "false")
 
         self._usrpwd = None  # with user/password authentication the workers log in as the service itself
         try:
@@ -248,12 +271,27 @@ class Service:
                 self._usrpwd = (user, pw)
         except Exception:
             pass
+        from .serve_worker import preload
+
+        preload()  # the submission check's flight software, loaded before the first client waits for it
         self.session = open_config(conf, what=f"router, listen {self.listen}")
+        if self._usrpwd is not None:  # refused, the workers would fly every run with no telemetry
+            from .zsession import AuthenticationError, check_login
+
+            try:
+                check_login(self.worker_endpoint, self._usrpwd, f"--config {self.config}")
+            except AuthenticationError:
+                self.session.close()
+                users = conf.get_json("transport/auth/usrpwd/dictionary_file")
+                raise ValueError(f"--config {self.config}: authentication failed for the service's own user "
+                                 f"{self._usrpwd[0]!r} (its workers log in with it): the users file {users} must hold "
+                                 f"the line {self._usrpwd[0]}:<the password in {self.config.name}>") from None
         for key, fn in ((SUBMIT_KEY, self._on_submit), (STATUS_KEY, self._on_status), (CANCEL_KEY, self._on_cancel)):
             self._queryables.append(self.session.declare_queryable(key, self._wrap(fn)))
 
     def _wrap(self, fn):
         def handler(query) -> None:
+            self._busy_at = time.monotonic()
             try:
                 payload = query.payload.to_bytes() if query.payload is not None else None
                 if fn == self._on_submit:  # rate limit before any parsing: a flood costs nothing
@@ -304,7 +342,8 @@ class Service:
         with self._lock:
             if rid is not None:
                 if rid not in self.runs:
-                    raise SubmissionError(f"status: no run {rid!r}")
+                    raise SubmissionError(f"status: no run {rid!r} (the service remembers its last "
+                                          f"{self.max_runs_kept} finished runs)")
                 runs = [self.runs[rid].public()]
             else:
                 runs = [r.public() for r in self.runs.values()]
@@ -319,9 +358,10 @@ class Service:
                 raise SubmissionError(f"cancel: no run {rid!r}")
             if run.state == "queued":
                 run.state, run.ended = "cancelled", time.time()
+                run.retire()
             elif run.state == "running" and run.proc is not None and not run.cancel_requested:
                 self._ask_to_cancel(run)
-                threading.Thread(target=self._reap, args=(run,), daemon=True).start()
+                threading.Thread(target=self._reap, args=(run, run.proc), daemon=True).start()
             return {"ok": True, **run.public()}
 
     def _ask_to_cancel(self, run: Run, at: float | None = None) -> None:
@@ -334,15 +374,17 @@ class Service:
         except (OSError, ValueError):
             pass
 
-    def _reap(self, run: Run) -> None:
+    def _reap(self, run: Run, proc: Any) -> None:
         """Kill a cancelled worker that is hung, never one that is slow.
 
         Hung: it has not answered the cancel ``grace_s`` after it could first
         read it (its ``hello``: a worker still starting on a loaded machine has
         not read the cancel yet), or it answered and has not ended
         ``_WORKER_CEILING_S`` later. A worker that answered is closing its logs:
-        killing it then would cut its MCAP short for nothing."""
-        proc, asked = run.proc, run.cancel_t or time.monotonic()
+        killing it then would cut its MCAP short for nothing. ``proc``: the
+        worker's process, taken under the lock (a run that ends is retired: its
+        ``proc`` becomes None)."""
+        asked = run.cancel_t or time.monotonic()
 
         def ended() -> bool:
             return proc.poll() is not None
@@ -456,12 +498,9 @@ class Service:
                 run.state = result.get("state", "failed")
                 run.summary = result.get("summary")
                 run.error = result.get("error")
-            run.ended = time.time()
+            run.ended, self._busy_at = time.time(), time.monotonic()
             _log_line(f"end {run.run}: {run.glider} {run.state}" + (f": {run.error}" if run.error else ""))
-            try:
-                run.proc.stdin.close()
-            except OSError:
-                pass
+            run.retire()
         self._schedule()
 
     # -- life ------------------------------------------------------------------
@@ -471,9 +510,31 @@ class Service:
               f"{CANCEL_KEY}; {self.workers} workers", file=sys.stderr, flush=True)
         try:
             while not self._stop.wait(0.5):
-                pass
+                self._give_back_memory()
         finally:
             self.close()
+
+    #: quiet seconds after a burst before freed memory is returned to the OS; and at most this long under load
+    TRIM_IDLE_S, TRIM_EVERY_S = 2.0, 30.0
+
+    def _give_back_memory(self, now: float | None = None) -> bool:
+        """After a burst (queries, run ends), return the C heap's free pages to the OS: RSS falls back.
+
+        Python frees a submission's objects at once, but glibc keeps the pages
+        in the arena of the Zenoh thread that parsed it; ``malloc_trim`` (see
+        :mod:`simstack.heap`) hands them back. Done once the service has been
+        quiet for TRIM_IDLE_S, or every TRIM_EVERY_S under steady load; True
+        when it trimmed. ``now``: monotonic s.
+        """
+        from simstack import heap
+
+        now = time.monotonic() if now is None else now
+        busy, trimmed = self._busy_at, self._trimmed_at
+        if busy <= trimmed or (now - busy < self.TRIM_IDLE_S and now - trimmed < self.TRIM_EVERY_S):
+            return False
+        self._trimmed_at = now
+        heap.trim()
+        return True
 
     def stop(self) -> None:
         self._stop.set()
@@ -481,19 +542,19 @@ class Service:
     def close(self) -> None:
         now = time.monotonic()  # one grace period for all workers, not one each: the same start, reaped at once
         with self._lock:
-            runs = [r for r in self.runs.values() if r.state == "running" and r.proc is not None]
-            for r in runs:
+            runs = [(r, r.proc, r.watcher) for r in self.runs.values() if r.state == "running" and r.proc is not None]
+            for r, _, _ in runs:
                 if not r.cancel_requested:
                     self._ask_to_cancel(r, at=now)
-        reapers = [threading.Thread(target=self._reap, args=(r,), daemon=True) for r in runs]
+        reapers = [threading.Thread(target=self._reap, args=(r, proc), daemon=True) for r, proc, _ in runs]
         for t in reapers:
             t.start()
         for t in reapers:
             t.join()
-        for r in runs:  # every run's end recorded and logged before the service goes
-            r.proc.wait()
-            if r.watcher is not None:
-                r.watcher.join(_WORKER_CEILING_S)
+        for _, proc, watcher in runs:  # every run's end recorded and logged before the service goes
+            proc.wait()
+            if watcher is not None:
+                watcher.join(_WORKER_CEILING_S)
         for q in self._queryables:
             q.undeclare()
         if self.session is not None:
@@ -520,35 +581,61 @@ class _RateLimit:
     """Token buckets: per client (best effort: keyed by the id a client declares) and for the service as a whole.
 
     The whole-service bucket is the hard guarantee -- a client that lies about
-    its id still cannot submit faster than ``total_per_min``.
+    its id still cannot submit faster than ``total_per_min``. A client's
+    bucket is per-session state: once it has refilled to its burst it says
+    nothing a missing bucket would not, so it is dropped (every fresh session
+    has a new id; without this the table grows with every session ever seen).
     """
+
+    #: client buckets kept before the full ones are first swept out (then: twice what a sweep left)
+    SWEEP_AT = 256
+    #: hard cap: a flood of distinct ids that are all still draining resets the client buckets
+    MAX_CLIENTS = 10_000
 
     def __init__(self, client_per_min: float, total_per_min: float):
         self.client_rate, self.total_rate = client_per_min / 60.0, total_per_min / 60.0
         self.client_burst, self.total_burst = max(1.0, client_per_min), max(1.0, total_per_min)  # a minute's worth
+        self._total = (self.total_burst, time.monotonic())
         self._buckets: dict[str, tuple[float, float]] = {}
+        self._sweep_at = self.SWEEP_AT
         self._lock = threading.Lock()
 
-    def _take(self, key: str, rate: float, burst: float, now: float) -> bool:
-        level, t = self._buckets.get(key, (burst, now))
-        level = min(burst, level + (now - t) * rate)
-        if level < 1.0:
-            self._buckets[key] = (level, now)
-            return False
-        self._buckets[key] = (level - 1.0, now)
-        return True
+    @staticmethod
+    def _level(bucket: tuple[float, float], rate: float, burst: float, now: float) -> float:
+        level, t = bucket
+        return min(burst, level + max(0.0, now - t) * rate)
 
-    def take(self, client: str) -> None:
-        now = time.monotonic()
+    def _sweep(self, now: float) -> None:
+        self._buckets = {k: b for k, b in self._buckets.items()
+                         if self._level(b, self.client_rate, self.client_burst, now) < self.client_burst}
+        if len(self._buckets) > self.MAX_CLIENTS:
+            self._buckets.clear()
+        self._sweep_at = max(self.SWEEP_AT, 2 * len(self._buckets))  # many draining clients: sweep less often
+
+    def clients(self) -> int:
+        """Client buckets held now (the per-session state of the rate limit)."""
+        return len(self._buckets)
+
+    def take(self, client: str, now: float | None = None) -> None:
+        """One submission from ``client``; SubmissionError 'busy' when a bucket is empty. ``now``: monotonic s."""
+        now = time.monotonic() if now is None else now
         with self._lock:
-            if len(self._buckets) > 10_000:
-                self._buckets.clear()
-            if not self._take("\0all", self.total_rate, self.total_burst, now):
+            if len(self._buckets) >= self._sweep_at:
+                self._sweep(now)
+            total = self._level(self._total, self.total_rate, self.total_burst, now)
+            if total < 1.0:
+                self._total = (total, now)
                 raise SubmissionError("busy: the service takes at most "
                                       f"{self.total_rate * 60:g} submissions a minute; try again shortly")
-            if not self._take(client, self.client_rate, self.client_burst, now):
+            level = self._level(self._buckets.get(client, (self.client_burst, now)), self.client_rate,
+                                self.client_burst, now)
+            if level < 1.0:
+                self._total = (total, now)
+                self._buckets[client] = (level, now)
                 raise SubmissionError(f"busy: at most {self.client_rate * 60:g} submissions a minute "
                                       "from one client; try again shortly")
+            self._total = (total - 1.0, now)
+            self._buckets[client] = (level - 1.0, now)
 
 
 def _local_endpoint(ep: str) -> str:
@@ -588,7 +675,7 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
             for k in ("mode", "connect/endpoints", "scouting/multicast/enabled"):
                 base.insert_json5(k, conf.get_json(k))
             conf = base
-        session = open_config(conf, what=f"client of {list(connect)}")
+        session = open_config(conf, what=f"client of {list(connect)}", credentials=config)
     if only_router is None:
         only_router = own
     try:
@@ -618,13 +705,9 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
 
 def zenoh_config_file(path: str | os.PathLike):
     """A ``zenoh.Config`` from a JSON5 file, or ValueError naming the file."""
-    import zenoh
+    from .zsession import config_file
 
-    try:
-        return zenoh.Config.from_file(str(path))
-    except Exception as e:  # zenoh.ZError: a syntax error, an unknown key
-        msg = str(e).strip().split("\n")[0] if str(e).strip() else type(e).__name__
-        raise ValueError(f"{path}: not a Zenoh configuration: {msg}") from None
+    return config_file(path)
 
 
 def submit(mission: str, mafiles: Mapping[str, str] | None = None, name: str = "mission", *,
@@ -658,7 +741,8 @@ def run_cli(args) -> int:
         svc = Service(args.listen or [DEFAULT_LISTEN], args.connect or (), workers=args.workers,
                       max_bytes=args.max_bytes, max_hours=args.max_hours, logs_dir=args.logs, config=args.config,
                       max_queued=args.max_queued, client_rate_per_min=args.rate,
-                      total_rate_per_min=4 * args.rate, grace_s=args.grace, executor=executor)
+                      total_rate_per_min=4 * args.rate, grace_s=args.grace, executor=executor,
+                      max_runs_kept=args.keep_runs)
     except ValueError as e:
         raise UserError(str(e)) from None
 
@@ -677,6 +761,9 @@ def run_cli(args) -> int:
 
 
 def register(sub) -> None:
+    from simstack.limits import (GRACE_S, KEPT_RUNS, MAX_HOURS, QUEUED_RUNS, SUBMISSION_BYTES, SUBMISSIONS_PER_MIN,
+                                 WORKERS, arg)
+
     p = sub.add_parser(
         "serve", help="a service on Zenoh that flies submitted missions (submit / status / cancel)",
         description=(f"Fly missions submitted over Zenoh. Queryables: {SUBMIT_KEY} (JSON: mission, mafiles, name, "
@@ -686,20 +773,22 @@ def register(sub) -> None:
                    help=f"Zenoh endpoint to listen on (repeatable; default {DEFAULT_LISTEN}; "
                         "tcp/0.0.0.0:7447 to accept other machines)")
     p.add_argument("--connect", action="append", metavar="ENDPOINT", help="Zenoh router/peer to connect to (repeatable)")
-    p.add_argument("--workers", type=int, default=2, help="runs flying at once (default: %(default)s)")
-    p.add_argument("--max-bytes", type=int, default=1_000_000, help="largest submission accepted (default: %(default)s)")
-    p.add_argument("--max-hours", type=float, default=240.0, help="longest mission flown, hours (default: %(default)s)")
+    p.add_argument("--workers", type=arg(WORKERS, integer=True), default=2, help="runs flying at once (default: %(default)s)")
+    p.add_argument("--max-bytes", type=arg(SUBMISSION_BYTES, integer=True), default=1_000_000, help="largest submission accepted (default: %(default)s)")
+    p.add_argument("--max-hours", type=arg(MAX_HOURS), default=240.0, help="longest mission flown, hours (default: %(default)s)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="fly the runs as tasks on this Dask scheduler (tcp://HOST:8786) instead of local processes")
     p.add_argument("--logs", default="logs/serve", help="directory for the runs' MCAP logs (default: %(default)s)")
     p.add_argument("--config", default=None, metavar="FILE",
                    help="JSON5 Zenoh configuration: access control, user/password authentication, TLS "
                         "(docs/security.md; default: none, loopback only)")
-    p.add_argument("--max-queued", type=int, default=16, help="runs waiting for a worker before submissions "
+    p.add_argument("--max-queued", type=arg(QUEUED_RUNS, integer=True), default=16, help="runs waiting for a worker before submissions "
                    "are answered 'busy' (default: %(default)s)")
-    p.add_argument("--rate", type=float, default=30.0, help="submissions a minute one client may make "
+    p.add_argument("--rate", type=arg(SUBMISSIONS_PER_MIN), default=30.0, help="submissions a minute one client may make "
                    "(default: %(default)s; the service as a whole takes 4x that)")
-    p.add_argument("--grace", type=float, default=5.0, help="seconds a cancelled run has to answer the cancel "
+    p.add_argument("--keep-runs", type=arg(KEPT_RUNS, integer=True), default=1000, help="finished runs whose record "
+                   "(state, summary, error) status still answers; the oldest is dropped (default: %(default)s)")
+    p.add_argument("--grace", type=arg(GRACE_S), default=5.0, help="seconds a cancelled run has to answer the cancel "
                    "before it is killed (a run that answered closes its logs however long a loaded machine takes, "
                    "up to 120 s); shutdown gives all runs one grace period together (default: %(default)s)")
     p.set_defaults(func=run_cli)

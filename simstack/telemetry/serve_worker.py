@@ -82,6 +82,7 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     from drivers.vehicle import comet, paper_glider
     from simstack import limits
     from simstack.control.mission_file import parse_mission_text
+    from simstack.control.sensor_ranges import check_settings
     from simstack.control.sim_settings import simulator_settings
     from simstack.control.vocabulary import sensor_vocabulary
     from simstack.geo import PAPER_ORIGIN, LocalFrame
@@ -91,18 +92,14 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
     mission = parse_mission_text(spec["mission"], spec.get("mafiles") or {}, name=spec["name"],
                                  known_sensors=sensor_vocabulary())
     sim = simulator_settings(mission)  # the shoebox simulator's s_ settings; the options override them
-    origin = opts.get("origin")
-    where = "options.origin (--origin)"
-    if origin is None and sim.start is not None:
-        origin, where = sim.start, "the mission's s_ini_lat / s_ini_lon"
-    if origin is None:
-        start = limits.mission_start(mission)  # as simstack run: the first waypoint of the first goto_list
-        if start is not None:
-            origin, where = start[:2], start[2]
-    if origin is None:
-        origin = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg)
-    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, mission, settings_of(opts),
-                     (float(origin[0]), float(origin[1]), where), label=limits.service_label)
+    # as simstack run: the option, s_ini_lat / s_ini_lon, the first waypoint of the first goto_list
+    start = limits.run_origin(opts.get("origin"), "options.origin (--origin)", sim, mission)
+    if start is None:
+        start = (PAPER_ORIGIN.lat0_deg, PAPER_ORIGIN.lon0_deg, "the default start", "the default start")
+    limits.check_run({k: opts.get(k) for k in limits.RUN_OPTIONS}, label=limits.service_label)
+    check_settings(settings_of(opts), mission)  # as simstack run: each sensor: line at file:line
+    limits.check_run({}, start)
+    origin = start[:2]
     frame = LocalFrame(float(origin[0]), float(origin[1]))
     field_spec = opts.get("field")
     if field_spec is None and sim.current_east_north() is not None:
@@ -123,6 +120,21 @@ def build_run(spec: Mapping[str, Any]) -> dict[str, Any]:
                       water_depth_m=depth)
     vehicle = {"comet": comet, "paper": paper_glider}[opts.get("vehicle", "comet")]()
     return {"mission": mission, "vehicle": vehicle, "environment": env, "start": StartState(x_m=0.0, y_m=0.0)}
+
+
+#: the smallest submission build_run takes (a mission of one sensor: line, every option at its default)
+_PRELOAD = {"mission": "sensor: u_cycle_time(s) 4\n", "name": "preload", "options": {}}
+
+
+def preload() -> None:
+    """Check a minimal submission once: loads the flight software the submission check needs.
+
+    The service calls this at start, so a broken install fails there and not
+    at the first submission, and the service's memory at start is its
+    working set (numpy, drivers, the parser: ~16 MB that the first check
+    would otherwise add).
+    """
+    build_run(_PRELOAD)
 
 
 def main() -> int:
