@@ -6,6 +6,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -30,10 +31,13 @@ def service(tmp_path_factory):
     )
     line = proc.stderr.readline().decode()
     assert "listening on" in line, line
+    # read the service's stderr all the time: a full pipe would block its next log line
+    drain = threading.Thread(target=lambda: [None for _ in proc.stderr], daemon=True)
+    drain.start()
     yield ep, tmp
     proc.send_signal(signal.SIGTERM)
     try:
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=300) == 0  # a ceiling: the service gives a closing run up to 120 s
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -48,7 +52,7 @@ def test_submit_streams_logs_and_reports(service):
     mi, ma = _mission()
     lis = subprocess.Popen(
         [sys.executable, "-m", "simstack", "listen", "simstack/srv1/state", "--connect", ep, "--quiet",
-         "--jsonl", str(tmp / "srv1.jsonl"), "--timeout", "40", "--count", "999999"],
+         "--jsonl", str(tmp / "srv1.jsonl"), "--timeout", "120", "--count", "999999"],
         stderr=subprocess.PIPE, env=env(), cwd=tmp,
     )
     try:
@@ -57,7 +61,7 @@ def test_submit_streams_logs_and_reports(service):
                          options={"max_hours": 1.0, "speed": 4000, "water_depth_m": 45, "origin": [54.3161, 7.4098]})
         assert r["ok"] and r["glider"] == "srv1" and r["keys"]["state"] == "simstack/srv1/state", r
         done = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] not in ("queued", "running") else None)(
-            serve.status(r["run"], connect=[ep])), timeout=40, step=0.2)
+            serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)
         run = done["runs"][0]
         assert run["state"] == "done", run
         assert run["summary"]["mission"] == "nsb3" and abs(run["summary"]["mission_hours"] - 1.0) < 0.01
@@ -65,7 +69,7 @@ def test_submit_streams_logs_and_reports(service):
         assert log.complete
         logged = [m.data for m in log.messages if m.topic == "simstack/srv1/state"]
         assert "nsb3.mi" in log.attachments and "mafiles/goto_l10.ma" in log.attachments
-        wait_for(lambda: (tmp / "srv1.jsonl").exists() and sum(1 for _ in open(tmp / "srv1.jsonl")) >= len(logged), timeout=20)
+        wait_for(lambda: (tmp / "srv1.jsonl").exists() and sum(1 for _ in open(tmp / "srv1.jsonl")) >= len(logged), timeout=120)
     finally:
         lis.kill()
         lis.wait()
@@ -80,12 +84,14 @@ def test_cancel_a_running_mission(service):
     mi, ma = _mission()
     r = serve.submit(mi, ma, "nsb3", connect=[ep], options={"max_hours": 200, "speed": 500, "water_depth_m": 45})
     assert r["ok"], r
-    wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles", 0) > 5, step=0.2)
+    wait_for(lambda: (serve.status(r["run"], connect=[ep])["runs"][0]["progress"] or {}).get("cycles", 0) > 5, timeout=120, step=0.2)
     c = serve.cancel(r["run"], connect=[ep])
     assert c["ok"] and c["run"] == r["run"]
     s = wait_for(lambda: (lambda s: s if s["runs"][0]["state"] != "running" else None)(
-        serve.status(r["run"], connect=[ep])), timeout=30, step=0.2)["runs"][0]
-    assert s["state"] == "cancelled" and s["summary"]["end_reason"] == "cancelled"
+        serve.status(r["run"], connect=[ep])), timeout=120, step=0.2)["runs"][0]
+    # a loaded machine may take longer than the service's grace period to close the log: the worker
+    # answered the cancel, so it is not killed for it (on main: killed -9, "failed")
+    assert s["state"] == "cancelled" and s["error"] is None and s["summary"]["end_reason"] == "cancelled", s
     assert s["summary"]["mission_hours"] < 200
     assert read_log(s["mcap"]).complete  # the log of a cancelled run is closed properly
 
@@ -116,7 +122,7 @@ def test_unknown_run_is_an_error(service):
 
 def test_serve_refuses_a_listen_endpoint_without_a_port():
     res = subprocess.run([sys.executable, "-m", "simstack", "serve", "--listen", "tcp/127.0.0.1:0"],
-                         capture_output=True, text=True, env=env(), timeout=30)
+                         capture_output=True, text=True, env=env(), timeout=300)
     assert res.returncode == 2 and "needs a fixed tcp/HOST:PORT" in res.stderr
 
 
@@ -137,3 +143,25 @@ def test_a_served_mission_is_read_as_the_cli_reads_it(tmp_path):
     run2 = build_run({"mission": mi, "mafiles": mafiles, "name": "nsb3",
                       "options": {"water_depth_m": 60.0, "origin": [54.0, 7.0]}})  # options override
     assert run2["environment"].water_depth_at(0.0, 0.0) == 60.0 and run2["environment"].frame.lat0_deg == 54.0
+
+
+def test_a_query_nobody_answers_in_time_is_a_clear_error_not_a_traceback():
+    """Zenoh's own reply to a query that timed out is the text "Timeout", not JSON: the client says
+    there was no reply (on main: JSONDecodeError, seen when a loaded service took > 10 s to check a
+    submission). A queryable that never answers stands in for the slow service."""
+    import zenoh
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    c = zenoh.Config()
+    c.insert_json5("mode", '"router"')
+    c.insert_json5("listen/endpoints", json.dumps([ep]))
+    c.insert_json5("scouting/multicast/enabled", "false")
+    router = zenoh.open(c)
+    held = []
+    q = router.declare_queryable(serve.STATUS_KEY, held.append)  # keeps the query, never replies
+    try:
+        r = serve.status(connect=[ep], timeout_s=0.5)
+    finally:
+        q.undeclare()
+        router.close()
+    assert r["ok"] is False and "no reply from simstack/serve/status" in r["error"], r

@@ -59,6 +59,10 @@ _OPTIONS = {
     "mcap": "true (default) or false: write the MCAP log",
 }
 _SUBMIT_FIELDS = ("mission", "mafiles", "name", "glider", "options")
+#: wall s a worker gets to start reading its stdin (a fresh interpreter on a loaded machine can take
+#: many seconds), and a worker that answered a cancel gets to close its logs (its telemetry gives
+#: the log writer TelemetryObserver.close_timeout_s, 60 s, before killing it) -- ceilings, not waits
+_WORKER_CEILING_S = 120.0
 _RUN_ID = re.compile(r"^r[0-9]{1,9}$")
 
 
@@ -167,6 +171,11 @@ class Run:
     error: str | None = None
     proc: subprocess.Popen | None = None
     cancel_requested: bool = False
+    cancel_t: float | None = None  # monotonic s the cancel was sent
+    hello_t: float | None = None  # monotonic s the worker said it reads its stdin
+    answered: bool = False  # the worker heard the cancel (it is stopping and closing its logs)
+    killed: bool = False  # the service killed the worker (it did not end after a cancel)
+    watcher: threading.Thread | None = None  # reads the worker's lines, records (and logs) its end
 
     def retire(self) -> None:
         """A finished run keeps its record (state, times, progress, summary, error) and nothing else.
@@ -350,21 +359,46 @@ class Service:
             if run.state == "queued":
                 run.state, run.ended = "cancelled", time.time()
                 run.retire()
-            elif run.state == "running" and run.proc is not None:
-                run.cancel_requested = True
-                self._ask_to_cancel(run.proc)
+            elif run.state == "running" and run.proc is not None and not run.cancel_requested:
+                self._ask_to_cancel(run)
+                threading.Thread(target=self._reap, args=(run, run.proc), daemon=True).start()
             return {"ok": True, **run.public()}
 
-    def _ask_to_cancel(self, proc: subprocess.Popen) -> None:
-        """Tell a worker to stop; kill it if it has not ended after the grace period."""
+    def _ask_to_cancel(self, run: Run, at: float | None = None) -> None:
+        """Tell a worker to stop (``at``: the monotonic s the grace period counts from)."""
+        run.cancel_requested = True
+        run.cancel_t = time.monotonic() if at is None else at
         try:
-            proc.stdin.write(b"cancel\n")
-            proc.stdin.flush()
+            run.proc.stdin.write(b"cancel\n")
+            run.proc.stdin.flush()
         except (OSError, ValueError):
             pass
-        t = threading.Timer(self.grace_s, lambda: proc.poll() is None and proc.kill())
-        t.daemon = True
-        t.start()
+
+    def _reap(self, run: Run, proc: Any) -> None:
+        """Kill a cancelled worker that is hung, never one that is slow.
+
+        Hung: it has not answered the cancel ``grace_s`` after it could first
+        read it (its ``hello``: a worker still starting on a loaded machine has
+        not read the cancel yet), or it answered and has not ended
+        ``_WORKER_CEILING_S`` later. A worker that answered is closing its logs:
+        killing it then would cut its MCAP short for nothing. ``proc``: the
+        worker's process, taken under the lock (a run that ends is retired: its
+        ``proc`` becomes None)."""
+        asked = run.cancel_t or time.monotonic()
+
+        def ended() -> bool:
+            return proc.poll() is not None
+
+        ok = _until(lambda: ended() or run.hello_t is not None, asked + _WORKER_CEILING_S)
+        ok = ok and _until(lambda: ended() or run.answered, max(asked, run.hello_t or asked) + self.grace_s)
+        ok = ok and _until(ended, time.monotonic() + _WORKER_CEILING_S)
+        if not ok and not ended():
+            with self._lock:
+                run.killed = True
+            proc.kill()  # first: the log line after it may block on a full stderr
+            _log_line(f"kill {run.run}: {run.glider}: " + ("it did not answer the cancel within the grace period "
+                      f"({self.grace_s:g} s)" if not run.answered else
+                      f"it answered the cancel but had not ended {_WORKER_CEILING_S:g} s later"))
 
     def _new_run_id(self) -> str:
         """``r<N>``, unique across restarts: claimed with O_EXCL as ``<logs>/.runs/r<N>``."""
@@ -423,7 +457,8 @@ class Service:
             run.proc = self.executor.start(job)
             run.state, run.started = "running", time.time()
             run.spec = {k: v for k, v in run.spec.items() if k not in ("mission", "mafiles")}
-            threading.Thread(target=self._watch, args=(run,), daemon=True).start()
+            run.watcher = threading.Thread(target=self._watch, args=(run,), daemon=True)
+            run.watcher.start()
             return
         run.proc = subprocess.Popen([sys.executable, "-m", "simstack.telemetry.serve_worker"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
@@ -432,7 +467,8 @@ class Service:
         run.state, run.started = "running", time.time()
         # the worker has the texts now: the service keeps no mission text (memory returns after runs)
         run.spec = {k: v for k, v in run.spec.items() if k not in ("mission", "mafiles")}
-        threading.Thread(target=self._watch, args=(run,), daemon=True).start()
+        run.watcher = threading.Thread(target=self._watch, args=(run,), daemon=True)
+        run.watcher.start()
 
     def _watch(self, run: Run) -> None:
         result = None
@@ -441,17 +477,25 @@ class Service:
                 msg = json.loads(line)
             except ValueError:
                 continue
+            if not isinstance(msg, dict):
+                continue
             with self._lock:
                 if "progress" in msg:
                     run.progress = msg["progress"]
+                elif "hello" in msg:
+                    run.hello_t = time.monotonic()
+                elif "cancelling" in msg:
+                    run.answered = True
                 elif "result" in msg:
                     result = msg["result"]
         rc = run.proc.wait()
         with self._lock:
-            if result is None:
+            if result is None and run.killed:  # cancelled, it hung: the service killed it
+                run.state, run.error = "cancelled", "killed: the worker did not end after the cancel (its log may be incomplete)"
+            elif result is None:
                 run.state, run.error = "failed", f"worker exited with code {rc} and no result"
-            else:
-                run.state = "cancelled" if run.cancel_requested and result.get("state") != "failed" else result.get("state", "failed")
+            else:  # the worker's own word: a cancel that came as the mission ended leaves it done
+                run.state = result.get("state", "failed")
                 run.summary = result.get("summary")
                 run.error = result.get("error")
             run.ended, self._busy_at = time.time(), time.monotonic()
@@ -496,30 +540,36 @@ class Service:
         self._stop.set()
 
     def close(self) -> None:
+        now = time.monotonic()  # one grace period for all workers, not one each: the same start, reaped at once
         with self._lock:
-            procs = [r.proc for r in self.runs.values() if r.state == "running" and r.proc is not None]
-            for r in self.runs.values():
-                if r.state == "running":
-                    r.cancel_requested = True
-        for p in procs:
-            try:
-                p.stdin.write(b"cancel\n")
-                p.stdin.flush()
-            except (OSError, ValueError):
-                pass
-        deadline = time.monotonic() + self.grace_s  # one grace period for all workers, not one each
-        for p in procs:
-            try:
-                p.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+            runs = [(r, r.proc, r.watcher) for r in self.runs.values() if r.state == "running" and r.proc is not None]
+            for r, _, _ in runs:
+                if not r.cancel_requested:
+                    self._ask_to_cancel(r, at=now)
+        reapers = [threading.Thread(target=self._reap, args=(r, proc), daemon=True) for r, proc, _ in runs]
+        for t in reapers:
+            t.start()
+        for t in reapers:
+            t.join()
+        for _, proc, watcher in runs:  # every run's end recorded and logged before the service goes
+            proc.wait()
+            if watcher is not None:
+                watcher.join(_WORKER_CEILING_S)
         for q in self._queryables:
             q.undeclare()
         if self.session is not None:
             self.session.close()
         if self.executor is not None:
             self.executor.close()
+
+
+def _until(pred, deadline: float, step_s: float = 0.05) -> bool:
+    """Poll ``pred`` until it is true (True) or ``deadline`` (monotonic s) passes (False)."""
+    while not pred():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(step_s)
+    return True
 
 
 def _log_line(msg: str) -> None:
@@ -602,7 +652,7 @@ def _local_endpoint(ep: str) -> str:
 # ---------------------------------------------------------------------------- client
 
 def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Sequence[str] = (DEFAULT_LISTEN,),
-            timeout_s: float = 10.0, session: Any = None, config: str | os.PathLike | None = None,
+            timeout_s: float = 60.0, session: Any = None, config: str | os.PathLike | None = None,
             only_router: bool | None = None) -> dict[str, Any]:
     """Ask the service; returns its JSON reply (``ok`` False with ``error`` for an error reply).
 
@@ -611,6 +661,9 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
     this call opens its own client session): accept a reply only from the
     router the session is connected to -- ``simstack serve`` *is* that router,
     so a reply from any other session on it is an impostor's and is ignored.
+    ``timeout_s``: a ceiling, not a wait (a missing service answers at once with
+    no reply); a submission is checked before the reply, which on a loaded
+    machine can take many seconds.
     """
     from .zsession import make_config, open_config
 
@@ -633,13 +686,18 @@ def request(key: str, payload: Mapping[str, Any] | bytes | None, *, connect: Seq
 
         # no consolidation: a reply from an impostor must not stand in for the service's (same key)
         for reply in session.get(key, payload=data, timeout=timeout_s, consolidation=zenoh.ConsolidationMode.NONE):
-            if trusted is not None and str(reply.replier_id.zid) not in trusted:
+            if reply.ok is None and reply.replier_id is None:  # Zenoh's own "Timeout": no answer in time
+                break
+            if trusted is not None and (reply.replier_id is None or str(reply.replier_id.zid) not in trusted):
                 ignored += 1  # another session answering on the service's key: not the service
                 continue
             res = reply.ok if reply.ok is not None else reply.err
-            return json.loads(res.payload.to_bytes())
+            try:
+                return json.loads(res.payload.to_bytes())
+            except ValueError:  # Zenoh's own error reply (the router's "Timeout"): no answer in time
+                break
         extra = f"; ignored {ignored} reply(ies) from sessions that are not the service" if ignored else ""
-        return {"ok": False, "error": f"no reply from {key} within {timeout_s} s (is simstack serve running?){extra}"}
+        return {"ok": False, "error": f"no reply from {key} (waited up to {timeout_s:g} s; is simstack serve running?){extra}"}
     finally:
         if own:
             session.close()
@@ -730,6 +788,7 @@ def register(sub) -> None:
                    "(default: %(default)s; the service as a whole takes 4x that)")
     p.add_argument("--keep-runs", type=arg(KEPT_RUNS, integer=True), default=1000, help="finished runs whose record "
                    "(state, summary, error) status still answers; the oldest is dropped (default: %(default)s)")
-    p.add_argument("--grace", type=arg(GRACE_S), default=5.0, help="seconds a cancelled run has to end before it is "
-                   "killed; shutdown waits this long in all (default: %(default)s)")
+    p.add_argument("--grace", type=arg(GRACE_S), default=5.0, help="seconds a cancelled run has to answer the cancel "
+                   "before it is killed (a run that answered closes its logs however long a loaded machine takes, "
+                   "up to 120 s); shutdown gives all runs one grace period together (default: %(default)s)")
     p.set_defaults(func=run_cli)
