@@ -122,7 +122,7 @@ def glider_speed(runs: int) -> None:
     import subprocess
     import tempfile
 
-    from simstack.planner.field_plan import plan_on_field
+    from simstack.guidance.field_mission import plan_on_field
 
     out = Path(tempfile.mkdtemp(prefix="gridded_bench_"))
     plan_on_field(str(HATTERAS), *ROUTE, out_dir=out, grid_km=3.0, sectors=2)

@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 
 from simstack.cli import main
 from simstack.ocean import open_currents
-from simstack.planner.field_plan import plan_on_field
+from simstack.guidance.field_mission import plan_on_field
 
 DATA = Path(__file__).parent / "data" / "currents"
 HATTERAS = DATA / "hycom_glby0.08_expt93.0_2019030712_t003_uv3z_capehatteras.nc"

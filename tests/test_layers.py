@@ -38,9 +38,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 
 #: Arrows up the list not yet turned (issue 24), each with where it goes; the test fails once one is gone
 #: too, so this list only shrinks.
-NOT_YET: dict[tuple[str, str], str] = {
-    ("simstack.planner.field_plan", "simstack.guidance.lists"): "plan --field writes the DR list itself",
-}
+NOT_YET: dict[tuple[str, str], str] = {}
 
 
 def modules() -> dict[str, Path]:

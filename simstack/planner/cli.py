@@ -134,7 +134,7 @@ def _run_field(args: argparse.Namespace) -> int:
     """``simstack plan --field FILE --start --goal --start-time``: plan, write path / DR list / .ma."""
     from simstack.planner.astar import NoPathError
     from simstack.geo import parse_latlon
-    from simstack.planner.field_plan import plan_on_field
+    from simstack.guidance.field_mission import plan_on_field
     from simstack.tactics import PAPER_TABLE11, Tactics
 
     for opt in ("start", "goal", "start_time"):

@@ -1,57 +1,24 @@
-"""Plan on a current file without a scenario: ``simstack plan --field FILE --start LAT,LON --goal LAT,LON``.
+"""The scenario of a plan on a current file: ``simstack plan --field FILE --start LAT,LON --goal LAT,LON``.
 
 Why its own module: a pilot with a fresh forecast has no scenario file --
 only the file, where the glider is, where it must go and when it leaves. This
 builds the scenario from those (the local frame at the start, the area the
-grid covers, land and too-shallow water as obstacles), plans it with A*TVE
-and writes what the glider needs: ``path.csv`` (the planned path),
-``dr_list.csv`` (the OPT dead-reckoning waypoint list, which
-``simstack run`` flies from the plan's start) and ``goto_l10.ma`` (the same
-list as a Slocum ``goto_list`` behaviour file).
+grid covers, land and too-shallow water as obstacles) under the scenarios'
+vertex cap; :mod:`simstack.guidance.field_mission` plans it and writes what
+the glider needs.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from simstack.errors import UserError
 from simstack.geo import LocalFrame
 from simstack.limits import GRID_VERTICES
 from simstack.planner.graph import grid_shape, vertex_count_text, vertices_within_cap
-from simstack.planner.plan import ScenarioPlan, plan_scenario
 from simstack.planner.scenario import Scenario
 from simstack.tactics import PAPER_TABLE11, Tactics
-
-
-@dataclass
-class FieldPlan:
-    """A plan on a current file: the plan, its frame, field and the files written."""
-
-    plan: ScenarioPlan
-    frame: LocalFrame
-    field: object
-    start: tuple[float, float]
-    goal: tuple[float, float]
-    files: dict
-
-    def to_dict(self) -> dict:
-        d = self.plan.to_dict()
-        d["start"] = [self.start[0], self.start[1]]
-        d["goal"] = [self.goal[0], self.goal[1]]
-        for which in ("unsmoothed", "smoothed"):
-            p = getattr(self.plan, which)
-            if p is None:
-                continue
-            lat, lon = self.frame.to_latlon(p.xy_m[:, 0], p.xy_m[:, 1])
-            d[which]["path_lat_lon"] = [[float(a), float(b), float(t)] for a, b, t in zip(lat, lon, p.t_s)]
-        d["field"] = {"files": list(self.field.sources), "epoch": str(self.field.epoch) + "Z",
-                      "start_time_s": self.plan.scenario.start_time_s}
-        d["outputs"] = {k: str(v) for k, v in self.files.items()}
-        return d
 
 
 def _aligned(lo: float, hi: float, grid: float) -> tuple[float, float]:
@@ -129,45 +96,3 @@ def field_scenario(field_spec, start: tuple[float, float], goal: tuple[float, fl
                   current={"model": "file", "file": list(field.sources), "min_water_depth_m": mwd},
                   tactics=tac, start_time_s=t0, start_m=(0.0, 0.0), goal_m=(gx, gy), origin=frame, smooth=smooth)
     return sc, field
-
-
-def plan_on_field(field_spec, start, goal, start_time, out_dir: str | Path | None = "logs/plan", **kw) -> FieldPlan:
-    """Plan, then write ``path.csv``, ``dr_list.csv`` and ``goto_l10.ma`` into ``out_dir`` (None: write nothing).
-
-    Raises ``simstack.planner.astar.NoPathError`` if the goal cannot be reached."""
-    from simstack.guidance.lists import create_dr_list, goto_list_ma
-
-    from simstack.planner.astar import NoPathError
-
-    sc, field = field_scenario(field_spec, start, goal, start_time, **kw)
-    try:
-        res = plan_scenario(sc)
-    except NoPathError as e:
-        if field.steady:
-            raise
-        end = field.datetime(field.time_span_s[1])
-        raise NoPathError(f"{e}; or the route takes longer than the field's data, which ends at {end} UTC "
-                          f"({(field.time_span_s[1] - sc.start_time_s) / 3600.0:.1f} h after the start)") from None
-    files: dict = {}
-    if out_dir is not None:
-        out = Path(out_dir)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise UserError(f"cannot create {out}: {e.strerror}") from None
-        pp = res.to_planned_path("smoothed" if res.smoothed is not None else "unsmoothed")
-        pp.meta.update(origin_lat_deg=repr(start[0]), origin_lon_deg=repr(start[1]),
-                       field=",".join(field.sources), field_epoch=str(field.epoch) + "Z")
-        files["path"] = out / "path.csv"
-        pp.write(files["path"])
-        dr = create_dr_list(sc.make_field(), pp, sc.tactics, "OPT", origin=sc.origin)
-        dr.meta["field"] = ",".join(field.sources)
-        dr.meta["path_file"] = "path.csv"
-        files["dr_list"] = out / "dr_list.csv"
-        files["ma"] = out / "goto_l10.ma"
-        try:
-            files["dr_list"].write_text(dr.to_csv(), encoding="utf-8")
-            files["ma"].write_text(goto_list_ma(dr, sc.origin), encoding="utf-8")
-        except OSError as e:
-            raise UserError(f"cannot write into {out}: {e.strerror}") from None
-    return FieldPlan(res, sc.origin, field, tuple(start), tuple(goal), files)
