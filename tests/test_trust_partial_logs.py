@@ -145,7 +145,7 @@ def test_a_log_stopped_by_a_failed_write_stays_readable(tmp_path):
     for k in range(20_000):
         log.add(cid, 10**9 * k, b'{"cycle":%d,"pad":"%s"}' % (k, b"%x" % (k * 2654435761 % 2**32) * 8))
     log.close()
-    assert len(seen) == 1 and f"MCAP log {path}: No space left on device (errno 28)" in seen[0], seen
+    assert len(seen) == 1 and f"MCAP log {path}: No space left on device (ENOSPC)" in seen[0], seen
     with open(path, "rb") as fh:
         cycles = [json.loads(m.data)["cycle"] for _, _, m in make_reader(fh).iter_messages()]
     assert 100 < len(cycles) < 20_000 and cycles == list(range(len(cycles)))

@@ -31,6 +31,7 @@ from simstack.dinkum.dbd import WrittenFile, write_dbd
 from simstack.dinkum.names import DinkumName
 from simstack.dinkum.sensor_list import DinkumSensor, SensorList
 from simstack.observer import NullObserver
+from simstack.outfiles import describe_os_error
 
 __all__ = ["DinkumLogger", "table_sensors", "mark_updates", "SET_ON_EVENT"]
 
@@ -303,7 +304,7 @@ class DinkumLogger(NullObserver):
             what = (", ".join(f"{n} {ext}" for ext, n in counts.items()) + f" file(s) of segments {segs[0]}-{segs[-1]},"
                     " each complete") if kept else "no file"
             self.report["error"] = (
-                f"Dinkum log {e.filename or self.dbd_dir or self.dba_dir}: {e.strerror or e} (errno {e.errno}); "
+                f"Dinkum log {e.filename or self.dbd_dir or self.dba_dir}: {describe_os_error(e)}; "
                 f"logging stopped, kept {what}")
             if self._say_errors:
                 print(f"simstack: {self.report['error']}", file=sys.stderr, flush=True)

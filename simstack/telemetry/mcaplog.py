@@ -422,7 +422,9 @@ class McapLog:
             return
         w = self._writer
         kept = f"{w.committed_messages} messages" + (f" up to {utc_text(w.committed_end_time)}" if w.committed_messages else "")
-        self.error = (f"MCAP log {self.path}: {e.strerror or e} (errno {e.errno}); logging stopped, "
+        from simstack.outfiles import describe_os_error
+
+        self.error = (f"MCAP log {self.path}: {describe_os_error(e)}; logging stopped, "
                       f"the file keeps {kept}")
         if self.on_error is not None:
             self.on_error(self.error)
