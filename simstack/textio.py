@@ -12,9 +12,10 @@ the encoding that was expected.
 from __future__ import annotations
 
 import re
+import tomllib
 from pathlib import Path
 
-__all__ = ["split_lines", "read_text", "read_lines", "toml_line", "TextFileError", "BOM"]
+__all__ = ["split_lines", "read_text", "read_lines", "toml_line", "load_toml", "TomlLocator", "TextFileError", "BOM"]
 
 BOM = "\ufeff"
 _EOL = re.compile(r"\r\n|\r|\n")
@@ -95,3 +96,41 @@ def toml_line(lines: list[str], table: str | None, key: str | None, nth: int = 0
         if kre.match(lines[i]):
             return i + 1
     return start + 1 if table is not None else None
+
+
+def load_toml(path: str | Path, error: type[Exception], unreadable: str = "") -> tuple[dict, str]:
+    """The parsed TOML file and its text; an unreadable or malformed file raises ``error``
+    with a one-line ``file:line: not valid TOML: ...`` (the spec files all report the same way).
+
+    ``unreadable``: words put before the reason a file cannot be read (``"cannot read scenario file: "``).
+    """
+    path = Path(path)
+    try:
+        text = read_text(path)
+    except TextFileError as e:
+        raise error(f"{unreadable}{e}") from None
+    try:
+        return tomllib.loads(text), text
+    except tomllib.TOMLDecodeError as e:
+        m = re.search(r"line (\d+)", str(e))
+        line = m.group(1) if m else None
+        if line is None and "end of document" in str(e):  # tomllib names no line there: the last one
+            line = max(1, len(split_lines(text)))
+        where = f"{path}:{line}" if line else str(path)
+        raise error(f"{where}: not valid TOML: {e}") from None
+
+
+class TomlLocator:
+    """Where a key is in a TOML file, so a spec's errors read ``file:line: [table] key: what``."""
+
+    def __init__(self, path: Path, text: str, error: type[Exception]) -> None:
+        self.path, self.text, self.lines, self.error_type = path, text, split_lines(text), error
+
+    def line_of(self, table: str | None, key: str | None, nth: int = 0) -> int | None:
+        return toml_line(self.lines, table, key, nth)
+
+    def error(self, table: str | None, key: str | None, msg: str, nth: int = 0) -> Exception:
+        line = self.line_of(table, key, nth)
+        where = f"{self.path}:{line}" if line else str(self.path)
+        what = (f"[{table}] " if table else "") + (f"{key}: " if key else "")
+        return self.error_type(f"{where}: {what}{msg}")

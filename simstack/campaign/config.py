@@ -56,13 +56,12 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from simstack.errors import UserError
 from simstack.planner.scenario import CURRENT_MODELS, JET_KEYS, Scenario, ScenarioError, load_scenario, make_current
-from simstack.textio import TextFileError, read_text, split_lines, toml_line
+from simstack.textio import TomlLocator, load_toml, read_text
 
 FORMAT = "simstack-campaign-1"
 GUIDANCE = ("straight", "dr-list", "heading-list")
@@ -134,20 +133,7 @@ class CampaignConfig:
     extra: dict = field(default_factory=dict)
 
 
-class _Where:
-    """Lines of the file, to name where a key is."""
-
-    def __init__(self, path: Path, text: str) -> None:
-        self.path, self.lines = path, split_lines(text)
-
-    def line(self, table: str | None, key: str | None, nth: int = 0) -> int | None:
-        return toml_line(self.lines, table, key, nth)
-
-    def error(self, table: str | None, key: str | None, msg: str, nth: int = 0) -> CampaignError:
-        ln = self.line(table, key, nth)
-        where = f"{self.path}:{ln}" if ln else str(self.path)
-        what = (f"[{table}] " if table else "") + (f"{key}: " if key else "")
-        return CampaignError(f"{where}: {what}{msg}")
+_Where = TomlLocator  # errors name file:line [table] key
 
 
 def _num(w: _Where, table: str | None, t: dict, key: str, default=None, *, positive=False, nonneg=False,
@@ -210,15 +196,7 @@ def load_campaign(path: str | Path, data_dir: str | Path | None = None) -> Campa
     campaign file's folder; a resumed campaign's copy reads them where the original did).
     """
     path = Path(path)
-    try:
-        text = read_text(path)
-    except TextFileError as e:
-        raise CampaignError(str(e)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        m = re.search(r"line (\d+)", str(e))
-        raise CampaignError(f"{path}:{m.group(1) if m else '?'}: not valid TOML: {e}") from None
+    data, text = load_toml(path, CampaignError)
     return parse_campaign(data, path, text, Path(data_dir) if data_dir is not None else path.parent)
 
 
@@ -257,74 +235,19 @@ def _model_spec(w: _Where, tn: str, iss: dict, n: int) -> dict:
 
 
 def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = None) -> CampaignConfig:
-    w = _Where(path, text)
+    """Validate a parsed campaign file; one step per table, in the order a reader meets them."""
+    w = _Where(path, text, CampaignError)
     data_dir = path.parent if data_dir is None else data_dir
-    _unknown(w, None, data, {"format", "name", "description", "scenario", "campaign", "forecast", "strategy",
-                             "truth"})
-    fmt = _text(w, None, data, "format", FORMAT)
-    if fmt != FORMAT:
-        raise w.error(None, "format", f"unsupported format {fmt!r}, expected {FORMAT!r}")
-    name = _text(w, None, data, "name", path.stem)
-    if not re.match(r"^[A-Za-z0-9_\-]{1,64}$", name):
-        raise w.error(None, "name", f"must be letters, digits, _ or - (it names files), got {name!r}")
-    description = _text(w, None, data, "description", "")
-
-    # the scenario: a plain relative file name next to this file (no directories up, no absolute paths)
-    sname = _text(w, None, data, "scenario")
-    sp = Path(sname)
-    if sp.is_absolute() or ".." in sp.parts:
-        raise w.error(None, "scenario", f"must be a file next to the campaign file (or below it), got {sname!r}")
-    spath = path.parent / sp
-    if not spath.is_file():
-        raise w.error(None, "scenario", f"no scenario file {spath}")
-    try:
-        scn = load_scenario(spath)
-    except ScenarioError as e:
-        raise CampaignError(f"{path}: scenario {sname}: {e}") from None
-    if scn.dimensionless or scn.origin is None:
-        raise w.error(None, "scenario", f"{sname}: the Glider Simulator needs a dimensional scenario with an [origin]")
-    scenario_text = read_text(spath)
-
-    # [campaign]
-    c = data.get("campaign", {})
-    if not isinstance(c, dict):
-        raise w.error(None, "campaign", "must be a table [campaign]")
+    name, description = _header(w, data, path)
+    scn, scenario_text = _scenario(w, data, path)
+    c = _table(w, data, "campaign")
+    _unknown(w, "campaign", c, {"departure_d", "departure_utc", "start_km", "goal_km", "max_days",
+                                "arrival_radius_km", "surface_every_h", "vehicle", "tactics", "water_depth_m", "path",
+                                "climb_to_m", "dive_to_m"})
+    truth_files = _truth(w, data, data_dir)
+    departure, truth_epoch = _departure(w, c, scn, truth_files)
+    scn = _start_goal(w, c, scn, departure)
     T = "campaign"
-    _unknown(w, T, c, {"departure_d", "departure_utc", "start_km", "goal_km", "max_days", "arrival_radius_km",
-                       "surface_every_h", "vehicle", "tactics", "water_depth_m", "path", "climb_to_m", "dive_to_m"})
-    # [truth]: current files instead of the scenario's [current]
-    tr = data.get("truth", {})
-    if not isinstance(tr, dict):
-        raise w.error(None, "truth", "must be a table [truth]")
-    _unknown(w, "truth", tr, {"files"})
-    truth_files = _files(w, "truth", tr, "files", data_dir) if tr else ()
-    truth_epoch = None
-    if "departure_utc" in c:
-        if not truth_files:
-            raise w.error(T, "departure_utc", "needs a [truth] from files (else give departure_d, field days)")
-        if "departure_d" in c:
-            raise w.error(T, "departure_utc", "give departure_utc or departure_d, not both")
-        from simstack.ocean import cf
-        from simstack.ocean.gridded import CurrentsError
-
-        try:
-            when = cf.parse_iso_time(_text(w, T, c, "departure_utc"))
-        except (CurrentsError, ValueError) as e:
-            raise w.error(T, "departure_utc", f"not an ISO 8601 UTC time: {e}") from None
-        truth_epoch = str(when)
-        departure = 0.0
-    else:
-        departure = _num(w, T, c, "departure_d", scn.start_time_s / DAY_S) * DAY_S
-    start = _pair(w, T, c, "start_km", 1000.0) or scn.start_m
-    goal = _pair(w, T, c, "goal_km", 1000.0) or scn.goal_m
-    for key, p in (("start_km", start), ("goal_km", goal)):
-        if not (scn.x_range_m[0] <= p[0] <= scn.x_range_m[1] and scn.y_range_m[0] <= p[1] <= scn.y_range_m[1]):
-            raise w.error(T, key, f"({p[0] / 1000:g}, {p[1] / 1000:g}) km lies outside the scenario's area "
-                                  f"x {tuple(v / 1000 for v in scn.x_range_m)} km, y "
-                                  f"{tuple(v / 1000 for v in scn.y_range_m)} km")
-    if start == goal:
-        raise w.error(T, "goal_km", "goal equals start")
-    scn = replace(scn, start_m=start, goal_m=goal, start_time_s=departure)
     max_s = _num(w, T, c, "max_days", 5.0, positive=True) * DAY_S
     radius = _num(w, T, c, "arrival_radius_km", 2.0, positive=True) * 1000.0
     every = _num(w, T, c, "surface_every_h", 12.0, positive=True) * HOUR_S
@@ -338,11 +261,100 @@ def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = No
     dive = _num(w, T, c, "dive_to_m", 100.0, positive=True)
     if not dive > climb:
         raise w.error(T, "dive_to_m", f"must be deeper than climb_to_m ({climb:g} m), got {dive:g}")
+    fc = _forecast(w, data, data_dir)
+    strategies = _strategies(w, data)
+    return CampaignConfig(name, description, scn, departure, max_s, radius, every, vehicle, tactics, depth, fc,
+                          tuple(strategies), path_kind, climb, dive, truth_files, truth_epoch, path, text,
+                          scenario_text)
 
-    # [forecast]
-    f = data.get("forecast", {"kind": "error"})
-    if not isinstance(f, dict):
-        raise w.error(None, "forecast", "must be a table [forecast]")
+
+def _header(w: _Where, data: dict, path: Path) -> tuple[str, str]:
+    """The top-level keys; the name names the campaign's files, so it is kept to safe characters."""
+    _unknown(w, None, data, {"format", "name", "description", "scenario", "campaign", "forecast", "strategy",
+                             "truth"})
+    fmt = _text(w, None, data, "format", FORMAT)
+    if fmt != FORMAT:
+        raise w.error(None, "format", f"unsupported format {fmt!r}, expected {FORMAT!r}")
+    name = _text(w, None, data, "name", path.stem)
+    if not re.match(r"^[A-Za-z0-9_\-]{1,64}$", name):
+        raise w.error(None, "name", f"must be letters, digits, _ or - (it names files), got {name!r}")
+    return name, _text(w, None, data, "description", "")
+
+
+def _scenario(w: _Where, data: dict, path: Path) -> tuple[Scenario, str]:
+    """The scenario: a plain relative file name next to this file (no directories up, no absolute
+    paths), so a campaign folder can be copied and resumed elsewhere; dimensional, with an [origin]."""
+    sname = _text(w, None, data, "scenario")
+    sp = Path(sname)
+    if sp.is_absolute() or ".." in sp.parts:
+        raise w.error(None, "scenario", f"must be a file next to the campaign file (or below it), got {sname!r}")
+    spath = path.parent / sp
+    if not spath.is_file():
+        raise w.error(None, "scenario", f"no scenario file {spath}")
+    try:
+        scn = load_scenario(spath)
+    except ScenarioError as e:
+        raise CampaignError(f"{path}: scenario {sname}: {e}") from None
+    if scn.dimensionless or scn.origin is None:
+        raise w.error(None, "scenario", f"{sname}: the Glider Simulator needs a dimensional scenario with an [origin]")
+    return scn, read_text(spath)
+
+
+def _table(w: _Where, data: dict, name: str, default: dict | None = None) -> dict:
+    """An optional top-level table (``{}`` when absent)."""
+    t = data.get(name, {} if default is None else default)
+    if not isinstance(t, dict):
+        raise w.error(None, name, f"must be a table [{name}]")
+    return t
+
+
+def _truth(w: _Where, data: dict, data_dir: Path) -> tuple[str, ...]:
+    """[truth]: current files instead of the scenario's [current] (none: the scenario's field is the truth)."""
+    tr = _table(w, data, "truth")
+    _unknown(w, "truth", tr, {"files"})
+    return _files(w, "truth", tr, "files", data_dir) if tr else ()
+
+
+def _departure(w: _Where, c: dict, scn: Scenario, truth_files: tuple[str, ...]) -> tuple[float, str | None]:
+    """The departure (s on the field's clock) and, for a UTC departure, the truth files' epoch.
+
+    A UTC time only means something on files with a calendar, hence the [truth] it needs.
+    """
+    T = "campaign"
+    if "departure_utc" not in c:
+        return _num(w, T, c, "departure_d", scn.start_time_s / DAY_S) * DAY_S, None
+    if not truth_files:
+        raise w.error(T, "departure_utc", "needs a [truth] from files (else give departure_d, field days)")
+    if "departure_d" in c:
+        raise w.error(T, "departure_utc", "give departure_utc or departure_d, not both")
+    from simstack.ocean import cf
+    from simstack.ocean.gridded import CurrentsError
+
+    try:
+        when = cf.parse_iso_time(_text(w, T, c, "departure_utc"))
+    except (CurrentsError, ValueError) as e:
+        raise w.error(T, "departure_utc", f"not an ISO 8601 UTC time: {e}") from None
+    return 0.0, str(when)
+
+
+def _start_goal(w: _Where, c: dict, scn: Scenario, departure: float) -> Scenario:
+    """The scenario with the campaign's start, goal (both in its area, apart) and departure."""
+    T = "campaign"
+    start = _pair(w, T, c, "start_km", 1000.0) or scn.start_m
+    goal = _pair(w, T, c, "goal_km", 1000.0) or scn.goal_m
+    for key, p in (("start_km", start), ("goal_km", goal)):
+        if not (scn.x_range_m[0] <= p[0] <= scn.x_range_m[1] and scn.y_range_m[0] <= p[1] <= scn.y_range_m[1]):
+            raise w.error(T, key, f"({p[0] / 1000:g}, {p[1] / 1000:g}) km lies outside the scenario's area "
+                                  f"x {tuple(v / 1000 for v in scn.x_range_m)} km, y "
+                                  f"{tuple(v / 1000 for v in scn.y_range_m)} km")
+    if start == goal:
+        raise w.error(T, "goal_km", "goal equals start")
+    return replace(scn, start_m=start, goal_m=goal, start_time_s=departure)
+
+
+def _forecast(w: _Where, data: dict, data_dir: Path) -> ForecastSpec:
+    """[forecast]: an error model of the truth, a persistence of files, or issued forecasts."""
+    f = _table(w, data, "forecast", {"kind": "error"})
     F = "forecast"
     kind = _text(w, F, f, "kind", "error", ("error", "issued", "persistence"))
     if kind == "error":
@@ -350,39 +362,44 @@ def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = No
         seed = f.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise w.error(F, "seed", f"must be an integer >= 0, got {seed!r}")
-        fc = ForecastSpec(kind, _num(w, F, f, "time_shift_h", 0.0) * HOUR_S,
-                          _pair(w, F, f, "offset_km", 1000.0) or (0.0, 0.0),
-                          _num(w, F, f, "speed_factor", 1.0, nonneg=True), _num(w, F, f, "noise_mps", 0.0, nonneg=True),
-                          _num(w, F, f, "noise_scale_km", 40.0, positive=True) * 1000.0, seed)
-    elif kind == "persistence":
+        return ForecastSpec(kind, _num(w, F, f, "time_shift_h", 0.0) * HOUR_S,
+                            _pair(w, F, f, "offset_km", 1000.0) or (0.0, 0.0),
+                            _num(w, F, f, "speed_factor", 1.0, nonneg=True),
+                            _num(w, F, f, "noise_mps", 0.0, nonneg=True),
+                            _num(w, F, f, "noise_scale_km", 40.0, positive=True) * 1000.0, seed)
+    if kind == "persistence":
         _unknown(w, F, f, {"kind", "files"})
-        fc = ForecastSpec(kind, files=_files(w, F, f, "files", data_dir))
-    else:
-        _unknown(w, F, f, {"kind", "issue"})
-        issues = f.get("issue")
-        if not (isinstance(issues, list) and issues and all(isinstance(i, dict) for i in issues)):
-            raise w.error(F, "kind", "kind = \"issued\" needs one or more [[forecast.issue]] tables")
-        out = []
-        for n, iss in enumerate(issues):
-            tn = "forecast.issue"
-            _unknown(w, tn, iss, {"issued_d", "valid_d", "label", "model", "files", *JET_KEYS, "W0_mps", "u_mps",
-                                  "v_mps"}, n)
-            if ("files" in iss) == ("model" in iss):
-                raise w.error(tn, None, "give the forecast as model = \"...\" (and its parameters) or as "
-                                        "files = \"...\" (current files), one of them", n)
-            if "files" in iss:  # a forecast product's files: its field times on the truth's clock
-                spec: dict = {"files": _files(w, tn, iss, "files", data_dir)}
-            else:
-                spec = _model_spec(w, tn, iss, n)
-            valid = _pair(w, tn, iss, "valid_d", DAY_S, n) or (-math.inf, math.inf)
-            if not valid[1] > valid[0]:
-                raise w.error(tn, "valid_d", f"needs first < last, got {iss['valid_d']!r}", n)
-            out.append({"issued_s": _num(w, tn, iss, "issued_d", nth=n) * DAY_S, "spec": spec,
-                        "label": _text(w, tn, iss, "label", f"issue {n + 1}", nth=n),
-                        "valid_from_s": valid[0], "valid_to_s": valid[1]})
-        fc = ForecastSpec(kind, issues=tuple(out))
+        return ForecastSpec(kind, files=_files(w, F, f, "files", data_dir))
+    _unknown(w, F, f, {"kind", "issue"})
+    issues = f.get("issue")
+    if not (isinstance(issues, list) and issues and all(isinstance(i, dict) for i in issues)):
+        raise w.error(F, "kind", "kind = \"issued\" needs one or more [[forecast.issue]] tables")
+    return ForecastSpec(kind, issues=tuple(_forecast_issue(w, iss, n, data_dir) for n, iss in enumerate(issues)))
 
-    # [[strategy]]
+
+def _forecast_issue(w: _Where, iss: dict, n: int, data_dir: Path) -> dict:
+    """The ``n``-th [[forecast.issue]]: a model or a product's files (their field times on the truth's
+    clock), when it was issued and the days it is valid for."""
+    tn = "forecast.issue"
+    _unknown(w, tn, iss, {"issued_d", "valid_d", "label", "model", "files", *JET_KEYS, "W0_mps", "u_mps",
+                          "v_mps"}, n)
+    if ("files" in iss) == ("model" in iss):
+        raise w.error(tn, None, "give the forecast as model = \"...\" (and its parameters) or as "
+                                "files = \"...\" (current files), one of them", n)
+    if "files" in iss:
+        spec: dict = {"files": _files(w, tn, iss, "files", data_dir)}
+    else:
+        spec = _model_spec(w, tn, iss, n)
+    valid = _pair(w, tn, iss, "valid_d", DAY_S, n) or (-math.inf, math.inf)
+    if not valid[1] > valid[0]:
+        raise w.error(tn, "valid_d", f"needs first < last, got {iss['valid_d']!r}", n)
+    return {"issued_s": _num(w, tn, iss, "issued_d", nth=n) * DAY_S, "spec": spec,
+            "label": _text(w, tn, iss, "label", f"issue {n + 1}", nth=n),
+            "valid_from_s": valid[0], "valid_to_s": valid[1]}
+
+
+def _strategies(w: _Where, data: dict) -> list[Strategy]:
+    """[[strategy]]: one or more, named apart (each name becomes a folder)."""
     st = data.get("strategy")
     if not (isinstance(st, list) and st and all(isinstance(s, dict) for s in st)):
         raise w.error(None, "strategy", "needs one or more [[strategy]] tables")
@@ -399,7 +416,4 @@ def parse_campaign(data: dict, path: Path, text: str, data_dir: Path | None = No
     for n, sl in enumerate(slugs):
         if slugs.index(sl) != n:
             raise w.error("strategy", "name", f"two strategies named alike ({strategies[n].name!r})", n)
-
-    return CampaignConfig(name, description, scn, departure, max_s, radius, every, vehicle, tactics, depth, fc,
-                          tuple(strategies), path_kind, climb, dive, truth_files, truth_epoch, path, text,
-                          scenario_text)
+    return strategies

@@ -26,7 +26,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +34,7 @@ import numpy as np
 
 from simstack.errors import UserError
 from simstack.limits import WATER_DEPTH_M
-from simstack.textio import TextFileError, read_text, split_lines, toml_line
+from simstack.textio import TomlLocator, load_toml
 
 FORMAT = "simstack-ensemble-1"
 SIMULATORS = ("glider", "simple")
@@ -169,19 +168,7 @@ class EnsembleSpec:
 
 # ---------------------------------------------------------------------------- reading
 
-class _Reader:
-    """Located access to the file's keys: errors say file:line [table] key: what was expected."""
-
-    def __init__(self, path: Path, text: str) -> None:
-        self.path, self.lines = path, split_lines(text)
-
-    def line_of(self, table: str | None, key: str) -> int | None:
-        return toml_line(self.lines, table, key)
-
-    def error(self, table: str | None, key: str, msg: str) -> SpecError:
-        line = self.line_of(table, key)
-        where = f"{self.path}:{line}" if line else str(self.path)
-        return SpecError(f"{where}: {'[' + table + '] ' if table else ''}{key}: {msg}")
+_Reader = TomlLocator  # errors say file:line [table] key: what was expected
 
 
 def _number(r: _Reader, t: dict, table: str | None, key: str, default: float | None, *, positive: bool = False,
@@ -262,15 +249,8 @@ def _unknown(r: _Reader, t: dict, table: str | None, known: set[str]) -> None:
 def load_spec(path: str | Path) -> EnsembleSpec:
     """Read and validate an ensemble spec; raises :class:`SpecError` (file:line, key, what was expected)."""
     path = Path(path)
-    try:
-        text = read_text(path)
-    except TextFileError as e:
-        raise SpecError(str(e)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError(f"{path}: not a TOML file: {e}") from None
-    r = _Reader(path, text)
+    data, text = load_toml(path, SpecError)
+    r = _Reader(path, text, SpecError)
     top = {"format", "name", "description", "scenario", "simulator", "members", "seed", "path", "method",
            "tactics", "max_hours", "arrival_radius_km", "water_depth_m", "record_every",
            "forecast", "departure", "start", "vehicle", "guidance"}
@@ -280,12 +260,7 @@ def load_spec(path: str | Path) -> EnsembleSpec:
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not re.match(r"^[A-Za-z0-9_\-]{1,64}$", name):
         raise r.error(None, "name", f"expected 1-64 letters, digits, '_' or '-', got {name!r}")
-    scen = data.get("scenario")
-    if not isinstance(scen, str) or not scen:
-        raise r.error(None, "scenario", "expected the scenario file (relative to this file), e.g. \"table11.toml\"")
-    scenario = (path.parent / scen) if not Path(scen).is_absolute() else Path(scen)
-    if not scenario.is_file():
-        raise r.error(None, "scenario", f"no such scenario file {scenario}")
+    scenario = _scenario_file(r, data, path)
     simulator = _choice(r, data, None, "simulator", SIMULATORS, "glider")
     members = _number(r, data, None, "members", 16, positive=True, integer=True)
     seed = _number(r, data, None, "seed", 0, nonneg=True, integer=True)
@@ -298,41 +273,18 @@ def load_spec(path: str | Path) -> EnsembleSpec:
     if not WATER_DEPTH_M.ok(depth):  # the limit simstack run --water-depth has
         raise r.error(None, "water_depth_m", WATER_DEPTH_M.expected(depth))
     record_every = _number(r, data, None, "record_every", 15, positive=True, integer=True)
-
-    def table(name: str) -> dict:
-        t = data.get(name, {})
-        if not isinstance(t, dict):
-            raise r.error(None, name, f"expected a table [{name}]")
-        return t
-
-    f = table("forecast")
-    _unknown(r, f, "forecast", {f.name for f in dataclasses.fields(ForecastPerturbation)})
-    forecast = ForecastPerturbation(
-        phase_sd_rad=float(_number(r, f, "forecast", "phase_sd_rad", 0.0, nonneg=True)),
-        amplitude_sd=float(_number(r, f, "forecast", "amplitude_sd", 0.0, nonneg=True)),
-        noise_mps=float(_number(r, f, "forecast", "noise_mps", 0.0, nonneg=True)),
-        noise_modes=int(_number(r, f, "forecast", "noise_modes", 8, positive=True, integer=True)),
-        noise_wavelength_km=float(_number(r, f, "forecast", "noise_wavelength_km", 80.0, positive=True)),
-        noise_period_d=float(_number(r, f, "forecast", "noise_period_d", 3.0, positive=True)),
-    )
-    dep = table("departure")
+    forecast = _forecast(r, _table(r, data, "forecast"))
+    dep = _table(r, data, "departure")
     _unknown(r, dep, "departure", {"delay_h"})
-    st = table("start")
+    st = _table(r, data, "start")
     _unknown(r, st, "start", {"x_offset_m", "y_offset_m"})
-    veh = table("vehicle")
-    preset = _choice(r, veh, "vehicle", "preset", PRESETS, "paper_glider")
-    from drivers.vehicle import VehicleConfig
-
-    numeric = {fl.name for fl in dataclasses.fields(VehicleConfig)
-               if fl.type in ("float", "float | None") and fl.name != "name"}
-    _unknown(r, veh, "vehicle", numeric | {"preset", DR_AOA_KEY})
-    vehicle = {k: _varied(r, veh, "vehicle", k, None) for k in veh if k != "preset"}
-    if DR_AOA_KEY in vehicle:
-        _check_aoa(r, vehicle[DR_AOA_KEY])
-    gd = table("guidance")
+    preset, vehicle = _vehicle(r, _table(r, data, "vehicle"))
+    gd = _table(r, data, "guidance")
     _unknown(r, gd, "guidance", {"current_correction"})
     cc = _varied(r, gd, "guidance", "current_correction", False, boolean=True)
-    spec = EnsembleSpec(
+    if simulator == "simple":
+        _check_simple(r, vehicle, cc)
+    return EnsembleSpec(
         name=name, description=str(data.get("description", "")), scenario=scenario, simulator=simulator,
         members=int(members), seed=int(seed), path=which, method=method, tactics=tactics,
         max_hours=float(max_hours) or None, arrival_radius_m=1000.0 * float(radius), water_depth_m=float(depth),
@@ -342,10 +294,58 @@ def load_spec(path: str | Path) -> EnsembleSpec:
         start_dy_m=_varied(r, st, "start", "y_offset_m", 0.0),
         preset=preset, vehicle=vehicle, current_correction=cc, source=path, text=text,
     )
-    if simulator == "simple":
-        glider_only = [k for k in vehicle] + (["current_correction"] if cc.varies or cc.values[0] else [])
-        if glider_only:
-            table_name = "vehicle" if vehicle else "guidance"
-            raise r.error(table_name, glider_only[0], "the Simple Simulator has no vehicle model or current "
-                                                      "correction: vary it with simulator = \"glider\"")
-    return spec
+
+
+def _scenario_file(r: _Reader, data: dict, path: Path) -> Path:
+    """The scenario the members fly, relative to the spec file."""
+    scen = data.get("scenario")
+    if not isinstance(scen, str) or not scen:
+        raise r.error(None, "scenario", "expected the scenario file (relative to this file), e.g. \"table11.toml\"")
+    scenario = (path.parent / scen) if not Path(scen).is_absolute() else Path(scen)
+    if not scenario.is_file():
+        raise r.error(None, "scenario", f"no such scenario file {scenario}")
+    return scenario
+
+
+def _table(r: _Reader, data: dict, name: str) -> dict:
+    """An optional top-level table (``{}`` when absent)."""
+    t = data.get(name, {})
+    if not isinstance(t, dict):
+        raise r.error(None, name, f"expected a table [{name}]")
+    return t
+
+
+def _forecast(r: _Reader, f: dict) -> ForecastPerturbation:
+    """[forecast]: how each member's forecast differs from the truth (all zero: a perfect forecast)."""
+    _unknown(r, f, "forecast", {f.name for f in dataclasses.fields(ForecastPerturbation)})
+    return ForecastPerturbation(
+        phase_sd_rad=float(_number(r, f, "forecast", "phase_sd_rad", 0.0, nonneg=True)),
+        amplitude_sd=float(_number(r, f, "forecast", "amplitude_sd", 0.0, nonneg=True)),
+        noise_mps=float(_number(r, f, "forecast", "noise_mps", 0.0, nonneg=True)),
+        noise_modes=int(_number(r, f, "forecast", "noise_modes", 8, positive=True, integer=True)),
+        noise_wavelength_km=float(_number(r, f, "forecast", "noise_wavelength_km", 80.0, positive=True)),
+        noise_period_d=float(_number(r, f, "forecast", "noise_period_d", 3.0, positive=True)),
+    )
+
+
+def _vehicle(r: _Reader, veh: dict) -> tuple[str, dict[str, Varied]]:
+    """[vehicle]: a preset and any of its numbers varied per member (the DR angle of attack checked)."""
+    preset = _choice(r, veh, "vehicle", "preset", PRESETS, "paper_glider")
+    from drivers.vehicle import VehicleConfig
+
+    numeric = {fl.name for fl in dataclasses.fields(VehicleConfig)
+               if fl.type in ("float", "float | None") and fl.name != "name"}
+    _unknown(r, veh, "vehicle", numeric | {"preset", DR_AOA_KEY})
+    vehicle = {k: _varied(r, veh, "vehicle", k, None) for k in veh if k != "preset"}
+    if DR_AOA_KEY in vehicle:
+        _check_aoa(r, vehicle[DR_AOA_KEY])
+    return preset, vehicle
+
+
+def _check_simple(r: _Reader, vehicle: dict, cc: Varied) -> None:
+    """The Simple Simulator has no vehicle and no current correction: varying them there is an error."""
+    glider_only = [k for k in vehicle] + (["current_correction"] if cc.varies or cc.values[0] else [])
+    if glider_only:
+        table_name = "vehicle" if vehicle else "guidance"
+        raise r.error(table_name, glider_only[0], "the Simple Simulator has no vehicle model or current "
+                                                  "correction: vary it with simulator = \"glider\"")

@@ -21,8 +21,6 @@ the ``_m`` / ``_s`` / ``_mps`` attribute names used either way.
 from __future__ import annotations
 
 import math
-import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,19 +39,12 @@ from simstack.planner.traveltime import (
 )
 from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
-from simstack.textio import TextFileError, read_text, split_lines, toml_line
+from simstack.planner.scenario_reader import LENGTH_UNITS, TIME_UNITS, ScenarioError, _Reader
+from simstack.textio import load_toml
 
 FORMAT = "simstack-scenario-1"
 CURRENT_MODELS = ("paper_3d_jet", "meandering_jet", "uniform", "file")
 JET_KEYS = tuple(PAPER_JET)  # B0, eps, omega, theta, k, c
-
-LENGTH_UNITS = {"_m": 1.0, "_km": 1000.0}
-TIME_UNITS = {"_s": 1.0, "_d": 86_400.0}
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be used; the message names file, line and key."""
-
 
 @dataclass(frozen=True)
 class Scenario:
@@ -128,148 +119,41 @@ def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
     raise AssertionError(model)  # validated before
 
 
-class _Reader:
-    """Typed, located access to one TOML file's tables; errors name file:line [table] key."""
-
-    def __init__(self, path: Path, text: str, data: dict, units: str) -> None:
-        self.path, self.text, self.data, self.units = path, text, data, units
-        self.lines = split_lines(text)
-        self.used: dict[str, set[str]] = {}
-
-    # -- locating -----------------------------------------------------------
-    def line_of(self, table: str | None, key: str | None) -> int | None:
-        return toml_line(self.lines, table, key)
-
-    def error(self, table: str | None, key: str | None, msg: str) -> ScenarioError:
-        line = self.line_of(table, key)
-        where = f"{self.path}:{line}" if line else f"{self.path}"
-        what = f"[{table}] " if table else ""
-        what += f"{key}: " if key else ""
-        return ScenarioError(f"{where}: {what}{msg}")
-
-    # -- tables -------------------------------------------------------------
-    def table(self, name: str, required: bool = True) -> dict:
-        t = self.data.get(name)
-        if t is None:
-            if required:
-                raise self.error(None, None, f"missing table [{name}]")
-            return {}
-        if not isinstance(t, dict):
-            raise self.error(None, name, f"must be a table [{name}], got {type(t).__name__}")
-        self.used.setdefault(name, set())
-        return t
-
-    def _mark(self, table: str, key: str) -> None:
-        self.used.setdefault(table, set()).add(key)
-
-    def check_unknown(self, table: str, t: dict, where: str | None = None) -> None:
-        used = self.used.get(table, set())
-        for k in t:
-            if k not in used:
-                raise self.error(where or table, k, "unknown key (misspelt, or a unit suffix that does not fit "
-                                 f"units = \"{self.units}\")")
-
-    # -- values -------------------------------------------------------------
-    def number(self, table: str, t: dict, key: str, *, default=None, positive=False, nonneg=False,
-               integer=False) -> float | int | None:
-        if key not in t:
-            if default is None:
-                raise self.error(table, key, "missing")
-            return default
-        self._mark(table, key)
-        v = t[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(table, key, f"must be a number, got {v!r}")
-        if integer and not isinstance(v, int):
-            raise self.error(table, key, f"must be an integer, got {v!r}")
-        if not math.isfinite(v):
-            raise self.error(table, key, f"must be finite, got {v!r}")
-        if positive and v <= 0:
-            raise self.error(table, key, f"must be positive, got {v!r}")
-        if nonneg and v < 0:
-            raise self.error(table, key, f"must be >= 0, got {v!r}")
-        return v
-
-    def text_value(self, table: str | None, t: dict, key: str, default: str | None = None) -> str:
-        if key not in t:
-            if default is None:
-                raise self.error(table, key, "missing")
-            return default
-        if table is not None:
-            self._mark(table, key)
-        v = t[key]
-        if not isinstance(v, str):
-            raise self.error(table, key, f"must be a string, got {v!r}")
-        return v
-
-    def boolean(self, table: str, t: dict, key: str, default: bool) -> bool:
-        if key not in t:
-            return default
-        self._mark(table, key)
-        v = t[key]
-        if not isinstance(v, bool):
-            raise self.error(table, key, f"must be true or false, got {v!r}")
-        return v
-
-    def _unit_key(self, table: str, t: dict, base: str, units: dict[str, float], required: bool
-                  ) -> tuple[str | None, float]:
-        if self.units == "dimensionless":
-            return (base, 1.0) if base in t else (None, 1.0)
-        found = [(base + suf, f) for suf, f in units.items() if base + suf in t]
-        if len(found) > 1:
-            raise self.error(table, found[1][0], f"give {base} once, not as both {found[0][0]} and {found[1][0]}")
-        if found:
-            return found[0]
-        if required:
-            names = " or ".join(base + s for s in units)
-            raise self.error(table, None, f"missing {names}")
-        return None, 1.0
-
-    def scaled(self, table: str, t: dict, base: str, units: dict[str, float], *, required=True, default=None,
-               positive=False, nonneg=False) -> float | None:
-        key, f = self._unit_key(table, t, base, units, required and default is None)
-        if key is None:
-            return default
-        return self.number(table, t, key, positive=positive, nonneg=nonneg) * f
-
-    def scaled_pair(self, table: str, t: dict, base: str, units: dict[str, float]) -> tuple[float, float]:
-        key, f = self._unit_key(table, t, base, units, True)
-        self._mark(table, key)
-        v = t[key]
-        if not (isinstance(v, list) and len(v) == 2 and all(
-                isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in v)):
-            raise self.error(table, key, f"must be a pair of finite numbers [a, b], got {v!r}")
-        return float(v[0]) * f, float(v[1]) * f
-
-    def length(self, table, t, base, **kw):
-        return self.scaled(table, t, base, LENGTH_UNITS, **kw)
-
-    def speed(self, table, t, base, **kw):
-        return self.scaled(table, t, base, {"_mps": 1.0}, **kw)
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises ``ScenarioError`` naming file, line and key."""
     path = Path(path)
-    try:
-        text = read_text(path)
-    except TextFileError as e:
-        raise ScenarioError(f"cannot read scenario file: {e}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        m = re.search(r"line (\d+)", str(e))
-        line = m.group(1) if m else None
-        if line is None and "end of document" in str(e):  # (fuzz) tomllib names no line there: the last one
-            line = max(1, len(split_lines(text)))
-        where = f"{path}:{line}" if line else str(path)
-        raise ScenarioError(f"{where}: not valid TOML: {e}") from None
+    data, text = load_toml(path, ScenarioError, unreadable="cannot read scenario file: ")
     return parse_scenario(data, path=path, text=text)
 
 
 def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") -> Scenario:
-    """Validate an already parsed TOML document (``load_scenario`` reads the file)."""
+    """Validate an already parsed TOML document (``load_scenario`` reads the file).
+
+    One step per table, in file order, so each error names the first problem a reader meets.
+    """
     path = Path(path)
+    r, units, name, description = _header(data, path, text)
+    x_range, y_range, grid, sectors = _area(r, units == "dimensionless")
+    spec = _current(r, path, units == "dimensionless")
+    tactics = _tactics(r, units == "dimensionless")
+    t0, start, goal = _mission(r, x_range, y_range)
+    origin = _origin(r)
+    if spec["model"] == "file":
+        _check_current_file(r, spec, origin)
+    n_segments, acc, smooth, depth_profile = _planner(r)
+    obstacles = _obstacles(r, data)
+    paper = _paper(r)
+    return Scenario(
+        name=name, description=description, units=units,
+        x_range_m=x_range, y_range_m=y_range, grid_m=float(grid), sectors=int(sectors),
+        current=spec, tactics=tactics, start_time_s=float(t0), start_m=start, goal_m=goal,
+        origin=origin, obstacles=tuple(obstacles), n_segments=int(n_segments), accuracy=acc,
+        depth_profile=depth_profile, smooth=smooth, paper=dict(paper), path=path,
+    )
+
+
+def _header(data: dict, path: Path, text: str) -> tuple[_Reader, str, str, str]:
+    """The top-level keys: the format and the unit system decide how every table below is read."""
     top_known = {"format", "name", "description", "units", "area", "current", "tactics", "mission",
                  "origin", "planner", "obstacles", "paper"}
     units = data.get("units", "m")
@@ -285,9 +169,11 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
         raise r.error(None, "units", f"must be \"m\" or \"dimensionless\", got {units!r}")
     name = r.text_value(None, data, "name", default=path.stem)
     description = r.text_value(None, data, "description", default="")
-    dimless = units == "dimensionless"
+    return r, units, name, description
 
-    # [area]
+
+def _area(r: _Reader, dimless: bool) -> tuple[tuple[float, float], tuple[float, float], float, int]:
+    """[area]: the ranges, grid and sectors; the vertex count is refused before anything is allocated."""
     area = r.table("area")
     x_range = r.scaled_pair("area", area, "x", LENGTH_UNITS)
     y_range = r.scaled_pair("area", area, "y", LENGTH_UNITS)
@@ -299,7 +185,7 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     sectors = r.number("area", area, "sectors", integer=True, positive=True)
     if (x_range[1] - x_range[0]) < grid or (y_range[1] - y_range[0]) < grid:
         raise r.error("area", None, f"grid {grid} is coarser than the area")
-    # vertices as GridGraph counts them, refused before anything is allocated (50 m: 82 M, 4.8 GB)
+    # vertices as GridGraph counts them (50 m: 82 M, 4.8 GB)
     nx, ny = grid_shape(x_range, y_range, grid)
     if not vertices_within_cap(nx, ny):
         raise r.error("area", _key_present(area, "grid"), f"expected {GRID_VERTICES.describe()} "
@@ -307,61 +193,83 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if not SECTORS.ok(sectors):
         raise r.error("area", "sectors", f"expected {SECTORS.describe()}, got {sectors!r}")
     r.check_unknown("area", area)
+    return x_range, y_range, grid, sectors
 
-    # [current]
+
+def _current(r: _Reader, path: Path, dimless: bool) -> dict:
+    """[current]: the model and its parameters; an analytic field is built once here to check them
+    (a file field waits for [origin], see ``_check_current_file``)."""
     cur = r.table("current")
     model = r.text_value("current", cur, "model", default="file" if "file" in cur else None)
     if model not in CURRENT_MODELS:
         raise r.error("current", "model", f"unknown current model {model!r} (known: {', '.join(CURRENT_MODELS)})")
-    spec: dict = {"model": model}
     if model == "paper_3d_jet" and dimless:
         raise r.error("current", "model", "paper_3d_jet is dimensional: needs units = \"m\" "
                       "(use meandering_jet for the dimensionless jet)")
     if model == "meandering_jet" and not dimless:
         raise r.error("current", "model", "meandering_jet is dimensionless: needs units = \"dimensionless\" "
                       "(use paper_3d_jet for the dimensional 3-D jet)")
+    spec: dict = {"model": model}
     if model in ("paper_3d_jet", "meandering_jet"):
         for k in JET_KEYS:
             if k in cur:
                 spec[k] = float(r.number("current", cur, k))
     if model == "paper_3d_jet":
-        for base, units_, out in (("length_scale", LENGTH_UNITS, "length_scale_m"),
-                                  ("time_scale", TIME_UNITS, "time_scale_s"),
-                                  ("z_max", LENGTH_UNITS, "z_max_m")):
-            v = r.scaled("current", cur, base, units_, required=False, positive=True)
-            if v is not None:
-                spec[out] = v
-        v = r.speed("current", cur, "W0", required=False)
-        if v is not None:
-            spec["W0_mps"] = v
-        if "d" in cur:
-            spec["d"] = float(r.number("current", cur, "d"))
+        _paper_jet_scales(r, cur, spec)
     if model == "uniform":
-        spec["u"] = float(r.speed("current", cur, "u"))
-        spec["v"] = float(r.speed("current", cur, "v"))
-        for k in ("u", "v"):
-            if not CURRENT_MPS.ok(spec[k]):
-                raise r.error("current", _key_present(cur, k), f"expected {CURRENT_MPS.describe()}, got {spec[k]!r}")
+        _uniform_current(r, cur, spec)
     if model == "file":
-        if dimless:
-            raise r.error("current", "file", "a current file is in m and m/s: needs units = \"m\"")
-        f = cur.get("file")
-        r._mark("current", "file")
-        names = [f] if isinstance(f, str) else f
-        if not (isinstance(names, list) and names and all(isinstance(n, str) and n.strip() for n in names)):
-            raise r.error("current", "file", f"must be a file name, glob or list of them, got {f!r}")
-        spec["file"] = [n if Path(n).is_absolute() else str(path.parent / n) for n in names]
-        v = r.length("current", cur, "min_water_depth", required=False, nonneg=True)
-        if v is not None:
-            spec["min_water_depth_m"] = float(v)
+        _current_files(r, cur, spec, path, dimless)
     r.check_unknown("current", cur)
     if model != "file":
         try:
             make_current(spec)
         except (ValueError, TypeError) as e:
             raise r.error("current", None, str(e)) from None
+    return spec
 
-    # [tactics]
+
+def _paper_jet_scales(r: _Reader, cur: dict, spec: dict) -> None:
+    """The dimensional jet's scales and wind layer, each optional (``make_current`` has the defaults)."""
+    for base, units_, out in (("length_scale", LENGTH_UNITS, "length_scale_m"),
+                              ("time_scale", TIME_UNITS, "time_scale_s"),
+                              ("z_max", LENGTH_UNITS, "z_max_m")):
+        v = r.scaled("current", cur, base, units_, required=False, positive=True)
+        if v is not None:
+            spec[out] = v
+    v = r.speed("current", cur, "W0", required=False)
+    if v is not None:
+        spec["W0_mps"] = v
+    if "d" in cur:
+        spec["d"] = float(r.number("current", cur, "d"))
+
+
+def _uniform_current(r: _Reader, cur: dict, spec: dict) -> None:
+    """A uniform current's u and v (m/s), within the plausible current range."""
+    spec["u"] = float(r.speed("current", cur, "u"))
+    spec["v"] = float(r.speed("current", cur, "v"))
+    for k in ("u", "v"):
+        if not CURRENT_MPS.ok(spec[k]):
+            raise r.error("current", _key_present(cur, k), f"expected {CURRENT_MPS.describe()}, got {spec[k]!r}")
+
+
+def _current_files(r: _Reader, cur: dict, spec: dict, path: Path, dimless: bool) -> None:
+    """A current file (name, glob or list), relative to the scenario file's folder."""
+    if dimless:
+        raise r.error("current", "file", "a current file is in m and m/s: needs units = \"m\"")
+    f = cur.get("file")
+    r._mark("current", "file")
+    names = [f] if isinstance(f, str) else f
+    if not (isinstance(names, list) and names and all(isinstance(n, str) and n.strip() for n in names)):
+        raise r.error("current", "file", f"must be a file name, glob or list of them, got {f!r}")
+    spec["file"] = [n if Path(n).is_absolute() else str(path.parent / n) for n in names]
+    v = r.length("current", cur, "min_water_depth", required=False, nonneg=True)
+    if v is not None:
+        spec["min_water_depth_m"] = float(v)
+
+
+def _tactics(r: _Reader, dimless: bool) -> Tactics:
+    """[tactics]: the speeds and depths; dimensionless files may leave the depths out (0)."""
     tac = r.table("tactics")
     if dimless:
         v_sim = r.number("tactics", tac, "v_sim", positive=True)
@@ -375,11 +283,13 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
         zd = r.length("tactics", tac, "dive_to", nonneg=True)
     r.check_unknown("tactics", tac)
     try:
-        tactics = Tactics(v_sim_mps=float(v_sim), v_dr_mps=float(v_dr), climb_to_m=float(zc), dive_to_m=float(zd))
+        return Tactics(v_sim_mps=float(v_sim), v_dr_mps=float(v_dr), climb_to_m=float(zc), dive_to_m=float(zd))
     except ValueError as e:
         raise r.error("tactics", None, str(e)) from None
 
-    # [mission]
+
+def _mission(r: _Reader, x_range, y_range) -> tuple[float, tuple[float, float], tuple[float, float]]:
+    """[mission]: start time, start and goal, both inside the area and apart."""
     mis = r.table("mission")
     t0 = r.scaled("mission", mis, "start_time", TIME_UNITS)
     start = r.scaled_pair("mission", mis, "start", LENGTH_UNITS)
@@ -390,31 +300,38 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
     if start == goal:
         raise r.error("mission", _key_present(mis, "goal"), "goal equals start")
     r.check_unknown("mission", mis)
+    return t0, start, goal
 
-    # [origin]
-    origin = None
+
+def _origin(r: _Reader) -> LocalFrame | None:
+    """[origin] (optional): the lat/lon the scenario's x/y metres count from."""
     org = r.table("origin", required=False)
-    if org:
-        lat = r.number("origin", org, "lat_deg")
-        lon = r.number("origin", org, "lon_deg")
-        r.check_unknown("origin", org)
-        try:
-            origin = LocalFrame(float(lat), float(lon))
-        except ValueError as e:
-            raise r.error("origin", None, str(e)) from None
+    if not org:
+        return None
+    lat = r.number("origin", org, "lat_deg")
+    lon = r.number("origin", org, "lon_deg")
+    r.check_unknown("origin", org)
+    try:
+        return LocalFrame(float(lat), float(lon))
+    except ValueError as e:
+        raise r.error("origin", None, str(e)) from None
 
-    if model == "file":
-        if origin is None:
-            raise r.error(None, "current", "a current file needs [origin] lat_deg / lon_deg: the scenario's x/y "
-                          "are metres from it")
-        from simstack.ocean.cf import CurrentsError
 
-        try:
-            make_current(spec, origin)
-        except CurrentsError as e:
-            raise r.error("current", "file", str(e)) from None
+def _check_current_file(r: _Reader, spec: dict, origin: LocalFrame | None) -> None:
+    """Open the current file once now, in the scenario's frame, so a bad file fails at load."""
+    if origin is None:
+        raise r.error(None, "current", "a current file needs [origin] lat_deg / lon_deg: the scenario's x/y "
+                      "are metres from it")
+    from simstack.ocean.cf import CurrentsError
 
-    # [planner]
+    try:
+        make_current(spec, origin)
+    except CurrentsError as e:
+        raise r.error("current", "file", str(e)) from None
+
+
+def _planner(r: _Reader) -> tuple[int, dict, bool, str]:
+    """[planner] (optional): segments per edge, the travel-time accuracy, smoothing, the depth profile."""
     pl = r.table("planner", required=False)
     n_segments = r.number("planner", pl, "n_segments", default=N_SEGMENTS_EDGE, integer=True, positive=True)
     acc = {k: float(r.number("planner", pl, k, default=v, positive=True)) for k, v in DEFAULT_ACCURACY.items()}
@@ -429,8 +346,11 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
         _check_accuracy(**acc)
     except ValueError as e:
         raise r.error("planner", None, str(e)) from None
+    return n_segments, acc, smooth, depth_profile
 
-    # [[obstacles]]
+
+def _obstacles(r: _Reader, data: dict) -> list[np.ndarray]:
+    """[[obstacles]]: polygons of >= 3 finite corners, scaled to metres."""
     obstacles = []
     obs = data.get("obstacles", [])
     if not isinstance(obs, list):
@@ -450,20 +370,16 @@ def parse_scenario(data: dict, path: Path | str = "<scenario>", text: str = "") 
         if extra:
             raise r.error(tname, extra[0], f"obstacle {i + 1}: unknown key")
         obstacles.append(np.array(v, dtype=float) * f)
+    return obstacles
 
-    # [paper] reference figures: numbers only, printed beside ours
+
+def _paper(r: _Reader) -> dict:
+    """[paper] reference figures: numbers only, printed beside ours."""
     paper = r.table("paper", required=False)
     for k, v in paper.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise r.error("paper", k, f"reference figures must be numbers, got {v!r}")
-
-    return Scenario(
-        name=name, description=description, units=units,
-        x_range_m=x_range, y_range_m=y_range, grid_m=float(grid), sectors=int(sectors),
-        current=spec, tactics=tactics, start_time_s=float(t0), start_m=start, goal_m=goal,
-        origin=origin, obstacles=tuple(obstacles), n_segments=int(n_segments), accuracy=acc,
-        depth_profile=depth_profile, smooth=smooth, paper=dict(paper), path=path,
-    )
+    return paper
 
 
 def _key_present(t: dict, base: str) -> str:
