@@ -18,14 +18,12 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Collection
 
 import numpy as np
 
-from simstack.textio import TextFileError, read_lines
+from simstack.textio import read_commented_csv
 
 HEADER_MIN = ["x_m", "y_m", "t_s"]
 HEADER_DEPTH = HEADER_MIN + ["climb_to_m", "dive_to_m"]
@@ -33,31 +31,6 @@ HEADER_DEPTH = HEADER_MIN + ["climb_to_m", "dive_to_m"]
 
 class PathFileError(ValueError):
     """A path file that cannot be read: names the file and line."""
-
-
-def parse_number_row(path, lineno: int, header: list[str], cells: list[str],
-                     optional: Collection[str], error: type[ValueError]) -> list[float]:
-    """One CSV data row of finite numbers; an empty cell in an ``optional`` column is NaN.
-
-    Shared by every small CSV format of the project (path files, DR and
-    heading lists) so they all report ``FILE:LINE: what was expected`` alike;
-    ``error`` is the format's own exception class.
-    """
-    if len(cells) != len(header):
-        raise error(f"{path}:{lineno}: expected {len(header)} columns, got {len(cells)}")
-    vals = []
-    for name, c in zip(header, cells):
-        if c == "" and name in optional:
-            vals.append(math.nan)
-            continue
-        try:
-            v = float(c)
-        except ValueError:
-            raise error(f"{path}:{lineno}: {name} must be a number, got {c!r}") from None
-        if not math.isfinite(v):
-            raise error(f"{path}:{lineno}: {name} must be finite, got {c!r}")
-        vals.append(v)
-    return vals
 
 
 @dataclass
@@ -124,35 +97,10 @@ class PlannedPath:
     def read(cls, path: str | FsPath) -> "PlannedPath":
         """Read a path file; errors name the file, the line and what was expected."""
         path = FsPath(path)
-        try:
-            lines = read_lines(path)
-        except TextFileError as e:
-            raise PathFileError(f"cannot read path file: {e}") from None
-        header: list[str] | None = None
-        rows: list[list[float]] = []
-        meta: dict[str, str] = {}
-        for lineno, line in enumerate(lines, start=1):
-            s = line.strip()
-            if not s:
-                continue
-            if s.startswith("#"):
-                body = s[1:].strip()
-                if ":" in body and header is None:
-                    k, v = body.split(":", 1)
-                    meta[k.strip()] = v.strip()
-                continue
-            cells = [c.strip() for c in s.split(",")]
-            if header is None:
-                if cells not in (HEADER_MIN, HEADER_DEPTH):
-                    raise PathFileError(
-                        f"{path}:{lineno}: expected header {','.join(HEADER_MIN)} "
-                        f"(optionally ,climb_to_m,dive_to_m), got {s!r}"
-                    )
-                header = cells
-                continue
-            rows.append(parse_number_row(path, lineno, header, cells, {"climb_to_m", "dive_to_m"}, PathFileError))
-        if header is None:
-            raise PathFileError(f"{path}: no header line {','.join(HEADER_MIN)} found")
+        table = read_commented_csv(path, "path file", [HEADER_MIN, HEADER_DEPTH], {"climb_to_m", "dive_to_m"},
+                                   PathFileError)
+        header, rows = table.header, [r for _, r in table.rows]
+        meta = {k: v for k, (v, _) in table.meta.items()}
         if len(rows) < 2:
             raise PathFileError(f"{path}: a path needs at least 2 waypoints, found {len(rows)}")
         a = np.array(rows)

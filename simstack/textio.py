@@ -11,11 +11,15 @@ the encoding that was expected.
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Collection
 
-__all__ = ["split_lines", "read_text", "read_lines", "toml_line", "load_toml", "TomlLocator", "TextFileError", "BOM"]
+__all__ = ["split_lines", "read_text", "read_lines", "toml_line", "load_toml", "TomlLocator", "TextFileError", "BOM",
+           "read_commented_csv", "CommentedCsv", "parse_number_row"]
 
 BOM = "\ufeff"
 _EOL = re.compile(r"\r\n|\r|\n")
@@ -134,3 +138,75 @@ class TomlLocator:
         where = f"{self.path}:{line}" if line else str(self.path)
         what = (f"[{table}] " if table else "") + (f"{key}: " if key else "")
         return self.error_type(f"{where}: {what}{msg}")
+
+
+@dataclass(frozen=True)
+class CommentedCsv:
+    """A small CSV file of numbers: ``# key: value`` lines before the header are its metadata."""
+
+    header: list[str]
+    rows: list[tuple[int, list[float]]]  # (1-based line, values)
+    meta: dict[str, tuple[str, int]]  # key: (value, 1-based line)
+
+
+def read_commented_csv(path: str | Path, kind: str, headers: list[list[str]], optional: Collection[str],
+                       error: type[ValueError]) -> CommentedCsv:
+    """Read one of the project's commented-CSV files (path files, DR and heading lists).
+
+    One reader so every format skips comments, takes metadata and reports ``FILE:LINE: what was
+    expected`` alike; ``kind`` names the format in errors, ``error`` is its exception class.
+    """
+    path = Path(path)
+    try:
+        lines = read_lines(path)
+    except TextFileError as e:
+        raise error(f"cannot read {kind}: {e}") from None
+    meta: dict[str, tuple[str, int]] = {}
+    header: list[str] | None = None
+    rows: list[tuple[int, list[float]]] = []
+    for lineno, line in enumerate(lines, start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            body = s[1:].strip()
+            if header is None and ":" in body:
+                k, v = body.split(":", 1)
+                meta[k.strip()] = (v.strip(), lineno)
+            continue
+        cells = [c.strip() for c in s.split(",")]
+        if header is None:
+            if cells not in headers:
+                raise error(f"{path}:{lineno}: expected {kind} header "
+                            + " or ".join(",".join(h) for h in headers) + f", got {s!r}")
+            header = cells
+            continue
+        rows.append((lineno, parse_number_row(path, lineno, header, cells, optional, error)))
+    if header is None:
+        raise error(f"{path}: no {kind} header line found (expected {','.join(headers[0])})")
+    return CommentedCsv(header, rows, meta)
+
+
+def parse_number_row(path, lineno: int, header: list[str], cells: list[str],
+                     optional: Collection[str], error: type[ValueError]) -> list[float]:
+    """One CSV data row of finite numbers; an empty cell in an ``optional`` column is NaN.
+
+    Shared by every small CSV format of the project (path files, DR and
+    heading lists) so they all report ``FILE:LINE: what was expected`` alike;
+    ``error`` is the format's own exception class.
+    """
+    if len(cells) != len(header):
+        raise error(f"{path}:{lineno}: expected {len(header)} columns, got {len(cells)}")
+    vals = []
+    for name, c in zip(header, cells):
+        if c == "" and name in optional:
+            vals.append(math.nan)
+            continue
+        try:
+            v = float(c)
+        except ValueError:
+            raise error(f"{path}:{lineno}: {name} must be a number, got {c!r}") from None
+        if not math.isfinite(v):
+            raise error(f"{path}:{lineno}: {name} must be finite, got {c!r}")
+        vals.append(v)
+    return vals

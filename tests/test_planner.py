@@ -19,9 +19,9 @@ from simstack.planner.graph import GridGraph, Obstacles, sector_offsets
 from simstack.planner.smoothing import smooth_path
 from simstack.planner.traveltime import (
     DEFAULT_ACCURACY,
-    batch_element_travel_times,
     element_travel_time,
 )
+from simstack.planner.traveltime_batch import batch_element_travel_times
 from simstack.tactics import PAPER_TABLE11, Tactics
 
 DIMLESS = Tactics(v_sim_mps=0.5, v_dr_mps=0.5)

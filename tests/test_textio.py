@@ -55,3 +55,33 @@ def test_toml_locator_names_the_nth_table_key(tmp_path):
     assert loc.line_of("strategy", "name", 1) == 5
     err = loc.error("strategy", "name", "two alike", 1)
     assert isinstance(err, KeyError) and err.args[0] == f"{tmp_path / 'c.toml'}:5: [strategy] name: two alike"
+
+
+def test_one_commented_csv_reader_for_paths_and_lists(tmp_path):
+    """Path files and DR lists go through one reader: metadata before the header, comments skipped,
+    a bad cell named by file:line and column in the format's own exception."""
+    from simstack.guidance.common import GuidanceError
+    from simstack.guidance.lists import _read_table
+    from simstack.path import PathFileError, PlannedPath
+    from simstack.textio import read_commented_csv
+
+    f = tmp_path / "p.csv"
+    f.write_text("# simstack path v1\n# origin: 1,2\nx_m,y_m,t_s\n0,0,0\n# a note: not metadata\n3,4,5\n",
+                 encoding="utf-8")
+    t = read_commented_csv(f, "path file", [["x_m", "y_m", "t_s"]], (), ValueError)
+    assert t.header == ["x_m", "y_m", "t_s"] and t.rows == [(4, [0.0, 0.0, 0.0]), (6, [3.0, 4.0, 5.0])]
+    assert t.meta == {"origin": ("1,2", 2)}
+    p = PlannedPath.read(f)
+    assert p.meta == {"origin": "1,2"} and p.t_s.tolist() == [0.0, 5.0]
+    f.write_text("x_m,y_m,t_s\n0,0,0\n1,nan,2\n", encoding="utf-8")
+    with pytest.raises(PathFileError, match=r"p\.csv:3: y_m must be finite"):
+        PlannedPath.read(f)
+    with pytest.raises(GuidanceError, match=r"p\.csv:1: expected DR list header x_m,y_m"):
+        _read_table(f, "DR list", [["x_m", "y_m"]], set())
+
+
+def test_guidance_cli_has_no_field_factory_of_its_own():
+    import simstack.guidance.cli as gcli
+    from simstack.ocean import factory
+
+    assert gcli.make_field is factory.make_field

@@ -279,3 +279,22 @@ def test_bad_arguments_are_reported():
     with pytest.raises(ValueError, match="time_passes"):
         element_travel_time(field, (0.0, 0.0), (1.0, 1.0), 0.0, PAPER_TABLE11, time_passes=1)
     assert set(DEFAULT_ACCURACY) == {"h0", "h_min", "h_max", "eps", "tau"}
+
+
+def test_accuracy_is_one_settings_object():
+    """The keywords of every TRAVELTIME function are ``Accuracy``'s: checked there, defaults there."""
+    from simstack.planner.traveltime import Accuracy
+
+    assert DEFAULT_ACCURACY == {"h0": 0.25, "h_min": 0.01, "h_max": 0.25, "eps": 0.01, "tau": 0.9}
+    with pytest.raises(ValueError, match="h_min <= h0 <= h_max"):
+        Accuracy(h0=0.3)
+    with pytest.raises(ValueError, match="tau must be in"):
+        Accuracy(tau=1.5)
+    field = UniformCurrent(0.1, 0.0)
+    with pytest.raises(TypeError, match="h_mn"):
+        segment_travel_time(field, (0.0, 0.0), (1000.0, 0.0), 0.0, V, ZC, ZD, h_mn=0.1)
+    # a uniform current along the track: the time is exact whatever the accuracy, the steps are not
+    coarse = segment_travel_time(field, (0.0, 0.0), (1000.0, 0.0), 0.0, V, ZC, ZD, h0=0.5, h_max=0.5)
+    fine = segment_travel_time(field, (0.0, 0.0), (1000.0, 0.0), 0.0, V, ZC, ZD, h0=0.05, h_max=0.05)
+    assert coarse.t_travel_s == pytest.approx(1000.0 / (V + 0.1), rel=1e-12) == fine.t_travel_s
+    assert (coarse.n_accepted, fine.n_accepted) == (2, 20)

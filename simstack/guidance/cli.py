@@ -34,7 +34,7 @@ from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, fly_
 from simstack.path import PathFileError, PlannedPath
 from simstack.tactics import PAPER_DIMENSIONLESS, PAPER_TABLE11, Tactics
 
-from simstack.ocean.factory import FIELD_HELP, is_file_spec  # noqa: E402  (one field factory)
+from simstack.ocean.factory import FIELD_HELP, is_file_spec, make_field  # noqa: E402  (one field factory)
 
 
 #: Tactics that go with the paper's fields when no option says otherwise.
@@ -43,13 +43,6 @@ _PAPER_BASE = {"paper_3d_jet": PAPER_TABLE11, "dimensional_jet": PAPER_TABLE11, 
 # ---------------------------------------------------------------------------
 # Shared option handling
 # ---------------------------------------------------------------------------
-
-def make_field(spec: str, frame: LocalFrame | None = None):
-    """A current field from its command-line name or file(s), imported when first asked for (xarray)."""
-    from simstack.ocean.factory import make_field as from_spec
-
-    return from_spec(spec, frame=frame)
-
 
 def parse_origin(text: str | None) -> LocalFrame | None:
     if text is None:
@@ -128,7 +121,7 @@ def field_tactics_origin(args, path_meta: dict | None = None):
     if sc is not None:
         field, base, origin = sc
         if args.field is not None:
-            field = make_field(args.field, o or origin)
+            field = make_field(args.field, frame=o or origin)
     else:
         name = args.field or "paper_3d_jet"
         meta = path_meta or {}
@@ -141,7 +134,7 @@ def field_tactics_origin(args, path_meta: dict | None = None):
         if is_file_spec(name) and (o or origin) is None:
             raise UserError(f"--field {name}: a current file needs the lat/lon of the local x/y origin: "
                             "add --origin LAT,LON (or a --scenario with one)")
-        field = make_field(name, o or origin)
+        field = make_field(name, frame=o or origin)
         base = _PAPER_BASE.get(name)
         if "v_sim_mps" in meta and "v_dr_mps" in meta:
             try:
@@ -322,7 +315,7 @@ def _simple_sim(args: argparse.Namespace) -> int:
         field, base, origin = sc
         origin = o or origin or lst.origin
         if args.field is not None:
-            field = make_field(args.field, origin)
+            field = make_field(args.field, frame=origin)
     else:
         # the field the list was made for, if it names one of ours; else the paper's
         name = args.field or lst.meta.get("field", "paper_3d_jet")
@@ -333,7 +326,7 @@ def _simple_sim(args: argparse.Namespace) -> int:
         if is_file_spec(name) and origin is None:
             raise UserError(f"--field {name}: a current file needs the list's origin or --origin LAT,LON")
         try:
-            field = make_field(name, origin)
+            field = make_field(name, frame=origin)
         except UserError as e:  # (fuzz) the list's own '# field:' line is at fault, not a --field option
             if args.field is not None:
                 raise

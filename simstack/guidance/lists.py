@@ -85,10 +85,10 @@ from simstack.guidance.headings import (
     detect_heading,
 )
 from simstack.guidance.simple_sim import DEFAULT_STEP_CONTROL, StepControl, calc_destination
-from simstack.path import PlannedPath, parse_number_row
+from simstack.path import PlannedPath
 from simstack.errors import UserError
 from simstack.limits import POSITION_M, VEHICLE_SPEED_MPS, check_heading
-from simstack.textio import TextFileError, read_lines
+from simstack.textio import TextFileError, read_commented_csv, read_lines
 from simstack.planner.traveltime import element_travel_time
 from simstack.tactics import Tactics
 
@@ -397,34 +397,8 @@ def goto_list_ma(dr: DRList, origin: LocalFrame | None = None, list_when_wpt_dis
 # ---------------------------------------------------------------------------
 
 def _read_table(path: FsPath, kind: str, headers: list[list[str]], optional_cols: set[str]):
-    try:
-        lines = read_lines(path)
-    except TextFileError as e:
-        raise GuidanceError(f"cannot read {kind}: {e}") from None
-    meta: dict[str, tuple[str, int]] = {}
-    header: list[str] | None = None
-    rows: list[tuple[int, list[float]]] = []
-    for lineno, line in enumerate(lines, start=1):
-        s = line.strip()
-        if not s:
-            continue
-        if s.startswith("#"):
-            body = s[1:].strip()
-            if header is None and ":" in body:
-                k, v = body.split(":", 1)
-                meta[k.strip()] = (v.strip(), lineno)
-            continue
-        cells = [c.strip() for c in s.split(",")]
-        if header is None:
-            if cells not in headers:
-                raise GuidanceError(f"{path}:{lineno}: expected {kind} header "
-                                    + " or ".join(",".join(h) for h in headers) + f", got {s!r}")
-            header = cells
-            continue
-        rows.append((lineno, parse_number_row(path, lineno, header, cells, optional_cols, GuidanceError)))
-    if header is None:
-        raise GuidanceError(f"{path}: no {kind} header line found (expected {','.join(headers[0])})")
-    return header, rows, meta
+    t = read_commented_csv(path, kind, headers, optional_cols, GuidanceError)
+    return t.header, t.rows, t.meta
 
 
 def _meta_float(path: FsPath, meta, key: str, required: bool = True, positive: bool = False) -> float | None:

@@ -22,13 +22,13 @@ from simstack.planner.traveltime import (
     DEFAULT_DEPTH_PROFILE,
     DEPTH_PROFILES,
     N_SEGMENTS_EDGE,
-    BatchTravelTimeResult,
+    Accuracy,
     ElementTravelTimeResult,
     TravelTimeResult,
-    batch_element_travel_times,
     element_travel_time,
     segment_travel_time,
 )
+from simstack.planner.traveltime_batch import BatchTravelTimeResult, batch_element_travel_times
 
 _LAZY = {
     "GridGraph": "simstack.planner.graph",
@@ -56,6 +56,7 @@ __all__ = [
     "DEFAULT_DEPTH_PROFILE",
     "DEPTH_PROFILES",
     "N_SEGMENTS_EDGE",
+    "Accuracy",
     "BatchTravelTimeResult",
     "ElementTravelTimeResult",
     "TravelTimeResult",

@@ -55,8 +55,8 @@ from simstack.planner.traveltime import (
     DEFAULT_ACCURACY,
     DEFAULT_DEPTH_PROFILE,
     N_SEGMENTS_EDGE,
-    batch_element_travel_times,
 )
+from simstack.planner.traveltime_batch import batch_element_travel_times
 
 
 class NoPathError(RuntimeError):

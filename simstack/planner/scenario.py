@@ -35,7 +35,7 @@ from simstack.planner.traveltime import (
     DEFAULT_DEPTH_PROFILE,
     DEPTH_PROFILES,
     N_SEGMENTS_EDGE,
-    _check_accuracy,
+    Accuracy,
 )
 from simstack.limits import CURRENT_MPS, GRID_VERTICES, SECTORS
 from simstack.tactics import Tactics
@@ -343,7 +343,7 @@ def _planner(r: _Reader) -> tuple[int, dict, bool, str]:
                       f"a dive), got {depth_profile!r}")
     r.check_unknown("planner", pl)
     try:
-        _check_accuracy(**acc)
+        Accuracy(**acc)
     except ValueError as e:
         raise r.error("planner", None, str(e)) from None
     return n_segments, acc, smooth, depth_profile

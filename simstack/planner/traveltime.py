@@ -125,15 +125,19 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from simstack.ocean.base import CurrentField, SumField, UniformCurrent
-from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
+from simstack.ocean.base import CurrentField
+from simstack.planner.traveltime_settings import (  # noqa: F401  (the settings are part of this module's face)
+    DEFAULT_ACCURACY,
+    DEFAULT_DEPTH_PROFILE,
+    DEPTH_PROFILES,
+    N_SEGMENTS_EDGE,
+    TIME_PASSES,
+    Accuracy,
+    check_depth_profile,
+    depth_matters,
+    n_passes,
+)
 from simstack.tactics import Tactics
-
-#: Step-size control defaults (see the module docstring for why these values).
-DEFAULT_ACCURACY: dict[str, float] = dict(h0=0.25, h_min=0.01, h_max=0.25, eps=0.01, tau=0.9)
-
-#: Dives per planner edge (see the module docstring).
-N_SEGMENTS_EDGE = 1
 
 
 @dataclass
@@ -201,18 +205,6 @@ def path_speed(cu: float, cv: float, ex: float, ey: float, v_mps: float) -> floa
     return 0.0 if v <= SPEED_TOL * v_mps else v  # a NaN (outside a current file) stays NaN
 
 
-def _check_accuracy(h0: float, h_min: float, h_max: float, eps: float, tau: float) -> None:
-    for name, val in (("h0", h0), ("h_min", h_min), ("h_max", h_max), ("eps", eps), ("tau", tau)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-            raise ValueError(f"accuracy parameter {name} must be a positive finite number, got {val!r}")
-    if not h_min <= h_max <= 1.0:
-        raise ValueError(f"need 0 < h_min <= h_max <= 1 (fractions of a segment), got h_min={h_min}, h_max={h_max}")
-    if not h_min <= h0 <= h_max:
-        raise ValueError(f"need h_min <= h0 <= h_max, got h0={h0}")
-    if tau > 1.0:
-        raise ValueError(f"safety factor tau must be in (0, 1], got {tau}")
-
-
 def _check_common(x0: np.ndarray, x1: np.ndarray, v_mps: float, climb_to_m: float, dive_to_m: float) -> float:
     if x0.shape != (2,) or x1.shape != (2,):
         raise ValueError(f"x0_m and x1_m must be 2-D points, got shapes {x0.shape} and {x1.shape}")
@@ -229,57 +221,6 @@ def _check_common(x0: np.ndarray, x1: np.ndarray, v_mps: float, climb_to_m: floa
     return length
 
 
-#: How the depth runs within one dive: ``"time"`` (default, as the vehicle flies)
-#: or ``"distance"`` (the paper's simplified reading of Fig. 3).
-DEPTH_PROFILES = ("time", "distance")
-DEFAULT_DEPTH_PROFILE = "time"
-
-#: Passes per dive for the time-linear profile (see the module docstring).
-TIME_PASSES = 2
-
-
-def check_depth_profile(depth_profile: str, time_passes: int = TIME_PASSES) -> None:
-    """ValueError naming the bad value unless ``depth_profile`` / ``time_passes`` are known."""
-    if depth_profile not in DEPTH_PROFILES:
-        raise ValueError(f"depth_profile must be one of {', '.join(map(repr, DEPTH_PROFILES))}, "
-                         f"got {depth_profile!r}")
-    if not (isinstance(time_passes, (int, np.integer)) and not isinstance(time_passes, bool) and time_passes >= 2):
-        raise ValueError(f"time_passes must be an integer >= 2 (pass 1 is distance-linear), got {time_passes!r}")
-
-
-def depth_matters(field: CurrentField, climb_to_m: float, dive_to_m: float) -> bool:
-    """False if the current cannot depend on depth within the dive band.
-
-    Then both depth profiles give the same numbers and TRAVELTIME takes the
-    one-pass scheme. Known depth-independent parts: uniform currents and the
-    meandering jet (any scale); a wind surface layer matters only if the band
-    reaches into it. Unknown field types are assumed to depend on depth.
-    """
-    if climb_to_m == dive_to_m:
-        return False
-    parts = field.parts if isinstance(field, SumField) else (field,)
-    for p in parts:
-        if type(p) in (UniformCurrent, MeanderingJet, DimensionalJet):
-            continue
-        if getattr(p, "depth_dependent", None) is False:  # a gridded field with one level
-            continue
-        if type(p) is WindSurfaceLayer:
-            if p.W0_mps != 0.0 and min(climb_to_m, dive_to_m) < p.z_max_m:
-                return True
-            continue
-        return True
-    return False
-
-
-def n_passes(field: CurrentField, climb_to_m: float, dive_to_m: float, depth_profile: str,
-             time_passes: int = TIME_PASSES) -> int:
-    """Passes per dive: 1 for ``"distance"`` or where depth cannot matter, else ``time_passes``."""
-    check_depth_profile(depth_profile, time_passes)
-    if depth_profile == "distance" or not depth_matters(field, climb_to_m, dive_to_m):
-        return 1
-    return int(time_passes)
-
-
 def segment_travel_time(
     field: CurrentField,
     x0_m: ArrayLike,
@@ -289,31 +230,27 @@ def segment_travel_time(
     climb_to_m: float,
     dive_to_m: float,
     *,
-    h0: float = DEFAULT_ACCURACY["h0"],
-    h_min: float = DEFAULT_ACCURACY["h_min"],
-    h_max: float = DEFAULT_ACCURACY["h_max"],
-    eps: float = DEFAULT_ACCURACY["eps"],
-    tau: float = DEFAULT_ACCURACY["tau"],
     depth_profile: str = DEFAULT_DEPTH_PROFILE,
     time_passes: int = TIME_PASSES,
+    **accuracy: float,
 ) -> TravelTimeResult:
     """TRAVELTIME of one segment (one dive climb_to -> dive_to) from ``x0_m`` to ``x1_m``.
 
     ``t0_s`` is the start time (s, field epoch), ``v_mps`` the speed through water.
     ``depth_profile`` ``"time"`` (depth linear in time, as flown) or
     ``"distance"`` (linear along the track). See the module docstring for the
-    scheme and the accuracy parameters.
+    scheme; ``accuracy``: the keywords of :class:`Accuracy`.
     """
     x0 = np.asarray(x0_m, dtype=float).reshape(-1)
     x1 = np.asarray(x1_m, dtype=float).reshape(-1)
-    _check_accuracy(h0, h_min, h_max, eps, tau)
+    acc = Accuracy(**accuracy)
     length = _check_common(x0, x1, float(v_mps), float(climb_to_m), float(dive_to_m))
     npass = n_passes(field, float(climb_to_m), float(dive_to_m), depth_profile, time_passes)
     return _segment(field, x0, x1, float(t0_s), 0.0, float(v_mps), float(climb_to_m), float(dive_to_m),
-                    length, 0, 1, h0, h_min, h_max, eps, tau, npass)[0]
+                    length, 0, 1, acc, npass)[0]
 
 
-def _segment(field, x0, x1, t0, tau0, V, zc, zd, seg_len, k, n, h0, h_min, h_max, eps, tau, npass=1
+def _segment(field, x0, x1, t0, tau0, V, zc, zd, seg_len, k, n, acc: Accuracy, npass=1
              ) -> tuple[TravelTimeResult, float]:
     """Segment k of n of the element x0 -> x1 (element start time t0, s), in ``npass`` passes.
 
@@ -336,7 +273,6 @@ def _segment(field, x0, x1, t0, tau0, V, zc, zd, seg_len, k, n, h0, h_min, h_max
     dx, dy = x1[0] - x0[0], x1[1] - x0[1]
     elen = math.sqrt(dx * dx + dy * dy)
     ex, ey = dx / elen, dy / elen
-    dz = zd - zc
     # current at the segment start (climb_to depth)
     f0 = k / n
     cu0, cv0 = field.velocity(x0[0] + f0 * dx, x0[1] + f0 * dy, zc, t0 + tau0)
@@ -345,45 +281,11 @@ def _segment(field, x0, x1, t0, tau0, V, zc, zd, seg_len, k, n, h0, h_min, h_max
     if not v_start0 > 0.0:
         return _impassable([], [], field.calls - calls0, 0,
                            f"cannot hold the track at the start of segment {k + 1}/{n}"), math.inf
+    geometry = _SegmentGeometry(x0[0], x0[1], dx, dy, ex, ey, zc, zd - zc, seg_len, k, n, V)
     t_dive = 0.0  # duration of the dive (s) the time-linear passes run the depth over
     for p in range(npass):
-        headings: list[float] = []
-        steps: list[float] = []
-        s = 0.0
-        tl = tau0
-        h = h0
-        n_rej = 0
-        cu, cv, v_start = cu0, cv0, v_start0
-        failed = ""
-        while True:
-            last = h >= 1.0 - s
-            hs = 1.0 - s if last else h
-            s_end = 1.0 if last else s + hs
-            ds = hs * seg_len
-            f = (k + s_end) / n
-            tr = tl + ds / v_start  # rough arrival at the sub-segment end (local s)
-            z = zc + dz * s_end if p == 0 else zc + dz * min(1.0, (tr - tau0) / t_dive)
-            eu, ev = field.velocity(x0[0] + f * dx, x0[1] + f * dy, z, t0 + tr)
-            eu, ev = float(eu), float(ev)
-            v_end = path_speed(eu, ev, ex, ey, V)
-            mu, mv = 0.5 * (cu + eu), 0.5 * (cv + ev)
-            v_impr = path_speed(mu, mv, ex, ey, V)
-            if not (v_end > 0.0 and v_impr > 0.0):
-                failed = f"cannot hold the track near fraction {s_end:.4g} of segment {k + 1}/{n}"
-                break
-            du, dv = eu - cu, ev - cv
-            err = max(abs(v_start - v_impr), 0.5 * math.sqrt(du * du + dv * dv))
-            h = h_max if err == 0.0 else max(h_min, min(h_max, tau * hs * math.sqrt(eps / err)))
-            if err < eps or h == h_min:
-                tl = tl + ds / v_impr
-                headings.append(math.atan2(v_impr * ey - mv, v_impr * ex - mu))
-                steps.append(hs)
-                if last:
-                    break
-                s = s_end
-                cu, cv, v_start = eu, ev, v_end
-            else:
-                n_rej += 1
+        headings, steps, tl, n_rej, failed = _segment_pass(field, geometry, t0, tau0, (cu0, cv0, v_start0),
+                                                           acc, p, t_dive)
         if failed:
             if p == npass - 1:
                 return _impassable(headings, steps, field.calls - calls0, n_rej, failed), math.inf
@@ -400,6 +302,72 @@ def _segment(field, x0, x1, t0, tau0, V, zc, zd, seg_len, k, n, h0, h_min, h_max
         step_fractions=np.array(steps),
         message="ok",
     ), tl
+
+
+@dataclass(frozen=True)
+class _SegmentGeometry:
+    """Where segment k of n of an element lies: the element's start, vector and unit track (m),
+    the dive band (climb_to, dive_to - climb_to; m), the segment length (m), and the speed (m/s)."""
+
+    px: float
+    py: float
+    dx: float
+    dy: float
+    ex: float
+    ey: float
+    zc: float
+    dz: float
+    seg_len: float
+    k: int
+    n: int
+    V: float
+
+
+def _segment_pass(field, g: _SegmentGeometry, t0: float, tau0: float, start: tuple[float, float, float],
+                  acc: Accuracy, p: int, t_dive: float) -> tuple[list[float], list[float], float, int, str]:
+    """One pass over a segment with the adaptive step control of the module docstring.
+
+    Pass 0 runs the depth linearly in distance, pass p > 0 linearly in time over ``t_dive`` (s).
+    ``start``: the current (m/s) and path speed at the segment start. Returns the headings and step
+    fractions accepted, the local end time (s), the rejected steps, and why the track could not be held
+    ("" if it could).
+    """
+    headings: list[float] = []
+    steps: list[float] = []
+    s = 0.0
+    tl = tau0
+    h = acc.h0
+    n_rej = 0
+    cu, cv, v_start = start
+    k, n, ex, ey = g.k, g.n, g.ex, g.ey
+    while True:
+        last = h >= 1.0 - s
+        hs = 1.0 - s if last else h
+        s_end = 1.0 if last else s + hs
+        ds = hs * g.seg_len
+        f = (k + s_end) / n
+        tr = tl + ds / v_start  # rough arrival at the sub-segment end (local s)
+        z = g.zc + g.dz * s_end if p == 0 else g.zc + g.dz * min(1.0, (tr - tau0) / t_dive)
+        eu, ev = field.velocity(g.px + f * g.dx, g.py + f * g.dy, z, t0 + tr)
+        eu, ev = float(eu), float(ev)
+        v_end = path_speed(eu, ev, ex, ey, g.V)
+        mu, mv = 0.5 * (cu + eu), 0.5 * (cv + ev)
+        v_impr = path_speed(mu, mv, ex, ey, g.V)
+        if not (v_end > 0.0 and v_impr > 0.0):
+            return headings, steps, tl, n_rej, f"cannot hold the track near fraction {s_end:.4g} of segment {k + 1}/{n}"
+        du, dv = eu - cu, ev - cv
+        err = max(abs(v_start - v_impr), 0.5 * math.sqrt(du * du + dv * dv))
+        h = acc.h_max if err == 0.0 else max(acc.h_min, min(acc.h_max, acc.tau * hs * math.sqrt(acc.eps / err)))
+        if err < acc.eps or h == acc.h_min:
+            tl = tl + ds / v_impr
+            headings.append(math.atan2(v_impr * ey - mv, v_impr * ex - mu))
+            steps.append(hs)
+            if last:
+                return headings, steps, tl, n_rej, ""
+            s = s_end
+            cu, cv, v_start = eu, ev, v_end
+        else:
+            n_rej += 1
 
 
 def _impassable(headings, steps, calls, n_rej, msg) -> TravelTimeResult:
@@ -424,20 +392,17 @@ def element_travel_time(
     n_segments: int = N_SEGMENTS_EDGE,
     *,
     v_mps: float | None = None,
-    h0: float = DEFAULT_ACCURACY["h0"],
-    h_min: float = DEFAULT_ACCURACY["h_min"],
-    h_max: float = DEFAULT_ACCURACY["h_max"],
-    eps: float = DEFAULT_ACCURACY["eps"],
-    tau: float = DEFAULT_ACCURACY["tau"],
     depth_profile: str = DEFAULT_DEPTH_PROFILE,
     time_passes: int = TIME_PASSES,
+    **accuracy: float,
 ) -> ElementTravelTimeResult:
     """TRAVELTIME of a path element cut into ``n_segments`` dives, chained in time.
 
     Uses ``tactics.v_sim_mps`` (the speed the vehicle really makes; override with
     ``v_mps``) and the dive band ``tactics.climb_to_m`` -> ``tactics.dive_to_m``.
     Each segment starts at climb_to at the time the previous one ended.
-    ``depth_profile``: ``"time"`` or ``"distance"`` (module docstring).
+    ``depth_profile``: ``"time"`` or ``"distance"`` (module docstring); ``accuracy``: the keywords of
+    :class:`Accuracy`.
     """
     if not (isinstance(n_segments, (int, np.integer)) and n_segments >= 1):
         raise ValueError(f"n_segments must be an integer >= 1, got {n_segments!r}")
@@ -445,7 +410,7 @@ def element_travel_time(
     V = float(tactics.v_sim_mps if v_mps is None else v_mps)
     x0 = np.asarray(x0_m, dtype=float).reshape(-1)
     x1 = np.asarray(x1_m, dtype=float).reshape(-1)
-    _check_accuracy(h0, h_min, h_max, eps, tau)
+    acc = Accuracy(**accuracy)
     elen = _check_common(x0, x1, V, tactics.climb_to_m, tactics.dive_to_m)
     npass = n_passes(field, float(tactics.climb_to_m), float(tactics.dive_to_m), depth_profile, time_passes)
     seg_len = elen / n
@@ -456,7 +421,7 @@ def element_travel_time(
     seg_heads: list[np.ndarray] = []
     for k in range(n):
         r, tl_end = _segment(field, x0, x1, t0, tl, V, float(tactics.climb_to_m), float(tactics.dive_to_m),
-                             seg_len, k, n, h0, h_min, h_max, eps, tau, npass)
+                             seg_len, k, n, acc, npass)
         calls += r.current_calls
         seg_times.append(r.t_travel_s)
         seg_heads.append(r.headings_rad)
@@ -475,184 +440,3 @@ def element_travel_time(
         n_segments=n,
         message="ok",
     )
-
-
-@dataclass
-class BatchTravelTimeResult:
-    """Travel times of many elements at once (the planner's edge costs).
-
-    ``t_travel_s`` (m,) with ``inf`` where impassable, ``passable`` (m,),
-    ``current_calls`` the total current-model points evaluated, ``n_iterations``
-    the vectorised steps taken (the Python-level loop count).
-    """
-
-    t_travel_s: np.ndarray
-    passable: np.ndarray
-    current_calls: int
-    n_iterations: int = 0
-
-
-def batch_element_travel_times(
-    field: CurrentField,
-    x0_m: ArrayLike,
-    x1_m: ArrayLike,
-    t0_s: ArrayLike,
-    v_mps: float,
-    climb_to_m: float,
-    dive_to_m: float,
-    n_segments: int = N_SEGMENTS_EDGE,
-    *,
-    h0: float = DEFAULT_ACCURACY["h0"],
-    h_min: float = DEFAULT_ACCURACY["h_min"],
-    h_max: float = DEFAULT_ACCURACY["h_max"],
-    eps: float = DEFAULT_ACCURACY["eps"],
-    tau: float = DEFAULT_ACCURACY["tau"],
-    depth_profile: str = DEFAULT_DEPTH_PROFILE,
-    time_passes: int = TIME_PASSES,
-) -> BatchTravelTimeResult:
-    """``element_travel_time`` for m elements at once, vectorised over elements.
-
-    Same scheme, same evaluation points, same counts as the scalar function
-    (tests check equality); every element runs its own step-size control, so
-    the loop runs until the slowest element is done. ``x0_m``, ``x1_m``: (m, 2);
-    ``t0_s``: (m,) or scalar. Headings are not recorded (the planner needs times).
-    """
-    x0 = np.asarray(x0_m, dtype=float).reshape(-1, 2)
-    x1 = np.asarray(x1_m, dtype=float).reshape(-1, 2)
-    m = len(x0)
-    if x1.shape != x0.shape:
-        raise ValueError(f"x0_m and x1_m must have the same shape (m, 2), got {x0.shape} and {x1.shape}")
-    t0 = np.broadcast_to(np.asarray(t0_s, dtype=float), (m,)).copy()
-    _check_accuracy(h0, h_min, h_max, eps, tau)
-    if not (isinstance(n_segments, (int, np.integer)) and n_segments >= 1):
-        raise ValueError(f"n_segments must be an integer >= 1, got {n_segments!r}")
-    V = float(v_mps)
-    if not (math.isfinite(V) and V > 0):
-        raise ValueError(f"vehicle speed v_mps must be positive and finite, got {v_mps!r}")
-    n = int(n_segments)
-    zc, zd = float(climb_to_m), float(dive_to_m)
-    if not (math.isfinite(zc) and math.isfinite(zd)):
-        raise ValueError(f"depths must be finite, got climb_to {climb_to_m!r}, dive_to {dive_to_m!r}")
-    npass = n_passes(field, zc, zd, depth_profile, time_passes)
-    calls0 = field.calls
-    D = x1 - x0
-    dx, dy = D[:, 0].copy(), D[:, 1].copy()
-    elen = np.sqrt(dx * dx + dy * dy)
-    if np.any(elen == 0.0):
-        raise ValueError(f"element of zero length at index {int(np.argmax(elen == 0.0))}")
-    ex, ey = dx / elen, dy / elen
-    seg_len = elen / n
-    dz = zd - zc
-    V2 = V * V
-    px, py = x0[:, 0].copy(), x0[:, 1].copy()
-
-    k = np.zeros(m)  # segment index (float for the fraction arithmetic)
-    s = np.zeros(m)
-    t = np.zeros(m)  # element-local time (s)
-    h = np.full(m, float(h0))
-    cu = np.zeros(m)
-    cv = np.zeros(m)
-    vs = np.zeros(m)
-    active = np.ones(m, dtype=bool)
-    passable = np.ones(m, dtype=bool)
-    need_start = np.ones(m, dtype=bool)
-    pas = np.zeros(m, dtype=np.int64)  # pass of the current segment (0: depth linear in distance)
-    tau0 = np.zeros(m)  # local time at the segment start (s)
-    t_dive = np.ones(m)  # dive duration the time-linear pass runs the depth over (s)
-    cu0, cv0, vs0 = np.zeros(m), np.zeros(m), np.zeros(m)  # current at the segment start, for every pass
-    iters = 0
-
-    def speed(u, v, exa, eya):
-        cp = exa * u + eya * v
-        disc = cp * cp + V2 - (u * u + v * v)
-        with np.errstate(invalid="ignore"):
-            out = cp + np.sqrt(disc)
-        out[disc < 0.0] = -math.inf
-        out[(out >= 0.0) & (out <= SPEED_TOL * V)] = 0.0  # rounding residue: see SPEED_TOL
-        return out
-
-    def _next_pass(i):
-        """Restart the segments of elements i at their start for the next pass."""
-        pas[i] += 1
-        t[i] = tau0[i]
-        s[i] = 0.0
-        h[i] = h0
-        cu[i], cv[i], vs[i] = cu0[i], cv0[i], vs0[i]
-
-    while True:
-        idx = np.flatnonzero(need_start)
-        if idx.size:
-            f0 = k[idx] / n
-            u, v = field.velocity(px[idx] + f0 * dx[idx], py[idx] + f0 * dy[idx], zc, t0[idx] + t[idx])
-            cu[idx], cv[idx] = u, v
-            vs_i = speed(u, v, ex[idx], ey[idx])
-            vs[idx] = vs_i
-            cu0[idx], cv0[idx], vs0[idx] = u, v, vs_i
-            tau0[idx] = t[idx]
-            need_start[idx] = False
-            bad = idx[~(vs_i > 0.0)]
-            passable[bad] = False
-            active[bad] = False
-        a = np.flatnonzero(active)
-        if a.size == 0:
-            break
-        iters += 1
-        sa, ha, ka = s[a], h[a], k[a]
-        last = ha >= 1.0 - sa
-        hs = np.where(last, 1.0 - sa, ha)
-        s_end = np.where(last, 1.0, sa + hs)
-        ds = hs * seg_len[a]
-        vsa = vs[a]
-        ta = t[a]
-        f = (ka + s_end) / n
-        tr = ta + ds / vsa
-        z = zc + dz * s_end
-        if npass > 1:
-            tp = pas[a] > 0
-            z[tp] = zc + dz * np.minimum(1.0, (tr[tp] - tau0[a][tp]) / t_dive[a][tp])
-        eu, ev = field.velocity(px[a] + f * dx[a], py[a] + f * dy[a], z, t0[a] + tr)
-        exa, eya = ex[a], ey[a]
-        v_end = speed(eu, ev, exa, eya)
-        cua, cva = cu[a], cv[a]
-        mu, mv = 0.5 * (cua + eu), 0.5 * (cva + ev)
-        v_impr = speed(mu, mv, exa, eya)
-        ok = (v_end > 0.0) & (v_impr > 0.0)
-        bad = a[~ok]
-        retry = bad[:0]
-        if npass > 1:  # a pass that cannot hold the track hands on the still-water duration
-            retry = bad[pas[bad] < npass - 1]
-            bad = bad[pas[bad] >= npass - 1]
-        passable[bad] = False
-        active[bad] = False
-        du, dv = eu - cua, ev - cva
-        with np.errstate(invalid="ignore"):
-            err = np.maximum(np.abs(vsa - v_impr), 0.5 * np.sqrt(du * du + dv * dv))
-            with np.errstate(divide="ignore"):
-                hn = np.maximum(h_min, np.minimum(h_max, tau * hs * np.sqrt(eps / err)))
-        hn[err == 0.0] = h_max
-        h[a] = hn
-        if retry.size:
-            t_dive[retry] = seg_len[retry] / V
-            _next_pass(retry)
-        acc = ok & ((err < eps) | (hn == h_min))
-        aa = a[acc]
-        t[aa] = ta[acc] + ds[acc] / v_impr[acc]
-        cu[aa], cv[aa], vs[aa] = eu[acc], ev[acc], v_end[acc]
-        s[aa] = s_end[acc]
-        done_seg = aa[last[acc]]
-        if npass > 1 and done_seg.size:
-            more = pas[done_seg] < npass - 1
-            again = done_seg[more]
-            t_dive[again] = t[again] - tau0[again]
-            _next_pass(again)
-            done_seg = done_seg[~more]
-            pas[done_seg] = 0
-        if done_seg.size:
-            k[done_seg] += 1.0
-            s[done_seg] = 0.0
-            h[done_seg] = h0
-            fin = done_seg[k[done_seg] >= n]
-            active[fin] = False
-            need_start[done_seg[k[done_seg] < n]] = True
-    tt = np.where(passable, t, math.inf)
-    return BatchTravelTimeResult(tt, passable, field.calls - calls0, iters)
