@@ -1,5 +1,5 @@
 """The files simstack ships (``missions/``: scenarios, comet's real missions, campaign and ensemble specs;
-``tests/data/``: the sample forecast files and public missions), found from any folder.
+``tests/data/``: the sample forecast files and public missions), found from any folder and from a wheel.
 
 Why: the README's commands name ``missions/table11.toml`` and
 ``missions/comet/missions/nsb3.mi``; a pilot who installed simstack with
@@ -12,33 +12,57 @@ nothing outside the repository's own ``missions/`` folder is ever opened
 this way. The same holds for ``tests/data/`` (the README's forecast-file
 examples) and for every file-naming option: a scenario, mission or spec, a
 ``--field`` list (each comma-separated part), the ``currents`` files.
+
+Installed from a wheel there is no repository: the files the README's examples
+need are package data under ``simstack/data/`` (the same relative paths; see
+``setup.py``), found through ``importlib.resources``.
 """
 
 from __future__ import annotations
 
 import argparse
+from importlib.resources import files
 from pathlib import Path
 
 #: The repository (or image) folder that holds ``missions/``: the parent of the simstack package.
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
-#: Where shipped files are looked up, relative to :data:`REPO_ROOT`.
+#: Where shipped files are looked up, relative to :data:`REPO_ROOT` (or :func:`package_data`).
 SHIPPED_DIRS = ("missions", "tests/data")
+
+
+def package_data() -> Path:
+    """``simstack/data/`` of the installed package: the shipped files of a wheel install."""
+    return Path(str(files("simstack") / "data"))
+
+
+def _roots() -> tuple[Path, ...]:
+    """Where a shipped path may be found: the repository first (a checkout, an editable install,
+    the Docker image), then the installed package's data."""
+    return (REPO_ROOT, package_data())
 
 #: ``argparse`` attributes that name a shipped file when the user gives one of ours (a string, a
 #: comma-separated list of files for ``field``, or a list of strings for ``files``).
 PATH_ARGS = ("scenario", "mission", "spec", "field", "files")
 
 
+def shipped_root(rel: str) -> Path | None:
+    """Our own copy of the shipped folder or file ``rel`` (``"missions"``), wherever it is installed."""
+    for root in _roots():
+        if (root / rel).exists():
+            return root / rel
+    return None
+
+
 def shipped(path: str | Path) -> Path:
-    """``path`` as given if it exists (or is absolute); else the repository's own copy under
-    ``missions/`` if there is one; else ``path`` unchanged (the caller reports it missing)."""
+    """``path`` as given if it exists (or is absolute); else our own copy under ``missions/`` or
+    ``tests/data/`` if there is one (repository, then package data); else ``path`` unchanged (the
+    caller reports it missing)."""
     p = Path(path)
     ours = any(p.parts[:len(Path(d).parts)] == Path(d).parts for d in SHIPPED_DIRS)
     if p.exists() or p.is_absolute() or not ours or ".." in p.parts:
         return p
-    cand = REPO_ROOT / p
-    return cand if cand.exists() else p
+    return shipped_root(str(p)) or p
 
 
 def resolve_args(args: argparse.Namespace) -> argparse.Namespace:

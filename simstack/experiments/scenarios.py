@@ -22,11 +22,11 @@ __all__ = ["Scenario", "TABLE9_FILES", "TABLE11_FILE", "default_missions_dir", "
 
 
 def default_missions_dir() -> Path:
-    """The ``missions/`` folder of the source tree (a fresh clone), else ``./missions``."""
-    here = Path(__file__).resolve().parents[2] / "missions"
-    if here.is_dir():
-        return here
-    return Path.cwd() / "missions"
+    """The shipped ``missions/`` folder (a checkout's, else the installed package's), else ``./missions``."""
+    from simstack.resources import shipped_root
+
+    here = shipped_root("missions")
+    return here if here is not None else Path.cwd() / "missions"
 
 
 def load(path: str | Path) -> Scenario:
