@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-from simstack.dinkum.profile_stats import paper_speeds
+from simstack.dinkum.yo_figures import paper_speeds
 from drivers.vehicle import paper_glider
 
 

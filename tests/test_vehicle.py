@@ -16,7 +16,7 @@ from drivers.bench_pilot import YoPilot, fly
 from drivers.environment import Environment
 from drivers.flight import G, steady_glide
 from drivers.motors import Motor, MotorConfig
-from simstack.dinkum.profile_stats import yo_medians
+from simstack.dinkum.yo_figures import yo_medians
 from drivers.simdrvr import SimDriver
 from drivers.state import StartState
 from drivers.vehicle import comet, deep_pump, paper_glider

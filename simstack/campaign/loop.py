@@ -23,7 +23,6 @@ nothing is lost and the result is the one an uninterrupted run gives.
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 import time
@@ -31,23 +30,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
-
 from simstack.campaign.config import CampaignConfig, Strategy, load_campaign
 from simstack.campaign.forecast import DAY_S, ForecastCoverageError, ForecastSource, Issue, IssuedForecasts, \
     TruthWithError, field_time_range
+from simstack.campaign import leg as leg_steps
+from simstack.campaign.leg import EPOCH_S  # noqa: F401  (the report and tests read the epoch here)
 from simstack.campaign.planning import plan_from_fix
-from simstack.campaign.state import STATE_FORMAT, check_meta, fresh_state, load_state, read_meta, write_meta, \
+from simstack.campaign.state import check_meta, fresh_state, load_state, read_meta, write_meta, \
     write_state
-from simstack.campaign.strategies import build_leg, leg_needs_plan, surfacing_for
+from simstack.campaign.strategies import leg_needs_plan, surfacing_for
 from simstack.errors import UserError
-from simstack.geo import ddmm_to_deg
-from simstack.logtargets import LogTargetError
-from simstack.outfiles import OutputWriteError, check_output_dir, writing
-
-#: m_present_time of departure (s since 1970): the epoch the Glider Simulator's runs use by default
-EPOCH_S = 1.5652224e9
-RECORD_EVERY = 5  # cycles between recorded rows of a leg's flight (4 s cycles: 20 s)
+from simstack.outfiles import check_output_dir, writing
 
 
 class CampaignFailed(Exception):
@@ -259,30 +252,6 @@ def preflight(cfg: CampaignConfig, source: ForecastSource, memo: dict | None = N
         memo[(id(fc.field), float(x), float(y), float(t0), cfg.path_kind)] = lp
 
 
-def _fix_after(res, frame) -> tuple[float, float] | None:
-    """The last valid GPS fix of a flight, in the campaign frame (m), or None."""
-    for _, kind, d in reversed(res.events):
-        if kind == "gps_fix" and d.get("valid"):
-            x, y = frame.to_xy(float(ddmm_to_deg(d["lat"])), float(ddmm_to_deg(d["lon"])))
-            return float(x), float(y)
-    return None
-
-
-def _save_flight(res, frame, t0_s: float, leg_dir: Path) -> None:
-    a = res.arrays
-    tx, ty = frame.to_xy(ddmm_to_deg(a["xs_lat"]), ddmm_to_deg(a["xs_lon"]))
-    dx, dy = frame.to_xy(ddmm_to_deg(a["m_lat"]), ddmm_to_deg(a["m_lon"]))
-    with writing(leg_dir / "flight.npz") as f:
-        np.savez_compressed(f, t_s=a["t_s"] + t0_s, true_x_m=tx, true_y_m=ty, dr_x_m=dx, dr_y_m=dy,
-                            depth_m=a["xs_depth"], m_water_vx=a["m_water_vx"], m_water_vy=a["m_water_vy"],
-                            xs_water_vx=a["xs_water_vx"], xs_water_vy=a["xs_water_vy"])
-    ev = [{"t_s": float(t) + t0_s, "kind": k, "detail": {kk: (vv if isinstance(vv, (int, float, str, bool))
-                                                              or vv is None else str(vv)) for kk, vv in d.items()}}
-          for t, k, d in res.events]
-    with writing(leg_dir / "events.json") as f:
-        f.write_text(json.dumps(ev) + "\n", encoding="utf-8")
-
-
 def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource, out: Path, *,
                  resume: bool = False, say: Callable[[str], None] = lambda s: None,
                  memo: dict | None = None, live: Any = None, state: dict | None = None) -> StrategyResult:
@@ -295,17 +264,11 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     written raises :class:`simstack.outfiles.OutputWriteError`; ``state.json`` then holds the last
     completed leg.
     """
-    from drivers.environment import Environment
-    from drivers.state import StartState
-    from simstack.control.mission_file import load_mission
-    from simstack.dinkum.observer import DinkumLogger
-    from simstack.glidersim.runner import fly
-    from simstack.guidance.lists import DRListFailed, create_dr_list
+    from simstack.guidance.lists import DRListFailed
     from simstack.ocean.cf import CurrentsError
     from simstack.planner import NoPathError
 
     memo = {} if memo is None else memo
-
     sdir = out / strategy.slug
     with writing(sdir):
         sdir.mkdir(parents=True, exist_ok=True)
@@ -316,134 +279,36 @@ def fly_strategy(cfg: CampaignConfig, strategy: Strategy, source: ForecastSource
     for d in sdir.glob("leg*"):  # legs past the state did not finish: flown again
         if d.is_dir() and int(d.name[3:]) > len(st["legs"]):
             shutil.rmtree(d)
-    scn, frame = cfg.scenario, cfg.scenario.origin
-    goal = np.asarray(scn.goal_m, dtype=float)
-    tac = vehicle_tactics(cfg)
-    vehicle = make_vehicle(cfg.vehicle)
-    truth = truth_factory(cfg)
+    tac, vehicle, truth = vehicle_tactics(cfg), make_vehicle(cfg.vehicle), truth_factory(cfg)
     every = surfacing_for(strategy, cfg.surface_every_s)
     while not st["done"]:
         leg = len(st["legs"]) + 1
         ldir = sdir / f"leg{leg:02d}"
         with writing(ldir):
             ldir.mkdir(parents=True, exist_ok=True)
-        now = cfg.departure_s + st["t_s"]
-        fix = (st["fix_x_m"], st["fix_y_m"])
-        info: dict[str, Any] = {"leg": leg, "start_t_s": st["t_s"], "start_fix_m": list(fix)}
-        path = None
-        fc_field = None
-        plan_s = list_s = 0.0
+        info: dict[str, Any] = {"leg": leg, "start_t_s": st["t_s"], "start_fix_m": [st["fix_x_m"], st["fix_y_m"]]}
         try:
-            if leg_needs_plan(strategy):
-                fc = source.at(now)
-                fc.check_covers(now, now, f"leg {leg}")
-                key = (id(fc.field), float(fix[0]), float(fix[1]), float(now), cfg.path_kind)
-                t = time.perf_counter()
-                if key not in memo:
-                    memo[key] = plan_from_fix(scn, fc.field, fix, now, cfg.path_kind)
-                lp = memo[key]
-                plan_s = time.perf_counter() - t
-                fc.check_covers(now, float(lp.path.t_s[-1]), f"the plan of leg {leg}")
-                path, fc_field = lp.path, fc.field
-                with writing(ldir / "plan.csv") as f:
-                    path.write(f)
-                st["plans"] += 1
-                info |= {"forecast": fc.label, "forecast_issued_d": fc.issued_s / DAY_S,
-                         "planned_travel_time_d": float(path.t_s[-1] - path.t_s[0]) / DAY_S,
-                         "plan_waypoints": len(path.xy_m)}
-            t = time.perf_counter()
-            dr = None
-            if path is not None:
-                dkey = key + (strategy.method,)
-                if dkey not in memo:
-                    memo[dkey] = create_dr_list(fc_field, path, tac, strategy.method, origin=frame)
-                dr = memo[dkey]
-            with writing(ldir / "mission"):
-                lm = build_leg(strategy, leg=leg, out=ldir / "mission", frame=frame, goal_xy=goal, path=path,
-                               field=fc_field, tactics=tac, surface_every_s=every, dr=dr,
-                               band_m=(cfg.climb_to_m, cfg.dive_to_m))
-            list_s = time.perf_counter() - t
+            lm, plan_s, list_s = leg_steps.plan_and_list(cfg, strategy, source, st, leg, ldir, memo, tac, every,
+                                                         info)
         except (NoPathError, DRListFailed, ForecastCoverageError, CurrentsError) as e:
             st |= {"done": True, "end_reason": f"leg {leg}: {type(e).__name__}: {e}"}
             shutil.rmtree(ldir)
             write_state(spath, st)
             break
-        if lm.dr is not None:
-            with writing(ldir / "drlist.csv") as f:
-                lm.dr.write(f)
-            if strategy.guidance == "heading-list":
-                with writing(ldir / "heading_list.csv") as f:
-                    lm.dr.heading_list().write(f)
-        # fly it in the truth from where the glider really is
-        env = Environment(truth(), frame, field_t0_s=now, water_depth_m=cfg.water_depth_m)
-        start = StartState(time_s=EPOCH_S + st["t_s"], x_m=st["x_m"], y_m=st["y_m"])
-        remaining = cfg.max_s - st["t_s"]
+        leg_steps.write_lists(strategy, lm, ldir)
         t = time.perf_counter()
         try:
-            # the glider's own logs of the leg, as it would send them home: Dinkum .dbd (+ .cac cache)
-            try:
-                with writing(ldir / "dbd"):
-                    dinkum = DinkumLogger(dbd_dir=ldir / "dbd", glider="campaign", mission_number=leg,
-                                          say_errors=False)
-            except LogTargetError as e:
-                raise OutputWriteError(ldir / "dbd", str(e)) from None
-            mission = load_mission(lm.mission_path)
-            observers: list[Any] = [dinkum]
-            if live is not None:  # the Foxglove live view: this strategy's channels, this leg's waypoints
-                from simstack.telemetry.foxglove import mission_waypoints
-
-                live.use_glider(f"campaign/{strategy.slug}")
-                live.set_waypoints(mission_waypoints(mission))
-                observers.append(live)
-            res = fly(mission, vehicle=vehicle, environment=env, start=start,
-                      record=RECORD_EVERY, max_mission_s=remaining, observers=observers)
+            res = leg_steps.fly_leg(cfg, strategy, st, leg, ldir, lm, vehicle, truth, live)
         except CurrentsError as e:  # e.g. the glider flew out of the truth's files: the leg is lost, say where
             st |= {"done": True, "end_reason": f"leg {leg}: the truth has no current where the glider went: {e}"}
             write_state(spath, st)
             break
-        fly_s = time.perf_counter() - t
-        lost = [e for e in res.observer_errors if e.startswith(type(dinkum).__name__)]
-        lost += [dinkum.report["error"]] if dinkum.report.get("error") else []
-        if lost:  # the glider's own logs of the leg are part of what the campaign leaves: the leg is not done
-            raise OutputWriteError(ldir / "dbd", f"the glider's Dinkum log failed: {lost[0]}")
-        _save_flight(res, frame, st["t_s"], ldir)
-        s = res.summary()
-        leg_t = float(res.arrays["t_s"][-1]) if len(res.arrays["t_s"]) else 0.0
-        leg_t = max(leg_t, s["mission_hours"] * 3600.0)
-        end_x, end_y = frame.to_xy(s["final_true"]["lat"], s["final_true"]["lon"])
-        gfix = _fix_after(res, frame) if s["surfacings"] else None
-        err = float(np.hypot(*(np.asarray(gfix) - goal))) if gfix is not None else math.nan
-        water = next(((d["m_water_vx"], d["m_water_vy"]) for _, k, d in reversed(res.events)
-                      if k == "gps_fix" and "m_water_vx" in d), (math.nan, math.nan))
-        info |= {"mission": str(lm.mission_path.relative_to(out)), "end_reason": s["end_reason"],
-                 "leg_time_s": leg_t, "surfacings": s["surfacings"], "distance_true_m": s["distance_true_m"],
-                 "fix_m": list(gfix) if gfix else None, "fix_to_goal_m": err,
-                 "end_true_m": [float(end_x), float(end_y)], "m_water_vx": water[0], "m_water_vy": water[1],
-                 "planning_s": plan_s, "listing_s": list_s, "flying_s": fly_s, "wall_s_mission": s["wall_s"]}
-        with writing(ldir / "leg.json") as f:
-            f.write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
-        st["legs"].append(info)
-        st["t_s"] += leg_t
-        st["surfacings"] += int(s["surfacings"])
-        st["distance_m"] += float(s["distance_true_m"])
-        st["x_m"], st["y_m"] = float(end_x), float(end_y)
-        if gfix is not None:
-            st["fix_x_m"], st["fix_y_m"] = gfix
-            st["m_water_vx"], st["m_water_vy"] = float(water[0]), float(water[1])
-        st["arrival_error_m"] = err if gfix is not None else float(np.hypot(end_x - goal[0], end_y - goal[1]))
-        if gfix is not None and err <= cfg.arrival_radius_m:
-            st |= {"done": True, "arrived": True, "end_reason": f"arrived: fix {err:.0f} m from the goal"}
-        elif st["t_s"] >= cfg.max_s - 1.0:
-            st |= {"done": True, "end_reason": f"out of time ({cfg.max_s / DAY_S:g} d)"}
-        elif s["abort"]:
-            st |= {"done": True, "end_reason": f"mission aborted: {s['abort']}"}
-        elif strategy.guidance != "straight" and not strategy.replan:
-            st |= {"done": True, "end_reason": "open loop: the list is done"}
-        elif gfix is None:
-            st |= {"done": True, "end_reason": f"leg {leg} ended without a GPS fix ({s['end_reason']})"}
+        timings = {"planning_s": plan_s, "listing_s": list_s, "flying_s": time.perf_counter() - t}
+        leg_steps.save_flight(res, cfg.scenario.origin, st["t_s"], ldir)
+        leg_t = leg_steps.account(cfg, strategy, st, leg, res, info, out, lm, timings)
         write_state(spath, st)
-        say(f"  {strategy.name}: leg {leg} {leg_t / 3600:.1f} h, fix {err / 1000:.2f} km from the goal"
-            + (f"; {st['end_reason']}" if st["done"] else ""))
+        say(f"  {strategy.name}: leg {leg} {leg_t / 3600:.1f} h, fix {st['legs'][-1]['fix_to_goal_m'] / 1000:.2f} km "
+            "from the goal" + (f"; {st['end_reason']}" if st["done"] else ""))
     return result_of(strategy, st)
 
 

@@ -66,95 +66,30 @@ def _say(args, msg: str) -> None:
     print(msg, file=sys.stderr if args.json else sys.stdout, flush=True)
 
 
-def run(args: argparse.Namespace) -> int:
-    from simstack.glidersim.dr_flight import fly_dr_mission, write_dr_list_mission
-    from simstack.guidance.lists import DRListFailed, create_dr_list
-    from simstack.guidance.simple_sim import fly_dr_list
-    from simstack.planner import NoPathError, ScenarioError, load_scenario, plan_scenario
-    from simstack.telemetry import cli_hooks
+DAY_S = 86_400.0
 
+
+class _Failed(Exception):
+    """A step that cannot go on: ``simstack paper: <message>`` on stderr, exit 1."""
+
+
+def run(args: argparse.Namespace) -> int:
+    """The paper's job end to end: plan, DR list, Simple Simulator, Glider Simulator (Zenoh + MCAP)."""
     speed = args.speed  # None: 'max'; the option's type checked its range (simstack.limits.SPEED)
-    try:
-        scn = load_scenario(args.scenario)
-    except ScenarioError as e:
-        raise UserError(str(e)) from None
-    if scn.dimensionless or scn.origin is None:
-        raise UserError(f"{args.scenario}: the Glider Simulator needs a dimensional scenario with an [origin]")
+    scn = _scenario(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    DAY = 86_400.0
-
-    # 1. plan
     t0 = time.perf_counter()
     try:
-        plan = plan_scenario(scn)
-    except NoPathError as e:
-        print(f"simstack paper: no path: {e}", file=sys.stderr)
-        return 1
-    plan.write(out)
-    path = plan.to_planned_path(args.path)
-    p_un, p_sm = plan.unsmoothed, plan.smoothed
-    _say(args, f"1. A*TVE plan of {scn.name}: {plan.vertices} vertices, {plan.edges} edges, "
-               f"{plan.cost_function_calls} cost-function calls, {plan.current_model_calls} current-model calls, "
-               f"{plan.computing_time_s:.3f} s")
-    _say(args, f"   unsmoothed {p_un.length_m / 1000:.1f} km, {p_un.n_legs} legs, {p_un.travel_time_s / DAY:.3f} d"
-               + (f"; smoothed {p_sm.length_m / 1000:.1f} km, {p_sm.n_legs} legs, {p_sm.travel_time_s / DAY:.3f} d"
-                  if p_sm is not None else "")
-               + "   (paper: 168.6 km, 17 legs, 2.459 d; 6 legs, 2.456 d)")
-
-    # 2. DR list
-    field = scn.make_field()
-    tac = scn.tactics
-    try:
-        dr = create_dr_list(field, path, tac, args.method, origin=scn.origin)
-    except DRListFailed as e:
+        plan, path = _plan(args, scn, out)
+        field = scn.make_field()
+        stem = f"{scn.name}_{args.path}_{args.method.lower()}"
+        dr = _dr_list(args, scn, field, path, out, stem)
+        simple_err, simple_delay = _simple(args, scn, field, path, dr)
+        observers, fl = _glider(args, scn, field, path, out, stem, speed)
+    except _Failed as e:
         print(f"simstack paper: {e}", file=sys.stderr)
         return 1
-    stem = f"{scn.name}_{args.path}_{args.method.lower()}"
-    dr.write(out / f"{stem}_drlist.csv")
-    _say(args, f"2. DR waypoint list ({args.method}, DR speed {tac.v_dr_mps} m/s): {len(dr.xy_dr) - 1} legs, "
-               f"{dr.nfev} error-function calls -> {out / (stem + '_drlist.csv')}")
-
-    # 3. Simple Simulator
-    goal = path.xy_m[-1]
-    sim = fly_dr_list(field, dr.xy_dr, path.t_s[0], tac.v_dr_mps, tac.v_sim_mps, dr.climb_to_m, dr.dive_to_m)
-    simple_err = float(np.hypot(*(sim.end_xy - goal)))
-    simple_delay = (sim.duration_s - path.travel_time_s) / 60.0
-    _say(args, f"3. Simple Simulator: ends {simple_err:.0f} m from the goal, time delay {simple_delay:+.1f} min")
-
-    # 4. Glider Simulator with Zenoh + MCAP. Like the paper (section VI.C), the
-    # DR list for the real vehicle is built with the tactical data measured on
-    # that vehicle (our Glider Simulator's own `simstack tactical`), so the
-    # glider switches legs when the plan expects it to.
-    from simstack.experiments.table12 import measure_tactics
-
-    gtac, _, _ = measure_tactics(hours=6.0)
-    if gtac is None:
-        raise UserError("the Glider Simulator's tactical data could not be measured")
-    try:
-        gdr = create_dr_list(field, path, gtac, args.method, origin=scn.origin)
-    except DRListFailed as e:
-        print(f"simstack paper: {e}", file=sys.stderr)
-        return 1
-    _say(args, f"4. Glider Simulator tactical data (measured): climb/dive to {gtac.climb_to_m:.2f} / "
-               f"{gtac.dive_to_m:.2f} m, DR speed {gtac.v_dr_mps:.3f} m/s, true speed {gtac.v_sim_mps:.3f} m/s "
-               f"(paper: 2.52 / 102.48 m, 0.342, 0.382 m/s)")
-    gdr.write(out / f"{stem}_glider_drlist.csv")
-    mpath = write_dr_list_mission(scn, gdr.xy_dr, out / "mission", stem,
-                                  header=f"simstack paper: {args.path} path, {args.method} DR list")
-    args.mission = str(mpath)
-    if not args.glider:
-        args.glider = "paper"
-    observers = cli_hooks.make_observers(args)
-    _say(args, f"   mission {mpath} (watch: simstack listen 'simstack/{args.glider}/**')")
-    try:
-        fl = fly_dr_mission(scn, mpath, len(gdr.xy_dr), goal, path.travel_time_s, water_depth_m=args.water_depth,
-                            observers=observers, speed=speed, record=10)
-    finally:
-        for o in observers:
-            close = getattr(o, "close", None)
-            if callable(close):
-                close()
     s = fl.result.summary()
     glider_err, glider_delay = fl.position_error_m, fl.time_delay_min
     if fl.t_last_s is not None:
@@ -171,10 +106,112 @@ def run(args: argparse.Namespace) -> int:
             "scenario": scn.name, "path": args.path, "method": args.method,
             "plan": {k: plan.to_dict()[k] for k in ("vertices", "edges", "cost_function_calls",
                                                     "current_model_calls", "computing_time_s")},
-            "travel_time_d": path.travel_time_s / DAY, "legs": path.n_legs,
+            "travel_time_d": path.travel_time_s / DAY_S, "legs": path.n_legs,
             "simple": {"position_error_m": simple_err, "time_delay_min": simple_delay},
             "glider": {"position_error_m": glider_err, "time_delay_min": glider_delay,
                        "mission_hours": s["mission_hours"], "wall_s": s["wall_s"]},
             "mcap": mcaps, "wall_s": time.perf_counter() - t0,
         }))
     return 0 if glider_err is not None else 1
+
+
+def _scenario(args: argparse.Namespace):
+    """The scenario; the Glider Simulator needs it dimensional, with an [origin]."""
+    from simstack.planner import ScenarioError, load_scenario
+
+    try:
+        scn = load_scenario(args.scenario)
+    except ScenarioError as e:
+        raise UserError(str(e)) from None
+    if scn.dimensionless or scn.origin is None:
+        raise UserError(f"{args.scenario}: the Glider Simulator needs a dimensional scenario with an [origin]")
+    return scn
+
+
+def _plan(args: argparse.Namespace, scn, out: Path):
+    """1. The A*TVE plan (written to ``out``) and the path the lists follow."""
+    from simstack.planner import NoPathError, plan_scenario
+
+    try:
+        plan = plan_scenario(scn)
+    except NoPathError as e:
+        raise _Failed(f"no path: {e}") from None
+    plan.write(out)
+    path = plan.to_planned_path(args.path)
+    p_un, p_sm = plan.unsmoothed, plan.smoothed
+    _say(args, f"1. A*TVE plan of {scn.name}: {plan.vertices} vertices, {plan.edges} edges, "
+               f"{plan.cost_function_calls} cost-function calls, {plan.current_model_calls} current-model calls, "
+               f"{plan.computing_time_s:.3f} s")
+    _say(args, f"   unsmoothed {p_un.length_m / 1000:.1f} km, {p_un.n_legs} legs, {p_un.travel_time_s / DAY_S:.3f} d"
+               + (f"; smoothed {p_sm.length_m / 1000:.1f} km, {p_sm.n_legs} legs, {p_sm.travel_time_s / DAY_S:.3f} d"
+                  if p_sm is not None else "")
+               + "   (paper: 168.6 km, 17 legs, 2.459 d; 6 legs, 2.456 d)")
+    return plan, path
+
+
+def _make_list(field, path, tac, method: str, origin):
+    from simstack.guidance.lists import DRListFailed, create_dr_list
+
+    try:
+        return create_dr_list(field, path, tac, method, origin=origin)
+    except DRListFailed as e:
+        raise _Failed(str(e)) from None
+
+
+def _dr_list(args: argparse.Namespace, scn, field, path, out: Path, stem: str):
+    """2. The DR list with the scenario's tactical data (the paper's Table XI)."""
+    tac = scn.tactics
+    dr = _make_list(field, path, tac, args.method, scn.origin)
+    dr.write(out / f"{stem}_drlist.csv")
+    _say(args, f"2. DR waypoint list ({args.method}, DR speed {tac.v_dr_mps} m/s): {len(dr.xy_dr) - 1} legs, "
+               f"{dr.nfev} error-function calls -> {out / (stem + '_drlist.csv')}")
+    return dr
+
+
+def _simple(args: argparse.Namespace, scn, field, path, dr) -> tuple[float, float]:
+    """3. The Simple Simulator flies the list: its end's distance to the goal (m) and delay (min)."""
+    from simstack.guidance.simple_sim import fly_dr_list
+
+    tac = scn.tactics
+    sim = fly_dr_list(field, dr.xy_dr, path.t_s[0], tac.v_dr_mps, tac.v_sim_mps, dr.climb_to_m, dr.dive_to_m)
+    simple_err = float(np.hypot(*(sim.end_xy - path.xy_m[-1])))
+    simple_delay = (sim.duration_s - path.travel_time_s) / 60.0
+    _say(args, f"3. Simple Simulator: ends {simple_err:.0f} m from the goal, time delay {simple_delay:+.1f} min")
+    return simple_err, simple_delay
+
+
+def _glider(args: argparse.Namespace, scn, field, path, out: Path, stem: str, speed):
+    """4. The Glider Simulator with Zenoh + MCAP flies a mission of the list.
+
+    Like the paper (section VI.C), the DR list for the real vehicle is built with the tactical data
+    measured on that vehicle (our Glider Simulator's own ``simstack tactical``), so the glider switches
+    legs when the plan expects it to. Returns the observers (to name their logs) and the flight.
+    """
+    from simstack.experiments.table12 import measure_tactics
+    from simstack.glidersim.dr_flight import fly_dr_mission, write_dr_list_mission
+    from simstack.telemetry import cli_hooks
+
+    gtac, _, _ = measure_tactics(hours=6.0)
+    if gtac is None:
+        raise UserError("the Glider Simulator's tactical data could not be measured")
+    gdr = _make_list(field, path, gtac, args.method, scn.origin)
+    _say(args, f"4. Glider Simulator tactical data (measured): climb/dive to {gtac.climb_to_m:.2f} / "
+               f"{gtac.dive_to_m:.2f} m, DR speed {gtac.v_dr_mps:.3f} m/s, true speed {gtac.v_sim_mps:.3f} m/s "
+               f"(paper: 2.52 / 102.48 m, 0.342, 0.382 m/s)")
+    gdr.write(out / f"{stem}_glider_drlist.csv")
+    mpath = write_dr_list_mission(scn, gdr.xy_dr, out / "mission", stem,
+                                  header=f"simstack paper: {args.path} path, {args.method} DR list")
+    args.mission = str(mpath)
+    if not args.glider:
+        args.glider = "paper"
+    observers = cli_hooks.make_observers(args)
+    _say(args, f"   mission {mpath} (watch: simstack listen 'simstack/{args.glider}/**')")
+    try:
+        fl = fly_dr_mission(scn, mpath, len(gdr.xy_dr), path.xy_m[-1], path.travel_time_s,
+                            water_depth_m=args.water_depth, observers=observers, speed=speed, record=10)
+    finally:
+        for o in observers:
+            close = getattr(o, "close", None)
+            if callable(close):
+                close()
+    return observers, fl

@@ -12,8 +12,8 @@ the simulator's arrays through the SAME functions. This module holds them:
   the inflection depths, the cycle time and the time between inflections;
 - :func:`compare_stats` / :func:`format_table` put two such results side by
   side with the relative difference of their medians;
-- :func:`yo_medians`, :func:`turning_points`, :func:`paper_speeds`: the quick
-  figures of the vehicle fit and of the paper's speed measurement.
+- the quick figures of the vehicle fit and of the paper's speed measurement are in
+  :mod:`simstack.dinkum.yo_figures`.
 
 Units: depth m (positive down), time s, vertical speed m/s (+ down), pitch
 reported in degrees (the logs hold rad; nose down negative), battpos in, ballast cc.
@@ -21,7 +21,6 @@ reported in degrees (the logs hold rad; nose down negative), battpos in, ballast
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -35,9 +34,6 @@ __all__ = [
     "profile_stats",
     "compare_stats",
     "format_table",
-    "yo_medians",
-    "turning_points",
-    "paper_speeds",
 ]
 
 
@@ -284,64 +280,13 @@ def profile_stats(
     pitch_deg = np.degrees(pick(pitch_rad))
     battpos = pick(battpos_in)
     ballast = pick(ballast_cc)
-
     infl = find_inflections(
         t, z, min_excursion_m=min_excursion_m, surface_depth_m=surface_depth_m, surface_dwell_s=surface_dwell_s
     )
-    # depth rate, centred, per sample (+ down); one-sided at the ends
-    w = np.full(t.size, np.nan)
-    if t.size >= 3:
-        dt = t[2:] - t[:-2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            w[1:-1] = np.where(dt > 0, (z[2:] - z[:-2]) / dt, np.nan)
-        w[1:-1][dt > 2 * max_gap_s] = np.nan
-
-    dive_sel = np.zeros(t.size, dtype=bool)
-    climb_sel = np.zeros(t.size, dtype=bool)
-    dive_dur: list[float] = []
-    climb_dur: list[float] = []
-    intervals: list[float] = []
-    n_dives = n_climbs = 0
-    for k in range(len(infl.index) - 1):
-        i0, i1 = int(infl.index[k]), int(infl.index[k + 1])
-        z0, z1 = z[i0], z[i1]
-        lo, hi = min(z0, z1), max(z0, z1)
-        margin = steady_fraction * (hi - lo)
-        seg = np.arange(i0, i1 + 1)
-        steady = seg[(z[seg] >= lo + margin) & (z[seg] <= hi - margin)]
-        going_down = z1 > z0
-        if going_down:
-            n_dives += 1
-            dive_sel[steady] = True
-        else:
-            n_climbs += 1
-            climb_sel[steady] = True
-        k0, k1 = int(infl.kind[k]), int(infl.kind[k + 1])
-        if k0 != 0 and k1 != 0:  # both yo inflections: no surfacing in between
-            d = float(t[i1] - t[i0])
-            intervals.append(d)
-            (dive_dur if going_down else climb_dur).append(d)
-    # a dive from the surface before the first inflection / a climb after the last one
-    dive_sel &= np.isfinite(w)
-    climb_sel &= np.isfinite(w)
-
-    dive_onset: list[float] = []
-    climb_onset: list[float] = []
-    if inflecting is not None:
-        on = pick(inflecting) > 0.5
-        rising = np.flatnonzero(on[1:] & ~on[:-1]) + 1
-        prev_i = 0
-        for i, kd in zip(infl.index, infl.kind):
-            r = rising[(rising > prev_i) & (rising <= i)]
-            if kd != 0 and r.size:
-                (dive_onset if kd == 1 else climb_onset).append(float(z[r[-1]]))
-            prev_i = int(i)
-
-    ct = np.asarray(t_s if cycle_t_s is None else cycle_t_s, dtype=float)
-    ct = np.sort(ct[np.isfinite(ct)])
-    cyc = np.diff(ct)
-    cyc = cyc[(cyc > 0) & (cyc <= max_gap_s)]
-
+    w = _depth_rate(t, z, max_gap_s)
+    legs = _legs(t, z, w, infl, steady_fraction)
+    dive_onset, climb_onset = _onsets(z, infl, None if inflecting is None else pick(inflecting))
+    dive_sel, climb_sel = legs.dive_sel, legs.climb_sel
     return ProfileStats(
         dive_inflection_depth_m=infl.depth_m[infl.kind == 1],
         climb_inflection_depth_m=infl.depth_m[infl.kind == -1],
@@ -353,17 +298,96 @@ def profile_stats(
         climb_battpos_in=battpos[climb_sel],
         dive_ballast_cc=ballast[dive_sel],
         climb_ballast_cc=ballast[climb_sel],
-        cycle_s=cyc,
-        inflection_interval_s=np.asarray(intervals),
-        dive_duration_s=np.asarray(dive_dur),
-        climb_duration_s=np.asarray(climb_dur),
+        cycle_s=_cycle_times(t_s if cycle_t_s is None else cycle_t_s, max_gap_s),
+        inflection_interval_s=np.asarray(legs.intervals),
+        dive_duration_s=np.asarray(legs.dive_dur),
+        climb_duration_s=np.asarray(legs.climb_dur),
         dive_onset_depth_m=np.asarray(dive_onset),
         climb_onset_depth_m=np.asarray(climb_onset),
-        n_dives=n_dives,
-        n_climbs=n_climbs,
+        n_dives=legs.n_dives,
+        n_climbs=legs.n_climbs,
         n_surfacings=int(np.sum(infl.kind == 0)),
         inflections=infl,
     )
+
+
+def _depth_rate(t: np.ndarray, z: np.ndarray, max_gap_s: float) -> np.ndarray:
+    """Depth rate (m/s, + down), centred per sample; NaN at the ends and across gaps between files."""
+    w = np.full(t.size, np.nan)
+    if t.size >= 3:
+        dt = t[2:] - t[:-2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w[1:-1] = np.where(dt > 0, (z[2:] - z[:-2]) / dt, np.nan)
+        w[1:-1][dt > 2 * max_gap_s] = np.nan
+    return w
+
+
+@dataclass
+class _Legs:
+    """The steady samples of the dives and climbs between turning points, and their durations."""
+
+    dive_sel: np.ndarray
+    climb_sel: np.ndarray
+    dive_dur: list[float]
+    climb_dur: list[float]
+    intervals: list[float]
+    n_dives: int
+    n_climbs: int
+
+
+def _legs(t: np.ndarray, z: np.ndarray, w: np.ndarray, infl: Inflections, steady_fraction: float) -> _Legs:
+    """Each dive or climb between two turning points, its steady part leaving out ``steady_fraction``
+    of the depth span at each end (the glider is still inflecting there)."""
+    legs = _Legs(np.zeros(t.size, dtype=bool), np.zeros(t.size, dtype=bool), [], [], [], 0, 0)
+    for k in range(len(infl.index) - 1):
+        i0, i1 = int(infl.index[k]), int(infl.index[k + 1])
+        z0, z1 = z[i0], z[i1]
+        lo, hi = min(z0, z1), max(z0, z1)
+        margin = steady_fraction * (hi - lo)
+        seg = np.arange(i0, i1 + 1)
+        steady = seg[(z[seg] >= lo + margin) & (z[seg] <= hi - margin)]
+        going_down = z1 > z0
+        if going_down:
+            legs.n_dives += 1
+            legs.dive_sel[steady] = True
+        else:
+            legs.n_climbs += 1
+            legs.climb_sel[steady] = True
+        k0, k1 = int(infl.kind[k]), int(infl.kind[k + 1])
+        if k0 != 0 and k1 != 0:  # both yo inflections: no surfacing in between
+            d = float(t[i1] - t[i0])
+            legs.intervals.append(d)
+            (legs.dive_dur if going_down else legs.climb_dur).append(d)
+    # a dive from the surface before the first inflection / a climb after the last one
+    legs.dive_sel &= np.isfinite(w)
+    legs.climb_sel &= np.isfinite(w)
+    return legs
+
+
+def _onsets(z: np.ndarray, infl: Inflections, inflecting: np.ndarray | None) -> tuple[list[float], list[float]]:
+    """The depths where ``x_inflecting`` came on before each dive / climb inflection: the glider's
+    decision, so the overshoot past it is the vehicle's, not the software's."""
+    dive_onset: list[float] = []
+    climb_onset: list[float] = []
+    if inflecting is None:
+        return dive_onset, climb_onset
+    on = inflecting > 0.5
+    rising = np.flatnonzero(on[1:] & ~on[:-1]) + 1
+    prev_i = 0
+    for i, kd in zip(infl.index, infl.kind):
+        r = rising[(rising > prev_i) & (rising <= i)]
+        if kd != 0 and r.size:
+            (dive_onset if kd == 1 else climb_onset).append(float(z[r[-1]]))
+        prev_i = int(i)
+    return dive_onset, climb_onset
+
+
+def _cycle_times(cycle_t_s: np.ndarray, max_gap_s: float) -> np.ndarray:
+    """Cycle durations (s) from every cycle's ``m_present_time``, gaps over ``max_gap_s`` left out."""
+    ct = np.asarray(cycle_t_s, dtype=float)
+    ct = np.sort(ct[np.isfinite(ct)])
+    cyc = np.diff(ct)
+    return cyc[(cyc > 0) & (cyc <= max_gap_s)]
 
 
 def compare_stats(sim: ProfileStats | None, real: ProfileStats) -> list[StatRow]:
@@ -427,63 +451,3 @@ def stats_from_arrays(arrays: Mapping[str, np.ndarray], **kwargs) -> ProfileStat
         t, np.asarray(arrays["m_depth"], dtype=float), get("m_pitch"), get("m_battpos"), get("m_ballast_pumped"),
         inflecting=get("x_inflecting"), **kwargs
     )
-
-
-# --- quick yo figures (the vehicle fit and the paper's speed measurement) -------------------------
-# Median depth rate and pitch over the mid band, turning points, and speeds between deepest
-# points as the paper measured them: the same for a real log and a simulated record.
-
-def yo_medians(t_s, depth_m, pitch_rad, lo_m: float = 5.0, hi_m: float = 38.0,
-               min_rate_mps: float = 0.05) -> dict[str, float]:
-    """Median depth rate (m/s, + down) and pitch (deg) on dives and climbs between lo_m and hi_m."""
-    t, z, p = (np.asarray(a, dtype=float) for a in (t_s, depth_m, pitch_rad))
-    w = np.gradient(z, t)
-    mid = (z > lo_m) & (z < hi_m)
-    dive = mid & (w > min_rate_mps)
-    climb = mid & (w < -min_rate_mps)
-    if not dive.any() or not climb.any():
-        raise ValueError(f"profile has no dives or no climbs between {lo_m} and {hi_m} m")
-    return {
-        "dive_rate_mps": float(np.median(w[dive])),
-        "climb_rate_mps": float(np.median(w[climb])),
-        "dive_pitch_deg": float(np.degrees(np.median(p[dive]))),
-        "climb_pitch_deg": float(np.degrees(np.median(p[climb]))),
-    }
-
-
-def turning_points(depth_m, split_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the deepest (below split_m) and shallowest (above split_m) points of each yo."""
-    z = np.asarray(depth_m, dtype=float)
-    i = np.arange(1, len(z) - 1)
-    deep = i[(z[i] >= z[i - 1]) & (z[i] > z[i + 1]) & (z[i] > split_m)]
-    shallow = i[(z[i] <= z[i - 1]) & (z[i] < z[i + 1]) & (z[i] < split_m)]
-    return deep, shallow
-
-
-def paper_speeds(t_s, depth_m, pitch_rad, x_m, y_m, split_m: float, dr_aoa_rad: float = 0.0,
-                 min_pitch_rad: float = math.radians(5.0)) -> dict[str, float]:
-    """Speeds between the first and last deepest points, as the paper measured them.
-
-    ``true_mps``: straight-line true horizontal distance / time (zero current:
-    through-water speed). ``dr_mps``: dead-reckoned horizontal speed
-    |depth rate| / tan(|pitch| + dr_aoa_rad) from the SENSED depth and pitch
-    (zero where |pitch| < min_pitch_rad, as a DR does near inflections),
-    averaged over the same time.
-    """
-    t, z, p, x, y = (np.asarray(a, dtype=float) for a in (t_s, depth_m, pitch_rad, x_m, y_m))
-    deep, shallow = turning_points(z, split_m)
-    if len(deep) < 3:
-        raise ValueError("need at least three deepest points to measure a speed")
-    a, b = deep[1], deep[-1]
-    dt = np.diff(t)
-    w = np.diff(z) / dt
-    pm = np.abs(0.5 * (p[1:] + p[:-1]))
-    ok = pm > min_pitch_rad
-    dr = np.where(ok, np.abs(w) / np.tan(np.where(ok, pm + dr_aoa_rad, 1.0)), 0.0)
-    span = t[b] - t[a]
-    return {
-        "true_mps": float(math.hypot(x[b] - x[a], y[b] - y[a]) / span),
-        "dr_mps": float(np.sum((dr * dt)[a:b]) / span),
-        "deep_turn_m": float(np.median(z[deep[1:]])),
-        "shallow_turn_m": float(np.median(z[shallow[1:]])) if len(shallow) > 1 else float("nan"),
-    }
