@@ -85,3 +85,6 @@ def test_guidance_cli_has_no_field_factory_of_its_own():
     from simstack.ocean import factory
 
     assert gcli.make_field is factory.make_field
+    import simstack.guidance.options as opts
+
+    assert opts.make_field is factory.make_field

@@ -50,20 +50,13 @@ def fly_dr_lists(field, xy_dr: Sequence[np.ndarray] | np.ndarray, start_time_s, 
     xy = np.asarray(xy_dr, dtype=float)
     if xy.ndim != 3 or xy.shape[2] != 2:
         raise GuidanceError(f"expected M DR lists as an (M, N, 2) array, got shape {xy.shape}")
-    M, N = xy.shape[:2]
-    v = check_speed(v_sim_mps, "simulation speed")
+    M = len(xy)
     zc, zd = check_depth_band(climb_to_m, dive_to_m)
-    # eqs 1-3 per member with the scalar code's own function: the same headings and times, bit for bit
-    legs = [dr_list_legs(xy[m], v_dr_mps) for m in range(M)]
-    phi = np.array([p for p, _ in legs])
-    dur = np.array([d for _, d in legs])
-    cvx_all = np.array([[v * math.cos(p) for p in row] for row in phi])
-    cvy_all = np.array([[v * math.sin(p) for p in row] for row in phi])
+    dur, cvx_all, cvy_all = _leg_table(xy, v_dr_mps, check_speed(v_sim_mps, "simulation speed"))
     n_int = control.n_intervals
     h0, h_min, h_max, eps, tau = control.h0, control.h_min, control.h_max, control.eps, control.tau
     dz = zd - zc
     t_start = np.broadcast_to(np.asarray(start_time_s, dtype=float), (M,)).copy()
-    rows = np.arange(M)
 
     x, y = xy[:, 0, 0].copy(), xy[:, 0, 1].copy()
     leg = np.zeros(M, dtype=int)
@@ -94,11 +87,7 @@ def fly_dr_lists(field, xy_dr: Sequence[np.ndarray] | np.ndarray, start_time_s, 
             pz = np.where(need_start, zc, ze)
             pt = np.where(need_start, t0, t0 + t_loc + dt)
             u, w = field.velocity(px, py, pz, pt)
-            bad = active & ~(np.isfinite(u) & np.isfinite(w))
-            if bad.any():
-                m = int(np.flatnonzero(bad)[0])
-                raise GuidanceError(f"member {m}: current field returned a non-finite current at "
-                                    f"x={px[m]}, y={py[m]}, z={pz[m]}, t={pt[m]}")
+            _check_finite(active, u, w, px, py, pz, pt)
             starting = active & need_start
             uc = np.where(starting, u, uc)
             vc = np.where(starting, w, vc)
@@ -123,19 +112,49 @@ def fly_dr_lists(field, xy_dr: Sequence[np.ndarray] | np.ndarray, start_time_s, 
             k = k + ended
             leg_done = ended & (k == n_int)
             if leg_done.any():
-                t_leg = np.where(leg_done, t_leg + dur[rows, np.minimum(leg, N - 2)], t_leg)
-                leg = leg + leg_done
-                finished = leg_done & (leg == N - 1)
-                active &= ~finished
-                nxt = leg_done & ~finished
-                li = np.minimum(leg, N - 2)
-                k = np.where(leg_done, 0, k)
-                T = np.where(nxt, dur[rows, li] / n_int, T)
-                cvx = np.where(nxt, cvx_all[rows, li], cvx)
-                cvy = np.where(nxt, cvy_all[rows, li], cvy)
+                k, leg, t_leg, T, cvx, cvy = _next_legs(leg_done, k, leg, t_leg, T, cvx, cvy, active,
+                                                        (dur, cvx_all, cvy_all, n_int))
             restart = ended & active
             t_loc = np.where(restart, 0.0, t_loc)
             h = np.where(restart, h0, h)
             need_start = need_start | restart
     return BatchResult(end_xy=np.column_stack([x, y]), duration_s=t_leg - t_start, nsteps=nsteps, nrejected=nrej,
                        loop_turns=turns)
+
+
+def _leg_table(xy: np.ndarray, v_dr_mps: float, v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each member's leg durations (s) and through-water velocity (m/s) per leg: eqs 1-3 per member with
+    the scalar code's own function, so the headings and times are the scalar ones bit for bit."""
+    legs = [dr_list_legs(xy[m], v_dr_mps) for m in range(len(xy))]
+    phi = np.array([p for p, _ in legs])
+    dur = np.array([d for _, d in legs])
+    cvx_all = np.array([[v * math.cos(p) for p in row] for row in phi])
+    cvy_all = np.array([[v * math.sin(p) for p in row] for row in phi])
+    return dur, cvx_all, cvy_all
+
+
+def _check_finite(active, u, w, px, py, pz, pt) -> None:
+    """A non-finite current (outside a file, a broken field) names the member and the point."""
+    bad = active & ~(np.isfinite(u) & np.isfinite(w))
+    if bad.any():
+        m = int(np.flatnonzero(bad)[0])
+        raise GuidanceError(f"member {m}: current field returned a non-finite current at "
+                            f"x={px[m]}, y={py[m]}, z={pz[m]}, t={pt[m]}")
+
+
+def _next_legs(leg_done, k, leg, t_leg, T, cvx, cvy, active, table):
+    """Members whose leg just ended start the next one (its interval length and velocity) or, after the
+    last, go inactive (``active`` is updated in place). Returns the new k, leg, t_leg, T, cvx, cvy."""
+    dur, cvx_all, cvy_all, n_int = table
+    rows, N = np.arange(len(leg)), dur.shape[1] + 1
+    t_leg = np.where(leg_done, t_leg + dur[rows, np.minimum(leg, N - 2)], t_leg)
+    leg = leg + leg_done
+    finished = leg_done & (leg == N - 1)
+    active &= ~finished
+    nxt = leg_done & ~finished
+    li = np.minimum(leg, N - 2)
+    k = np.where(leg_done, 0, k)
+    T = np.where(nxt, dur[rows, li] / n_int, T)
+    cvx = np.where(nxt, cvx_all[rows, li], cvx)
+    cvy = np.where(nxt, cvy_all[rows, li], cvy)
+    return k, leg, t_leg, T, cvx, cvy

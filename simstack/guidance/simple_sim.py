@@ -162,59 +162,66 @@ def calc_destination(
     dz = zd - zc
     n = control.n_intervals
     T = float(t_travel) / n
-    h_min, h_max, eps, tau = control.h_min, control.h_max, control.eps, control.tau
     nsteps = nrejected = 0
-    tr_t: list[float] = []
-    tr_x: list[float] = []
-    tr_y: list[float] = []
-    tr_z: list[float] = []
-    if record_track:
-        tr_t.append(float(t_start)); tr_x.append(x); tr_y.append(y); tr_z.append(zc)
+    track: list[tuple[float, float, float, float]] | None = [] if record_track else None
+    if track is not None:
+        track.append((float(t_start), x, y, zc))
     if T == 0.0:
         n = 0
     for k in range(n):
         t0 = t_start + k * T
-        if record_track and k > 0:
-            tr_t.append(t0); tr_x.append(x); tr_y.append(y); tr_z.append(zc)
-        uc, vc = current_at(x, y, zc, t0)
-        t_loc = 0.0
-        h = control.h0
-        while t_loc < T:
-            dt = h * T
-            last = t_loc + dt >= T
-            if last:
-                dt = T - t_loc
-            rx, ry = uc + cvx, vc + cvy
-            xe, ye = x + dt * rx, y + dt * ry
-            ze = zc + dz * (t_loc + dt) / T
-            ue, ve = current_at(xe, ye, ze, t0 + t_loc + dt)
-            ix = 0.5 * (uc + ue) + cvx
-            iy = 0.5 * (vc + ve) + cvy
-            err = math.hypot(rx - ix, ry - iy)
-            h_eff = dt / T
-            if err == 0.0:
-                h = h_max
-            else:
-                h = max(h_min, min(h_max, tau * h_eff * math.sqrt(eps / err)))
-            if err < eps or h == h_min:
-                uc, vc = ue, ve
-                x, y = x + dt * ix, y + dt * iy
-                t_loc = T if last else t_loc + dt
-                nsteps += 1
-                if record_track:
-                    tr_t.append(t0 + t_loc); tr_x.append(x); tr_y.append(y); tr_z.append(ze)
-            else:
-                nrejected += 1
+        if track is not None and k > 0:
+            track.append((t0, x, y, zc))
+        x, y, acc, rej = _fly_interval(current_at, x, y, t0, T, (cvx, cvy), zc, dz, control, track)
+        nsteps += acc
+        nrejected += rej
     res = DestinationResult(
         x=x, y=y, t_end=float(t_start) + float(t_travel), nsteps=nsteps, nrejected=nrejected,
         current_calls=field.calls - calls0,
     )
-    if record_track:
-        res.track_t = np.array(tr_t)
-        res.track_x = np.array(tr_x)
-        res.track_y = np.array(tr_y)
-        res.track_z = np.array(tr_z)
+    if track is not None:
+        res.track_t, res.track_x, res.track_y, res.track_z = (np.array(c, dtype=float) for c in zip(*track))
     return res
+
+
+def _fly_interval(current_at, x: float, y: float, t0: float, T: float, cv: tuple[float, float], zc: float,
+                  dz: float, control: StepControl, track: list | None) -> tuple[float, float, int, int]:
+    """One of the ``n_intervals`` intervals of CALC-DESTINATION (Table III): the glider dives
+    ``zc`` -> ``zc + dz`` over ``T`` s with the adaptive step of eq 5. Returns the end (m) and the steps
+    accepted and rejected; each accepted step's (t, x, y, z) goes to ``track`` if given."""
+    cvx, cvy = cv
+    h_min, h_max, eps, tau = control.h_min, control.h_max, control.eps, control.tau
+    nsteps = nrejected = 0
+    uc, vc = current_at(x, y, zc, t0)
+    t_loc = 0.0
+    h = control.h0
+    while t_loc < T:
+        dt = h * T
+        last = t_loc + dt >= T
+        if last:
+            dt = T - t_loc
+        rx, ry = uc + cvx, vc + cvy
+        xe, ye = x + dt * rx, y + dt * ry
+        ze = zc + dz * (t_loc + dt) / T
+        ue, ve = current_at(xe, ye, ze, t0 + t_loc + dt)
+        ix = 0.5 * (uc + ue) + cvx
+        iy = 0.5 * (vc + ve) + cvy
+        err = math.hypot(rx - ix, ry - iy)
+        h_eff = dt / T
+        if err == 0.0:
+            h = h_max
+        else:
+            h = max(h_min, min(h_max, tau * h_eff * math.sqrt(eps / err)))
+        if err < eps or h == h_min:
+            uc, vc = ue, ve
+            x, y = x + dt * ix, y + dt * iy
+            t_loc = T if last else t_loc + dt
+            nsteps += 1
+            if track is not None:
+                track.append((t0 + t_loc, x, y, ze))
+        else:
+            nrejected += 1
+    return x, y, nsteps, nrejected
 
 
 @dataclass
