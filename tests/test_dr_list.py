@@ -194,7 +194,7 @@ def test_table11_like_path_in_the_3d_jet_ordering():
 
 def test_format_ddmm_never_prints_60_minutes():
     from simstack.geo import ddmm_to_deg
-    from simstack.guidance.lists import format_ddmm
+    from simstack.geo import format_ddmm
 
     assert format_ddmm(35.0 + 59.999999 / 60) == "3600.0000"
     assert format_ddmm(-70.0 - 59.999999 / 60) == "-7100.0000"

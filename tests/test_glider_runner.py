@@ -316,7 +316,8 @@ def test_cli_tactical_json(capsys):
 
 def test_cli_run_guidance_goto_list_ma(tmp_path, capsys):
     """A goto_list .ma from the guidance (simstack dr-list --ma) flies from --origin and ends at its last waypoint."""
-    from simstack.guidance.lists import DRList, goto_list_ma
+    from simstack.guidance.goto_ma import goto_list_ma
+    from simstack.guidance.lists import DRList
 
     xy = np.array([[0.0, 0.0], [2000.0, 0.0], [2000.0, -2000.0]])
     d = np.diff(xy, axis=0)

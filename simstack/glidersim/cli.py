@@ -175,7 +175,7 @@ def _safe_name(stem: str) -> str:
 
 
 def _wpt_dist(xy) -> float:
-    from simstack.guidance.lists import default_wpt_dist_m
+    from simstack.guidance.goto_ma import default_wpt_dist_m
     return float(default_wpt_dist_m(xy))
 
 

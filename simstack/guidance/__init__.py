@@ -27,10 +27,10 @@ from simstack.guidance.lists import (
     DRListFailed,
     HeadingList,
     create_dr_list,
-    goto_list_ma,
     read_dr_list,
     read_heading_list,
 )
+from simstack.guidance.goto_ma import goto_list_ma
 from simstack.guidance.simple_sim import (
     DEFAULT_STEP_CONTROL,
     DestinationResult,

@@ -24,11 +24,11 @@ from simstack.guidance.bracketing import METHODS as BRACKETS
 from simstack.guidance.lists import (
     DRListFailed,
     create_dr_list,
-    goto_list_ma,
     read_dr_list,
     read_heading_list,
     sniff_list_kind,
 )
+from simstack.guidance.goto_ma import goto_list_ma
 from simstack.guidance.simple_sim import fly_dr_list, fly_heading_list
 from simstack.path import PathFileError, PlannedPath
 from simstack.ocean.factory import is_file_spec, make_field

@@ -13,7 +13,8 @@ from pathlib import Path
 
 from simstack.errors import UserError
 from simstack.geo import LocalFrame
-from simstack.guidance.lists import create_dr_list, goto_list_ma
+from simstack.guidance.goto_ma import goto_list_ma
+from simstack.guidance.lists import create_dr_list
 from simstack.planner.field_plan import field_scenario
 from simstack.planner.plan import ScenarioPlan, plan_scenario
 
