@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import drivers.vehicle as dv
-from simstack.experiments import table12 as t12
+from simstack.experiments import table12 as t12, table12_report as t12r
 from drivers import aoa
 from simstack.resources import REPO_ROOT
 
@@ -43,7 +43,7 @@ def run(on: bool, quick: bool) -> None:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as out:
         r = t12.run(REPO_ROOT / "missions", Path(out), cfg)
-        tab = t12.table12(r, cfg)
+        tab = t12r.table12(r, cfg)
     tac = r.tactics_measured
     print(f"firmware AoA {'ON ' if on else 'OFF'}: measured v_dr {tac.v_dr_mps:.4f} m/s, v_sim {tac.v_sim_mps:.4f} m/s "
           f"({time.perf_counter() - t0:.0f} s)")

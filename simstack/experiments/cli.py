@@ -65,21 +65,21 @@ def run_experiments(which: str, *, out_dir: Path, missions_dir: Path, quick: boo
             r.elapsed_s = el
             results.append(r)
     if {"table11", "table12"} & set(wanted):
-        from simstack.experiments import table12 as t12
+        from simstack.experiments import table12 as t12, table12_report as t12r
 
         cfg12 = t12.Table12Config.quick() if quick else t12.Table12Config()
         t = time.perf_counter()
         run12 = t12.run(missions_dir, out_dir, cfg12, progress, only_plan="table12" not in wanted)
         el = time.perf_counter() - t
         if "table11" in wanted:
-            r = t12.table11(run12)
+            r = t12r.table11(run12)
             r.elapsed_s = run12.plan_elapsed_s
             results.append(r)
         if "table12" in wanted:
-            r = t12.table12(run12, cfg12)
+            r = t12r.table12(run12, cfg12)
             r.elapsed_s = el
             if figures:
-                r.figures.extend(t12.figures(run12, out_dir))
+                r.figures.extend(t12r.figures(run12, out_dir))
             results.append(r)
     order = {k: i for i, k in enumerate(TABLES)}
     results.sort(key=lambda r: order.get(r.key, 99))

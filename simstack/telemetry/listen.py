@@ -68,17 +68,8 @@ def listen(
 
     from .zsession import open_session
 
-    log = None
-    cids: dict[str, int] = {}
     record_error: list[str] = []
-    if record:
-        from .mcaplog import McapLog
-
-        def stopped(message: str) -> None:  # a full disk: said once, the listener goes on showing
-            record_error.append(message)
-            print(f"simstack listen: {message}", file=sys.stderr, flush=True)
-
-        log = McapLog(record, on_error=stopped)
+    log = _open_record(record, record_error)
     try:
         session = open_session(connect, listen_endpoints, mode, config_file=config_file)
     except BaseException:
@@ -87,9 +78,9 @@ def listen(
         raise
     sub = session.declare_subscriber(keyexpr, zenoh.handlers.FifoChannel(1 << 17))
     print(f"simstack listen: subscribed to {keyexpr}", file=sys.stderr, flush=True)
+    h = _Handler(jsonl, log, quiet, out)
     received = 0
     per_key: dict[str, int] = {}
-    latest: dict[str, tuple[str, dict]] = {}
     t_start = time.monotonic()
     t_line = t_start
     t_jflush = t_start
@@ -111,9 +102,7 @@ def listen(
                     break
                 if not quiet and now - t_line >= interval_s:
                     t_line = now
-                    for key, (glider, d) in sorted(latest.items()):
-                        print(_fmt_line(key, d), file=out, flush=True)
-                    latest.clear()
+                    h.print_latest()
                 time.sleep(idle_s)
                 idle_s = min(0.01, idle_s * 2.0)
                 continue
@@ -125,38 +114,10 @@ def listen(
                 progress["received"] = received
             if not keep:  # counting only (--quiet, no --jsonl/--record): nothing more to read
                 continue
-            payload = sample.payload.to_bytes()
-            att = sample.attachment
-            replay = att is not None and att.to_bytes() == S.REPLAY_ATTACHMENT
-            if jsonl is not None:
-                jsonl.write(json.dumps({"key": key, "replay": replay, "t_wall": time.time(), "payload": payload.decode(errors="replace")}, separators=(",", ":")) + "\n")
-            needs_parse = log is not None or not quiet
-            d: dict[str, Any] = {}
-            if needs_parse:
-                try:
-                    d = json.loads(payload)
-                except ValueError:
-                    d = {}
-            if log is not None:
-                try:
-                    cid = cids.get(key)
-                    if cid is None:
-                        cid = cids[key] = log.channel(key)
-                    log.add(cid, _log_ns(key, d), payload)
-                    log.maybe_flush()
-                except ValueError:  # not a simstack topic: nothing to record it as
-                    pass
-            if not quiet:
-                if key.endswith("/state"):
-                    latest[key] = (d.get("glider", key), d)
-                elif key.endswith("/event"):
-                    print(f"{d.get('glider', key)} t={(d.get('t_s') or 0) / 3600:7.3f} h EVENT {d.get('kind')} {json.dumps(d.get('detail'))}"
-                          + (" (replay)" if replay else ""), file=out, flush=True)
+            h.take(key, sample)
             if not quiet and now - t_line >= interval_s:
                 t_line = now
-                for k, (glider, dd) in sorted(latest.items()):
-                    print(_fmt_line(k, dd), file=out, flush=True)
-                latest.clear()
+                h.print_latest()
     finally:
         if jsonl is not None:
             jsonl.flush()
@@ -164,11 +125,70 @@ def listen(
             log.close()
         sub.undeclare()
         session.close()
-    out: dict[str, Any] = {"received": received, "per_key": per_key, "ended_by": ended_by}
+    result: dict[str, Any] = {"received": received, "per_key": per_key, "ended_by": ended_by}
     if log is not None:
-        out["recorded"] = log.kept_messages
-        out["record_error"] = record_error[0] if record_error else None
-    return out
+        result["recorded"] = log.kept_messages
+        result["record_error"] = record_error[0] if record_error else None
+    return result
+
+
+def _open_record(record: str | None, record_error: list[str]):
+    """The ``--record`` MCAP, or None; a write error (a full disk) is said once and the listener goes on."""
+    if not record:
+        return None
+    from .mcaplog import McapLog
+
+    def stopped(message: str) -> None:
+        record_error.append(message)
+        print(f"simstack listen: {message}", file=sys.stderr, flush=True)
+
+    return McapLog(record, on_error=stopped)
+
+
+class _Handler:
+    """What ``listen`` does with each sample: its JSON line, its MCAP record, its printed line."""
+
+    def __init__(self, jsonl: IO[str] | None, log, quiet: bool, out: IO[str]) -> None:
+        self.jsonl, self.log, self.quiet, self.out = jsonl, log, quiet, out
+        self.cids: dict[str, int] = {}
+        self.latest: dict[str, tuple[str, dict]] = {}  # the newest state per key, printed every interval
+
+    def take(self, key: str, sample) -> None:
+        payload = sample.payload.to_bytes()
+        att = sample.attachment
+        replay = att is not None and att.to_bytes() == S.REPLAY_ATTACHMENT
+        if self.jsonl is not None:
+            self.jsonl.write(json.dumps({"key": key, "replay": replay, "t_wall": time.time(),
+                                         "payload": payload.decode(errors="replace")}, separators=(",", ":")) + "\n")
+        d: dict[str, Any] = {}
+        if self.log is not None or not self.quiet:
+            try:
+                d = json.loads(payload)
+            except ValueError:
+                d = {}
+        if self.log is not None:
+            self._record(key, d, payload)
+        if not self.quiet:
+            if key.endswith("/state"):
+                self.latest[key] = (d.get("glider", key), d)
+            elif key.endswith("/event"):
+                print(f"{d.get('glider', key)} t={(d.get('t_s') or 0) / 3600:7.3f} h EVENT {d.get('kind')} "
+                      f"{json.dumps(d.get('detail'))}" + (" (replay)" if replay else ""), file=self.out, flush=True)
+
+    def _record(self, key: str, d: dict, payload: bytes) -> None:
+        try:
+            cid = self.cids.get(key)
+            if cid is None:
+                cid = self.cids[key] = self.log.channel(key)
+            self.log.add(cid, _log_ns(key, d), payload)
+            self.log.maybe_flush()
+        except ValueError:  # not a simstack topic: nothing to record it as
+            pass
+
+    def print_latest(self) -> None:
+        for key, (_glider, d) in sorted(self.latest.items()):
+            print(_fmt_line(key, d), file=self.out, flush=True)
+        self.latest.clear()
 
 
 def _open_error(msg: str, listen_eps) -> str:
