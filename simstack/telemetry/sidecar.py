@@ -33,9 +33,9 @@ from typing import Any, BinaryIO, Mapping, Sequence
 
 import numpy as np
 
-from simstack.geo import ddmm_to_deg
 
 from . import schema as S
+from .sidecar_order import fix_rows, publishing_order, track_inserts
 
 _LEN = struct.Struct("<I")
 
@@ -300,62 +300,20 @@ class Sink:
         # every state payload of the batch at once (runs of equal values formatted once)
         payloads = enc.encode_batch(first_cycle, t, vals, changes)
         tl = t.tolist()
-        # track points due (decimated in simulation time), in decimal degrees, altitude = -depth
-        fix_at: list[int] = []
-        tracks = []
         cols = [(ch_i, which, c[la], c[lo], c[de]) for ch_i, which, (la, lo, de) in (
             (2, "true", ("xs_lat", "xs_lon", "xs_depth")), (3, "dr", ("m_lat", "m_lon", "m_depth")))
             if c[la] is not None and c[lo] is not None]
+        fix_at: list[int] = []
         if cols:
-            every, last = self.cfg.fix_every_s, self._last_fix_t
-            for i, ti in enumerate(tl):
-                if ti - last >= every:
-                    fix_at.append(i)
-                    last = ti
-            self._last_fix_t = last
+            fix_at, self._last_fix_t = fix_rows(tl, self._last_fix_t, self.cfg.fix_every_s)
         # what goes after a row's state: its track points, then the events raised before the next cycle
-        inserts: list[tuple[int, int, list[tuple[int, int, bytes]]]] = []
-        if fix_at:
-            sub = vals[fix_at]
-            for ch_i, which, la, lo, de in cols:
-                alt = (-sub[:, de]).tolist() if de is not None else [0.0] * len(fix_at)
-                tracks.append((ch_i, self._fix[which], np.asarray(ddmm_to_deg(sub[:, la])).tolist(),
-                               np.asarray(ddmm_to_deg(sub[:, lo])).tolist(), alt))
-            nfix = 0
-            isfinite = math.isfinite
-            for j, i in enumerate(fix_at):
-                ns = log_ns[i]
-                fx = [(ch_i, ns, fe.encode(ns, lat[j], lon[j], alt[j] if isfinite(alt[j]) else 0.0))
-                      for ch_i, fe, lat, lon, alt in tracks if isfinite(lat[j]) and isfinite(lon[j])]
-                if fx:
-                    inserts.append((i, 0, fx))
-                    nfix += len(fx)
-            self.report["fixes"] += nfix
+        inserts = track_inserts(vals, fix_at, [(ch_i, self._fix[w], la, lo, de) for ch_i, w, la, lo, de in cols],
+                                log_ns)
+        self.report["fixes"] += sum(len(fx) for _, _, fx in inserts)
         for pos, t_ev, kind, detail in events:
             inserts.append((min(int(pos), n) - 1, 1, [(1, *self._event_message(t_ev, kind, detail))]))
         self.report["events"] += len(events)
-        if inserts:
-            inserts.sort(key=lambda x: (x[0], x[1]))  # stable: events keep their order
-            # the messages in publishing order
-            chans: list[int] = []
-            times: list[int] = []
-            datas: list[bytes] = []
-            prev = 0
-            for r, _, msgs in inserts:
-                if r + 1 > prev:
-                    chans.extend([0] * (r + 1 - prev))
-                    times.extend(log_ns[prev:r + 1])
-                    datas.extend(payloads[prev:r + 1])
-                    prev = r + 1
-                for ch_i, ns, payload in msgs:
-                    chans.append(ch_i)
-                    times.append(ns)
-                    datas.append(payload)
-            chans.extend([0] * (n - prev))
-            times.extend(log_ns[prev:])
-            datas.extend(payloads[prev:])
-        else:
-            chans, times, datas = [0] * n, log_ns, payloads
+        chans, times, datas = publishing_order(inserts, n, log_ns, payloads)
         if self.cfg.zenoh:
             self._zq.extend(zip(chans, datas))  # full: the oldest go
             self._zappended += len(datas)
@@ -436,6 +394,8 @@ class Sink:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The sidecar process: a configuration frame, then batches until the end frame or EOF; the report
+    as one JSON line on stdout."""
     inp = sys.stdin.buffer
     try:
         first = read_frame(inp)
@@ -465,58 +425,71 @@ def main(argv: Sequence[str] | None = None) -> int:
         except Exception:
             pass
         return 1
-    t_busy = 0.0
-    slow_s = max(0.0, float(cfg.slow_batch_s))
     t_begin = time.perf_counter()
     cpu_begin = time.process_time()  # after imports and start-up
-    said: set[str] = set()
+    t_busy = 0.0
     try:
-        while True:
-            try:
-                msg = read_frame(inp)
-            except EOFError:
-                sink.report["ended_by"] = "eof"
-                break
-            tag = msg[0]
-            t_in = time.perf_counter()
-            try:
-                if tag == "C":
-                    if slow_s:
-                        time.sleep(slow_s)
-                    sink.cycles(msg[1], msg[2], msg[3], msg[4] if len(msg) > 4 else ())
-                elif tag == "L":
-                    sink.layout(msg[1], msg[2])
-                elif tag == "E":
-                    sink.event(msg[1], msg[2], msg[3])
-                elif tag == "S":
-                    sink.start(msg[1])
-                elif tag == "X":
-                    sink.end(msg[1], msg[2])
-                    sink.report["ended_by"] = "end"
-                    break
-            except Exception as e:  # one bad message must not cost the rest of the log
-                sink.report["errors"] = sink.report.get("errors", 0) + 1
-                sink.report["last_error"] = f"{tag}: {type(e).__name__}: {e}"
-                if sink.report["last_error"] not in said:  # the same error every batch: one line, counted
-                    said.add(sink.report["last_error"])
-                    print(f"simstack telemetry: {sink.report['last_error']}", file=sys.stderr, flush=True)
-            t_busy += time.perf_counter() - t_in
+        t_busy = _serve_frames(sink, inp, max(0.0, float(cfg.slow_batch_s)))
     finally:
-        t_close = time.perf_counter()
-        sink.close()
-        sink.report["busy_s"] = round(t_busy, 4)
-        sink.report["close_s"] = round(time.perf_counter() - t_close, 4)
-        sink.report["alive_s"] = round(time.perf_counter() - t_begin, 4)
-        sink.report["cpu_s"] = round(time.process_time(), 4)  # this process's CPU, all threads
-        sink.report["cpu_run_s"] = round(time.process_time() - cpu_begin, 4)  # without imports / start-up
-        try:
-            sys.stdout.write(json.dumps(S.jsonable(sink.report)) + "\n")
-            sys.stdout.flush()
-        except (BrokenPipeError, OSError):  # the simulation is gone: nobody to tell
-            sink.zenoh_stuck = True  # and exit without flushing stdout again
-        if sink.zenoh_stuck:  # a thread still inside zenoh (open/close): do not wait for it at exit
-            os._exit(0)
+        _finish(sink, t_busy, t_begin, cpu_begin)
     return 0
+
+
+def _serve_frames(sink: Sink, inp: BinaryIO, slow_s: float) -> float:
+    """Hand each frame to the sink until the end frame or EOF; returns the seconds spent on them.
+
+    One bad message must not cost the rest of the log: it is counted, and said once per kind of error.
+    """
+    t_busy = 0.0
+    said: set[str] = set()
+    while True:
+        try:
+            msg = read_frame(inp)
+        except EOFError:
+            sink.report["ended_by"] = "eof"
+            return t_busy
+        tag = msg[0]
+        t_in = time.perf_counter()
+        try:
+            if tag == "C":
+                if slow_s:
+                    time.sleep(slow_s)
+                sink.cycles(msg[1], msg[2], msg[3], msg[4] if len(msg) > 4 else ())
+            elif tag == "L":
+                sink.layout(msg[1], msg[2])
+            elif tag == "E":
+                sink.event(msg[1], msg[2], msg[3])
+            elif tag == "S":
+                sink.start(msg[1])
+            elif tag == "X":
+                sink.end(msg[1], msg[2])
+                sink.report["ended_by"] = "end"
+                return t_busy
+        except Exception as e:
+            sink.report["errors"] = sink.report.get("errors", 0) + 1
+            sink.report["last_error"] = f"{tag}: {type(e).__name__}: {e}"
+            if sink.report["last_error"] not in said:  # the same error every batch: one line, counted
+                said.add(sink.report["last_error"])
+                print(f"simstack telemetry: {sink.report['last_error']}", file=sys.stderr, flush=True)
+        t_busy += time.perf_counter() - t_in
+
+
+def _finish(sink: Sink, t_busy: float, t_begin: float, cpu_begin: float) -> None:
+    """Close the sink and print its report (with the time and CPU it took) as one JSON line."""
+    t_close = time.perf_counter()
+    sink.close()
+    sink.report["busy_s"] = round(t_busy, 4)
+    sink.report["close_s"] = round(time.perf_counter() - t_close, 4)
+    sink.report["alive_s"] = round(time.perf_counter() - t_begin, 4)
+    sink.report["cpu_s"] = round(time.process_time(), 4)  # this process's CPU, all threads
+    sink.report["cpu_run_s"] = round(time.process_time() - cpu_begin, 4)  # without imports / start-up
+    try:
+        sys.stdout.write(json.dumps(S.jsonable(sink.report)) + "\n")
+        sys.stdout.flush()
+    except (BrokenPipeError, OSError):  # the simulation is gone: nobody to tell
+        sink.zenoh_stuck = True  # and exit without flushing stdout again
+    if sink.zenoh_stuck:  # a thread still inside zenoh (open/close): do not wait for it at exit
+        os._exit(0)
 
 
 if __name__ == "__main__":
