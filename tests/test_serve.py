@@ -165,3 +165,26 @@ def test_a_query_nobody_answers_in_time_is_a_clear_error_not_a_traceback():
         q.undeclare()
         router.close()
     assert r["ok"] is False and "no reply from simstack/serve/status" in r["error"], r
+
+
+def test_a_client_config_file_keeps_our_endpoints_and_retries(tmp_path):
+    """``request(config=FILE)`` lays its client settings over the file with ``zsession.over_file`` (the
+    service does the same): the file's credentials stay, its connect retries and endpoints do not
+    decide how a missing service is reported -- the same one-line error as without a file."""
+    from simstack.telemetry.zsession import make_config, over_file
+
+    f = tmp_path / "client.json5"
+    f.write_text('{ connect: { endpoints: ["tcp/127.0.0.1:1"], exit_on_failure: true, timeout_ms: 30000 },\n'
+                 '  transport: { auth: { usrpwd: { user: "pilot", password: "x" } } } }\n', encoding="utf-8")
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    conf = over_file(make_config(connect=[ep], mode="client"), f)
+    assert json.loads(conf.get_json("connect/endpoints")) == [ep]
+    assert json.loads(conf.get_json("connect/exit_on_failure")) is False
+    assert json.loads(conf.get_json("connect/timeout_ms")) == 0
+    assert json.loads(conf.get_json("transport/auth/usrpwd/user")) == "pilot"
+    errors = []
+    for config in (None, f):
+        with pytest.raises(ValueError) as e:
+            serve.request(serve.STATUS_KEY, None, connect=[ep], timeout_s=2.0, config=config)
+        errors.append(str(e.value))
+    assert errors[0] == errors[1] and ep in errors[0] and "\n" not in errors[0]

@@ -78,12 +78,12 @@ def listen(
         raise
     sub = session.declare_subscriber(keyexpr, zenoh.handlers.FifoChannel(1 << 17))
     print(f"simstack listen: subscribed to {keyexpr}", file=sys.stderr, flush=True)
-    h = _Handler(jsonl, log, quiet, out)
+    h = _Handler(jsonl, log, quiet, out, interval_s)
     received = 0
     per_key: dict[str, int] = {}
     t_start = time.monotonic()
-    t_line = t_start
     t_jflush = t_start
+    h.t_line = t_start
     ended_by = "count"
     # polling with a back-off: 0.5 ms after a sample, doubling to 10 ms while nothing
     # comes (the channel holds 131072 samples; a 2 kHz poll alone cost ~5 % of a core)
@@ -100,9 +100,7 @@ def listen(
                 if timeout_s is not None and now - t_start >= timeout_s:
                     ended_by = "timeout"
                     break
-                if not quiet and now - t_line >= interval_s:
-                    t_line = now
-                    h.print_latest()
+                h.print_due(now)
                 time.sleep(idle_s)
                 idle_s = min(0.01, idle_s * 2.0)
                 continue
@@ -115,9 +113,7 @@ def listen(
             if not keep:  # counting only (--quiet, no --jsonl/--record): nothing more to read
                 continue
             h.take(key, sample)
-            if not quiet and now - t_line >= interval_s:
-                t_line = now
-                h.print_latest()
+            h.print_due(now)
     finally:
         if jsonl is not None:
             jsonl.flush()
@@ -148,8 +144,9 @@ def _open_record(record: str | None, record_error: list[str]):
 class _Handler:
     """What ``listen`` does with each sample: its JSON line, its MCAP record, its printed line."""
 
-    def __init__(self, jsonl: IO[str] | None, log, quiet: bool, out: IO[str]) -> None:
-        self.jsonl, self.log, self.quiet, self.out = jsonl, log, quiet, out
+    def __init__(self, jsonl: IO[str] | None, log, quiet: bool, out: IO[str], interval_s: float) -> None:
+        self.jsonl, self.log, self.quiet, self.out, self.interval_s = jsonl, log, quiet, out, interval_s
+        self.t_line = 0.0  # when the latest states were last printed (monotonic s)
         self.cids: dict[str, int] = {}
         self.latest: dict[str, tuple[str, dict]] = {}  # the newest state per key, printed every interval
 
@@ -185,7 +182,11 @@ class _Handler:
         except ValueError:  # not a simstack topic: nothing to record it as
             pass
 
-    def print_latest(self) -> None:
+    def print_due(self, now: float) -> None:
+        """Every ``interval_s``: one line per glider, its newest state."""
+        if self.quiet or now - self.t_line < self.interval_s:
+            return
+        self.t_line = now
         for key, (_glider, d) in sorted(self.latest.items()):
             print(_fmt_line(key, d), file=self.out, flush=True)
         self.latest.clear()
