@@ -79,11 +79,8 @@ def listen(
     sub = session.declare_subscriber(keyexpr, zenoh.handlers.FifoChannel(1 << 17))
     print(f"simstack listen: subscribed to {keyexpr}", file=sys.stderr, flush=True)
     h = _Handler(jsonl, log, quiet, out, interval_s)
-    received = 0
-    per_key: dict[str, int] = {}
-    t_start = time.monotonic()
-    t_jflush = t_start
-    h.t_line = t_start
+    received, per_key = 0, {}
+    t_start = t_jflush = h.t_line = time.monotonic()
     ended_by = "count"
     # polling with a back-off: 0.5 ms after a sample, doubling to 10 ms while nothing
     # comes (the channel holds 131072 samples; a 2 kHz poll alone cost ~5 % of a core)
