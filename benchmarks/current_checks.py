@@ -30,6 +30,9 @@ DATA = ROOT / "tests" / "data" / "currents"
 HATTERAS = DATA / "hycom_glby0.08_expt93.0_2019030712_t003_uv3z_capehatteras.nc"
 GOM3D = DATA / "hycom_gom_3d_20201117T11.nc"
 
+sys.path.insert(0, str(ROOT / "tests"))
+from test_current_file_checks import sparse_file  # noqa: E402  (one source: the file the test refuses)
+
 CHILD = """
 import json, resource, sys, time, io, contextlib
 sys.path.insert(0, {root!r})
@@ -50,22 +53,6 @@ def child(argv: list[str]) -> dict:
     out = subprocess.run([sys.executable, "-c", CHILD.format(root=str(ROOT), argv=argv)], capture_output=True,
                          text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
-
-
-def sparse_file(path: Path) -> Path:
-    import netCDF4
-
-    with netCDF4.Dataset(path, "w") as d:
-        for n, size in (("time", 2000), ("lat", 1000), ("lon", 1250)):
-            d.createDimension(n, size)
-        t = d.createVariable("time", "f8", ("time",))
-        t.units = "hours since 2020-11-01 00:00:00"
-        t[:] = np.arange(2000.0)
-        d.createVariable("lat", "f8", ("lat",))[:] = np.linspace(20.0, 30.0, 1000)
-        d.createVariable("lon", "f8", ("lon",))[:] = np.linspace(-98.0, -88.0, 1250)
-        for n in ("water_u", "water_v"):
-            d.createVariable(n, "f4", ("time", "lat", "lon"), fill_value=np.float32(np.nan)).units = "m/s"
-    return path
 
 
 def dense_file(path: Path, mib: float) -> tuple[Path, int]:

@@ -69,6 +69,22 @@ def copy_with(src: Path, dst: Path, values: dict | None = None, dims: dict | Non
     return dst
 
 
+def sparse_file(path: Path) -> Path:
+    """A 60 kB file whose u and v each declare 2,000 hourly times x 1,000 x 1,250 float32 (18.6 GiB),
+    never written (``benchmarks/current_checks.py`` times the refusal on the same file)."""
+    with netCDF4.Dataset(path, "w") as d:
+        for n, size in (("time", 2000), ("lat", 1000), ("lon", 1250)):
+            d.createDimension(n, size)
+        t = d.createVariable("time", "f8", ("time",))
+        t.units = "hours since 2020-11-01 00:00:00"
+        t[:] = np.arange(2000.0)
+        d.createVariable("lat", "f8", ("lat",))[:] = np.linspace(20.0, 30.0, 1000)
+        d.createVariable("lon", "f8", ("lon",))[:] = np.linspace(-98.0, -88.0, 1250)
+        for n in ("water_u", "water_v"):
+            d.createVariable(n, "f4", ("time", "lat", "lon"), fill_value=np.float32(np.nan)).units = "m/s"
+    return path
+
+
 def _refused(capsys, argv: list[str], *needles: str) -> str:
     with address_space_cap():
         rc = main(argv)  # an exception escaping here is the traceback the issue saw
@@ -98,17 +114,7 @@ def test_equal_latitudes_are_refused_naming_file_and_variable(tmp_path, capsys):
 
 def test_sparse_gigabyte_variables_are_refused_before_they_are_read(tmp_path, capsys):
     """u and v each declare 2,000 hourly times x 1,000 x 1,250 float32 (18.6 GiB in a 60 kB file)."""
-    path = tmp_path / "sparse.nc"
-    with netCDF4.Dataset(path, "w") as d:
-        for n, size in (("time", 2000), ("lat", 1000), ("lon", 1250)):
-            d.createDimension(n, size)
-        t = d.createVariable("time", "f8", ("time",))
-        t.units = "hours since 2020-11-01 00:00:00"
-        t[:] = np.arange(2000.0)
-        d.createVariable("lat", "f8", ("lat",))[:] = np.linspace(20.0, 30.0, 1000)
-        d.createVariable("lon", "f8", ("lon",))[:] = np.linspace(-98.0, -88.0, 1250)
-        for n in ("water_u", "water_v"):
-            d.createVariable(n, "f4", ("time", "lat", "lon"), fill_value=np.float32(np.nan)).units = "m/s"
+    path = sparse_file(tmp_path / "sparse.nc")
     assert path.stat().st_size < 1 << 20
     declared = 2 * 2000 * 1000 * 1250 * 4
     assert declared / 2**30 == pytest.approx(18.6, abs=0.05)
