@@ -25,8 +25,6 @@ NOT_YET: dict[str, str] = {
     "simstack/ocean/gridded.py::open_currents": "issue 25 rewrites the ocean readers",
     "simstack/ocean/reader.py::_read_checked": "issue 25 rewrites the ocean readers",
     "simstack/planner/astar.py::astar_tve": "issue 25 changes the search (a corridor graph, the goal itself)",
-    "simstack/telemetry/serve.py": "the Service class alone is 359 lines: split it (router, worker pool, "
-                                   "replies) in a change of its own",
 }
 
 

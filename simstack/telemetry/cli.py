@@ -4,9 +4,9 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
-    from . import listen, recover, replay, serve
+    from . import listen, recover, replay, serve_cli
 
     listen.register(sub)
     replay.register(sub)
     recover.register(sub)
-    serve.register(sub)
+    serve_cli.register(sub)
