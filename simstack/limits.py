@@ -286,3 +286,18 @@ def run_origin(given: tuple[float, float] | None, given_where: str, sim, mission
                 f"{lon_where} (the run's start)")
     start = list_origin or (mission_start(mission) if first_waypoint else None)
     return None if start is None else (float(start[0]), float(start[1]), start[2], start[2])
+
+
+def check_step_control(what: str, per: str, error: type[Exception], h0: float, h_min: float, h_max: float,
+                       eps: float, tau: float) -> None:
+    """The adaptive step control both simulators of the paper share (h0, h_min, h_max as fractions of
+    a ``per``, the error tolerance ``eps``, the safety factor ``tau``): one check, ``error`` on the first
+    value out of range, named as ``what`` names the settings."""
+    for name, val in (("h0", h0), ("h_min", h_min), ("h_max", h_max), ("eps", eps), ("tau", tau)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+            raise error(f"{what} {name} must be a positive finite number, got {val!r}")
+    if not h_min <= h0 <= h_max <= 1.0:
+        raise error(f"{what} needs h_min <= h0 <= h_max <= 1 (fractions of a {per}), got h_min={h_min}, "
+                    f"h0={h0}, h_max={h_max}")
+    if tau > 1.0:
+        raise error(f"{what} safety factor tau must be in (0, 1], got {tau}")

@@ -298,3 +298,23 @@ def test_accuracy_is_one_settings_object():
     fine = segment_travel_time(field, (0.0, 0.0), (1000.0, 0.0), 0.0, V, ZC, ZD, h0=0.05, h_max=0.05)
     assert coarse.t_travel_s == pytest.approx(1000.0 / (V + 0.1), rel=1e-12) == fine.t_travel_s
     assert (coarse.n_accepted, fine.n_accepted) == (2, 20)
+
+
+def test_both_step_controls_are_checked_by_one_rule():
+    """TRAVELTIME's Accuracy and the Simple Simulator's StepControl refuse the same settings, each in its
+    own words and exception (simstack.limits.check_step_control)."""
+    from simstack.guidance.common import GuidanceError
+    from simstack.guidance.simple_sim import StepControl
+    from simstack.planner.traveltime import Accuracy
+
+    for bad in (dict(h0=0.5, h_min=0.01, h_max=0.25), dict(h_min=0.3, h0=0.2, h_max=0.25), dict(tau=1.2),
+                dict(eps=float("nan")), dict(h_max=1.5, h0=0.25)):
+        with pytest.raises(ValueError) as a:
+            Accuracy(**bad)
+        with pytest.raises(GuidanceError) as s:
+            StepControl(**bad)
+        assert str(a.value).startswith("TRAVELTIME accuracy ") and str(s.value).startswith("step control ")
+        assert str(a.value)[len("TRAVELTIME accuracy "):].split(" (")[0].split(", got")[0] == \
+            str(s.value)[len("step control "):].split(" (")[0].split(", got")[0]
+    Accuracy(h0=1.0, h_min=1.0, h_max=1.0, tau=1.0)  # the edges are allowed
+    StepControl(h0=1.0, h_min=1.0, h_max=1.0, tau=1.0)

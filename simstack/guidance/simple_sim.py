@@ -67,6 +67,7 @@ from simstack.guidance.common import (
     check_speed,
     scalar_current,
 )
+from simstack.limits import check_step_control
 
 
 @dataclass(frozen=True)
@@ -86,17 +87,8 @@ class StepControl:
     n_intervals: int = 10
 
     def __post_init__(self) -> None:
-        for name in ("h0", "h_min", "h_max", "eps", "tau"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise GuidanceError(f"step control {name} must be a positive finite number, got {v!r}")
-        if not (self.h_min <= self.h0 <= self.h_max <= 1.0):
-            raise GuidanceError(
-                f"step control needs h_min <= h0 <= h_max <= 1, got h_min={self.h_min}, "
-                f"h0={self.h0}, h_max={self.h_max}"
-            )
-        if self.tau > 1:
-            raise GuidanceError(f"step control safety factor tau must be in (0, 1], got {self.tau}")
+        check_step_control("step control", "dive interval", GuidanceError, self.h0, self.h_min, self.h_max,
+                           self.eps, self.tau)
         if not (isinstance(self.n_intervals, int) and self.n_intervals >= 1):
             raise GuidanceError(f"n_intervals must be an integer >= 1, got {self.n_intervals!r}")
 

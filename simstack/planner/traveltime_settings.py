@@ -5,11 +5,11 @@ how the depth runs within a dive. Why these defaults: the ``simstack.planner.tra
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from simstack.limits import check_step_control
 from simstack.ocean.base import CurrentField, SumField, UniformCurrent
 from simstack.ocean.jet import DimensionalJet, MeanderingJet, WindSurfaceLayer
 
@@ -30,17 +30,8 @@ class Accuracy:
     tau: float = 0.9
 
     def __post_init__(self) -> None:
-        for name in ("h0", "h_min", "h_max", "eps", "tau"):
-            val = getattr(self, name)
-            if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-                raise ValueError(f"accuracy parameter {name} must be a positive finite number, got {val!r}")
-        if not self.h_min <= self.h_max <= 1.0:
-            raise ValueError(f"need 0 < h_min <= h_max <= 1 (fractions of a segment), got h_min={self.h_min}, "
-                             f"h_max={self.h_max}")
-        if not self.h_min <= self.h0 <= self.h_max:
-            raise ValueError(f"need h_min <= h0 <= h_max, got h0={self.h0}")
-        if self.tau > 1.0:
-            raise ValueError(f"safety factor tau must be in (0, 1], got {self.tau}")
+        check_step_control("TRAVELTIME accuracy", "segment", ValueError, self.h0, self.h_min, self.h_max,
+                           self.eps, self.tau)
 
 
 #: The defaults as keywords (scenario files and the planner's edge costs pass them on as a dict).
