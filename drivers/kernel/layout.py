@@ -1,17 +1,17 @@
-"""The driver's state as flat float64 arrays: the compiled cycle's only view of the hardware.
+"""The driver's state as flat float64 arrays, declared once: each block a table of (name, unit, meaning).
 
-Why flat arrays: numba compiles functions over arrays of numbers, not over :class:`SimDriver`'s
-objects. ``pack`` (:mod:`drivers.kernel.pack`) copies a driver into these arrays; ``unpack`` copies
-them back, so between compiled runs the driver object holds the truth as always and every Python
-path (records, observers, a cycle the kernel hands back) sees the same state.
+Why tables: the index constants (``D[Z]`` is the depth, m), the driver's attribute views
+(``drv.z`` reads ``drv.D[Z]``) and the constants block ``P`` are all generated from the one row
+that declares a field, so a new state field is one line here. The constants are module-level ints
+(numba compiles them in as constants). :class:`drivers.simdrvr.SimDriver` holds its truth in these
+arrays; the compiled cycle flies the very same arrays.
 
 Arrays (all float64):
 
-* ``D`` (``D_SIZE``): the mutable state, indexed by the names below (``D[Z]`` is the depth, m).
-  Booleans are 0.0 / 1.0. A motor is a block of three (POS, TARGET, MOVING) at
-  ``PUMP_POS + 3 * m`` (m = 0 pump, 1 battery, 2 fin).
-* ``P`` (``P_SIZE``): the run's constants. A motor's configuration is a block of eight at
-  ``PUMP_MIN + 8 * m`` (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP, spare).
+* ``D`` (``D_SIZE``): the mutable state (:data:`D_TABLE`). Booleans are 0.0 / 1.0. A motor is a
+  block of three (POS, TARGET, MOVING) at ``PUMP_POS + 3 * m`` (m = 0 pump, 1 battery, 2 fin).
+* ``P`` (``P_SIZE``): the run's constants (:data:`P_TABLE`). A motor's configuration is a block of
+  eight at ``PUMP_MIN + 8 * m`` (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP, spare).
 * ``TA``, ``TF``: the glide table's ``alpha`` and ``factor`` columns (``table.gamma[0]``,
   ``pitch[0]``, ``inv_step``, ``n``, ``min_pitch_rad`` are in ``P``).
 * ``PLAN`` (``PLAN_ALL_ROWS`` x ``current_plan_points``): the current plan's rows ``PLAN_X`` ..
@@ -19,172 +19,191 @@ Arrays (all float64):
 * ``Q`` (``Q_CAP`` x 6): the latency queue, ``D[Q_LEN]`` rows in due order, columns ``Q_DUE``
   (s until due) and the commands ``Q_FIN`` .. ``Q_AIR`` (nan: not in that command).
 
-Units are the driver's (SI, cc, inches, rad); each name says what it holds.
+Units are the driver's (SI, cc, inches, rad).
 """
 
 from __future__ import annotations
 
-# -- D: the truth (glide_k, current_k, sense_k and substeps_k read and write these; advance_k too)
-T = 0  #: s: driver clock (SimDriver.t)
-T_START = 1  #: s: clock at the start
-X = 2  #: m east, environment frame
-Y = 3  #: m north
-Z = 4  #: m, + down
-PSI = 5  #: rad: true heading, [0, 2 pi)
-UC = 6  #: m/s: true current east at the last sub-step
-VC = 7  #: m/s: north
-WATER_DEPTH = 8  #: m: seafloor depth under the glider
-U = 9  #: m/s: speed through the water
-GAMMA = 10  #: rad: glide angle, + climbing
-ALPHA = 11  #: rad: angle of attack
-W = 12  #: m/s: vertical speed, + down
-UH = 13  #: m/s: horizontal speed through the water
-STALLED = 14  #: 0/1
-NET_B = 15  #: N: net buoyancy, + up
-PITCH = 16  #: rad: the pitch the glide was last taken at
-PITCH_END = 17  #: rad: pitch at the end of the last sub-step
-PITCH_RATE = 18  #: rad/s
-PITCH_STATIC = 19  #: rad: trim pitch
-PITCH_SETTLING = 20  #: 0/1
-AT_SURFACE = 21  #: 0/1
-ON_BOTTOM = 22  #: 0/1
-DYN_ACTIVE = 23  #: 0/1 (the kernel flies only 0)
-LAG_U = 24  #: m/s: dynamic glide's lag kept after the snap
-LAG_W = 25  #: m/s
-U_DYN = 26  #: m/s
-W_UP = 27  #: m/s
-SS0 = 28  #: _ss[0]: steady glide tuple U
-SS1 = 29  #: _ss[1] gamma
-SS2 = 30  #: _ss[2] alpha
-SS3 = 31  #: _ss[3] w
-SS4 = 32  #: _ss[4] uh
-SS5 = 33  #: _ss[5] stalled 0/1
-PLAN_T0 = 34  #: s: current plan start
-PLAN_T1 = 35  #: s: current plan end
-CURRENT_CALLS = 36  #: vectorised field calls made
-CURRENT_POINTS = 37  #: points evaluated in them
-GPS_LAT = 38  #: DDMM.mmm of the last fix (69696969 none)
-GPS_LON = 39  #: DDMM.mmm
+from typing import Any, NamedTuple
 
-# -- D: actuators and the latency queue (advance_k, motors_k)
-PUMP_POS = 40  #: cc (motor block 0: POS, TARGET, MOVING)
-PUMP_TARGET = 41  #: cc
-PUMP_MOVING = 42  #: 0/1
-BATT_POS = 43  #: in (motor block 1)
-BATT_TARGET = 44  #: in
-BATT_MOVING = 45  #: 0/1
-FIN_POS = 46  #: rad (motor block 2)
-FIN_TARGET = 47  #: rad
-FIN_MOVING = 48  #: 0/1
-GPS_ON = 49  #: 0/1
-AIR_PUMP = 50  #: 0/1
-GPS_UP_S = 51  #: s the GPS has been on with the antenna out
-Q_LEN = 52  #: commands in the latency queue (rows of Q)
 
-# -- D: the battery pack (sense_k)
-E_AMPHR = 53  #: Ah: m_coulomb_amphr_total
-E_CURRENT = 54  #: A: m_coulomb_current
-E_I_AVG = 55  #: A: _i_avg
-E_USED_J = 56  #: J
-E_T0 = 57  #: s (nan: None)
-E_T_LAST = 58  #: s (nan: None, not started)
-E_PREV_PUMPED = 59  #: cc
-E_PREV_BATTPOS = 60  #: in
-E_PREV_FIN = 61  #: rad
+class Field(NamedTuple):
+    """One slot of a state block: its index constant, unit, meaning, the driver attribute that views it
+    ("" none) and how the view reads it ("f" float, "b" bool 0/1, "i" int)."""
 
-D_SIZE = 70  #: length of D (8 spare slots)
+    name: str
+    unit: str
+    meaning: str
+    attr: str = ""
+    kind: str = "f"
 
-# -- P: constants of the run (set once by pack)
-RHO = 0  #: kg/m3
-RHO_G = 1  #: rho g
-VG_EFF = 2  #: m3: hull volume at the water temperature
-EPS = 3  #: 1/Pa compressibility
-FG = 4  #: N: weight
-T1 = 5  #: trim T1 * 1e-6
-T2 = 6  #: trim T2 * INCH_M
-T3 = 7  #: trim T3
-S = 8  #: m2 area
-SV = 9  #: m2 broadside Cd area
-K_TURN = 10  #: 1/m
-K_ROLL = 11  #: 1/m
-ROLL0 = 12  #: rad
-ROLL_FIN = 13  #: roll per fin
-WN_POS = 14  #: 0/1: pitch_wn > 0
-INV_COS_G0 = 15  #: 1 / cos(table.gamma[0])
-DB_DZ = 16  #: N/m hull compression
-MIN_PITCH = 17  #: rad: table.min_pitch_rad (kinks -pm, 0, pm)
-MAX_SUBSTEP = 18  #: s
-MAX_STEADY = 19  #: s
-MAX_DYNAMIC = 20  #: s
-PLAN_POINTS = 21  #: current plan points n
-PLAN_DT = 22  #: s
-PLAN_INV_DT = 23  #: 1/s
-TOL_Z = 24  #: m
-TOL_XY = 25  #: m
-FIELD_DT = 26  #: s: field time = t + FIELD_DT
-FIELD_KIND = 27  #: 0: UniformCurrent (the kernel plans itself); 1: any other field (a re-plan wakes Python)
-FIELD_U = 28  #: m/s: UniformCurrent u
-FIELD_V = 29  #: m/s: UniformCurrent v
-OSC_SIGMA = 30  #: 1/s
-OSC_OMEGA_D = 31  #: rad/s
-OSC_INV_OMEGA_D = 32  #: s
-OSC_WN2 = 33  #: 1/s2
-OSC_RAMP_K = 34  #: s
-SNAP_PITCH = 35  #: rad
-SNAP_RATE = 36  #: rad/s
-PUMP_MIN = 37  #: cc (motor config block 0: MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP, spare)
-PUMP_MAX = 38  #: cc
-PUMP_DEADBAND = 39  #: cc
-PUMP_RATE_P = 40  #: cc/s
-PUMP_RATE_M = 41  #: cc/s
-PUMP_PH = 42  #: bar
-PUMP_STOP = 43  #: cc
-PUMP_SPARE_ = 44  #: -
-BATT_MIN = 45  #: in (block 1)
-BATT_MAX = 46  #: in
-BATT_DEADBAND = 47  #: in
-BATT_RATE_P = 48  #: in/s
-BATT_RATE_M = 49  #: in/s
-BATT_PH = 50  #: bar
-BATT_STOP = 51  #: in
-BATT_SPARE_ = 52  #: -
-FIN_MIN = 53  #: rad (block 2)
-FIN_MAX = 54  #: rad
-FIN_DEADBAND = 55  #: rad
-FIN_RATE_P = 56  #: rad/s
-FIN_RATE_M = 57  #: rad/s
-FIN_PH = 58  #: bar
-FIN_STOP = 59  #: rad
-FIN_SPARE_ = 60  #: -
-COMMAND_LATENCY = 61  #: s
-GPS_MAX_DEPTH = 62  #: m
-GPS_ACQUIRE_S = 63  #: s
-LAT0 = 64  #: deg: environment frame origin
-LON0 = 65  #: deg
-M_LAT = 66  #: m per degree of latitude
-M_LON = 67  #: m per degree of longitude
-ALT_MIN_DEPTH = 68  #: m
-ALT_RANGE = 69  #: m
-VACUUM = 70  #: inHg
-E_V_OPEN = 71  #: V
-E_R_INT = 72  #: ohm
-E_CAPACITY = 73  #: Ah
-E_HOTEL_W = 74  #: W
-E_SURFACE_W = 75  #: W
-E_SURFACE_DEPTH = 76  #: m
-E_PUMP_OUT = 77  #: J/cc
-E_PUMP_IN = 78  #: J/cc
-E_DENSITY = 79  #: kg/m3
-E_PUMP_EFF = 80  #: -
-E_BATTPOS_J = 81  #: J/in
-E_FIN_J = 82  #: J/rad
-E_TAU_V = 83  #: s
-TAB_PITCH0 = 84  #: rad: table.pitch[0]
-TAB_INV_STEP = 85  #: 1/rad
-TAB_N = 86  #: table.n
-TAB_GAMMA0 = 87  #: rad: table.gamma[0]
 
-P_SIZE = 96  #: length of P (8 spare slots)
+#: D: the mutable state (the truth, the motors and switches, the battery)
+D_TABLE: tuple[Field, ...] = (
+    Field("T", "s", "driver clock", "t"),
+    Field("T_START", "s", "clock at the start", "t_start"),
+    Field("X", "m", "east, environment frame", "x"),
+    Field("Y", "m", "north", "y"),
+    Field("Z", "m", "depth, + down", "z"),
+    Field("PSI", "rad", "true heading, [0, 2 pi)", "psi"),
+    Field("UC", "m/s", "true current east at the last sub-step", "uc"),
+    Field("VC", "m/s", "true current north", "vc"),
+    Field("WATER_DEPTH", "m", "seafloor depth under the glider", "water_depth_m"),
+    Field("U", "m/s", "speed through the water", "U"),
+    Field("GAMMA", "rad", "glide angle, + climbing", "gamma"),
+    Field("ALPHA", "rad", "angle of attack", "alpha"),
+    Field("W", "m/s", "vertical speed, + down", "w"),
+    Field("UH", "m/s", "horizontal speed through the water", "uh"),
+    Field("STALLED", "0/1", "the glide is stalled", "stalled", "b"),
+    Field("NET_B", "N", "net buoyancy, + up", "net_buoyancy_n"),
+    Field("PITCH", "rad", "the pitch the glide was last taken at", "pitch"),
+    Field("PITCH_END", "rad", "pitch at the end of the last sub-step", "pitch_end"),
+    Field("PITCH_RATE", "rad/s", "pitch rate there", "pitch_rate"),
+    Field("PITCH_STATIC", "rad", "trim pitch", "pitch_static"),
+    Field("PITCH_SETTLING", "0/1", "the pitch still swings", "pitch_settling", "b"),
+    Field("AT_SURFACE", "0/1", "floating at the surface", "at_surface", "b"),
+    Field("ON_BOTTOM", "0/1", "resting on the seafloor", "on_bottom", "b"),
+    Field("DYN_ACTIVE", "0/1", "the dynamic glide is flown (the kernel flies only 0)", "dyn_active", "b"),
+    Field("LAG_U", "m/s", "dynamic glide's horizontal lag kept after the snap", "_lag_u"),
+    Field("LAG_W", "m/s", "its vertical lag", "_lag_w"),
+    Field("U_DYN", "m/s", "dynamic model's horizontal velocity", "u_dyn"),
+    Field("W_UP", "m/s", "dynamic model's vertical velocity, + up", "w_up"),
+    Field("SS0", "m/s", "steady glide U (zeroed when resting)"),
+    Field("SS1", "rad", "steady glide gamma"),
+    Field("SS2", "rad", "steady glide alpha"),
+    Field("SS3", "m/s", "steady glide w"),
+    Field("SS4", "m/s", "steady glide uh"),
+    Field("SS5", "0/1", "steady glide stalled"),
+    Field("PLAN_T0", "s", "current plan start", "_plan_t0"),
+    Field("PLAN_T1", "s", "current plan end", "_plan_t1"),
+    Field("CURRENT_CALLS", "-", "vectorised field calls made", "current_calls", "i"),
+    Field("CURRENT_POINTS", "-", "points evaluated in them", "current_points", "i"),
+    Field("GPS_LAT", "DDMM.mmm", "latitude of the last fix (69696969 none)", "_gps_lat"),
+    Field("GPS_LON", "DDMM.mmm", "longitude of the last fix", "_gps_lon"),
+    # actuators and the latency queue (motor blocks: POS, TARGET, MOVING)
+    Field("PUMP_POS", "cc", "pump position (motor block 0)"),
+    Field("PUMP_TARGET", "cc", "pump target"),
+    Field("PUMP_MOVING", "0/1", "pump moving"),
+    Field("BATT_POS", "in", "battery position (motor block 1)"),
+    Field("BATT_TARGET", "in", "battery target"),
+    Field("BATT_MOVING", "0/1", "battery moving"),
+    Field("FIN_POS", "rad", "fin position (motor block 2)"),
+    Field("FIN_TARGET", "rad", "fin target"),
+    Field("FIN_MOVING", "0/1", "fin moving"),
+    Field("GPS_ON", "0/1", "GPS switched on", "gps_on", "b"),
+    Field("AIR_PUMP", "0/1", "air pump on", "air_pump", "b"),
+    Field("GPS_UP_S", "s", "time the GPS has been on with the antenna out", "gps_up_s"),
+    Field("Q_LEN", "-", "commands in the latency queue (rows of Q)"),
+    # the battery pack (drivers.energy)
+    Field("E_AMPHR", "Ah", "charge drawn", "m_coulomb_amphr_total"),
+    Field("E_CURRENT", "A", "current of the last reading", "m_coulomb_current"),
+    Field("E_I_AVG", "A", "smoothed current", "_i_avg"),
+    Field("E_USED_J", "J", "energy drawn", "used_j"),
+    Field("E_T0", "s", "first reading (nan: none)"),
+    Field("E_T_LAST", "s", "last reading (nan: not started)"),
+    Field("E_PREV_PUMPED", "cc", "pump at the last reading", "_prev_pumped"),
+    Field("E_PREV_BATTPOS", "in", "battery at the last reading", "_prev_battpos"),
+    Field("E_PREV_FIN", "rad", "fin at the last reading", "_prev_fin"),
+)
+D_SPARE = 8  #: spare slots at the end of D
+
+_M = ("MIN", "MAX", "DEADBAND", "RATE_P", "RATE_M", "PH", "STOP", "SPARE_")
+_M_MEANING = ("lower limit", "upper limit", "deadband", "speed, + moves", "speed, - moves",
+              "rate-halving pressure (bar)", "stop distance short of the target", "-")
+
+
+def _motor_config(motor: str, unit: str) -> tuple[Field, ...]:
+    """A motor's configuration block of eight (the Motor's constants)."""
+    units = (unit, unit, unit, f"{unit}/s", f"{unit}/s", "bar", unit, "-")
+    return tuple(Field(f"{motor}_{n}", u, f"{motor.lower()} {m}") for n, u, m in zip(_M, units, _M_MEANING))
+
+
+#: P: the run's constants (attr: the SimDriver attribute they are taken from once, at the start)
+P_TABLE: tuple[Field, ...] = (
+    Field("RHO", "kg/m3", "water density", "_rho"),
+    Field("RHO_G", "N/m3", "rho g", "_rho_g"),
+    Field("VG_EFF", "m3", "hull volume at the water temperature", "_vg_eff"),
+    Field("EPS", "1/Pa", "hull compressibility", "_eps"),
+    Field("FG", "N", "weight", "_fg"),
+    Field("T1", "rad/cc", "trim T1 * 1e-6", "_t1"),
+    Field("T2", "1/in", "trim T2 * INCH_M", "_t2"),
+    Field("T3", "-", "trim T3", "_t3"),
+    Field("S", "m2", "wing area", "_S"),
+    Field("SV", "m2", "broadside Cd area", "_Sv"),
+    Field("K_TURN", "1/m", "fin turn gain", "_k_turn"),
+    Field("K_ROLL", "1/m", "heel turn gain", "_k_roll"),
+    Field("ROLL0", "rad", "roll offset", "_roll0"),
+    Field("ROLL_FIN", "-", "roll per fin angle", "_roll_fin"),
+    Field("WN_POS", "0/1", "pitch_wn > 0 (0: the pitch jumps to the static pitch)", "_wn_pos", "b"),
+    Field("INV_COS_G0", "-", "1 / cos(table.gamma[0])", "_inv_cos_g0"),
+    Field("DB_DZ", "N/m", "hull compression", "_db_dz"),
+    Field("MIN_PITCH", "rad", "table.min_pitch_rad (stall kinks -pm, 0, pm)"),
+    Field("MAX_SUBSTEP", "s", "sub-step while motors move", "max_substep_s"),
+    Field("MAX_STEADY", "s", "sub-step in steady flight", "max_steady_step_s"),
+    Field("MAX_DYNAMIC", "s", "sub-step while the dynamic glide relaxes", "max_dynamic_step_s"),
+    Field("PLAN_POINTS", "-", "current plan points n", "current_plan_points", "i"),
+    Field("PLAN_DT", "s", "current plan's point spacing", "_plan_dt"),
+    Field("PLAN_INV_DT", "1/s", "1 / PLAN_DT", "_plan_inv_dt"),
+    Field("TOL_Z", "m", "re-plan depth tolerance", "current_tol_z_m"),
+    Field("TOL_XY", "m", "re-plan horizontal tolerance", "current_tol_xy_m"),
+    Field("FIELD_DT", "s", "field time = t + FIELD_DT", "_field_dt"),
+    Field("FIELD_KIND", "-", "0: UniformCurrent (the kernel plans itself); 1: any other field (Python's call)"),
+    Field("FIELD_U", "m/s", "UniformCurrent u"),
+    Field("FIELD_V", "m/s", "UniformCurrent v"),
+    Field("OSC_SIGMA", "1/s", "pitch oscillator decay rate"),
+    Field("OSC_OMEGA_D", "rad/s", "damped frequency"),
+    Field("OSC_INV_OMEGA_D", "s", "1 / omega_d"),
+    Field("OSC_WN2", "1/s2", "wn^2"),
+    Field("OSC_RAMP_K", "s", "a ramp's lag 2 zeta / wn"),
+    Field("SNAP_PITCH", "rad", "pitch snap tolerance"),
+    Field("SNAP_RATE", "rad/s", "pitch rate snap tolerance"),
+    *_motor_config("PUMP", "cc"),
+    *_motor_config("BATT", "in"),
+    *_motor_config("FIN", "rad"),
+    Field("COMMAND_LATENCY", "s", "command latency"),
+    Field("GPS_MAX_DEPTH", "m", "deepest GPS antenna out"),
+    Field("GPS_ACQUIRE_S", "s", "GPS time to a fix"),
+    Field("LAT0", "deg", "environment frame origin latitude", "_lat0"),
+    Field("LON0", "deg", "its longitude", "_lon0"),
+    Field("M_LAT", "m/deg", "metres per degree of latitude", "_m_lat"),
+    Field("M_LON", "m/deg", "metres per degree of longitude", "_m_lon"),
+    Field("ALT_MIN_DEPTH", "m", "altimeter's shallowest depth"),
+    Field("ALT_RANGE", "m", "altimeter range"),
+    Field("VACUUM", "inHg", "vacuum reading"),
+    Field("E_V_OPEN", "V", "battery open-circuit voltage"),
+    Field("E_R_INT", "ohm", "internal resistance"),
+    Field("E_CAPACITY", "Ah", "capacity"),
+    Field("E_HOTEL_W", "W", "hotel load"),
+    Field("E_SURFACE_W", "W", "extra load at the surface"),
+    Field("E_SURFACE_DEPTH", "m", "depth counted as surface"),
+    Field("E_PUMP_OUT", "J/cc", "pump energy out"),
+    Field("E_PUMP_IN", "J/cc", "pump energy in"),
+    Field("E_DENSITY", "kg/m3", "density of the pump's energy reference"),
+    Field("E_PUMP_EFF", "-", "pump efficiency"),
+    Field("E_BATTPOS_J", "J/in", "battery motor energy"),
+    Field("E_FIN_J", "J/rad", "fin motor energy"),
+    Field("E_TAU_V", "s", "smoothing time"),
+    Field("TAB_PITCH0", "rad", "table.pitch[0]"),
+    Field("TAB_INV_STEP", "1/rad", "table.inv_step"),
+    Field("TAB_N", "-", "table.n"),
+    Field("TAB_GAMMA0", "rad", "table.gamma[0]"),
+)
+P_SPARE = 8  #: spare slots at the end of P
+
+
+def _declare(table: tuple[Field, ...]) -> dict[str, int]:
+    """The index constant of each row (its position), checked unique."""
+    out = {f.name: i for i, f in enumerate(table)}
+    assert len(out) == len(table), "a state name declared twice"
+    return out
+
+
+D_INDEX = _declare(D_TABLE)
+P_INDEX = _declare(P_TABLE)
+globals().update(D_INDEX)
+globals().update(P_INDEX)
+D_SIZE = len(D_TABLE) + D_SPARE  #: length of D
+P_SIZE = len(P_TABLE) + P_SPARE  #: length of P
 
 #: motor numbers (blocks in D and P)
 PUMP, BATT, FIN = 0, 1, 2
@@ -194,10 +213,9 @@ C_MIN, C_MAX, C_DEADBAND, C_RATE_P, C_RATE_M, C_PH, C_STOP = 0, 1, 2, 3, 4, 5, 6
 
 # -- PLAN rows
 PLAN_X, PLAN_Y, PLAN_Z, PLAN_U, PLAN_V, PLAN_UZ, PLAN_VZ = 0, 1, 2, 3, 4, 5, 6
-PLAN_ROWS = 7  #: the plan itself (the driver's _plan_* lists)
-# -- PLAN rows of a re-plan in a field the kernel cannot evaluate (not a UniformCurrent): the kernel
-#    asks (the predicted track at the plan's points), Python answers with the field's own vectorised
-#    call on exactly those points, the kernel flies the cycle again and takes the answer
+PLAN_ROWS = 7  #: the plan itself
+# -- PLAN rows of a re-plan by the field's own Python call: the predicted track at the plan's points
+#    is asked, the field's vectorised call answers on exactly those points, the plan is taken from it
 PLAN_RX, PLAN_RY, PLAN_RZ, PLAN_RT = 7, 8, 9, 10  #: the request: track x, y, z (m) and field time (s)
 PLAN_AU0, PLAN_AU1, PLAN_AV0, PLAN_AV1 = 11, 12, 13, 14  #: the answer: u, v (m/s) at z and PLAN_DZ_M deeper
 PLAN_REQ = 15  #: [PLAN_REQ, 0]: 0 none, 1 asked, 2 answered; [PLAN_REQ, 1]: the request's plan start t (s)
@@ -213,3 +231,33 @@ Q_COLS = 6
 OK = 0  #: flown
 WAKE = 1  #: something the kernel does not fly happened: the caller discards the cycle, Python flies it
 NEED_PLAN = 2  #: a re-plan needs the field's Python call: the caller answers it and flies the cycle again
+
+
+def _view(array: str, i: int, kind: str, doc: str) -> property:
+    """A property reading slot ``i`` of the owner's array ``array`` as a float / bool / int; setting writes it."""
+    if kind == "b":
+        def get(self: Any) -> bool:
+            return getattr(self, array).item(i) != 0.0
+
+        def put(self: Any, v: Any) -> None:
+            getattr(self, array)[i] = 1.0 if v else 0.0
+    elif kind == "i":
+        def get(self: Any) -> int:  # type: ignore[misc]
+            return int(getattr(self, array).item(i))
+
+        def put(self: Any, v: Any) -> None:
+            getattr(self, array)[i] = v
+    else:
+        def get(self: Any) -> float:  # type: ignore[misc]
+            return getattr(self, array).item(i)
+
+        def put(self: Any, v: Any) -> None:
+            getattr(self, array)[i] = v
+    return property(get, put, doc=doc)
+
+
+def views(table: tuple[Field, ...], array: str, only: tuple[str, ...] = (), offset: int = 0) -> dict[str, property]:
+    """The attribute views of ``table``'s rows that name one (``only``: of those names), over the owner's
+    array attribute ``array`` starting at ``offset``: {attribute: property}, for a class body."""
+    return {f.attr: _view(array, offset + i, f.kind, f"{f.unit}: {f.meaning}")
+            for i, f in enumerate(table) if f.attr and (not only or f.attr in only)}
