@@ -15,6 +15,9 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
+import numpy as np
+
+from drivers.kernel import layout as L
 from drivers.motors import Motor
 
 #: The commands the actuators take (glider names): c_fin (rad), c_battpos (in), c_de_oil_vol or
@@ -45,16 +48,20 @@ class Actuators:
     time to a fix). ``command_latency_s``: how long after :meth:`send` commands act.
     """
 
-    def __init__(self, vehicle: Any, pumped_cc: float, battpos_in: float, fin_rad: float) -> None:
-        self.pump = Motor(vehicle.pump, pumped_cc)
-        self.batt = Motor(vehicle.battpos, battpos_in)
-        self.fin = Motor(vehicle.fin, fin_rad)
+    def __init__(self, vehicle: Any, pumped_cc: float, battpos_in: float, fin_rad: float,
+                 D: np.ndarray | None = None) -> None:
+        self.D = np.zeros(L.D_SIZE) if D is None else D  # the driver's state array (views below)
+        self.pump = Motor(vehicle.pump, pumped_cc, self.D, L.PUMP_POS)
+        self.batt = Motor(vehicle.battpos, battpos_in, self.D, L.BATT_POS)
+        self.fin = Motor(vehicle.fin, fin_rad, self.D, L.FIN_POS)
         self.gps_on = False
         self.air_pump = False
         self.gps_up_s = 0.0
         self.command_latency_s = 0.0
         #: [seconds until due, commands], due-ordered: sent, not yet at the motors
         self.queue: list[list[Any]] = []
+
+    locals().update(L.views(L.D_TABLE, "D", ("gps_on", "air_pump", "gps_up_s")))
 
     def set_command_latency(self, latency_s: float) -> None:
         """Commands sent from now on act ``latency_s`` (>= 0) seconds later."""

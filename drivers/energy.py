@@ -35,6 +35,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from drivers.kernel import layout as L
+
 __all__ = ["EnergyParams", "COMET_ENERGY", "EnergyIntegrator", "fit_energy", "cycle_energy_j",
            "low_battery_reason"]
 
@@ -157,7 +159,13 @@ class EnergyIntegrator:
     start (a pack already partly used).
     """
 
-    def __init__(self, params: EnergyParams = COMET_ENERGY, amphr_total0: float = 0.0) -> None:
+    _VIEWS = ("m_coulomb_amphr_total", "m_coulomb_current", "_i_avg", "used_j", "_prev_pumped", "_prev_battpos",
+              "_prev_fin")
+    locals().update(L.views(L.D_TABLE, "D", _VIEWS))
+
+    def __init__(self, params: EnergyParams = COMET_ENERGY, amphr_total0: float = 0.0,
+                 D: np.ndarray | None = None) -> None:
+        self.D = np.zeros(L.D_SIZE) if D is None else D  # the state array holding the pack's state (views)
         if not (math.isfinite(amphr_total0) and 0.0 <= amphr_total0 < params.capacity_ah):
             raise ValueError(f"amphr_total0 must be in [0, {params.capacity_ah}) Ah, got {amphr_total0!r}")
         self.p = params
@@ -172,9 +180,29 @@ class EnergyIntegrator:
         self._prev_pumped = self._prev_battpos = self._prev_fin = 0.0
 
     @classmethod
-    def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0) -> "EnergyIntegrator":
+    def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0, D: np.ndarray | None = None) -> "EnergyIntegrator":
         """The vehicle preset's pack (its ``energy`` attribute if it has one; else comet's, fitted on its logs)."""
-        return cls(getattr(vehicle, "energy", None) or COMET_ENERGY, amphr_total0)
+        return cls(getattr(vehicle, "energy", None) or COMET_ENERGY, amphr_total0, D)
+
+    @property
+    def t0(self) -> float | None:
+        """s: the first reading (None: none yet)."""
+        v = self.D.item(L.E_T0)
+        return None if v != v else v
+
+    @t0.setter
+    def t0(self, v: float | None) -> None:
+        self.D[L.E_T0] = math.nan if v is None else v
+
+    @property
+    def t_last(self) -> float | None:
+        """s: the last reading (None: not started; the first step only starts the clock)."""
+        v = self.D.item(L.E_T_LAST)
+        return None if v != v else v
+
+    @t_last.setter
+    def t_last(self, v: float | None) -> None:
+        self.D[L.E_T_LAST] = math.nan if v is None else v
 
     @property
     def m_battery(self) -> float:

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class MotorConfig:
@@ -49,16 +51,19 @@ class MotorConfig:
 
 
 class Motor:
-    """The state of one motor: position, target, moving flag.
+    """The state of one motor: position, target, moving flag -- a view of three slots (POS, TARGET,
+    MOVING) of a state array (the driver's ``D`` at ``base``; its own array when none is given).
 
     ``step(dt, p_bar)`` moves the position toward the target at the rate
     limit and returns the time (s, <= dt) during which it moved.
     """
 
-    __slots__ = ("cfg", "position", "target", "moving", "_rp", "_rm", "_ph", "_stop")
+    __slots__ = ("cfg", "D", "_b", "_rp", "_rm", "_ph", "_stop")
 
-    def __init__(self, cfg: MotorConfig, position: float) -> None:
+    def __init__(self, cfg: MotorConfig, position: float, D: np.ndarray | None = None, base: int = 0) -> None:
         self.cfg = cfg
+        self.D = np.zeros(3) if D is None else D
+        self._b = 0 if D is None else base
         self.position = min(max(float(position), cfg.minimum), cfg.maximum)
         self.target = self.position
         self.moving = False
@@ -66,6 +71,33 @@ class Motor:
         self._rm = cfg.rate_minus if cfg.rate_minus is not None else cfg.rate
         self._ph = cfg.rate_halving_pressure_bar
         self._stop = cfg.stop_distance
+
+    @property
+    def position(self) -> float:
+        """Position (the motor's units)."""
+        return self.D.item(self._b)
+
+    @position.setter
+    def position(self, v: float) -> None:
+        self.D[self._b] = v
+
+    @property
+    def target(self) -> float:
+        """Target (the motor's units)."""
+        return self.D.item(self._b + 1)
+
+    @target.setter
+    def target(self, v: float) -> None:
+        self.D[self._b + 1] = v
+
+    @property
+    def moving(self) -> bool:
+        """The motor is switched on."""
+        return self.D.item(self._b + 2) != 0.0
+
+    @moving.setter
+    def moving(self, v: bool) -> None:
+        self.D[self._b + 2] = 1.0 if v else 0.0
 
     def command(self, value: float) -> None:
         """Set a new target (clipped to the limits); start moving if outside the deadband."""

@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import math
 import random
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
+
+import numpy as np
 
 from drivers.actuators import ACTUATORS, Actuators, check_commands
 from drivers.current_sampling import CurrentSampling
@@ -43,6 +45,8 @@ from drivers.energy import EnergyIntegrator
 from drivers.environment import Environment
 from drivers.flight import G
 from drivers.glide_model import GlideModel
+from drivers.kernel import layout as L
+from drivers.kernel.constants import constants, table_columns
 from drivers.integrator import TWO_PI, SubStepIntegrator
 from drivers.pitch import PitchOscillator
 from drivers.sensing import (GPS_INVALID, GPS_STATUS_NO_FIX, GPS_STATUS_VALID, TRUTH_FIELDS, TRUTH_ROW_FIELDS,
@@ -79,6 +83,9 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
                  current_plan_s: float = 60.0, current_plan_points: int = 16,
                  current_tol_z_m: float = 0.5, current_tol_xy_m: float = 25.0,
                  dynamic_snap_mps2: float = 1e-5, command_latency_s: float = 0.0) -> None:
+        #: the state (drivers.kernel.layout): every true-state attribute below is a view of D, the plan's of PLAN
+        self.D = np.zeros(L.D_SIZE)
+        self.D[L.E_T0] = self.D[L.E_T_LAST] = math.nan
         if not isinstance(vehicle, VehicleConfig):
             raise TypeError(f"vehicle must be a drivers.vehicle.VehicleConfig, got {type(vehicle).__name__}")
         if not isinstance(environment, Environment):
@@ -104,6 +111,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.max_dynamic_step_s = float(max_dynamic_step_s)
         self.current_plan_s = float(current_plan_s)
         self.current_plan_points = current_plan_points
+        self.PLAN = np.zeros((L.PLAN_ALL_ROWS, current_plan_points))
         self.current_tol_z_m = float(current_tol_z_m)
         self.current_tol_xy_m = float(current_tol_xy_m)
         self._plan_dt = self.current_plan_s / (current_plan_points - 1)
@@ -116,16 +124,18 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         v = vehicle
         pumped = v.pump.maximum - v.pump.stop_distance if start.pumped_cc is None else start.pumped_cc
         batt = 0.5 * (v.battpos.minimum + v.battpos.maximum) if start.battpos_in is None else start.battpos_in
-        self.actuators = Actuators(v, pumped, batt, start.fin_rad)
+        self.actuators = Actuators(v, pumped, batt, start.fin_rad, self.D)
         self.actuators.set_command_latency(command_latency_s)
         # the motors, as the integrator steps them (the same objects as the actuators')
         self.pump, self.batt, self.fin = self.actuators.pump, self.actuators.batt, self.actuators.fin
         self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)
         # the battery pack: charged per sensor reading with what the motors did (drivers.energy)
-        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0)
+        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
         self._init_truth(start)
+        self.P = constants(self)  # the constants as the compiled functions read them
+        self.TA, self.TF = table_columns(self.table)
 
     def _init_constants(self, v: VehicleConfig, environment: Environment, snap_mps2: float) -> None:
         """The hot path's constants: buoyancy, trim, turn, dynamic-model and frame coefficients."""
@@ -218,6 +228,17 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
     def set_command_latency(self, latency_s: float) -> None:
         """Commands actuated from now on reach the motors ``latency_s`` (>= 0) seconds later."""
         self.actuators.set_command_latency(latency_s)
+        self.P[L.COMMAND_LATENCY] = self.actuators.command_latency_s
+
+    @property
+    def _ss(self) -> tuple[float, float, float, float, float, bool]:
+        """The steady glide (U, gamma, alpha, w, uh, stalled) at the last glide taken (zeroed resting)."""
+        d = self.D
+        return (d.item(L.SS0), d.item(L.SS1), d.item(L.SS2), d.item(L.SS3), d.item(L.SS4), d.item(L.SS5) != 0.0)
+
+    @_ss.setter
+    def _ss(self, ss: Any) -> None:
+        self.D[L.SS0:L.SS5 + 1] = ss
 
     def actuate(self, commands: Mapping[str, float]) -> None:
         """Send motor targets and switches: c_fin (rad), c_battpos (in), c_de_oil_vol or
@@ -273,3 +294,21 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
             a.gps_up_s += dt
         else:
             a.gps_up_s = 0.0
+
+
+def _plan_row(r: int) -> property:
+    """The current plan's row ``r`` (drivers.kernel.layout PLAN_X .. PLAN_VZ) as an attribute."""
+    def get(self: SimDriver) -> np.ndarray:
+        return self.PLAN[r]
+
+    def put(self: SimDriver, v: Any) -> None:
+        self.PLAN[r] = v
+    return property(get, put)
+
+
+_BLOCK_OWNED = {"gps_on", "air_pump", "gps_up_s", *EnergyIntegrator._VIEWS}  # views of the actuators / battery
+for _name, _view in L.views(L.D_TABLE, "D").items():
+    if _name not in _BLOCK_OWNED:
+        setattr(SimDriver, _name, _view)
+for _r, _name in enumerate(("_plan_x", "_plan_y", "_plan_z", "_plan_u", "_plan_v", "_plan_uz", "_plan_vz")):
+    setattr(SimDriver, _name, _plan_row(_r))

@@ -1,0 +1,66 @@
+"""The constants block ``P`` of a driver, made once at its start from :data:`drivers.kernel.layout.P_TABLE`.
+
+Why here: the driver reads its constants as numbers (``drv._rho_g``), the compiled functions as
+``P[RHO_G]``; the rows of the table that name an attribute are taken from it, the rest (the field,
+the oscillator, the motors, the battery, the glide table) from the parts that hold them.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from typing import Any
+
+import numpy as np
+
+from drivers.kernel import layout as L
+from simstack.ocean import UniformCurrent
+
+__all__ = ["constants", "table_columns"]
+
+_TABLES: "weakref.WeakKeyDictionary[Any, tuple[np.ndarray, np.ndarray]]" = weakref.WeakKeyDictionary()
+
+
+def table_columns(table: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(alpha, factor) of a glide table as arrays, made once per table (tables are shared, immutable)."""
+    cols = _TABLES.get(table)
+    if cols is None:
+        cols = _TABLES[table] = (np.array(table.alpha, dtype=np.float64), np.array(table.factor, dtype=np.float64))
+    return cols
+
+
+def _motor(P: np.ndarray, base: int, motor: Any) -> None:
+    """A motor's configuration block (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP) at ``base``."""
+    cfg = motor.cfg
+    P[base:base + 7] = (cfg.minimum, cfg.maximum, cfg.deadband, motor._rp, motor._rm, motor._ph, motor._stop)
+
+
+def constants(drv: Any) -> np.ndarray:
+    """P of a :class:`drivers.simdrvr.SimDriver` (its ``_init_constants`` and parts made)."""
+    P = np.zeros(L.P_SIZE)
+    for i, f in enumerate(L.P_TABLE):
+        if f.attr:
+            v = getattr(drv, f.attr)
+            P[i] = (1.0 if v else 0.0) if f.kind == "b" else v
+    field = drv._field
+    uniform = type(field) is UniformCurrent
+    P[L.FIELD_KIND] = 0.0 if uniform else 1.0
+    P[L.FIELD_U], P[L.FIELD_V] = (field.u, field.v) if uniform else (math.nan, math.nan)
+    osc = drv.osc
+    P[L.OSC_SIGMA], P[L.OSC_OMEGA_D], P[L.OSC_INV_OMEGA_D] = osc.sigma, osc.omega_d, osc.inv_omega_d
+    P[L.OSC_WN2], P[L.OSC_RAMP_K] = osc.wn2, osc.ramp_k
+    P[L.SNAP_PITCH], P[L.SNAP_RATE] = osc.snap_pitch_rad, osc.snap_rate_rad_s
+    for base, motor in ((L.PUMP_MIN, drv.pump), (L.BATT_MIN, drv.batt), (L.FIN_MIN, drv.fin)):
+        _motor(P, base, motor)
+    v = drv.vehicle
+    P[L.COMMAND_LATENCY] = drv.actuators.command_latency_s
+    P[L.GPS_MAX_DEPTH], P[L.GPS_ACQUIRE_S] = v.gps_max_depth_m, drv.env.gps_acquire_s
+    P[L.ALT_MIN_DEPTH], P[L.ALT_RANGE], P[L.VACUUM] = v.altimeter_min_depth_m, v.altimeter_range_m, v.vacuum_inhg
+    p = drv.battery.p
+    P[L.E_V_OPEN:L.E_TAU_V + 1] = (p.v_open_v, p.r_internal_ohm, p.capacity_ah, p.hotel_w, p.surface_w,
+                                   p.surface_depth_m, p.pump_out_j_per_cc, p.pump_in_j_per_cc, p.density_kg_m3,
+                                   p.pump_efficiency, p.battpos_j_per_in, p.fin_j_per_rad, p.tau_v_s)
+    tab = drv.table
+    P[L.MIN_PITCH], P[L.TAB_PITCH0], P[L.TAB_INV_STEP] = tab.min_pitch_rad, tab.pitch[0], tab.inv_step
+    P[L.TAB_N], P[L.TAB_GAMMA0] = tab.n, tab.gamma[0]
+    return P
