@@ -23,100 +23,56 @@ north). The seafloor (``water_depth_m``) and the GPS are sampled in
 
 from __future__ import annotations
 
-import math
+from typing import Any
 
 import numpy as np
 
-PLAN_DZ_M = 0.25  #: m: the current plan's depth offset for the gradient
+from drivers.kernel import layout as L
+
+from drivers.kernel import current_k
+from drivers.kernel.layout import PLAN_DZ_M
+
+__all__ = ["PLAN_DZ_M", "CurrentSampling", "answer_plan"]
+
+
+def answer_plan(field: Any, PLAN: np.ndarray) -> None:
+    """Answer the re-plan request in ``PLAN`` (its rows PLAN_RX .. PLAN_RT, written by
+    :func:`drivers.kernel.current_k.plan_current`) with the field's own vectorised call: the track, then
+    the same points ``PLAN_DZ_M`` deeper. The field's EnvironmentLimit (points out of its grid or time
+    span) propagates."""
+    xs, ys, zs, ts = PLAN[L.PLAN_RX], PLAN[L.PLAN_RY], PLAN[L.PLAN_RZ], PLAN[L.PLAN_RT]
+    u, v = field.velocity(np.concatenate((xs, xs)), np.concatenate((ys, ys)),
+                          np.concatenate((zs, zs + PLAN_DZ_M)), np.concatenate((ts, ts)))
+    n = len(xs)
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    PLAN[L.PLAN_AU0], PLAN[L.PLAN_AU1] = u[:n], u[n:]
+    PLAN[L.PLAN_AV0], PLAN[L.PLAN_AV1] = v[:n], v[n:]
+    PLAN[L.PLAN_REQ, 0] = L.REQ_ANSWERED
 
 
 class CurrentSampling:
-    """The current plan (``_plan_*``) and the current at a sub-step's midpoint from it."""
+    """The current plan (``PLAN``) and the current at a sub-step's midpoint from it
+    (:mod:`drivers.kernel.current_k`); the field's own call made here when a re-plan asks for it."""
+
+    def _count_uniform(self, points0: int) -> None:
+        """A UniformCurrent counts the points of the plans made without its call (``velocity`` would)."""
+        if self.P[L.FIELD_KIND] == 0.0:
+            self._field.calls += self.current_points - points0
 
     def _plan_current(self) -> None:
-        """Predict the track ``current_plan_s`` ahead and evaluate the field on it in one call.
-
-        The call also takes every point ``PLAN_DZ_M`` m deeper: the plan then
-        knows the current's depth gradient along the track and corrects for
-        the glider being off the predicted depth (first order; exact for the
-        paper's linear wind layer).
-        """
-        n = self.current_plan_points
-        dt = self._plan_dt
-        t0 = self.t
-        uh, w, psi = self.uh, self.w, self.psi
-        r = self._turn_rate()
-        uc, vc = self.uc, self.vc
-        x, y, z = self.x, self.y, self.z
-        floor_m = self.water_depth_m
-        xs, ys, zs = [x], [y], [z]
-        xa, ya, za = xs.append, ys.append, zs.append
-        sin, cos = math.sin, math.cos
-        rdt = r * dt
-        wdt = w * dt
-        for k in range(1, n):
-            pm = psi + rdt * (k - 0.5)  # = psi + r * dt * (k - 0.5), left to right
-            x += (uh * sin(pm) + uc) * dt
-            y += (uh * cos(pm) + vc) * dt
-            zk = z + wdt * k
-            xa(x)
-            ya(y)
-            za(0.0 if zk < 0.0 else (floor_m if zk > floor_m else zk))
-        ft = t0 + self._field_dt
-        ts = [ft + dt * k for k in range(n)]
-        dz = PLAN_DZ_M
-        X = np.array(xs + xs)
-        Y = np.array(ys + ys)
-        Z = np.array(zs + [zk + dz for zk in zs])
-        T = np.array(ts + ts)
-        u, v = self._field.velocity(X, Y, Z, T)
-        self.current_calls += 1
-        self.current_points += 2 * n
-        u = u.tolist()
-        v = v.tolist()
-        self._plan_u = u[:n]
-        self._plan_v = v[:n]
-        self._plan_uz = [(a - b) / dz for a, b in zip(u[n:], u[:n])]
-        self._plan_vz = [(a - b) / dz for a, b in zip(v[n:], v[:n])]
-        self._plan_x, self._plan_y, self._plan_z = xs, ys, zs
-        self._plan_t0 = t0
-        self._plan_t1 = t0 + dt * (n - 1)
-
+        """Predict the track ``current_plan_s`` ahead and take the current along it (one field call,
+        which also takes every point ``PLAN_DZ_M`` m deeper: the depth gradient along the track)."""
+        D, P, PLAN = self.D, self.P, self.PLAN
+        points0 = self.current_points
+        if current_k.plan_current(D, P, PLAN) == L.NEED_PLAN:
+            answer_plan(self._field, PLAN)
+            current_k.plan_current(D, P, PLAN)
+        self._count_uniform(points0)
 
     def _current_at(self, t_mid: float, t_now: float, z_mid: float) -> None:
         """(uc, vc) at ``t_mid`` and true depth ``z_mid`` from the plan; re-plan if it ran out
         or the truth left it by more than the tolerances."""
-        n2 = self.current_plan_points - 2
-        if t_mid > self._plan_t1:
+        if current_k.needs_plan(self.D, self.P, self.PLAN, t_mid, t_now):
             self._plan_current()
-        else:
-            s = (t_now - self._plan_t0) * self._plan_inv_dt
-            i = int(s)
-            if i > n2:
-                i = n2
-            f = s - i
-            pz = self._plan_z
-            pzi = pz[i]
-            # |e| > tol as e > tol or e < -tol, |e| as e or -e: the same decisions without abs() calls
-            ez, tol = self.z - (pzi + f * (pz[i + 1] - pzi)), self.current_tol_z_m
-            if ez > tol or ez < -tol:
-                self._plan_current()
-            else:
-                px, py = self._plan_x, self._plan_y
-                pxi, pyi = px[i], py[i]
-                ex = self.x - (pxi + f * (px[i + 1] - pxi))
-                ey = self.y - (pyi + f * (py[i + 1] - pyi))
-                if (ex if ex >= 0.0 else -ex) + (ey if ey >= 0.0 else -ey) > self.current_tol_xy_m:
-                    self._plan_current()
-        s = (t_mid - self._plan_t0) * self._plan_inv_dt
-        i = int(s)
-        if i > n2:
-            i = n2
-        f = s - i
-        pz = self._plan_z
-        pzi = pz[i]
-        ez = z_mid - (pzi + f * (pz[i + 1] - pzi))  # true minus planned depth
-        u, v, uz, vz = self._plan_u, self._plan_v, self._plan_uz, self._plan_vz
-        ui, vi, uzi, vzi = u[i], v[i], uz[i], vz[i]
-        self.uc = ui + f * (u[i + 1] - ui) + ez * (uzi + f * (uz[i + 1] - uzi))
-        self.vc = vi + f * (v[i + 1] - vi) + ez * (vzi + f * (vz[i + 1] - vzi))
+        current_k.interpolate(self.D, self.P, self.PLAN, t_mid, z_mid)

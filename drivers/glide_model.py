@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import math
 
-from drivers.flight import dynamic_accel, glide_tuple, inverse_mass_matrix
+from drivers.flight import dynamic_accel, inverse_mass_matrix
+from drivers.kernel import glide_k, motors_k
+from drivers.kernel import layout as L
 
 
 class GlideModel:
@@ -43,179 +45,48 @@ class GlideModel:
 
     def _static_pitch(self) -> float:
         """Trim pitch (rad) at the present motor positions: atan(T1 V_bp + T2 battpos + T3)."""
-        return math.atan(self._t1 * self.pump.position + self._t2 * self.batt.position + self._t3)
+        return glide_k.static_pitch(self.D, self.P)
 
     def _buoyancy(self, z: float, pumped_cc: float) -> float:
         """Net buoyancy F_B - F_g (N, + up) at depth ``z`` (m) with ``pumped_cc`` (cc) pumped."""
-        return self._rho_g * (self._vg_eff * (1.0 - self._eps * self._rho_g * z) + pumped_cc * 1e-6) - self._fg
+        return glide_k.buoyancy(self.P, z, pumped_cc)
 
     def _static_pitch_in(self, tau: float, p_bar: float) -> float:
         """Trim pitch (rad) ``tau`` s ahead with the pump and battery moving on at their speeds
         (``tau`` within the present sub-step, which ends before a motor stops)."""
-        v0 = v1 = 0.0
-        for j, m in ((0, self.pump), (1, self.batt)):
-            pos = m.position
-            if m.moving:
-                err = m.target - pos
-                r = m.rate_at(err, p_bar) * tau
-                dist = abs(err) - m.cfg.stop_distance  # as Motor.step: it stops there
-                if r > dist:
-                    r = dist if dist > 0.0 else 0.0
-                pos = pos + r if err > 0.0 else pos - r
-            if j == 0:
-                v0 = pos
-            else:
-                v1 = pos
-        return math.atan(self._t1 * v0 + self._t2 * v1 + self._t3)
+        return motors_k.static_pitch_in(self.D, self.P, tau, p_bar)
 
     def _node_turn_rate(self, U: float, uh: float, gamma: float, stalled: bool, fin: float) -> float:
         """:meth:`_turn_rate` for a glide (U, uh, gamma, stalled) and fin angle (rad) given."""
-        if uh == 0.0:
-            return 0.0
-        if stalled:
-            sp = uh * self._inv_cos_g0
-            U = sp if sp < U else U
-        r = self._k_turn * fin
-        if self._k_roll != 0.0:
-            # the heel's gain K_roll sin(roll) of this fin angle: the fin holds still for most sub-steps,
-            # so it is kept for the last angle (a nonzero float equal to the key is the key, bit for bit;
-            # a zero fin, whose sign could differ, is taken afresh)
-            c = self._roll_turn
-            if fin != c[0] or fin == 0.0:
-                c = self._roll_turn = (fin, self._k_roll * math.sin(self._roll0 + self._roll_fin * fin))
-            r += c[1] if gamma > 0.0 else -c[1]  # K_roll sin(roll) sign(gamma): x * -1.0 is -x exactly
-        return U * r
+        return glide_k.node_turn_rate(self.P, U, uh, gamma, 1.0 if stalled else 0.0, fin)
 
     def _turn_rate(self, fin: float | None = None) -> float:
-        """Heading rate (rad/s, + clockwise): U (K_fin fin + K_roll sin(roll) sign(gamma)); 0 when not gliding.
-
-        ``fin`` (rad): the fin angle to use (None: the present one; the integrator passes the
-        sub-step's midpoint). Stalled, the flow past the fin is taken as the horizontal speed
-        over cos(gamma) of the flattest steady glide: that is U where the stall begins and 0
-        when sinking broadside, so the heading rate fades out continuously (a jump to 0 at
-        the stall would make the heading depend on where a sub-step happens to end).
-        """
-        return self._node_turn_rate(self.U, self.uh, self.gamma, self.stalled,
-                                    self.fin.position if fin is None else fin)
+        """Heading rate (rad/s, + clockwise): U (K_fin fin + K_roll sin(roll) sign(gamma)); 0 when not
+        gliding (:func:`drivers.kernel.glide_k.node_turn_rate`). ``fin`` (rad): the fin angle to use
+        (None: the present one)."""
+        D = self.D
+        return glide_k.node_turn_rate(self.P, D[L.U], D[L.UH], D[L.GAMMA], D[L.STALLED],
+                                      D[L.FIN_POS] if fin is None else fin)
 
     def _steady_transient(self, h: float, pump0: float, p0: float, p1: float, fin0: float,
                           fin_mid: float) -> tuple[float, float, float, float, float]:
         """Mean (uh, w, uh sin(psi), uh cos(psi)) over a sub-step of the steady glide in a transient, and
-        the heading at its end: Simpson's rule on the glide at the sub-step's start (pitch ``p0``, pump
-        ``pump0``, fin ``fin0``), middle (:meth:`_flight`'s glide, fin ``fin_mid``) and end (``p1``, now).
-
-        While motors move or the pitch swings, the glide changes within the sub-step and
-        the midpoint rule is only second order; the pitch is exact at the three nodes (the
-        oscillator), the pump and fin are linear in time. The steady glide is sqrt|B|
-        times a function of the pitch alone (:func:`drivers.flight.glide_tuple` with
-        |B| = 1 N): sqrt|B| of the linear buoyancy is integrated exactly against the
-        parabola of that function (sqrt has no derivative where B crosses zero, where a
-        sub-step ends; a plain Simpson rule would lose its order there). The heading
-        integrates the nodes' turn rates (quadratic); the horizontal velocity is weighted
-        by sin / cos of the heading at each node. Fourth order where the glide is smooth.
-        """
-        z0, floor_m = self.z, self.water_depth_m
-        z1 = z0 + h * self.w
-        z1 = 0.0 if z1 < 0.0 else (floor_m if z1 > floor_m else z1)
-        bm = self.net_buoyancy_n
-        # _buoyancy(z0, pump0) and _buoyancy(z1, pump position), inlined (same arithmetic)
-        rg, vg, eps, fg = self._rho_g, self._vg_eff, self._eps, self._fg
-        b0 = rg * (vg * (1.0 - eps * rg * z0) + pump0 * 1e-6) - fg
-        b1 = rg * (vg * (1.0 - eps * rg * z1) + self.pump.position * 1e-6) - fg
-        sg = 1.0 if bm > 0.0 else -1.0
-        tab, rho, S, Sv = self.table, self._rho, self._S, self._Sv
-        # the start node is the previous sub-step's end node unless something jumped (a snap)
-        c = self._node_cache
-        if c is not None and c[0] == self.t and c[1] == p0 and c[2] == sg:
-            g0 = c[3]
-        else:
-            g0 = glide_tuple(tab, sg, p0, rho, S, Sv)
-        g1 = glide_tuple(tab, sg, p1, rho, S, Sv)
-        self._node_cache = (self.t + h, p1, sg, g1)
-        # a node just across a zero of B (the crossing's rounding) counts as 0
-        a0 = b0 * sg if b0 * sg > 0.0 else 0.0
-        a1 = b1 * sg if b1 * sg > 0.0 else 0.0
-        am = bm * sg
-        q0, qm, q1 = math.sqrt(a0), math.sqrt(am), math.sqrt(a1)  # sqrt|B| at the nodes, each taken once
-        # the middle node: the glide _flight just computed at (pm, bm), per sqrt(N)
-        ss = self._ss
-        qi = 1.0 / qm
-        U_m, w_m, uh_m = ss[0] * qi, ss[3] * qi, ss[4] * qi
-        d = a1 - a0
-        big = a1 if a1 > a0 else a0
-        if d * d > 0.0025 * big * big:
-            # moments m_j = int_0^1 sqrt(a0 + d tau) tau^j dtau (exact), then the weights of
-            # the parabola through the nodes (Lagrange basis at 0, 1/2, 1)
-            r0, r1 = q0, q1
-            s3 = (a1 * r1 - a0 * r0) / 1.5
-            s5 = (a1 * a1 * r1 - a0 * a0 * r0) / 2.5
-            s7 = (a1 * a1 * a1 * r1 - a0 * a0 * a0 * r0) / 3.5
-            m0 = s3 / d
-            m1 = (s5 - a0 * s3) / (d * d)
-            m2 = (s7 - 2.0 * a0 * s5 + a0 * a0 * s3) / (d * d * d)
-            w0 = 2.0 * m2 - 3.0 * m1 + m0
-            wm = 4.0 * (m1 - m2)
-            w1 = 2.0 * m2 - m1
-        else:
-            w0 = q0 / 6.0
-            wm = 4.0 * qm / 6.0
-            w1 = q1 / 6.0
-        r0 = self._node_turn_rate(q0 * g0[0], q0 * g0[4], g0[1], g0[5], fin0)
-        rm = self._node_turn_rate(qm * U_m, qm * uh_m, ss[1], ss[5], fin_mid)
-        r1 = self._node_turn_rate(q1 * g1[0], q1 * g1[4], g1[1], g1[5], self.fin.position)
-        psi0 = self.psi
-        psim = psi0 + h * (5.0 * r0 + 8.0 * rm - r1) / 24.0
-        psi1 = psi0 + h * (r0 + 4.0 * rm + r1) / 6.0
-        u0, um, u1 = w0 * g0[4], wm * uh_m, w1 * g1[4]
-        # sin / cos of the start heading: those of the previous transient's end heading when the
-        # heading has not moved since (the same nonzero float: the same values)
-        c = self._psi_trig
-        if psi0 == c[0] and psi0 != 0.0:
-            s0, c0 = c[1], c[2]
-        else:
-            s0, c0 = math.sin(psi0), math.cos(psi0)
-        s1, c1 = math.sin(psi1), math.cos(psi1)
-        self._psi_trig = (psi1, s1, c1)
-        return (u0 + um + u1, w0 * g0[3] + wm * w_m + w1 * g1[3],
-                u0 * s0 + um * math.sin(psim) + u1 * s1, u0 * c0 + um * math.cos(psim) + u1 * c1, psi1)
+        the heading at its end (:func:`drivers.kernel.glide_k.steady_transient`)."""
+        return glide_k.steady_transient(self.D, self.P, self.TA, self.TF, h, pump0, p0, p1, fin0, fin_mid)
 
     def _flight(self, pitch: float, z_buoyancy: float | None = None, pumped_cc: float | None = None) -> None:
         """Steady glide at ``pitch`` (rad), pump volume ``pumped_cc`` (None: the present one), hull
         compressed at ``z_buoyancy`` (m; None: the present depth; the integrator passes the
-        sub-step's midpoint values)."""
-        self.pitch = pitch
-        z = self.z
-        zb = z if z_buoyancy is None else z_buoyancy
-        vp = self.pump.position if pumped_cc is None else pumped_cc
-        rg = self._rho_g
-        fb = rg * (self._vg_eff * (1.0 - self._eps * rg * zb) + vp * 1e-6)
-        b = self.net_buoyancy_n = fb - self._fg
-        ss = glide_tuple(self.table, b, pitch, self._rho, self._S, self._Sv)
-        w = ss[3]
-        at_surface = self.at_surface = w < 0.0 and z <= 0.0  # buoyant at the surface: floats
-        on_bottom = self.on_bottom = w > 0.0 and z >= self.water_depth_m  # heavy on the seafloor: rests
-        if at_surface or on_bottom:
-            ss = (0.0, ss[1], ss[2], 0.0, 0.0, ss[5])
-        self._ss = ss
-        if not self.dyn_active:
-            lag_u, lag_w = self._lag_u, self._lag_w
-            if at_surface or on_bottom or (lag_u == 0.0 and lag_w == 0.0):
-                self.U, self.gamma, self.alpha, self.w, uh, self.stalled = ss
-                self.uh = uh
-                self._lag_u = self._lag_w = 0.0
-                self.u_dyn, self.w_up = uh, -ss[3]
-            else:
-                # the steady glide plus the dynamic glide's lag behind it, as measured when it
-                # settled (the buoyancy drifts with depth; the velocity follows ~13 s late)
-                uh = ss[4] + lag_u
-                w_down = ss[3] + lag_w
-                self.uh, self.w = uh, w_down
-                self.U = math.sqrt(uh * uh + w_down * w_down)
-                self.gamma = math.atan2(-w_down, uh)
-                self.alpha = self.gamma - pitch
-                self.stalled = ss[5]
-                self.u_dyn, self.w_up = uh, -w_down
-        elif at_surface or on_bottom:
+        sub-step's midpoint values) (:func:`drivers.kernel.glide_k.flight`); the dynamic glide at
+        rest on the surface or seafloor."""
+        D = self.D
+        glide_k.flight(D, self.P, self.TA, self.TF, pitch, D[L.Z] if z_buoyancy is None else z_buoyancy,
+                       D[L.PUMP_POS] if pumped_cc is None else pumped_cc)
+        self._dynamic_at_rest(pitch)
+
+    def _dynamic_at_rest(self, pitch: float) -> None:
+        """The dynamic glide stops where the glider floats or rests on the seafloor."""
+        if self.dyn_active and (self.at_surface or self.on_bottom):
             self.u_dyn = self.w_up = 0.0
             self._publish_dyn(pitch)
 

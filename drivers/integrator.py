@@ -24,6 +24,10 @@ from __future__ import annotations
 
 import math
 
+from drivers.current_sampling import answer_plan
+from drivers.kernel import layout as L
+from drivers.kernel import substeps_k
+
 TWO_PI = 2.0 * math.pi
 #: sub-steps in a row with a settled gap before the dynamic glide snaps to the steady one
 SNAP_CALM_STEPS = 3
@@ -33,7 +37,32 @@ class SubStepIntegrator:
     """``_integrate(h)``: the sub-step loop over the driver's true state."""
 
     def _integrate(self, h_total: float) -> None:
-        """Sub-steps over ``h_total`` s (current from the plan at each sub-step's midpoint)."""
+        """Sub-steps over ``h_total`` s (current from the plan at each sub-step's midpoint): those of
+        :func:`drivers.kernel.substeps_k.substep`; a re-plan that needs the field's call is answered
+        and its sub-step flown again."""
+        if self._dynamic:
+            self._integrate_dynamic(h_total)
+            return
+        D, P, TA, TF, PLAN = self.D, self.P, self.TA, self.TF, self.PLAN
+        replan = P[L.FIELD_KIND] != 0.0
+        points0 = self.current_points
+        rem = h_total
+        d0 = p0 = D
+        while rem > 1e-9:
+            if replan:
+                d0, p0 = D.copy(), PLAN[:L.PLAN_ROWS].copy()
+            h = substeps_k.substep(D, P, TA, TF, PLAN, rem)
+            if h < 0.0:  # the field's own call, then the sub-step again from its start
+                answer_plan(self._field, PLAN)
+                D[:] = d0
+                PLAN[:L.PLAN_ROWS] = p0
+                continue
+            rem -= h
+        D[L.PITCH] = D[L.PITCH_END]
+        self._count_uniform(points0)
+
+    def _integrate_dynamic(self, h_total: float) -> None:
+        """The sub-step loop of the dynamic flight model."""
         pump, batt, fin = self.pump, self.batt, self.fin
         max_steady = self.max_steady_step_s
         rem = h_total

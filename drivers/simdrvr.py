@@ -45,6 +45,7 @@ from drivers.energy import EnergyIntegrator
 from drivers.environment import Environment
 from drivers.flight import G
 from drivers.glide_model import GlideModel
+from drivers.kernel import advance_k
 from drivers.kernel import layout as L
 from drivers.kernel.constants import constants, table_columns
 from drivers.integrator import TWO_PI, SubStepIntegrator
@@ -133,9 +134,9 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
-        self._init_truth(start)
         self.P = constants(self)  # the constants as the compiled functions read them
         self.TA, self.TF = table_columns(self.table)
+        self._init_truth(start)
 
     def _init_constants(self, v: VehicleConfig, environment: Environment, snap_mps2: float) -> None:
         """The hot path's constants: buoyancy, trim, turn, dynamic-model and frame coefficients."""
@@ -282,18 +283,14 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._end_of_step(t_end, dt)
 
     def _end_of_step(self, t_end: float, dt: float) -> None:
-        """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up."""
+        """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up
+        (:func:`drivers.kernel.advance_k.end_of_step`)."""
         if self._depth_varies:
             self.water_depth_m = self.env.water_depth_at(self.x, self.y)
             if self.z > self.water_depth_m:  # moved over shoaling ground: pushed up the slope
                 self.z = self.water_depth_m
-        self.t = t_end
-        self._flight(self.pitch)
-        a = self.actuators
-        if a.gps_on and self.z < self.vehicle.gps_max_depth_m:
-            a.gps_up_s += dt
-        else:
-            a.gps_up_s = 0.0
+        advance_k.end_of_step(self.D, self.P, self.TA, self.TF, t_end, dt)
+        self._dynamic_at_rest(self.pitch)
 
 
 def _plan_row(r: int) -> property:

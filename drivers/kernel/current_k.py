@@ -1,4 +1,4 @@
-"""The true current along the track compiled: :class:`drivers.current_sampling.CurrentSampling`.
+"""The true current along the track: the plan, the re-plan decision, the current from the plan.
 
 Why: the sub-step loop takes the current at every sub-step's midpoint from the plan
 (``PLAN``, rows ``PLAN_X`` .. ``PLAN_VZ`` of :mod:`drivers.kernel.layout`); in steady flight the plan
@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from drivers.current_sampling import PLAN_DZ_M
+from drivers.kernel.layout import PLAN_DZ_M
 from drivers.kernel.glide_k import node_turn_rate
 from drivers.kernel.layout import (CURRENT_CALLS, CURRENT_POINTS, FIELD_DT, FIELD_KIND, FIELD_U, FIELD_V, FIN_POS,
                                    GAMMA, NEED_PLAN, OK, PLAN_AU0, PLAN_AU1, PLAN_AV0, PLAN_AV1, PLAN_DT,
@@ -113,34 +113,32 @@ def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
 
 
 @njit
-def current_at(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_now: float, z_mid: float) -> int:
-    """CurrentSampling._current_at: D[UC], D[VC] at ``t_mid`` (s) and true depth ``z_mid`` (m) from
-    the plan, re-planned first if it ran out or the truth left it by more than the tolerances
-    (``WAKE`` when that re-plan needs Python's field)."""
-    n2 = int(P[PLAN_POINTS]) - 2
-    inv_dt = P[PLAN_INV_DT]
+def needs_plan(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_now: float) -> bool:
+    """The plan ran out before ``t_mid`` (s) or the truth at ``t_now`` left it by more than the tolerances."""
     if t_mid > D[PLAN_T1]:
-        if plan_current(D, P, PLAN) != OK:
-            return WAKE
-    else:
-        s = (t_now - D[PLAN_T0]) * inv_dt
-        i = int(s)
-        if i > n2:
-            i = n2
-        f = s - i
-        pzi = PLAN[PLAN_Z, i]
-        ez, tol = D[Z] - (pzi + f * (PLAN[PLAN_Z, i + 1] - pzi)), P[TOL_Z]
-        if ez > tol or ez < -tol:
-            if plan_current(D, P, PLAN) != OK:
-                return WAKE
-        else:
-            pxi, pyi = PLAN[PLAN_X, i], PLAN[PLAN_Y, i]
-            ex = D[X] - (pxi + f * (PLAN[PLAN_X, i + 1] - pxi))
-            ey = D[Y] - (pyi + f * (PLAN[PLAN_Y, i + 1] - pyi))
-            if (ex if ex >= 0.0 else -ex) + (ey if ey >= 0.0 else -ey) > P[TOL_XY]:
-                if plan_current(D, P, PLAN) != OK:
-                    return WAKE
-    s = (t_mid - D[PLAN_T0]) * inv_dt
+        return True
+    n2 = int(P[PLAN_POINTS]) - 2
+    s = (t_now - D[PLAN_T0]) * P[PLAN_INV_DT]
+    i = int(s)
+    if i > n2:
+        i = n2
+    f = s - i
+    pzi = PLAN[PLAN_Z, i]
+    ez, tol = D[Z] - (pzi + f * (PLAN[PLAN_Z, i + 1] - pzi)), P[TOL_Z]
+    if ez > tol or ez < -tol:
+        return True
+    pxi, pyi = PLAN[PLAN_X, i], PLAN[PLAN_Y, i]
+    ex = D[X] - (pxi + f * (PLAN[PLAN_X, i + 1] - pxi))
+    ey = D[Y] - (pyi + f * (PLAN[PLAN_Y, i + 1] - pyi))
+    return (ex if ex >= 0.0 else -ex) + (ey if ey >= 0.0 else -ey) > P[TOL_XY]
+
+
+@njit
+def interpolate(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, z_mid: float) -> None:
+    """D[UC], D[VC] at ``t_mid`` (s) and true depth ``z_mid`` (m) from the plan: linear along it, plus the
+    depth gradient times the true minus the planned depth."""
+    n2 = int(P[PLAN_POINTS]) - 2
+    s = (t_mid - D[PLAN_T0]) * P[PLAN_INV_DT]
     i = int(s)
     if i > n2:
         i = n2
@@ -150,4 +148,13 @@ def current_at(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_n
     ui, vi, uzi, vzi = PLAN[PLAN_U, i], PLAN[PLAN_V, i], PLAN[PLAN_UZ, i], PLAN[PLAN_VZ, i]
     D[UC] = ui + f * (PLAN[PLAN_U, i + 1] - ui) + ez * (uzi + f * (PLAN[PLAN_UZ, i + 1] - uzi))
     D[VC] = vi + f * (PLAN[PLAN_V, i + 1] - vi) + ez * (vzi + f * (PLAN[PLAN_VZ, i + 1] - vzi))
+
+
+@njit
+def current_at(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_now: float, z_mid: float) -> int:
+    """D[UC], D[VC] at ``t_mid`` (s) and true depth ``z_mid`` (m) from the plan, re-planned first if it ran
+    out or the truth left it by more than the tolerances (``WAKE`` when that re-plan needs Python's field)."""
+    if needs_plan(D, P, PLAN, t_mid, t_now) and plan_current(D, P, PLAN) != OK:
+        return WAKE
+    interpolate(D, P, PLAN, t_mid, z_mid)
     return OK

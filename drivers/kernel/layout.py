@@ -221,6 +221,7 @@ PLAN_AU0, PLAN_AU1, PLAN_AV0, PLAN_AV1 = 11, 12, 13, 14  #: the answer: u, v (m/
 PLAN_REQ = 15  #: [PLAN_REQ, 0]: 0 none, 1 asked, 2 answered; [PLAN_REQ, 1]: the request's plan start t (s)
 PLAN_ALL_ROWS = 16
 REQ_NONE, REQ_ASKED, REQ_ANSWERED = 0.0, 1.0, 2.0
+PLAN_DZ_M = 0.25  #: m: the plan's depth offset for the current's depth gradient
 
 # -- Q: the latency queue
 Q_CAP = 64  #: rows (a queue longer than this hands the cycle back to Python)

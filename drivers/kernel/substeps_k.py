@@ -37,31 +37,38 @@ TWO_PI = 2.0 * math.pi  #: as drivers.integrator.TWO_PI
 @njit
 def integrate(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray,
               h_total: float) -> int:
-    """SubStepIntegrator._integrate: sub-steps over ``h_total`` s; ``OK``, or ``WAKE`` from the current
-    (or a dynamic glide, which the kernel does not fly)."""
-    if D[DYN_ACTIVE] != 0.0:
-        return WAKE
-    max_steady = P[MAX_STEADY]
+    """Sub-steps over ``h_total`` s (the current from the plan at each one's midpoint); ``OK``, or
+    ``WAKE`` from the current (a re-plan by the field's Python call) or a dynamic glide."""
     rem = h_total
     while rem > 1e-9:
-        moving = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[FIN_MOVING] != 0.0
-        if not (moving or D[PITCH_SETTLING] != 0.0):
-            h, st = _steady_substep(D, P, TA, TF, PLAN, rem if rem < max_steady else max_steady)
-            if st != OK:
-                return st
-            rem -= h
-            continue
-        transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[PITCH_SETTLING] != 0.0
-        # (steady model: moving, else only the pitch swings; the dynamic glide's cases never arise)
-        hmax = P[MAX_SUBSTEP] if moving else P[MAX_DYNAMIC]
-        h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving,
-                                                               transient)
-        st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient)
-        if st != OK:
-            return st
+        h = substep(D, P, TA, TF, PLAN, rem)
+        if h < 0.0:
+            return WAKE
         rem -= h
     D[PITCH] = D[PITCH_END]
     return OK
+
+
+@njit
+def substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, rem: float) -> float:
+    """One sub-step of at most ``rem`` s, ending at the next kink; its length (s), or -1.0 (WAKE: a
+    re-plan needs the field's Python call, or the dynamic glide, which is flown in Python)."""
+    if D[DYN_ACTIVE] != 0.0:
+        return -1.0
+    moving = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[FIN_MOVING] != 0.0
+    if not (moving or D[PITCH_SETTLING] != 0.0):
+        # steady flight, the usual sub-step: no motor or pitch swing to end at
+        max_steady = P[MAX_STEADY]
+        h, st = _steady_substep(D, P, TA, TF, PLAN, rem if rem < max_steady else max_steady)
+        return h if st == OK else -1.0
+    # the glide itself changes only while the pump or battery move or the pitch swings (a fin-only
+    # move turns the glider but leaves the glide constant)
+    transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[PITCH_SETTLING] != 0.0
+    # (steady model: moving, else only the pitch swings: exact oscillator, Simpson affords the longer step)
+    hmax = P[MAX_SUBSTEP] if moving else P[MAX_DYNAMIC]
+    h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving, transient)
+    st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient)
+    return h if st == OK else -1.0
 
 
 @njit

@@ -368,21 +368,13 @@ def answer_plan(drv: Any, PLAN: np.ndarray) -> bool:
     the points :meth:`drivers.current_sampling.CurrentSampling._plan_current` would pass (the track,
     then the same points ``PLAN_DZ_M`` deeper). False if the field refuses them (out of the grid or
     its time span: the Python driver then flies the cycle and ends the run the way it does)."""
-    from drivers.current_sampling import PLAN_DZ_M
+    from drivers.current_sampling import answer_plan as answer
     from drivers.kernel import layout as L
     from simstack.ocean.base import EnvironmentLimit
 
-    xs, ys, zs, ts = PLAN[L.PLAN_RX], PLAN[L.PLAN_RY], PLAN[L.PLAN_RZ], PLAN[L.PLAN_RT]
     try:
-        u, v = drv._field.velocity(np.concatenate((xs, xs)), np.concatenate((ys, ys)),
-                                   np.concatenate((zs, zs + PLAN_DZ_M)), np.concatenate((ts, ts)))
+        answer(drv._field, PLAN)
     except EnvironmentLimit:
         PLAN[L.PLAN_REQ, 0] = L.REQ_NONE
         return False
-    n = len(xs)
-    u = np.asarray(u, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    PLAN[L.PLAN_AU0], PLAN[L.PLAN_AU1] = u[:n], u[n:]
-    PLAN[L.PLAN_AV0], PLAN[L.PLAN_AV1] = v[:n], v[n:]
-    PLAN[L.PLAN_REQ, 0] = L.REQ_ANSWERED
     return True
