@@ -49,11 +49,12 @@ class Actuators:
     """
 
     def __init__(self, vehicle: Any, pumped_cc: float, battpos_in: float, fin_rad: float,
-                 D: np.ndarray | None = None) -> None:
+                 D: np.ndarray | None = None, P: np.ndarray | None = None) -> None:
         self.D = np.zeros(L.D_SIZE) if D is None else D  # the driver's state array (views below)
-        self.pump = Motor(vehicle.pump, pumped_cc, self.D, L.PUMP_POS)
-        self.batt = Motor(vehicle.battpos, battpos_in, self.D, L.BATT_POS)
-        self.fin = Motor(vehicle.fin, fin_rad, self.D, L.FIN_POS)
+        P = np.zeros(L.P_SIZE) if P is None else P  # its constants (the motors' configurations)
+        self.pump = Motor(vehicle.pump, pumped_cc, self.D, P, L.PUMP)
+        self.batt = Motor(vehicle.battpos, battpos_in, self.D, P, L.BATT)
+        self.fin = Motor(vehicle.fin, fin_rad, self.D, P, L.FIN)
         self.gps_on = False
         self.air_pump = False
         self.gps_up_s = 0.0

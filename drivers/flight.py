@@ -40,6 +40,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 G = 9.81  #: gravity, m/s^2 (as in gliderflight)
 
 
@@ -97,9 +99,6 @@ class GlideTable:
         # factor f = sin(|pitch| + alpha) / (Cd0 + Cd1 alpha^2): U^2 = 2 |B| f / (rho S)
         self.factor = [math.sin(p + a) / (cd0 + cd1 * a * a) for p, a in zip(self.pitch, self.alpha)]
         self.gamma = [p + a for p, a in zip(self.pitch, self.alpha)]
-        #: (|pitch|, alpha, factor, gamma, sin gamma, cos gamma) of glide_tuple's last steady
-        #: lookup, which it reuses for the same pitch (NaN: none yet; NaN equals nothing)
-        self.last_node = (math.nan,) * 6
 
     def residual(self, alpha: float, pitch: float) -> float:
         """alpha tan(pitch + alpha) (a_w + a_h) - (Cd0 + Cd1 alpha^2) (zero at the solution)."""
@@ -160,52 +159,18 @@ class GlideTable:
 
 def glide_tuple(table: GlideTable, net_buoyancy_n: float, pitch_rad: float, rho: float,
                 area_m2: float, broadside_cd_area_m2: float) -> tuple[float, float, float, float, float, bool]:
-    """(U, gamma, alpha, w, u_horizontal, stalled): :func:`steady_glide` as a plain tuple (hot path)."""
-    b = net_buoyancy_n
-    if b == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, True
-    up = b > 0.0
-    ps = pitch_rad if up else -pitch_rad  # > 0 when the nose points the way the buoyancy drives
-    bb = b if up else -b
-    pmin = table.min_pitch_rad
-    if ps >= pmin:
-        node = table.last_node
-        if node[0] == ps:
-            # the pitch of the last call (steady flight: every call): its table values and trig
-            # are those computed then, from the same pitch (a pure function of it: exact)
-            _, alpha, factor, gamma, sin_g, cos_g = node
-        else:
-            # table.lookup(ps) inlined (same arithmetic): this is the hot path, ~4 calls per cycle
-            ts = (ps - table.pitch[0]) * table.inv_step
-            if ts >= table.n - 1:
-                alpha, factor = table.alpha[-1], table.factor[-1]
-            else:
-                i = int(ts)
-                f = ts - i
-                al, fa = table.alpha, table.factor
-                a0 = al[i]
-                f0 = fa[i]
-                alpha, factor = a0 + f * (al[i + 1] - a0), f0 + f * (fa[i + 1] - f0)
-            gamma = ps + alpha
-            sin_g, cos_g = math.sin(gamma), math.cos(gamma)
-            table.last_node = (ps, alpha, factor, gamma, sin_g, cos_g)  # one object: safe across threads
-        u = math.sqrt(2.0 * bb * factor / (rho * area_m2))
-        if up:
-            return u, gamma, alpha, -u * sin_g, u * cos_g, False
-        return u, -gamma, -alpha, u * sin_g, u * cos_g, False
-    # stalled: from the flattest steady glide (at pmin) to sinking or rising broadside,
-    # linearly in the pitch down to 0 (and broadside beyond): continuous, as the flow is
-    u0 = math.sqrt(2.0 * bb * table.factor[0] / (rho * area_m2))
-    g0 = table.gamma[0]
-    w_bs = math.sqrt(2.0 * bb / (rho * broadside_cd_area_m2))
-    s = ps / pmin if ps > 0.0 else 0.0
-    uh = s * u0 * math.cos(g0)
-    wm = s * u0 * math.sin(g0) + (1.0 - s) * w_bs
-    U = math.sqrt(uh * uh + wm * wm)
-    gam = math.atan2(wm, uh)
-    if up:
-        return U, gam, gam - pitch_rad, -wm, uh, True
-    return U, -gam, -gam - pitch_rad, wm, uh, True
+    """(U, gamma, alpha, w, u_horizontal, stalled): :func:`steady_glide` as a plain tuple, by
+    :func:`drivers.kernel.glide_k.glide_tuple` (the driver's own definition)."""
+    from drivers.kernel import glide_k
+    from drivers.kernel import layout as L
+    from drivers.kernel.constants import table_columns, table_constants
+
+    P = np.zeros(L.P_SIZE)
+    table_constants(P, table)
+    P[L.RHO], P[L.S], P[L.SV] = rho, area_m2, broadside_cd_area_m2
+    TA, TF = table_columns(table)
+    U, gamma, alpha, w, uh, stalled = glide_k.glide_tuple(P, TA, TF, net_buoyancy_n, pitch_rad)
+    return U, gamma, alpha, w, uh, stalled != 0.0
 
 
 def steady_glide(table: GlideTable, net_buoyancy_n: float, pitch_rad: float, rho: float,

@@ -109,8 +109,7 @@ class SubStepIntegrator:
             # end the sub-step where the pitch swing's envelope falls below the snap
             # tolerances: the snap then happens at the same instant whatever the sub-step
             pe, qe, ps = self.pitch_end, self.pitch_rate, self.pitch_static
-            c = self._envelope_cache  # the envelope _settle_pitch found for this very swing, if it did
-            ts = self.osc.time_to_snap(pe - ps, qe, c[3] if c[0] == pe and c[1] == qe and c[2] == ps else None)
+            ts = self.osc.time_to_snap(pe - ps, qe)
             if ts <= 1e-9:
                 # already within them when the motors stopped (an instant the stop events fix):
                 # snap now, not at the end of a sub-step whose length depends on the step size
@@ -354,9 +353,7 @@ class SubStepIntegrator:
             elif p_end == ps_ and q_end == 0.0:
                 settling = False
             else:
-                env = self.osc.snap_envelope(p_end - ps_, q_end)
-                self._envelope_cache = (p_end, q_end, ps_, env)  # the next _substep_length's, if it settles on
-                settling = env > 1.0 + 1e-9
+                settling = self.osc.snap_envelope(p_end - ps_, q_end) > 1.0 + 1e-9
             if not settling:
                 p_end, q_end = self.pitch_static, 0.0
             self.pitch_settling = settling

@@ -16,6 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drivers.kernel import layout as L
+from drivers.kernel import motors_k
+
 
 @dataclass(frozen=True)
 class MotorConfig:
@@ -51,26 +54,31 @@ class MotorConfig:
 
 
 class Motor:
-    """The state of one motor: position, target, moving flag -- a view of three slots (POS, TARGET,
-    MOVING) of a state array (the driver's ``D`` at ``base``; its own array when none is given).
+    """The state of one motor: position, target, moving flag -- a view of motor ``m``'s slots of a state
+    array ``D`` (POS, TARGET, MOVING at ``PUMP_POS + 3 m``) with its configuration in ``P``
+    (:mod:`drivers.kernel.layout`; the driver's arrays, or its own when none are given). The moves
+    are :mod:`drivers.kernel.motors_k`'s.
 
     ``step(dt, p_bar)`` moves the position toward the target at the rate
     limit and returns the time (s, <= dt) during which it moved.
     """
 
-    __slots__ = ("cfg", "D", "_b", "_rp", "_rm", "_ph", "_stop")
+    __slots__ = ("cfg", "D", "P", "m", "_b")
 
-    def __init__(self, cfg: MotorConfig, position: float, D: np.ndarray | None = None, base: int = 0) -> None:
+    def __init__(self, cfg: MotorConfig, position: float, D: np.ndarray | None = None, P: np.ndarray | None = None,
+                 m: int = 0) -> None:
         self.cfg = cfg
-        self.D = np.zeros(3) if D is None else D
-        self._b = 0 if D is None else base
+        self.D = np.zeros(L.D_SIZE) if D is None else D
+        self.P = np.zeros(L.P_SIZE) if P is None else P
+        self.m = m
+        self._b = L.PUMP_POS + 3 * m
+        c = L.PUMP_MIN + 8 * m
+        rm = cfg.rate_minus if cfg.rate_minus is not None else cfg.rate
+        self.P[c:c + 7] = (cfg.minimum, cfg.maximum, cfg.deadband, cfg.rate, rm, cfg.rate_halving_pressure_bar,
+                           cfg.stop_distance)
         self.position = min(max(float(position), cfg.minimum), cfg.maximum)
         self.target = self.position
         self.moving = False
-        self._rp = cfg.rate
-        self._rm = cfg.rate_minus if cfg.rate_minus is not None else cfg.rate
-        self._ph = cfg.rate_halving_pressure_bar
-        self._stop = cfg.stop_distance
 
     @property
     def position(self) -> float:
@@ -101,48 +109,19 @@ class Motor:
 
     def command(self, value: float) -> None:
         """Set a new target (clipped to the limits); start moving if outside the deadband."""
-        cfg = self.cfg
         v = float(value)
         if v != v:
-            raise ValueError(f"motor {cfg.name}: command is NaN")
-        lo, hi = cfg.minimum, cfg.maximum
-        v = lo if lo > v else v  # min(max(v, lo), hi) without the two builtin calls (the same picks)
-        v = hi if hi < v else v
-        self.target = v
-        if abs(v - self.position) > cfg.deadband:
-            self.moving = True
-        elif not self.moving:
-            pass  # inside the deadband: the controller leaves the motor off
+            raise ValueError(f"motor {self.cfg.name}: command is NaN")
+        motors_k.motor_command(self.D, self.P, self.m, v)
 
     def rate_at(self, direction: float, p_bar: float) -> float:
         """Speed (units/s) for a move in ``direction`` (+1/-1) at pressure ``p_bar``."""
-        if direction > 0.0:  # (a float against 0.0: CPython compares float with int more slowly)
-            r = self._rp
-            if self._ph > 0.0 and p_bar > 0.0:
-                r = r / (1.0 + p_bar / self._ph)
-            return r
-        return self._rm
+        return motors_k.motor_rate_at(self.P, self.m, direction, p_bar)
 
     def time_to_target(self, p_bar: float) -> float:
         """Seconds until the motor stops (0 if it is not moving)."""
-        if not self.moving:
-            return 0.0
-        err = self.target - self.position
-        d = abs(err) - self._stop
-        return (0.0 if 0.0 > d else d) / self.rate_at(err, p_bar)  # max(d, 0.0) without the call
+        return motors_k.motor_time_to_target(self.D, self.P, self.m, p_bar)
 
     def step(self, dt: float, p_bar: float) -> float:
         """Move for ``dt`` s at pressure ``p_bar``; return the time spent moving."""
-        if not self.moving:
-            return 0.0
-        err = self.target - self.position
-        r = self.rate_at(err, p_bar)
-        move = r * dt
-        dist = abs(err) - self._stop
-        if move >= dist:
-            if dist > 0.0:
-                self.position += dist if err > 0.0 else -dist
-            self.moving = False
-            return (dist if dist > 0.0 else 0.0) / r
-        self.position += move if err > 0.0 else -move
-        return dt
+        return motors_k.motor_step(self.D, self.P, self.m, dt, p_bar)

@@ -16,6 +16,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from drivers.kernel import layout as L
+from drivers.kernel import pitch_k
+
 #: rad and rad/s: a free swing whose envelope is within these is snapped to the static pitch
 #: (below a Slocum pitch sensor's resolution: comet logs 0.1 deg)
 SNAP_PITCH_RAD = 5e-4
@@ -29,7 +34,7 @@ class PitchOscillator:
     pitch) and ``zeta`` (damping ratio < 1).
     """
 
-    def __init__(self, wn_rad_s: float, zeta: float) -> None:
+    def __init__(self, wn_rad_s: float, zeta: float, P: np.ndarray | None = None) -> None:
         self.wn = wn_rad_s
         self.sigma = zeta * wn_rad_s  #: 1/s: the decay rate zeta wn
         #: rad/s: the damped frequency wn sqrt(1 - zeta^2)
@@ -39,6 +44,10 @@ class PitchOscillator:
         self.ramp_k = 2.0 * zeta / wn_rad_s if wn_rad_s > 0 else 0.0  #: s: a ramp's lag 2 zeta / wn
         self.snap_pitch_rad = SNAP_PITCH_RAD
         self.snap_rate_rad_s = SNAP_RATE_RAD_S
+        #: the constants as :mod:`drivers.kernel.pitch_k` reads them (the driver's P, or its own)
+        self.P = np.zeros(L.P_SIZE) if P is None else P
+        self.P[L.OSC_SIGMA:L.SNAP_RATE + 1] = (self.sigma, self.omega_d, self.inv_omega_d, self.wn2, self.ramp_k,
+                                                self.snap_pitch_rad, self.snap_rate_rad_s)
 
     def after_ramp(self, pitch: float, rate: float, t0: float, t1: float, h: float) -> tuple[float, float]:
         """(pitch, rate) after ``h`` s, the static pitch ramping t0 -> t1 (rad).
@@ -50,28 +59,14 @@ class PitchOscillator:
         wd = wn sqrt(1 - zeta^2). Exact for any h (stable at any sub-step), and
         for the piecewise-linear static pitch of motors moving at constant speed.
         """
-        c = (t1 - t0) / h
-        off = self.ramp_k * c
-        e0 = pitch - (t0 - off)
-        q0 = rate - c
-        sig, wd, iwd = self.sigma, self.omega_d, self.inv_omega_d
-        ex = math.exp(-sig * h)
-        co = math.cos(wd * h)
-        sn = math.sin(wd * h)
-        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
-        q = ex * (q0 * co - (self.wn2 * e0 + sig * q0) * iwd * sn)
-        return t1 - off + e, c + q
+        return pitch_k.after_ramp(self.P, pitch, rate, t0, t1, h)
 
     def _particular(self, t0: float, tm: float, t1: float, h: float) -> tuple[float, float, float]:
         """(A, B, c2) of the particular solution P = A + B t + c2 t^2 for the static pitch T(t) =
         t0 + c1 t + c2 t^2 through t0, tm, t1 at 0, h/2, h (rad): B = c1 - 4 s c2 / wn^2,
         A = t0 - 2 (c2 + s B) / wn^2 (s = zeta wn). One definition for :meth:`after_parabola` and
         :meth:`parabola_nodes`."""
-        c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
-        c1 = (t1 - t0) / h - c2 * h
-        sig, wn2 = self.sigma, self.wn2
-        B = c1 - 4.0 * sig * c2 / wn2
-        return t0 - 2.0 * (c2 + sig * B) / wn2, B, c2
+        return pitch_k.particular(self.P, t0, tm, t1, h)
 
     def after_parabola(self, pitch: float, rate: float, t0: float, tm: float, t1: float, h: float,
                        tau: float) -> tuple[float, float]:
@@ -83,17 +78,7 @@ class PitchOscillator:
         B = c1 - 4 s c2 / wn^2, A = t0 - 2 (c2 + s B) / wn^2 (s = zeta wn); the rest
         obeys the free oscillator (see :meth:`after_ramp`).
         """
-        A, B, c2 = self._particular(t0, tm, t1, h)
-        sig, wn2 = self.sigma, self.wn2
-        e0 = pitch - A
-        q0 = rate - B
-        ex = math.exp(-sig * tau)
-        wd, iwd = self.omega_d, self.inv_omega_d
-        co = math.cos(wd * tau)
-        sn = math.sin(wd * tau)
-        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
-        q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
-        return A + B * tau + c2 * tau * tau + e, B + 2.0 * c2 * tau + q
+        return pitch_k.after_parabola(self.P, pitch, rate, t0, tm, t1, h, tau)
 
     def free_swing(self, pitch: float, rate: float, t: float, h: float) -> tuple[float, float, float, float]:
         """(pitch, rate) after ``h`` and after ``2 h`` s about a constant static pitch ``t`` (rad):
@@ -104,43 +89,13 @@ class PitchOscillator:
         its ramp c = (t - t) / h = 0.0 and lag ramp_k c = 0.0, term for term (subtracting 0.0
         included: it keeps the signs of zeros as after_ramp does).
         """
-        c = off = 0.0
-        sig, wd, iwd, wn2 = self.sigma, self.omega_d, self.inv_omega_d, self.wn2
-        ex = math.exp(-sig * h)
-        co = math.cos(wd * h)
-        sn = math.sin(wd * h)
-        e0 = pitch - (t - off)
-        q0 = rate - c
-        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
-        q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
-        pm, qm = t - off + e, c + q
-        e0 = pm - (t - off)
-        q0 = qm - c
-        e = ex * (e0 * co + (q0 + sig * e0) * iwd * sn)
-        q = ex * (q0 * co - (wn2 * e0 + sig * q0) * iwd * sn)
-        return pm, qm, t - off + e, c + q
+        return pitch_k.free_swing(self.P, pitch, rate, t, h)
 
     def parabola_nodes(self, pitch: float, rate: float, t0: float, tm: float, t1: float,
                        h: float) -> tuple[float, float, float, float]:
         """(pitch, rate) at ``h / 2`` and at ``h``: ``after_parabola(..., h, 0.5 * h)`` and
         ``after_parabola(..., h, h)`` bit for bit, the parabola's coefficients computed once."""
-        A, B, c2 = self._particular(t0, tm, t1, h)
-        sig, wn2 = self.sigma, self.wn2
-        e0 = pitch - A
-        q0 = rate - B
-        wd, iwd = self.omega_d, self.inv_omega_d
-        ke, kq = (q0 + sig * e0) * iwd, (wn2 * e0 + sig * q0) * iwd
-        tau = 0.5 * h
-        ex = math.exp(-sig * tau)
-        co = math.cos(wd * tau)
-        sn = math.sin(wd * tau)
-        pm = A + B * tau + c2 * tau * tau + ex * (e0 * co + ke * sn)
-        qm = B + 2.0 * c2 * tau + ex * (q0 * co - kq * sn)
-        ex = math.exp(-sig * h)
-        co = math.cos(wd * h)
-        sn = math.sin(wd * h)
-        return (pm, qm, A + B * h + c2 * h * h + ex * (e0 * co + ke * sn),
-                B + 2.0 * c2 * h + ex * (q0 * co - kq * sn))
+        return pitch_k.parabola_nodes(self.P, pitch, rate, t0, tm, t1, h)
 
     def snap_envelope(self, e: float, q: float) -> float:
         """The free swing's envelope over the snap tolerances (> 1: keep integrating it), for the
@@ -152,15 +107,8 @@ class PitchOscillator:
         the tolerances can be found (:meth:`time_to_snap`) and does not depend on where
         sub-steps end.
         """
-        sig, iwd, sp, sq = self.sigma, self.inv_omega_d, self.snap_pitch_rad, self.snap_rate_rad_s
-        a = (e * e + ((q + sig * e) * iwd) ** 2) / (sp * sp)
-        b = (q * q + ((self.wn2 * e + sig * q) * iwd) ** 2) / (sq * sq)
-        return math.sqrt(a if a > b else b)
+        return pitch_k.snap_envelope(self.P, e, q)
 
-    def time_to_snap(self, e: float, q: float, envelope: float | None = None) -> float:
-        """Seconds until the free swing's envelope is within the snap tolerances (0: now).
-
-        ``envelope``: :meth:`snap_envelope` of (e, q) if the caller already has it (the integrator
-        keeps the one it computed at the end of the previous sub-step for the same swing)."""
-        env = self.snap_envelope(e, q) if envelope is None else envelope
-        return math.log(env) / self.sigma if env > 1.0 else 0.0
+    def time_to_snap(self, e: float, q: float) -> float:
+        """Seconds until the free swing's envelope is within the snap tolerances (0: now)."""
+        return pitch_k.time_to_snap(self.P, e, q)

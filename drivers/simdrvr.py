@@ -87,6 +87,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         #: the state (drivers.kernel.layout): every true-state attribute below is a view of D, the plan's of PLAN
         self.D = np.zeros(L.D_SIZE)
         self.D[L.E_T0] = self.D[L.E_T_LAST] = math.nan
+        self.P = np.zeros(L.P_SIZE)  #: the constants (drivers.kernel.constants fills the rest once the parts are made)
         if not isinstance(vehicle, VehicleConfig):
             raise TypeError(f"vehicle must be a drivers.vehicle.VehicleConfig, got {type(vehicle).__name__}")
         if not isinstance(environment, Environment):
@@ -125,16 +126,16 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         v = vehicle
         pumped = v.pump.maximum - v.pump.stop_distance if start.pumped_cc is None else start.pumped_cc
         batt = 0.5 * (v.battpos.minimum + v.battpos.maximum) if start.battpos_in is None else start.battpos_in
-        self.actuators = Actuators(v, pumped, batt, start.fin_rad, self.D)
+        self.actuators = Actuators(v, pumped, batt, start.fin_rad, self.D, self.P)
         self.actuators.set_command_latency(command_latency_s)
         # the motors, as the integrator steps them (the same objects as the actuators')
         self.pump, self.batt, self.fin = self.actuators.pump, self.actuators.batt, self.actuators.fin
-        self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)
+        self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta, self.P)
         # the battery pack: charged per sensor reading with what the motors did (drivers.energy)
         self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
-        self.P = constants(self)  # the constants as the compiled functions read them
+        constants(self, self.P)  # the constants as the compiled functions read them
         self.TA, self.TF = table_columns(self.table)
         self._init_truth(start)
 
@@ -168,10 +169,6 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.dyn_active = False
         pm_ = self.table.min_pitch_rad
         self._kinks = (-pm_, 0.0, pm_)  # pitch (rad) of the steady glide's stall kinks
-        self._psi_trig = (math.nan, 0.0, 0.0)  # (heading, its sin, cos) at the last Simpson end node
-        self._roll_turn = (math.nan, 0.0)  # (fin rad, K_roll sin(roll)) of the last fin angle turned with
-        self._envelope_cache = (math.nan,) * 4  # (pitch, rate, static pitch, snap envelope) of the last swing
-        self._node_cache = None  # (t, pitch, sign B, glide per sqrt(N)) of the last Simpson end node
         self._db_dz = self._rho_g * self._vg_eff * self._eps * self._rho_g  # N/m: hull compression
         # The dynamic glide is replaced by the steady one plus a constant lag once the gap
         # between them changes by less than snap_mps2 (m/s^2): on a straight leg the

@@ -1,8 +1,7 @@
 """The driver's speed shortcuts give the very bits of the code they stand in for.
 
-Why: the sub-step integrator memoises pure functions (the glide table lookup, the heel's
-sin(roll), the snap envelope, the solved glide table) and takes two oscillator nodes in one
-call. Each is only allowed if it is exact: these tests compare each shortcut with the plain
+Why: the driver shares the solved glide table between drivers, takes two oscillator nodes in one
+call and writes the heel's turn rate without a sign multiply. Each is only allowed if it is exact: these tests compare each shortcut with the plain
 computation bit for bit (``float.hex``, so the sign of a zero counts) on many random inputs,
 zeros and repeats included. The golden records (``tests/test_golden_records.py``) check the
 whole flight; these say which shortcut broke if one does.
@@ -16,11 +15,11 @@ import random
 import pytest
 
 from drivers.environment import Environment
-from drivers.flight import GlideTable, glide_tuple
+from drivers.flight import GlideTable
 from drivers.pitch import PitchOscillator
 from drivers.simdrvr import SimDriver
 from drivers.state import StartState
-from drivers.vehicle import comet, paper_glider
+from drivers.vehicle import comet
 from simstack.geo import LocalFrame
 from simstack.ocean import UniformCurrent
 
@@ -47,7 +46,7 @@ def test_oscillator_node_pairs_are_the_single_calls_bit_for_bit(wn, zeta):
         want = (*osc.after_parabola(p, q, t0, tm, t1, h, 0.5 * h), *osc.after_parabola(p, q, t0, tm, t1, h, h))
         assert bits(osc.parabola_nodes(p, q, t0, tm, t1, h)) == bits(want)
         env = osc.snap_envelope(p - t0, q)
-        assert osc.time_to_snap(p - t0, q, env).hex() == osc.time_to_snap(p - t0, q).hex()
+        assert osc.time_to_snap(p - t0, q).hex() == (math.log(env) / osc.sigma if env > 1.0 else 0.0).hex()
 
 
 def test_a_fin_only_move_from_rest_leaves_the_pitch_exactly_on_the_static_pitch():
@@ -61,21 +60,6 @@ def test_a_fin_only_move_from_rest_leaves_the_pitch_exactly_on_the_static_pitch(
                 pm, qm, p1, q1 = osc.parabola_nodes(t, rate, t, t, t, h)
                 assert pm.hex() == p1.hex() == (t + 0.0).hex()
                 assert qm == 0.0 and q1 == 0.0
-
-
-@pytest.mark.parametrize("vehicle", [comet, paper_glider])
-def test_glide_tuple_memo_gives_the_fresh_lookup(vehicle):
-    v = vehicle()
-    memo = v.glide_table()
-    fresh = GlideTable(v.cd0, v.cd1_value, v.aw + v.ah, stall_aoa_rad=v.stall_aoa_rad)
-    rng = random.Random(3)
-    pitches = [rng.uniform(-1.3, 1.3) for _ in range(200)] + [memo.min_pitch_rad, -memo.min_pitch_rad, 0.0, 1.5]
-    for k in range(600):
-        pitch = pitches[(k // 3) % len(pitches)] if k % 5 else rng.choice(pitches)  # runs of one (memo hits), jumps
-        b = rng.choice([rng.uniform(-3.0, 3.0), 1.0, -1.0, 0.0, 1e-9])
-        fresh.last_node = (math.nan,) * 6  # no memo: the plain lookup
-        args = (b, pitch, 1025.0, v.area_m2, v.broadside_cd_area_m2)
-        assert bits(glide_tuple(memo, *args)) == bits(glide_tuple(fresh, *args))
 
 
 def test_one_solved_glide_table_per_hull():

@@ -16,7 +16,7 @@ import numpy as np
 from drivers.kernel import layout as L
 from simstack.ocean import UniformCurrent
 
-__all__ = ["constants", "table_columns"]
+__all__ = ["constants", "table_columns", "table_constants"]
 
 _TABLES: "weakref.WeakKeyDictionary[Any, tuple[np.ndarray, np.ndarray]]" = weakref.WeakKeyDictionary()
 
@@ -29,15 +29,9 @@ def table_columns(table: Any) -> tuple[np.ndarray, np.ndarray]:
     return cols
 
 
-def _motor(P: np.ndarray, base: int, motor: Any) -> None:
-    """A motor's configuration block (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP) at ``base``."""
-    cfg = motor.cfg
-    P[base:base + 7] = (cfg.minimum, cfg.maximum, cfg.deadband, motor._rp, motor._rm, motor._ph, motor._stop)
-
-
-def constants(drv: Any) -> np.ndarray:
-    """P of a :class:`drivers.simdrvr.SimDriver` (its ``_init_constants`` and parts made)."""
-    P = np.zeros(L.P_SIZE)
+def constants(drv: Any, P: np.ndarray) -> np.ndarray:
+    """P of a :class:`drivers.simdrvr.SimDriver` (its ``_init_constants`` and parts made; the motors and
+    the pitch oscillator wrote their own blocks)."""
     for i, f in enumerate(L.P_TABLE):
         if f.attr:
             v = getattr(drv, f.attr)
@@ -46,12 +40,6 @@ def constants(drv: Any) -> np.ndarray:
     uniform = type(field) is UniformCurrent
     P[L.FIELD_KIND] = 0.0 if uniform else 1.0
     P[L.FIELD_U], P[L.FIELD_V] = (field.u, field.v) if uniform else (math.nan, math.nan)
-    osc = drv.osc
-    P[L.OSC_SIGMA], P[L.OSC_OMEGA_D], P[L.OSC_INV_OMEGA_D] = osc.sigma, osc.omega_d, osc.inv_omega_d
-    P[L.OSC_WN2], P[L.OSC_RAMP_K] = osc.wn2, osc.ramp_k
-    P[L.SNAP_PITCH], P[L.SNAP_RATE] = osc.snap_pitch_rad, osc.snap_rate_rad_s
-    for base, motor in ((L.PUMP_MIN, drv.pump), (L.BATT_MIN, drv.batt), (L.FIN_MIN, drv.fin)):
-        _motor(P, base, motor)
     v = drv.vehicle
     P[L.COMMAND_LATENCY] = drv.actuators.command_latency_s
     P[L.GPS_MAX_DEPTH], P[L.GPS_ACQUIRE_S] = v.gps_max_depth_m, drv.env.gps_acquire_s
@@ -60,7 +48,11 @@ def constants(drv: Any) -> np.ndarray:
     P[L.E_V_OPEN:L.E_TAU_V + 1] = (p.v_open_v, p.r_internal_ohm, p.capacity_ah, p.hotel_w, p.surface_w,
                                    p.surface_depth_m, p.pump_out_j_per_cc, p.pump_in_j_per_cc, p.density_kg_m3,
                                    p.pump_efficiency, p.battpos_j_per_in, p.fin_j_per_rad, p.tau_v_s)
-    tab = drv.table
-    P[L.MIN_PITCH], P[L.TAB_PITCH0], P[L.TAB_INV_STEP] = tab.min_pitch_rad, tab.pitch[0], tab.inv_step
-    P[L.TAB_N], P[L.TAB_GAMMA0] = tab.n, tab.gamma[0]
+    table_constants(P, drv.table)
     return P
+
+
+def table_constants(P: np.ndarray, table: Any) -> None:
+    """The glide table's scalars into P (its columns are TA / TF, :func:`table_columns`)."""
+    P[L.MIN_PITCH], P[L.TAB_PITCH0], P[L.TAB_INV_STEP] = table.min_pitch_rad, table.pitch[0], table.inv_step
+    P[L.TAB_N], P[L.TAB_GAMMA0] = table.n, table.gamma[0]

@@ -2,8 +2,7 @@
 
 Why: the compiled cycle flies the driver's own arrays (``D``, ``P``, ``PLAN``: the driver's state is
 those arrays, its attributes views of them); only the latency queue, a Python list, is turned into
-``Q`` and back. The Python memo caches are exact shortcuts: ``unpack`` resets them to "nothing
-cached" and the Python driver recomputes what it needs.
+``Q`` and back.
 
 ``supported(drv)`` says why the kernel cannot fly a driver (None: it can).
 """
@@ -105,13 +104,4 @@ def unpack(arrays: DriverArrays, drv: SimDriver) -> None:
     for row in arrays.Q[:int(drv.D[L.Q_LEN])].tolist():
         queue.append([row[L.Q_DUE], {name: row[c] for c, name in _Q_NAMES if row[c] == row[c]}])
     drv.actuators.queue[:] = queue  # the same list object (the runner may hold it)
-    _reset_memos(drv)
 
-
-def _reset_memos(drv: SimDriver) -> None:
-    """The memo caches to "nothing cached" (SimDriver._init_constants): Python recomputes them."""
-    drv._psi_trig = (math.nan, 0.0, 0.0)
-    drv._roll_turn = (math.nan, 0.0)
-    drv._envelope_cache = (math.nan,) * 4
-    drv._node_cache = None
-    drv.table.last_node = (math.nan,) * 6
