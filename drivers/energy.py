@@ -35,6 +35,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from drivers.kernel import energy_k
 from drivers.kernel import layout as L
 
 __all__ = ["EnergyParams", "COMET_ENERGY", "EnergyIntegrator", "fit_energy", "cycle_energy_j",
@@ -45,7 +46,6 @@ G = 9.81  # m/s^2
 #: The battery sensors the pack reports, in the order :meth:`EnergyIntegrator.step_values` returns them.
 READINGS = ("m_battery", "m_coulomb_amphr_total", "m_coulomb_current", "m_lithium_battery_relative_charge")
 
-_isfinite = math.isfinite
 
 
 @dataclass(frozen=True)
@@ -164,8 +164,14 @@ class EnergyIntegrator:
     locals().update(L.views(L.D_TABLE, "D", _VIEWS))
 
     def __init__(self, params: EnergyParams = COMET_ENERGY, amphr_total0: float = 0.0,
-                 D: np.ndarray | None = None) -> None:
+                 D: np.ndarray | None = None, P: np.ndarray | None = None) -> None:
         self.D = np.zeros(L.D_SIZE) if D is None else D  # the state array holding the pack's state (views)
+        self.P = np.zeros(L.P_SIZE) if P is None else P  # ... and its parameters
+        p = params
+        self.P[L.E_V_OPEN:L.E_TAU_V + 1] = (p.v_open_v, p.r_internal_ohm, p.capacity_ah, p.hotel_w, p.surface_w,
+                                            p.surface_depth_m, p.pump_out_j_per_cc, p.pump_in_j_per_cc,
+                                            p.density_kg_m3, p.pump_efficiency, p.battpos_j_per_in,
+                                            p.fin_j_per_rad, p.tau_v_s)
         if not (math.isfinite(amphr_total0) and 0.0 <= amphr_total0 < params.capacity_ah):
             raise ValueError(f"amphr_total0 must be in [0, {params.capacity_ah}) Ah, got {amphr_total0!r}")
         self.p = params
@@ -180,9 +186,10 @@ class EnergyIntegrator:
         self._prev_pumped = self._prev_battpos = self._prev_fin = 0.0
 
     @classmethod
-    def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0, D: np.ndarray | None = None) -> "EnergyIntegrator":
+    def for_vehicle(cls, vehicle: Any, amphr_total0: float = 0.0, D: np.ndarray | None = None,
+                    P: np.ndarray | None = None) -> "EnergyIntegrator":
         """The vehicle preset's pack (its ``energy`` attribute if it has one; else comet's, fitted on its logs)."""
-        return cls(getattr(vehicle, "energy", None) or COMET_ENERGY, amphr_total0, D)
+        return cls(getattr(vehicle, "energy", None) or COMET_ENERGY, amphr_total0, D, P)
 
     @property
     def t0(self) -> float | None:
@@ -248,40 +255,7 @@ class EnergyIntegrator:
         :attr:`m_battery` and :attr:`m_lithium_battery_relative_charge` themselves
         (one definition of the pack's voltage and charge laws).
         """
-        t_s = float(t_s)
-        t_last = self.t_last
-        if t_last is None:
-            self.t0 = self.t_last = t_s
-            self._prev_pumped, self._prev_battpos, self._prev_fin = pumped_cc, battpos_in, fin_rad
-            return self._readings()
-        dt = t_s - t_last
-        if dt <= 0:
-            return self._readings()
-        p = self.p
-        dv = pumped_cc - self._prev_pumped
-        z = depth_m if depth_m > 0.0 else 0.0
-        e = dt * (p.hotel_w + (p.surface_w if z < p.surface_depth_m else 0.0))
-        if dv > 0:
-            e += dv * (p.pump_out_j_per_cc + 1e-6 * p.density_kg_m3 * G * z / p.pump_efficiency)
-        elif dv < 0:
-            e += -dv * p.pump_in_j_per_cc
-        e += (abs(battpos_in - self._prev_battpos) * p.battpos_j_per_in
-              + abs(fin_rad - self._prev_fin) * p.fin_j_per_rad)
-        if not _isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
-            e = dt * p.hotel_w
-        i = e / (self.m_battery * dt)  # at the voltage before this interval's current
-        self.m_coulomb_current = i
-        i_avg = self._i_avg
-        a = dt / p.tau_v_s
-        if not a < 1.0:  # min(1.0, dt / tau)
-            a = 1.0
-        i_avg += a * (i - i_avg)
-        self._i_avg = i_avg
-        amphr = self.m_coulomb_amphr_total + i * dt / 3600.0
-        self.m_coulomb_amphr_total = amphr
-        self.used_j += e
-        self.t_last = t_s
-        self._prev_pumped, self._prev_battpos, self._prev_fin = pumped_cc, battpos_in, fin_rad
+        energy_k.battery_step(self.D, self.P, float(t_s), pumped_cc, battpos_in, fin_rad, depth_m)
         return self._readings()
 
     def _readings(self) -> tuple[float, float, float, float]:

@@ -16,6 +16,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from drivers import protocol as IO
+from drivers.kernel import sense_k
 from drivers.protocol import READINGS
 from simstack.geo import deg_to_ddmm_scalar
 
@@ -70,10 +74,6 @@ TRUTH_FIELDS: dict[str, tuple[str, str]] = {
 #: interface's readings, declared once in :mod:`drivers.protocol`.
 SENSED: tuple[str, ...] = READINGS
 
-#: Why a template: copying a dict that has every key and then setting the values costs about half of
-#: building the 22-key dict from a literal (measured, CPython 3.11), and ``sense`` runs every cycle.
-_READINGS_TEMPLATE: dict[str, float] = dict.fromkeys(SENSED, 0.0)
-
 #: The order of :meth:`Sensing.truth_row` (the runner's record / observer columns).
 TRUTH_ROW_FIELDS: tuple[str, ...] = (
     "xs_lat", "xs_lon", "xs_x_lmc", "xs_y_lmc", "xs_depth", "xs_water_vx", "xs_water_vy",
@@ -104,68 +104,38 @@ class Sensing:
         return deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon)
 
     def sense(self) -> dict[str, float]:
-        """What the sensors read now (glider names and units; never the true position).
-
-        The altimeter (height above the seafloor, -1 when out of range or too shallow), the GPS (a fix
-        while it is on with its antenna above water for ``gps_acquire_s``) and the battery
-        (:meth:`drivers.energy.EnergyIntegrator.step_values`) are read here in plain floats, with no
-        helper call each: this runs every cycle.
-        """
-        z = self.z
-        depth, pitch, heading = z, self.pitch, self.psi
-        v = self.vehicle
-        a = self.actuators
-        fin_pos = self.fin.position
-        roll = self._roll0 + self._roll_fin * fin_pos
-        alt = self.water_depth_m - z
-        if z < v.altimeter_min_depth_m or alt > v.altimeter_range_m:
-            alt = -1.0
+        """What the sensors read now (glider names and units; never the true position): the altimeter
+        (height above the seafloor, -1 when out of range or too shallow), the GPS (a fix while it is on
+        with its antenna above water for ``gps_acquire_s``) and the battery, by
+        :func:`drivers.kernel.sense_k.sense`; then the sensor noise, if any."""
+        R = self._R
+        sense_k.sense(self.D, self.P, R)
         if self._noisy:
-            n, g = self.noise, self._rng.gauss
-            if n.depth_m:
-                depth = max(depth + g(0.0, n.depth_m), 0.0) if depth > 0 else depth
-            if n.pitch_rad:
-                pitch += g(0.0, n.pitch_rad)
-            if n.roll_rad:
-                roll += g(0.0, n.roll_rad)
-            if n.heading_rad:
-                heading = (heading + g(0.0, n.heading_rad)) % TWO_PI
-            if n.altitude_m and alt >= 0:
-                alt = max(alt + g(0.0, n.altitude_m), 0.0)
-        gps_on = a.gps_on
-        if gps_on and z < v.gps_max_depth_m and a.gps_up_s >= self.env.gps_acquire_s:
+            self._add_noise(R)
+        return dict(zip(SENSED, R.tolist()))
+
+    def _add_noise(self, R: np.ndarray) -> None:
+        """The sensor noise on the readings ``R`` (drivers.protocol order): depth, pitch, roll, heading,
+        altitude in that order of draws, then the GPS position of a fix."""
+        n, g = self.noise, self._rng.gauss
+        depth, alt = R.item(IO.R_DEPTH), R.item(IO.R_ALTITUDE)
+        if n.depth_m:
+            depth = max(depth + g(0.0, n.depth_m), 0.0) if depth > 0 else depth
+        if n.pitch_rad:
+            R[IO.R_PITCH] += g(0.0, n.pitch_rad)
+        if n.roll_rad:
+            R[IO.R_ROLL] += g(0.0, n.roll_rad)
+        if n.heading_rad:
+            R[IO.R_HEADING] = (R.item(IO.R_HEADING) + g(0.0, n.heading_rad)) % TWO_PI
+        if n.altitude_m and alt >= 0:
+            alt = max(alt + g(0.0, n.altitude_m), 0.0)
+        R[IO.R_DEPTH], R[IO.R_ALTITUDE] = depth, alt
+        R[IO.R_PRESSURE] = self._rho_g * depth * 1e-5
+        R[IO.R_WATER_DEPTH] = depth + alt if alt >= 0 else -1.0
+        if R[IO.R_GPS_STATUS] == GPS_STATUS_VALID and n.gps_m:
             lat, lon = self._gps_fix_deg()
             self._gps_lat, self._gps_lon = deg_to_ddmm_scalar(lat), deg_to_ddmm_scalar(lon)
-            status = GPS_STATUS_VALID
-        else:
-            status = GPS_STATUS_NO_FIX
-        pumped = self.pump.position
-        battpos = self.batt.position
-        volts, amphr, amps, charge = self.battery.step_values(self.t, pumped, battpos, fin_pos, z)
-        r = _READINGS_TEMPLATE.copy()  # a new mapping each call (a caller may keep it), keys in SENSED order
-        r["m_present_time"] = self.t
-        r["m_depth"] = depth
-        r["m_pressure"] = self._rho_g * depth * 1e-5
-        r["m_pitch"] = pitch
-        r["m_roll"] = roll
-        r["m_heading"] = heading
-        r["m_fin"] = fin_pos
-        r["m_battpos"] = battpos
-        r["m_de_oil_vol"] = pumped
-        r["m_ballast_pumped"] = pumped
-        r["m_altitude"] = alt
-        r["m_water_depth"] = depth + alt if alt >= 0 else -1.0
-        r["m_gps_lat"] = self._gps_lat
-        r["m_gps_lon"] = self._gps_lon
-        r["m_gps_status"] = status
-        r["m_gps_on"] = 1.0 if gps_on else 0.0
-        r["m_air_pump"] = 1.0 if a.air_pump else 0.0
-        r["m_vacuum"] = v.vacuum_inhg
-        r["m_battery"] = volts
-        r["m_coulomb_amphr_total"] = amphr
-        r["m_coulomb_current"] = amps
-        r["m_lithium_battery_relative_charge"] = charge
-        return r
+            R[IO.R_GPS_LAT], R[IO.R_GPS_LON] = self._gps_lat, self._gps_lon
 
     def truth_row(self) -> tuple[float, ...]:
         """The truth the runner records each cycle, as a tuple in :data:`TRUTH_ROW_FIELDS` order.

@@ -50,8 +50,8 @@ from drivers.kernel import layout as L
 from drivers.kernel.constants import constants, table_columns
 from drivers.integrator import TWO_PI, SubStepIntegrator
 from drivers.pitch import PitchOscillator
-from drivers.sensing import (GPS_INVALID, GPS_STATUS_NO_FIX, GPS_STATUS_VALID, TRUTH_FIELDS, TRUTH_ROW_FIELDS,
-                             Sensing, SensorNoise)
+from drivers.sensing import (GPS_INVALID, GPS_STATUS_NO_FIX, GPS_STATUS_VALID, SENSED, TRUTH_FIELDS,
+                             TRUTH_ROW_FIELDS, Sensing, SensorNoise)
 from drivers.state import StartState
 from drivers.vehicle import INCH_M, VehicleConfig
 from simstack.geo import metres_per_degree
@@ -108,6 +108,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.noise = noise or SensorNoise()
         self._noisy = self.noise.any()
         self._rng = random.Random(self.noise.seed)
+        self._R = np.zeros(len(SENSED))  # the readings, as drivers.kernel.sense_k.sense writes them
         self.max_substep_s = float(max_substep_s)
         self.max_steady_step_s = float(max_steady_step_s)
         self.max_dynamic_step_s = float(max_dynamic_step_s)
@@ -132,7 +133,7 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.pump, self.batt, self.fin = self.actuators.pump, self.actuators.batt, self.actuators.fin
         self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta, self.P)
         # the battery pack: charged per sensor reading with what the motors did (drivers.energy)
-        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D)
+        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D, self.P)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
         constants(self, self.P)  # the constants as the compiled functions read them

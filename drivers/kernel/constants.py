@@ -2,7 +2,8 @@
 
 Why here: the driver reads its constants as numbers (``drv._rho_g``), the compiled functions as
 ``P[RHO_G]``; the rows of the table that name an attribute are taken from it, the rest (the field,
-the oscillator, the motors, the battery, the glide table) from the parts that hold them.
+the glide table) from the parts that hold them; the motors, the pitch oscillator and the battery
+write their own blocks.
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ def table_columns(table: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 def constants(drv: Any, P: np.ndarray) -> np.ndarray:
-    """P of a :class:`drivers.simdrvr.SimDriver` (its ``_init_constants`` and parts made; the motors and
-    the pitch oscillator wrote their own blocks)."""
+    """P of a :class:`drivers.simdrvr.SimDriver` (its ``_init_constants`` and parts made; the motors, the
+    pitch oscillator and the battery wrote their own blocks)."""
     for i, f in enumerate(L.P_TABLE):
         if f.attr:
             v = getattr(drv, f.attr)
@@ -44,10 +45,6 @@ def constants(drv: Any, P: np.ndarray) -> np.ndarray:
     P[L.COMMAND_LATENCY] = drv.actuators.command_latency_s
     P[L.GPS_MAX_DEPTH], P[L.GPS_ACQUIRE_S] = v.gps_max_depth_m, drv.env.gps_acquire_s
     P[L.ALT_MIN_DEPTH], P[L.ALT_RANGE], P[L.VACUUM] = v.altimeter_min_depth_m, v.altimeter_range_m, v.vacuum_inhg
-    p = drv.battery.p
-    P[L.E_V_OPEN:L.E_TAU_V + 1] = (p.v_open_v, p.r_internal_ohm, p.capacity_ah, p.hotel_w, p.surface_w,
-                                   p.surface_depth_m, p.pump_out_j_per_cc, p.pump_in_j_per_cc, p.density_kg_m3,
-                                   p.pump_efficiency, p.battpos_j_per_in, p.fin_j_per_rad, p.tau_v_s)
     table_constants(P, drv.table)
     return P
 

@@ -1,12 +1,11 @@
-"""The sensors compiled: :meth:`drivers.sensing.Sensing.sense` (no noise) with the battery's step.
+"""The sensors: what they read without noise, with the battery's step.
 
-Why: the flight software reads the sensors every cycle; over the arrays of
-:mod:`drivers.kernel.layout` the readings go into ``R`` (the order of
-:mod:`drivers.protocol`, i.e. ``drivers.sensing.SENSED``) with the same
-floating-point operations as the Python method: the altimeter, the GPS fix (DDMM.mmm as
-:func:`simstack.geo.deg_to_ddmm_scalar` computes it) and
-:meth:`drivers.energy.EnergyIntegrator.step_values` inlined over ``D[E_*]`` (``E_T_LAST`` nan: the
-clock not started). ``pack`` refuses sensor noise, so there is none here.
+Why one function: the flight software reads the sensors every cycle, in either engine; over the
+arrays of :mod:`drivers.kernel.layout` the readings go into ``R`` (the order of
+:mod:`drivers.protocol`, i.e. ``drivers.sensing.SENSED``): the altimeter, the GPS fix (DDMM.mmm as
+:func:`simstack.geo.deg_to_ddmm_scalar` computes it) and the battery
+(:func:`drivers.kernel.energy_k.battery_step`). Sensor noise is added by
+:meth:`drivers.sensing.Sensing.sense` on top.
 """
 
 from __future__ import annotations
@@ -15,7 +14,7 @@ import math
 
 import numpy as np
 
-from drivers.energy import G as ENERGY_G
+from drivers.kernel.energy_k import battery_step
 from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS, E_AMPHR, E_BATTPOS_J, E_CAPACITY,
                                    E_CURRENT, E_DENSITY, E_FIN_J, E_HOTEL_W, E_I_AVG, E_PREV_BATTPOS, E_PREV_FIN,
                                    E_PREV_PUMPED, E_PUMP_EFF, E_PUMP_IN, E_PUMP_OUT, E_R_INT, E_SURFACE_DEPTH,
@@ -26,9 +25,6 @@ from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS,
 from drivers import protocol as IO
 from simstack.jit import njit
 
-_G = ENERGY_G  #: m/s2: the battery model's gravity (a compile-time constant)
-
-
 @njit
 def ddmm(deg: float) -> float:
     """Decimal degrees -> signed DDMM.mmm: :func:`simstack.geo.deg_to_ddmm_scalar`'s arithmetic."""
@@ -36,45 +32,6 @@ def ddmm(deg: float) -> float:
     w = math.floor(a)
     v = w * 100.0 + (a - w) * 60.0
     return -v if deg < 0 else v
-
-
-@njit
-def battery_step(D: np.ndarray, P: np.ndarray, t_s: float, pumped_cc: float, battpos_in: float, fin_rad: float,
-                 depth_m: float) -> None:
-    """EnergyIntegrator.step_values over D[E_*]: charge the interval since the last call (the first
-    call only starts the clock); the readings are then :func:`battery_readings`."""
-    t_last = D[E_T_LAST]
-    if math.isnan(t_last):
-        D[E_T0] = t_s
-        D[E_T_LAST] = t_s
-        D[E_PREV_PUMPED], D[E_PREV_BATTPOS], D[E_PREV_FIN] = pumped_cc, battpos_in, fin_rad
-        return
-    dt = t_s - t_last
-    if dt <= 0:
-        return
-    dv = pumped_cc - D[E_PREV_PUMPED]
-    z = depth_m if depth_m > 0.0 else 0.0
-    e = dt * (P[E_HOTEL_W] + (P[E_SURFACE_W] if z < P[E_SURFACE_DEPTH] else 0.0))
-    if dv > 0:
-        e += dv * (P[E_PUMP_OUT] + 1e-6 * P[E_DENSITY] * _G * z / P[E_PUMP_EFF])
-    elif dv < 0:
-        e += -dv * P[E_PUMP_IN]
-    e += (abs(battpos_in - D[E_PREV_BATTPOS]) * P[E_BATTPOS_J]
-          + abs(fin_rad - D[E_PREV_FIN]) * P[E_FIN_J])
-    if not math.isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
-        e = dt * P[E_HOTEL_W]
-    i = e / ((P[E_V_OPEN] - P[E_R_INT] * D[E_I_AVG]) * dt)  # at the voltage before this interval's current
-    D[E_CURRENT] = i
-    i_avg = D[E_I_AVG]
-    a = dt / P[E_TAU_V]
-    if not a < 1.0:
-        a = 1.0
-    i_avg += a * (i - i_avg)
-    D[E_I_AVG] = i_avg
-    D[E_AMPHR] = D[E_AMPHR] + i * dt / 3600.0
-    D[E_USED_J] += e
-    D[E_T_LAST] = t_s
-    D[E_PREV_PUMPED], D[E_PREV_BATTPOS], D[E_PREV_FIN] = pumped_cc, battpos_in, fin_rad
 
 
 @njit
