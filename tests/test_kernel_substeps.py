@@ -1,12 +1,12 @@
-"""The compiled motors, pitch oscillator, sub-step loop and advance against the Python driver, bit for bit.
+"""The motors and the pitch oscillator against closed forms; the compiled ``send`` / ``advance`` against the
+Python driver's, bit for bit.
 
-Why these tests: the compiled cycle (issue 14) is only worth having if it flies exactly the Python
-flight (the golden records, every result in the papers' tables). So every kernel function is held
-to the Python method it mirrors with ``==`` (and the sign of zero), never a tolerance: the motors
-and oscillator on many random values, the whole ``send`` / ``advance`` on nsb3 cycle by cycle (a
-packed copy of the driver takes the commands the Python driver takes; after each cycle its arrays
-equal a fresh pack of the Python driver, field for field). Run compiled here and uncompiled
-(``SIMSTACK_NO_NUMBA=1``) in a subprocess: both are the reference's arithmetic.
+Why these tests: the motors and the oscillator are one definition each (:mod:`drivers.kernel`), checked
+against what they solve (a motor's rate and stop, the oscillator's ODE integrated independently). The
+latency queue is still Python's list in the Python engine and ``Q`` in the compiled one: the whole
+``send`` / ``advance`` on nsb3 cycle by cycle (a copy of the driver's arrays takes the commands the
+Python driver takes; after each cycle they equal the driver's own, field for field). Run compiled
+here and uncompiled (``SIMSTACK_NO_NUMBA=1``) in a subprocess: both are the same arithmetic.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ import numpy as np
 import pytest
 
 from drivers.kernel import layout as L
-from drivers.kernel import motors_k, pitch_k
 from drivers.motors import Motor, MotorConfig
 from drivers.pitch import PitchOscillator
 from drivers.vehicle import comet
@@ -57,116 +56,62 @@ def nsb3_driver(current: tuple[float, float] = (0.0, 0.0), water_depth_m: float 
     return SimDriver(vehicle or comet(), env, StartState(battpos_in=1.21))
 
 
-def motor_arrays(motors: list[Motor]) -> tuple[np.ndarray, np.ndarray]:
-    """D and P holding the three motors' state and configuration blocks (pump, battery, fin)."""
-    D = np.zeros(L.D_SIZE)
-    P = np.zeros(L.P_SIZE)
-    for m, mo in enumerate(motors):
-        d, c = L.PUMP_POS + 3 * m, L.PUMP_MIN + 8 * m
-        D[d + L.M_POS], D[d + L.M_TARGET], D[d + L.M_MOVING] = mo.position, mo.target, float(mo.moving)
-        cfg = mo.cfg
-        P[c + L.C_MIN], P[c + L.C_MAX], P[c + L.C_DEADBAND] = cfg.minimum, cfg.maximum, cfg.deadband
-        P[c + L.C_RATE_P], P[c + L.C_RATE_M] = mo._rp, mo._rm
-        P[c + L.C_PH], P[c + L.C_STOP] = mo._ph, mo._stop
-    return D, P
+def arrays_copy(drv):
+    """A copy of the driver's arrays (``pack`` hands over the driver's own: a shadow flies a copy)."""
+    from drivers.kernel.pack import DriverArrays, pack
+
+    a = pack(drv)
+    return DriverArrays(a.D.copy(), a.P.copy(), a.TA, a.TF, a.PLAN.copy(), a.Q.copy())
 
 
-def motor_state_same(D: np.ndarray, m: int, mo: Motor) -> bool:
-    d = L.PUMP_POS + 3 * m
-    return (same(D[d + L.M_POS], mo.position) and same(D[d + L.M_TARGET], mo.target)
-            and D[d + L.M_MOVING] == float(mo.moving))
-
-
-def _random_configs(rng: random.Random) -> list[MotorConfig]:
-    v = comet()
-    out = [v.pump, v.battpos, v.fin]
-    for k in range(30):
-        lo = rng.uniform(-300.0, 0.0)
-        hi = lo + rng.uniform(0.1, 600.0)
-        db = rng.choice([0.0, rng.uniform(0.0, 5.0)])
-        out.append(MotorConfig(f"m{k}", lo, hi, rng.uniform(0.01, 5.0), db,
-                               rng.choice([None, rng.uniform(0.01, 5.0)]),
-                               rng.choice([0.0, rng.uniform(1.0, 200.0)]),
-                               rng.uniform(0.0, db) if db > 0 else rng.choice([0.0, rng.uniform(0.0, 3.0)])))
-    return out
-
-
-def test_motors_equal_the_python_motor_on_random_moves():
-    """command / rate_at / time_to_target / step of comet's motors and 30 random ones, 200 moves each."""
-    rng = random.Random(14)
-    checked = 0
-    for cfg in _random_configs(rng):
-        span = cfg.maximum - cfg.minimum
-        for _ in range(200):
-            mo = Motor(cfg, rng.uniform(cfg.minimum, cfg.maximum))
-            D, P = motor_arrays([mo, mo, mo])
-            m = rng.randrange(3)
-            value = rng.choice([rng.uniform(cfg.minimum - 0.2 * span, cfg.maximum + 0.2 * span), mo.position,
-                                mo.position + rng.uniform(-cfg.deadband, cfg.deadband) * 1.01])
-            mo.command(value)
-            motors_k.motor_command(D, P, m, value)
-            assert motor_state_same(D, m, mo)
-            p_bar = rng.choice([0.0, rng.uniform(0.0, 100.0), -1.0])
-            for direction in (1.0, -1.0, 0.0, -0.0, rng.uniform(-3, 3)):
-                assert same(motors_k.motor_rate_at(P, m, direction, p_bar), mo.rate_at(direction, p_bar))
-            assert same(motors_k.motor_time_to_target(D, P, m, p_bar), mo.time_to_target(p_bar))
-            for _ in range(rng.randrange(1, 6)):
-                dt = rng.choice([rng.uniform(0.0, 3.0), mo.time_to_target(p_bar), 0.5 * mo.time_to_target(p_bar)])
-                assert same(motors_k.motor_step(D, P, m, dt, p_bar), mo.step(dt, p_bar))
-                assert motor_state_same(D, m, mo)
-                checked += 1
-    assert checked > 10000
-
-
-def test_static_pitch_in_equals_the_glide_models():
-    """static_pitch_in with the pump and battery moving (comet's trim), against GlideModel._static_pitch_in."""
-    drv = nsb3_driver()
-    rng = random.Random(3)
-    for _ in range(3000):
-        for mo in (drv.pump, drv.batt):
-            cfg = mo.cfg
-            mo.position = rng.uniform(cfg.minimum, cfg.maximum)
-            mo.moving = False
-            mo.command(rng.uniform(cfg.minimum, cfg.maximum))
-        D, P = motor_arrays([drv.pump, drv.batt, drv.fin])
-        P[L.T1], P[L.T2], P[L.T3] = drv._t1, drv._t2, drv._t3
-        tau, p_bar = rng.uniform(0.0, 2.0), rng.uniform(0.0, 5.0)
-        assert same(motors_k.static_pitch_in(D, P, tau, p_bar), drv._static_pitch_in(tau, p_bar))
-
-
-def osc_arrays(osc: PitchOscillator) -> np.ndarray:
-    """P holding the oscillator's constants and snap tolerances."""
-    P = np.zeros(L.P_SIZE)
-    P[L.OSC_SIGMA], P[L.OSC_OMEGA_D], P[L.OSC_INV_OMEGA_D] = osc.sigma, osc.omega_d, osc.inv_omega_d
-    P[L.OSC_WN2], P[L.OSC_RAMP_K] = osc.wn2, osc.ramp_k
-    P[L.SNAP_PITCH], P[L.SNAP_RATE] = osc.snap_pitch_rad, osc.snap_rate_rad_s
-    return P
-
-
-def test_pitch_oscillator_equals_the_python_one_on_random_swings():
-    """after_ramp, after_parabola, free_swing, parabola_nodes, snap_envelope, time_to_snap: comet's
-    oscillator and 20 random ones, 500 random swings each (the values near the snap included)."""
+@pytest.mark.parametrize("wn, zeta", [(0.217, 0.33), (1.3, 0.05), (0.05, 0.9)])
+def test_pitch_oscillator_solves_its_equation(wn, zeta):
+    """after_parabola against a fine RK4 integration of pitch'' + 2 zeta wn pitch' + wn^2 (pitch - T(t)) = 0
+    with T the parabola through t0, tm, t1 at 0, h/2, h (an independent solution of the same ODE)."""
+    osc = PitchOscillator(wn, zeta)
     rng = random.Random(41)
-    v = comet()
-    oscs = [PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)]
-    oscs += [PitchOscillator(rng.uniform(0.05, 2.0), rng.uniform(0.05, 0.95)) for _ in range(20)]
-    for osc in oscs:
-        P = osc_arrays(osc)
-        for _ in range(500):
-            pitch, rate = rng.uniform(-0.6, 0.6), rng.uniform(-0.1, 0.1)
-            t0, tm, t1 = (rng.uniform(-0.6, 0.6) for _ in range(3))
-            h = rng.uniform(1e-4, 5.0)
-            tau = rng.choice([rng.uniform(0.0, h), 0.5 * h, h])
-            assert same(pitch_k.after_ramp(P, pitch, rate, t0, t1, h), osc.after_ramp(pitch, rate, t0, t1, h))
-            assert same(pitch_k.after_parabola(P, pitch, rate, t0, tm, t1, h, tau),
-                        osc.after_parabola(pitch, rate, t0, tm, t1, h, tau))
-            assert same(pitch_k.free_swing(P, pitch, rate, t0, h), osc.free_swing(pitch, rate, t0, h))
-            assert same(pitch_k.parabola_nodes(P, pitch, rate, t0, tm, t1, h),
-                        osc.parabola_nodes(pitch, rate, t0, tm, t1, h))
-            scale = rng.choice([1.0, 1e-3, 1e-4])
-            e, q = (pitch - t0) * scale, rate * scale
-            assert same(pitch_k.snap_envelope(P, e, q), osc.snap_envelope(e, q))
-            assert same(pitch_k.time_to_snap(P, e, q), osc.time_to_snap(e, q))
+    for _ in range(20):
+        pitch, rate = rng.uniform(-0.6, 0.6), rng.uniform(-0.1, 0.1)
+        t0, tm, t1 = (rng.uniform(-0.6, 0.6) for _ in range(3))
+        h = rng.uniform(0.5, 5.0)
+
+        def T(t: float) -> float:  # the Lagrange parabola through the three nodes
+            f = t / h
+            return t0 * (2 * f - 1) * (f - 1) + tm * 4 * f * (1 - f) + t1 * f * (2 * f - 1)
+
+        def acc(t: float, p: float, q: float) -> float:
+            return -2.0 * zeta * wn * q - wn * wn * (p - T(t))
+        p, q, n = pitch, rate, 2000
+        dt = h / n
+        for k in range(n):
+            t = k * dt
+            k1p, k1q = q, acc(t, p, q)
+            k2p, k2q = q + 0.5 * dt * k1q, acc(t + 0.5 * dt, p + 0.5 * dt * k1p, q + 0.5 * dt * k1q)
+            k3p, k3q = q + 0.5 * dt * k2q, acc(t + 0.5 * dt, p + 0.5 * dt * k2p, q + 0.5 * dt * k2q)
+            k4p, k4q = q + dt * k3q, acc(t + dt, p + dt * k3p, q + dt * k3q)
+            p += dt * (k1p + 2 * k2p + 2 * k3p + k4p) / 6.0
+            q += dt * (k1q + 2 * k2q + 2 * k3q + k4q) / 6.0
+        got = osc.after_parabola(pitch, rate, t0, tm, t1, h, h)
+        assert abs(got[0] - p) < 1e-9 and abs(got[1] - q) < 1e-9
+        ramp = osc.after_ramp(pitch, rate, t0, t1, h)
+        lin = osc.after_parabola(pitch, rate, t0, 0.5 * (t0 + t1), t1, h, h)
+        assert abs(ramp[0] - lin[0]) < 1e-12 and abs(ramp[1] - lin[1]) < 1e-12  # a ramp is a flat parabola
+
+
+def test_motor_moves_at_its_rate_and_stops_short():
+    """A motor moves at its rate (slower at depth for + moves, by 1 / (1 + p / p_half)), stops its
+    stop distance short of the target, and takes |error| - stop over the rate to get there."""
+    cfg = MotorConfig("pump", -233.0, 233.0, rate=35.0, deadband=5.0, rate_minus=44.0,
+                      rate_halving_pressure_bar=20.0, stop_distance=2.5)
+    m = Motor(cfg, -200.0)
+    m.command(200.0)
+    assert m.moving and m.time_to_target(20.0) == (400.0 - 2.5) / (35.0 / 2.0)
+    assert m.step(1.0, 20.0) == 1.0 and m.position == -200.0 + 17.5
+    assert m.step(100.0, 0.0) == (400.0 - 17.5 - 2.5) / 35.0 and not m.moving and m.position == 197.5
+    m.command(199.0)  # inside the deadband: stays off
+    assert not m.moving and m.target == 199.0
+    m.command(-1000.0)  # clipped
+    assert m.target == -233.0 and m.time_to_target(50.0) == (197.5 + 233.0 - 2.5) / 44.0
 
 
 def test_py_square_is_cpythons_power_not_a_product():
@@ -181,13 +126,8 @@ def test_py_square_is_cpythons_power_not_a_product():
     assert math.isnan(py_square(math.nan))
 
 
-#: the names of D's fields by index (the layout's names up to D_SIZE, in their order)
-D_NAMES: dict[int, str] = {}
-for _name, _val in vars(L).items():
-    if _name == "D_SIZE":
-        break
-    if _name.isupper() and isinstance(_val, int):
-        D_NAMES[_val] = _name
+#: the names of D's fields by index
+D_NAMES: dict[int, str] = {i: f.name for i, f in enumerate(L.D_TABLE)}
 
 
 def differing(a: np.ndarray, b: np.ndarray) -> list[int]:
@@ -205,26 +145,20 @@ class KernelShadow:
         from drivers.protocol import COMMANDS, C_SIZE
 
         self.drv, self.pack, self.commands, self.c_size = drv, pack, COMMANDS, C_SIZE
+        self.copy = arrays_copy
         self.arrays = None
         self.P0 = None  # the constants as first packed: the kernel only reads P (shared by every pack)
         self.cycles = self.matched = self.wakes = 0
         self.mismatches: list[str] = []
-        self.seen = {"kink": 0, "due": 0, "surface": 0, "bottom": 0, "snap": 0, "pump": 0}
+        self.seen = {"due": 0, "surface": 0, "bottom": 0, "snap": 0, "pump": 0}
         cls = type(drv)
         drv.sense, drv.actuate, drv.advance = self.sense, self.actuate, self.advance
-        kink = drv._first_kink_crossing
-
-        def first_kink_crossing(h, *args):
-            tk = kink(h, *args)
-            self.seen["kink"] += 1e-6 < tk < h
-            return tk
-        drv._first_kink_crossing = first_kink_crossing
         self._sense, self._actuate, self._advance = (cls.sense.__get__(drv), cls.actuate.__get__(drv),
                                                      cls.advance.__get__(drv))
 
     def sense(self):
         s = self._sense()
-        self.arrays = self.pack(self.drv)
+        self.arrays = self.copy(self.drv)
         if self.P0 is None:
             self.P0 = self.arrays.P.copy()
         return s
@@ -290,7 +224,7 @@ SHADOW_FLIGHTS = {
     "current-no-latency-3h": (3.0, (0.1, -0.05), 0.0, 45.0, {}, {"bottom", "due"}),
     "seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0}, set()),
     "no-oscillator-seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0, "pitch_wn_rad_s": 0.0},
-                                  {"kink", "snap"}),
+                                  {"snap"}),
 }
 
 
@@ -329,8 +263,7 @@ def test_several_queued_commands_act_where_they_fall_due_within_one_step():
     from drivers.kernel.pack import pack
 
     drv = nsb3_driver()
-    a = pack(drv)
-    a.P = a.P.copy()  # (pack shares P between packs of a driver: this test changes its latency)
+    a = arrays_copy(drv)
     for lat, cmds in ((2.0, {"c_de_oil_vol": -200.0, "c_fin": 0.2}), (5.0, {"c_battpos": 0.5}),
                       (5.0, {"c_fin": -0.1, "c_gps_on": 0.0, "c_air_pump": 0.0})):
         drv.set_command_latency(lat)
@@ -353,7 +286,7 @@ def test_what_the_kernel_does_not_fly_wakes_and_changes_nothing():
     from drivers.kernel.pack import pack
 
     drv = nsb3_driver()
-    a = pack(drv)
+    a = arrays_copy(drv)
     D0, Q0 = a.D.copy(), a.Q.copy()
 
     def unchanged() -> bool:
