@@ -42,6 +42,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# the dynamic model's accelerations (one definition, compiled; re-exported for the studies)
+from drivers.kernel.dynamic_k import dynamic_accel, inverse_mass_matrix, lift_drag_coefficients  # noqa: F401
+
 G = 9.81  #: gravity, m/s^2 (as in gliderflight)
 
 
@@ -182,77 +185,3 @@ def steady_glide(table: GlideTable, net_buoyancy_n: float, pitch_rad: float, rho
     """
     return GlideSolution(*glide_tuple(table, net_buoyancy_n, pitch_rad, rho, area_m2, broadside_cd_area_m2))
 
-
-# ----------------------------------------------------------------- dynamic model
-
-def inverse_mass_matrix(mg: float, k1: float, k2: float, pitch: float) -> tuple[float, float, float, float]:
-    """(M11, M12, M21, M22): the inverse of the glider's mass matrix with added mass (gliderflight).
-
-    Added mass k1 m_g along the body axis and k2 m_g across it (Merckelbach et
-    al. 2019: k1 = 0.2, k2 = 0.92), rotated into the horizontal/vertical frame
-    by the pitch.
-    """
-    m11 = k1 * mg
-    m22 = k2 * mg
-    c2 = math.cos(pitch) ** 2
-    cs = math.cos(pitch) * math.sin(pitch)
-    den = mg * mg + (m22 + m11) * mg + m11 * m22
-    a = ((m22 - m11) * c2 + m11 + mg) / den
-    b = ((m22 - m11) * cs) / den
-    d = (-(m22 - m11) * c2 + m22 + mg) / den
-    return a, b, b, d
-
-
-def lift_drag_coefficients(alpha: float, lift_slope: float, cd0: float, cd1: float, alpha_lin: float,
-                           cd_broadside: float) -> tuple[float, float]:
-    """(C_L, C_D) at angle of attack ``alpha`` (rad).
-
-    |alpha| <= alpha_lin: the linear law C_L = (a_w + a_h) alpha, C_D = Cd0 +
-    Cd1 alpha^2 (the steady model's). Beyond, the wing stalls: C_L falls
-    linearly to 0 at 90 deg and C_D rises smoothly to the broadside value
-    ``cd_broadside`` (= C_dv S_v / S) at 90 deg.
-    """
-    aa = -alpha if alpha < 0.0 else alpha
-    if aa <= alpha_lin:
-        return lift_slope * alpha, cd0 + cd1 * alpha * alpha
-    x = (aa - alpha_lin) / (0.5 * math.pi - alpha_lin)
-    if x > 1.0:
-        x = 1.0
-    cl = lift_slope * alpha_lin * (1.0 - x)
-    cdl = cd0 + cd1 * alpha_lin * alpha_lin
-    sx = math.sin(0.5 * math.pi * x)
-    return (cl if alpha > 0.0 else -cl), cdl + (cd_broadside - cdl) * sx * sx
-
-
-def dynamic_accel(u: float, w_up: float, pitch: float, net_buoyancy_n: float, rho: float, area_m2: float,
-                  minv: tuple[float, float, float, float], lift_slope: float, cd0: float, cd1: float,
-                  alpha_lin: float, cd_broadside: float) -> tuple[float, float]:
-    """(du/dt, dw/dt) of the dynamic model (Merckelbach et al. 2019; gliderflight's DynamicGliderModel).
-
-    u horizontal, w vertical (+ UP) velocity through water; gamma = atan2(w, u),
-    alpha = gamma - pitch, q = rho S U^2 / 2, L = q C_L, D = q C_D;
-    F_x = -cos(gamma) D + sin(gamma) L, F_z = -cos(gamma) L - sin(gamma) D + (F_B - F_g);
-    (du, dw) = M^-1 (F_x, F_z).
-    """
-    U2 = u * u + w_up * w_up
-    if U2 > 0.0:
-        gam = math.atan2(w_up, u)
-        alpha = gam - pitch
-        if alpha > math.pi:
-            alpha -= 2 * math.pi
-        elif alpha < -math.pi:
-            alpha += 2 * math.pi
-        cl, cd = lift_drag_coefficients(alpha, lift_slope, cd0, cd1, alpha_lin, cd_broadside)
-        q = 0.5 * rho * area_m2 * U2
-        L = q * cl
-        D = q * cd
-        inv_u = 1.0 / math.sqrt(U2)
-        cg = u * inv_u  # cos(gamma)
-        sg = w_up * inv_u  # sin(gamma)
-        fx = -cg * D + sg * L
-        fz = -cg * L - sg * D + net_buoyancy_n
-    else:
-        fx = 0.0
-        fz = net_buoyancy_n
-    a, b, c, d = minv
-    return a * fx + b * fz, c * fx + d * fz

@@ -168,8 +168,6 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._cd_bs = v.broadside_cd_area_m2 / v.area_m2
         self._lam_fast = 0.5 * self._rho * v.area_m2 * self._a_lift / (v.mass_kg * (1.0 + v.added_mass_k2))
         self.dyn_active = False
-        pm_ = self.table.min_pitch_rad
-        self._kinks = (-pm_, 0.0, pm_)  # pitch (rad) of the steady glide's stall kinks
         self._db_dz = self._rho_g * self._vg_eff * self._eps * self._rho_g  # N/m: hull compression
         # The dynamic glide is replaced by the steady one plus a constant lag once the gap
         # between them changes by less than snap_mps2 (m/s^2): on a straight leg the
@@ -288,7 +286,6 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
             if self.z > self.water_depth_m:  # moved over shoaling ground: pushed up the slope
                 self.z = self.water_depth_m
         advance_k.end_of_step(self.D, self.P, self.TA, self.TF, t_end, dt)
-        self._dynamic_at_rest(self.pitch)
 
 
 def _plan_row(r: int) -> property:

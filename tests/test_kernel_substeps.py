@@ -280,8 +280,8 @@ def test_several_queued_commands_act_where_they_fall_due_within_one_step():
 
 
 def test_what_the_kernel_does_not_fly_wakes_and_changes_nothing():
-    """A non-finite command, a full queue, a step outside (0, 3600] s, a dynamic glide, a re-plan in a
-    field that is not uniform: WAKE, and the arrays as they were (the caller discards the cycle)."""
+    """A non-finite command, a full queue, a step outside (0, 3600] s, a re-plan in a field that is not
+    uniform: WAKE, and the arrays as they were (the caller discards the cycle)."""
     from drivers.kernel.advance_k import advance, send
     from drivers.kernel.pack import pack
 
@@ -303,9 +303,6 @@ def test_what_the_kernel_does_not_fly_wakes_and_changes_nothing():
     P = a.P.copy()
     P[L.FIELD_KIND] = 1.0  # any field but a UniformCurrent: its re-plan (every 60 s) is Python's
     assert advance(a.D, P, a.TA, a.TF, a.PLAN, a.Q, 120.0) == L.WAKE
-    a.D[:], a.Q[:] = D0, Q0
-    a.D[L.DYN_ACTIVE] = D0[L.DYN_ACTIVE] = 1.0
-    assert advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, 4.0) == L.WAKE and unchanged()
 
 
 @pytest.mark.skipif(UNCOMPILED, reason="this run is the uncompiled one")

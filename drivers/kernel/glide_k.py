@@ -1,13 +1,11 @@
-"""The steady glide compiled: :mod:`drivers.flight`'s ``glide_tuple`` and :class:`drivers.glide_model.GlideModel`.
+"""The steady glide: net buoyancy, trim pitch, the glide from the pitch-indexed table, the turn rate.
 
-Why a second form: the sub-step loop (:mod:`drivers.kernel.substeps_k`) takes the glide several times
-per sub-step; over the flat arrays of :mod:`drivers.kernel.layout` numba compiles it. Each function
-does the Python method's floating-point operations in the same order on the same values (the
-tests compare with ``==``). The Python memo caches (``table.last_node``, ``_node_cache``,
-``_psi_trig``, ``_roll_turn``) are exact shortcuts of pure functions: here the value is simply
-computed. Units: N, m, s, rad, cc (the driver's).
-
-Only the steady flight model: ``D[DYN_ACTIVE]`` is 0 (``pack`` refuses the dynamic model).
+Why here: the sub-step loop (:mod:`drivers.kernel.substeps_k`) takes the glide several times per
+sub-step in either engine; over the flat arrays of :mod:`drivers.kernel.layout` numba compiles it.
+The steady glide of Merckelbach et al. (2019) is sqrt|B| times a function of the pitch alone
+(:func:`glide_tuple`); the heading rate is d psi / dt = U (K_fin fin + K_roll sin(roll) sign(gamma)).
+While the dynamic glide flies (``D[DYN_ACTIVE]``) :func:`flight` sets only the steady tuple
+(:mod:`drivers.kernel.dynamic_k` sets the glide). Units: N, m, s, rad, cc (the driver's).
 """
 
 from __future__ import annotations
@@ -21,6 +19,7 @@ from drivers.kernel.layout import (ALPHA, AT_SURFACE, DYN_ACTIVE, EPS, FG, FIN_P
                                    RHO, RHO_G, ROLL0, ROLL_FIN, S, SS0, SS1, SS2, SS3, SS4, SS5, STALLED, SV,
                                    T1, T2, T3, TAB_GAMMA0, TAB_INV_STEP, TAB_N, TAB_PITCH0, U, U_DYN, UH,
                                    VG_EFF, W, W_UP, WATER_DEPTH, Z, BATT_POS)
+from drivers.kernel.dynamic_k import publish_dyn
 from simstack.jit import njit
 
 Glide = tuple[float, float, float, float, float, float]
@@ -118,7 +117,11 @@ def flight(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, pitch: 
         s0, s3, s4 = 0.0, 0.0, 0.0
     D[SS0], D[SS1], D[SS2], D[SS3], D[SS4], D[SS5] = s0, s1, s2, s3, s4, s5
     if D[DYN_ACTIVE] != 0.0:
-        return  # the dynamic glide: not flown by the kernel (pack refuses it)
+        if at_surface or on_bottom:  # the dynamic glide stops where the glider floats or rests
+            D[U_DYN] = 0.0
+            D[W_UP] = 0.0
+            publish_dyn(D, P, pitch)
+        return
     lag_u, lag_w = D[LAG_U], D[LAG_W]
     if at_surface or on_bottom or (lag_u == 0.0 and lag_w == 0.0):
         D[U], D[GAMMA], D[ALPHA], D[W], D[UH], D[STALLED] = s0, s1, s2, s3, s4, s5

@@ -104,6 +104,13 @@ D_TABLE: tuple[Field, ...] = (
     Field("E_PREV_PUMPED", "cc", "pump at the last reading", "_prev_pumped"),
     Field("E_PREV_BATTPOS", "in", "battery at the last reading", "_prev_battpos"),
     Field("E_PREV_FIN", "rad", "fin at the last reading", "_prev_fin"),
+    # the dynamic glide's snap to the steady one (drivers.kernel.dynamic_k)
+    Field("GAP_U", "m/s", "dynamic minus steady horizontal speed at the last sub-step", "_gap_u"),
+    Field("GAP_W", "m/s", "dynamic minus steady vertical speed there", "_gap_w"),
+    Field("SNAP_CALM", "-", "sub-steps in a row with a settled gap", "_snap_calm", "i"),
+    Field("DYN_FIN_SPEED", "m/s", "the dynamic sub-step's mean flow speed past the fin", "_dyn_fin_speed"),
+    Field("DYN_FIN_SPEED_SIGNED", "m/s", "that speed signed by climb / dive (the heel's turn)",
+          "_dyn_fin_speed_signed"),
 )
 D_SPARE = 8  #: spare slots at the end of D
 
@@ -187,6 +194,20 @@ P_TABLE: tuple[Field, ...] = (
     Field("TAB_INV_STEP", "1/rad", "table.inv_step"),
     Field("TAB_N", "-", "table.n"),
     Field("TAB_GAMMA0", "rad", "table.gamma[0]"),
+    # the dynamic flight model (drivers.kernel.dynamic_k)
+    Field("DYNAMIC", "0/1", "the vehicle flies the dynamic model", "_dynamic", "b"),
+    Field("SNAP_TOL", "m/s2", "the dynamic glide snaps once its gap to the steady changes more slowly", "_snap_tol"),
+    Field("SNAP_GAP", "m/s", "a larger gap is a transient, not a lag", "_snap_gap"),
+    Field("INNER_LH", "-", "lambda h of RK4's inner steps", "_inner_lh"),
+    Field("LAM_FAST", "1/m", "fast mode rate per m/s of speed", "_lam_fast"),
+    Field("MG", "kg", "mass", "_mg"),
+    Field("K1", "-", "added mass along the body", "_k1"),
+    Field("K2", "-", "added mass across the body", "_k2"),
+    Field("A_LIFT", "1/rad", "lift slope a_w + a_h", "_a_lift"),
+    Field("CD0", "-", "drag coefficient", "_cd0"),
+    Field("CD1", "1/rad2", "induced drag coefficient", "_cd1"),
+    Field("ALIN", "rad", "stall angle of attack", "_alin"),
+    Field("CD_BS", "-", "broadside drag over the wing area", "_cd_bs"),
 )
 P_SPARE = 8  #: spare slots at the end of P
 

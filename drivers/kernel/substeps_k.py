@@ -20,7 +20,9 @@ import math
 import numpy as np
 
 from drivers.kernel.current_k import current_at
+from drivers.kernel.dynamic_k import dyn_substep, settle_dynamic_glide
 from drivers.kernel.glide_k import buoyancy, flight, node_turn_rate, static_pitch, steady_transient
+from drivers.kernel.layout import (DYN_FIN_SPEED, DYN_FIN_SPEED_SIGNED, DYNAMIC, K_ROLL, K_TURN, ROLL0, ROLL_FIN)
 from drivers.kernel.layout import (AT_SURFACE, BATT, BATT_MOVING, DB_DZ, DYN_ACTIVE, FIN, FIN_MOVING, FIN_POS,
                                    GAMMA, LAG_U, LAG_W, MAX_DYNAMIC, MAX_STEADY, MAX_SUBSTEP, MIN_PITCH, NET_B,
                                    OK, ON_BOTTOM, PITCH, PITCH_END, PITCH_RATE, PITCH_SETTLING, PITCH_STATIC, PSI,
@@ -52,28 +54,43 @@ def integrate(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN
 @njit
 def substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, rem: float) -> float:
     """One sub-step of at most ``rem`` s, ending at the next kink; its length (s), or -1.0 (WAKE: a
-    re-plan needs the field's Python call, or the dynamic glide, which is flown in Python)."""
-    if D[DYN_ACTIVE] != 0.0:
-        return -1.0
+    re-plan needs the field's Python call)."""
     moving = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[FIN_MOVING] != 0.0
-    if not (moving or D[PITCH_SETTLING] != 0.0):
-        # steady flight, the usual sub-step: no motor or pitch swing to end at
+    settling = D[PITCH_SETTLING] != 0.0
+    if not (moving or settling or D[DYN_ACTIVE] != 0.0):
+        # steady flight, the usual sub-step: no motor, pitch swing or dynamic glide to end at
         max_steady = P[MAX_STEADY]
         h, st = _steady_substep(D, P, TA, TF, PLAN, rem if rem < max_steady else max_steady)
         return h if st == OK else -1.0
     # the glide itself changes only while the pump or battery move or the pitch swings (a fin-only
     # move turns the glider but leaves the glide constant)
-    transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[PITCH_SETTLING] != 0.0
-    # (steady model: moving, else only the pitch swings: exact oscillator, Simpson affords the longer step)
-    hmax = P[MAX_SUBSTEP] if moving else P[MAX_DYNAMIC]
-    h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving, transient)
-    st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient)
-    return h if st == OK else -1.0
+    transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or settling
+    if (moving or settling) and P[DYNAMIC] != 0.0 and D[DYN_ACTIVE] == 0.0:
+        D[DYN_ACTIVE] = 1.0  # from the steady glide: (u_dyn, w_up) hold it
+    dyn = D[DYN_ACTIVE] != 0.0
+    if moving:
+        hmax = P[MAX_SUBSTEP]
+    elif settling:
+        # only the pitch swings: exact oscillator, and Simpson's rule for the steady glide (fourth
+        # order) affords the longer step; the dynamic glide follows the swing
+        hmax = P[MAX_SUBSTEP] if dyn else P[MAX_DYNAMIC]
+    elif dyn:
+        hmax = P[MAX_DYNAMIC]  # only the glide's velocity still relaxes
+    else:
+        hmax = P[MAX_STEADY]
+    h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving, transient,
+                                                           dyn)
+    st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient, dyn)
+    if st != OK:
+        return -1.0
+    if dyn:
+        settle_dynamic_glide(D, P, h)
+    return h
 
 
 @njit
-def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
-                    transient: bool) -> tuple[float, float, bool, float, float, float, float]:
+def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool, transient: bool,
+                    dyn: bool) -> tuple[float, float, bool, float, float, float, float]:
     """SubStepIntegrator._substep_length: (the sub-step s ending at the next event, the pump's pressure
     bar at its middle, whether the stall-kink search left the pitch nodes, those nodes: pitch and
     rate at the middle and end)."""
@@ -82,7 +99,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
     h = _until_surface_or_floor(D, h)
     p_bar = 0.0
     if moving:
-        h = _motor_event(D, P, h)
+        h = _motor_event(D, P, h, dyn)
     if D[PITCH_SETTLING] != 0.0 and wn_pos and not (D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0):
         # the swing's snap instant (Python may reuse the envelope _settle_pitch cached: the same value)
         pe, qe, ps = D[PITCH_END], D[PITCH_RATE], D[PITCH_STATIC]
@@ -97,7 +114,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
         p_bar = rho_g * (zp if zp > 0.0 else 0.0) * 1e-5
     has_nodes = False
     pm = qm = p1 = q1 = 0.0
-    if transient and wn_pos:
+    if transient and not dyn and wn_pos:
         tk, pm, qm, p1, q1 = _time_to_stall_kink(D, P, h, p_bar if moving else 0.0)
         has_nodes = True
         if 1e-6 < tk < h:
@@ -140,13 +157,13 @@ def _steady_substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray
         z_mid = floor_m
     ps = D[PITCH_STATIC]
     flight(D, P, TA, TF, ps, z_mid, D[PUMP_POS])
-    st = _move(D, P, PLAN, h, D[FIN_POS], False, 0.0, 0.0, 0.0, D[UH], D[W])
+    st = _move(D, P, PLAN, h, D[FIN_POS], False, 0.0, 0.0, 0.0, D[UH], D[W], False)
     D[PITCH_END], D[PITCH_RATE] = ps, 0.0
     return h, st
 
 
 @njit
-def _motor_event(D: np.ndarray, P: np.ndarray, h: float) -> float:
+def _motor_event(D: np.ndarray, P: np.ndarray, h: float, dyn: bool) -> float:
     """SubStepIntegrator._motor_event (steady model): ``h`` (s) shortened to where a moving motor
     stops or the net buoyancy crosses zero."""
     rho_g = P[RHO_G]
@@ -157,7 +174,8 @@ def _motor_event(D: np.ndarray, P: np.ndarray, h: float) -> float:
             ts = motor_time_to_target(D, P, m, p_bar)
             if 1e-6 < ts < h:
                 h = ts
-    if D[PUMP_MOVING] != 0.0:
+    if D[PUMP_MOVING] != 0.0 and not dyn:
+        # ... and where the net buoyancy crosses zero: the glide goes as sqrt|B| (not smooth there)
         b_now = buoyancy(P, D[Z], D[PUMP_POS])
         err = D[PUMP_TARGET] - D[PUMP_POS]
         bdot = (rho_g * 1e-6 * (motor_rate_at(P, PUMP, err, p_bar) if err > 0.0
@@ -276,7 +294,7 @@ def _step_motors(D: np.ndarray, P: np.ndarray, hh: float, p_bar: float, ramp: bo
 @njit
 def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, h: float,
              p_bar: float, has_nodes: bool, n_pm: float, n_qm: float, n_p1: float, n_q1: float, moving: bool,
-             transient: bool) -> int:
+             transient: bool, dyn: bool) -> int:
     """SubStepIntegrator._substep (steady model): one sub-step of ``h`` s: motors, pitch, the glide
     at the midpoint, then heading and position. ``has_nodes``: the kink search's pitch and rate at
     the middle and end of this very sub-step (``n_*``). OK / WAKE."""
@@ -319,7 +337,9 @@ def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN:
     uh_step, w_step = D[UH], D[W]
     has_tr = False
     tr_sx = tr_cy = tr_psi = 0.0
-    if (transient and not (D[AT_SURFACE] != 0.0 or D[ON_BOTTOM] != 0.0) and D[NET_B] != 0.0
+    if dyn:
+        uh_step, w_step = dyn_substep(D, P, h, moving, pump0, pump_mid, p_start, p_mid, p_end)
+    elif (transient and not (D[AT_SURFACE] != 0.0 or D[ON_BOTTOM] != 0.0) and D[NET_B] != 0.0
             and D[LAG_U] == 0.0 and D[LAG_W] == 0.0):
         uh_step, w_step, tr_sx, tr_cy, tr_psi = steady_transient(D, P, TA, TF, h, pump0, p_start, p_end, fin0,
                                                                  fin_mid)
@@ -328,7 +348,7 @@ def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN:
         p_end, q_end = _settle_pitch(D, P, p_end, q_end)
     else:
         p_end, q_end = D[PITCH_STATIC], 0.0
-    st = _move(D, P, PLAN, h, fin_mid, has_tr, tr_sx, tr_cy, tr_psi, uh_step, w_step)
+    st = _move(D, P, PLAN, h, fin_mid, has_tr, tr_sx, tr_cy, tr_psi, uh_step, w_step, dyn)
     D[PITCH_END], D[PITCH_RATE] = p_end, q_end
     return st
 
@@ -355,7 +375,7 @@ def _settle_pitch(D: np.ndarray, P: np.ndarray, p_end: float, q_end: float) -> t
 
 @njit
 def _move(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, h: float, fin_mid: float, has_tr: bool, tr_sx: float,
-          tr_cy: float, tr_psi: float, uh_step: float, w_step: float) -> int:
+          tr_cy: float, tr_psi: float, uh_step: float, w_step: float, dyn: bool) -> int:
     """SubStepIntegrator._move (steady model): heading, position and time over the sub-step from the
     glide's mean velocity (``uh_step`` m/s horizontal, ``w_step`` m/s + down; ``has_tr``: the
     transient's Simpson sums ``tr_sx``, ``tr_cy`` m/s and end heading ``tr_psi`` rad) plus the
@@ -367,7 +387,12 @@ def _move(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, h: float, fin_mid: flo
     if current_at(D, P, PLAN, t + hh, t, 0.0 if zm < 0.0 else (floor_m if zm > floor_m else zm)) != OK:
         return WAKE
     if not has_tr:
-        r = node_turn_rate(P, D[U], D[UH], D[GAMMA], D[STALLED], fin_mid)
+        if dyn:  # the turn of the dynamic sub-step's mean flow speed past the fin
+            r = P[K_TURN] * fin_mid * D[DYN_FIN_SPEED]
+            if P[K_ROLL] != 0.0:
+                r += P[K_ROLL] * math.sin(P[ROLL0] + P[ROLL_FIN] * fin_mid) * D[DYN_FIN_SPEED_SIGNED]
+        else:
+            r = node_turn_rate(P, D[U], D[UH], D[GAMMA], D[STALLED], fin_mid)
         psi = D[PSI]
         rh = r * hh
         psi_mid = psi + rh
