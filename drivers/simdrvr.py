@@ -225,7 +225,11 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
     def set_command_latency(self, latency_s: float) -> None:
         """Commands actuated from now on reach the motors ``latency_s`` (>= 0) seconds later."""
         self.actuators.set_command_latency(latency_s)
-        self.P[L.COMMAND_LATENCY] = self.actuators.command_latency_s
+
+    @property
+    def Q(self) -> np.ndarray:
+        """The latency queue's rows (drivers.kernel.layout; it grows when full)."""
+        return self.actuators.Q
 
     @property
     def _ss(self) -> tuple[float, float, float, float, float, bool]:
@@ -262,8 +266,13 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
                 prev = off
             explicit = [(off, check_commands(c)) for off, c in schedule]
             due = sorted([*self.actuators.due_within(dt), *explicit], key=lambda e: e[0])
+        elif self.P[L.FIELD_KIND] == 0.0 and not self._depth_varies:  # the whole step in one call
+            points0 = self.current_points
+            advance_k.advance(self.D, self.P, self.TA, self.TF, self.PLAN, self.actuators.Q, dt)
+            self._count_uniform(points0)
+            return
         else:
-            due = self.actuators.due_within(dt) if self.actuators.queue else ()
+            due = self.actuators.due_within(dt)
         t_end = self.t + dt
         if due:
             done = 0.0

@@ -212,8 +212,8 @@ def test_supported_and_refused() -> None:
     assert supported(sum_field) is None and pack(sum_field).P[L.FIELD_KIND] == 1.0
     assert pack(SimDriver(comet(), env)).P[L.FIELD_KIND] == 0.0
     assert supported(SimDriver(comet().with_(pitch_wn_rad_s=0.0), env)) is None
+    assert supported(SimDriver(comet().with_(flight_model="dynamic"), env)) is None
     refused = {
-        "dynamic": SimDriver(comet().with_(flight_model="dynamic"), env),
         "noise": SimDriver(comet(), env, noise=SensorNoise(depth_m=0.1)),
         "seafloor": SimDriver(comet(), Environment(UniformCurrent(0.0, 0.0), LocalFrame(54.3, 7.4),
                                                    water_depth_m=lambda x, y: 45.0)),
@@ -225,9 +225,9 @@ def test_supported_and_refused() -> None:
             pack(drv)
     d = SimDriver(comet(), env)
     d.set_command_latency(1.0)
-    for _ in range(L.Q_CAP + 1):
+    for _ in range(L.Q_CAP + 1):  # the queue grows past its first rows
         d.actuate({"c_fin": 0.1})
-    assert "latency queue" in (supported(d) or "")
+    assert supported(d) is None and len(d.actuators.queue) == L.Q_CAP + 1 == d.D[L.Q_LEN]
     assert isinstance(pack(SimDriver(comet(), env)), DriverArrays)
 
 

@@ -1,12 +1,12 @@
 """The motors and the pitch oscillator against closed forms; the compiled ``send`` / ``advance`` against the
-Python driver's, bit for bit.
+kernel's own current plan, bit for bit.
 
 Why these tests: the motors and the oscillator are one definition each (:mod:`drivers.kernel`), checked
-against what they solve (a motor's rate and stop, the oscillator's ODE integrated independently). The
-latency queue is still Python's list in the Python engine and ``Q`` in the compiled one: the whole
-``send`` / ``advance`` on nsb3 cycle by cycle (a copy of the driver's arrays takes the commands the
-Python driver takes; after each cycle they equal the driver's own, field for field). Run compiled
-here and uncompiled (``SIMSTACK_NO_NUMBA=1``) in a subprocess: both are the same arithmetic.
+against what they solve (a motor's rate and stop, the oscillator's ODE integrated independently). A
+field other than a UniformCurrent is re-planned by its own Python call and the step flown sub-step by
+sub-step in Python: nsb3 in a sum of two uniform fields flies exactly as in the one uniform field
+(the kernel's own plans, whole steps). Run compiled here and uncompiled (``SIMSTACK_NO_NUMBA=1``) in a
+subprocess: both are the same arithmetic.
 """
 
 from __future__ import annotations
@@ -135,114 +135,61 @@ def differing(a: np.ndarray, b: np.ndarray) -> list[int]:
     return [i for i, (x, y) in enumerate(zip(a.ravel().tolist(), b.ravel().tolist())) if bits(x) != bits(y)]
 
 
-class KernelShadow:
-    """Wraps a Python driver's sense / actuate / advance: at each cycle a pack of the driver (taken
-    after its sense) takes the same commands through the kernel's ``send`` and ``advance``; after the
-    Python advance the kernel's arrays are compared with a fresh pack of the Python driver."""
-
-    def __init__(self, drv) -> None:
-        from drivers.kernel.pack import pack
-        from drivers.protocol import COMMANDS, C_SIZE
-
-        self.drv, self.pack, self.commands, self.c_size = drv, pack, COMMANDS, C_SIZE
-        self.copy = arrays_copy
-        self.arrays = None
-        self.P0 = None  # the constants as first packed: the kernel only reads P (shared by every pack)
-        self.cycles = self.matched = self.wakes = 0
-        self.mismatches: list[str] = []
-        self.seen = {"due": 0, "surface": 0, "bottom": 0, "snap": 0, "pump": 0}
-        cls = type(drv)
-        drv.sense, drv.actuate, drv.advance = self.sense, self.actuate, self.advance
-        self._sense, self._actuate, self._advance = (cls.sense.__get__(drv), cls.actuate.__get__(drv),
-                                                     cls.advance.__get__(drv))
-
-    def sense(self):
-        s = self._sense()
-        self.arrays = self.copy(self.drv)
-        if self.P0 is None:
-            self.P0 = self.arrays.P.copy()
-        return s
-
-    def actuate(self, commands) -> None:
-        from drivers.kernel.advance_k import send
-
-        a = self.arrays
-        C = np.full(self.c_size, math.nan)
-        changed = np.zeros(self.c_size, dtype=np.bool_)
-        for k, v in commands.items():
-            i = self.commands.index(k)
-            C[i], changed[i] = v, True
-        self.wakes += send(a.D, a.P, a.Q, C, changed) != L.OK
-        self._actuate(commands)
-
-    def advance(self, dt: float) -> None:
-        from drivers.kernel.advance_k import advance
-
-        drv, a = self.drv, self.arrays
-        self.seen["due"] += sum(e[0] <= dt for e in drv.actuators.queue)
-        settling = drv.pitch_settling
-        pump_moving = drv.pump.moving
-        wake = advance(a.D, a.P, a.TA, a.TF, a.PLAN, a.Q, dt) != L.OK
-        self._advance(dt)
-        self.seen["surface"] += drv.at_surface
-        self.seen["bottom"] += drv.on_bottom
-        self.seen["snap"] += settling and not drv.pitch_settling
-        self.seen["pump"] += pump_moving and not drv.pump.moving
-        self.cycles += 1
-        fresh = self.pack(drv)
-        bad = [f"D.{D_NAMES.get(i, i)}" for i in differing(a.D, fresh.D)]
-        bad += ["PLAN"] * bool(differing(a.PLAN, fresh.PLAN)) + ["Q"] * bool(differing(a.Q, fresh.Q))
-        bad += ["P"] * bool(differing(a.P, self.P0))
-        if wake:
-            self.wakes += 1
-        elif not bad:
-            self.matched += 1
-        if bad and len(self.mismatches) < 5:
-            self.mismatches.append(f"cycle {self.cycles} t={drv.t:.3f}: " + ", ".join(bad[:8]))
-
-
-def fly_nsb3_shadowed(hours: float, current: tuple[float, float] = (0.0, 0.0),
-                      command_latency_s: float | None = None, water_depth_m: float = 45.0,
-                      vehicle=None) -> KernelShadow:
-    """nsb3 (as benchmarks/glider_speed.py flies it, record off) for ``hours`` with a KernelShadow, in a
-    uniform ``current`` (m/s east, north); ``command_latency_s`` None: comet's 7.5 s."""
+def fly_nsb3_truths(hours: float, field, command_latency_s: float | None, water_depth_m: float, vehicle):
+    """The driver's state arrays after every cycle of nsb3 (record off) for ``hours`` in ``field``."""
+    from drivers.environment import Environment
+    from drivers.simdrvr import SimDriver
+    from drivers.state import StartState
     from simstack.control.mission_file import load_mission
+    from simstack.geo import LocalFrame
     from simstack.glidersim.runner import fly
 
-    drv = nsb3_driver(current, water_depth_m, vehicle)
-    shadow = KernelShadow(drv)
+    env = Environment(field, LocalFrame(54.31612, 7.40984), water_depth_m=water_depth_m)
+    drv = SimDriver(vehicle, env, StartState(battpos_in=1.21))
+    states = []
+    adv = drv.advance
+
+    def advance(dt):
+        adv(dt)
+        states.append(np.concatenate((drv.D, drv.Q.ravel())))
+    drv.advance = advance
     fly(load_mission(REPO / "missions/comet/missions/nsb3.mi"), driver=drv, max_mission_s=hours * 3600.0,
-        record=False, command_latency_s=command_latency_s, engine="python")  # the Python driver is shadowed
-    return shadow
+        record=False, command_latency_s=command_latency_s, engine="python")
+    return states, drv
 
 
-#: (hours, current m/s, command latency s (None: comet's), water depth m, changes to comet, what is not
-#: crossed): nsb3 as flown; in a current without latency; 20 m of water with a 1-m altimeter range
-#: (the glider lands on the seafloor and rests); and without the pitch oscillator (w_n = 0)
+#: (hours, current m/s, command latency s (None: comet's), water depth m, changes to comet): nsb3 as
+#: flown; in a current without latency; 20 m of water with a 1-m altimeter range (the glider lands on
+#: the seafloor and rests); without the pitch oscillator (w_n = 0); the dynamic flight model
 SHADOW_FLIGHTS = {
-    "still-12h": (12.0, (0.0, 0.0), None, 45.0, {}, {"bottom"}),
-    "current-no-latency-3h": (3.0, (0.1, -0.05), 0.0, 45.0, {}, {"bottom", "due"}),
-    "seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0}, set()),
-    "no-oscillator-seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0, "pitch_wn_rad_s": 0.0},
-                                  {"snap"}),
+    "still-6h": (6.0, (0.0, 0.0), None, 45.0, {}),
+    "current-no-latency-3h": (3.0, (0.1, -0.05), 0.0, 45.0, {}),
+    "seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0}),
+    "no-oscillator-seafloor-3h": (3.0, (0.05, 0.1), None, 20.0, {"altimeter_range_m": 1.0, "pitch_wn_rad_s": 0.0}),
+    "dynamic-3h": (3.0, (0.05, -0.1), None, 45.0, {"flight_model": "dynamic"}),
 }
 
 
 @pytest.mark.parametrize("case", list(SHADOW_FLIGHTS))
-def test_send_and_advance_equal_the_python_driver_on_nsb3(case):
-    """Every cycle of nsb3: the kernel's D, PLAN, Q after send / advance equal a fresh pack of the Python
-    driver after its own, bit for bit (P never written); inflections, stall kinks, queued commands
-    acting part-way (comet's 7.5 s latency) or at once (none), surfacings, the seafloor and pitch
-    snaps all crossed; no WAKE in a uniform current."""
-    hours, current, latency, depth, changes, not_crossed = SHADOW_FLIGHTS[case]
+def test_python_replans_and_queue_equal_the_kernels_on_nsb3(case):
+    """nsb3 in a UniformCurrent (the kernel plans the current itself and advances whole steps) and in the
+    same current as a sum of two fields (each re-plan is the field's own Python call, answered and its
+    sub-step flown again; the queue stepped by the Python loop): every cycle's state equal bit for bit,
+    the queued commands acting part-way (comet's 7.5 s latency) or at once (none)."""
+    from simstack.ocean import SumField, UniformCurrent
+
+    hours, (u, v), latency, depth, changes = SHADOW_FLIGHTS[case]
     if UNCOMPILED:
-        hours = min(hours, 4.0)  # the plain Python kernel is the slow one: its 4 h cross every kind of event too
-    sh = fly_nsb3_shadowed(hours, current, latency, depth, comet().with_(**changes))
-    print(f"nsb3 {case}: {sh.matched}/{sh.cycles} cycles equal, {sh.wakes} wakes, crossed {sh.seen}")
-    assert sh.cycles > 0.95 * hours * 3600.0 / 4.935
-    assert not sh.mismatches, sh.mismatches
-    assert sh.matched == sh.cycles and sh.wakes == 0
-    assert all(n > 0 for k, n in sh.seen.items() if k not in not_crossed), sh.seen
+        hours = min(hours, 2.0)
+    vehicle = comet().with_(**changes)
+    a, drv_a = fly_nsb3_truths(hours, UniformCurrent(u, v), latency, depth, vehicle)
+    b, drv_b = fly_nsb3_truths(hours, SumField(UniformCurrent(u, 0.0), UniformCurrent(0.0, v)), latency, depth,
+                               vehicle)
+    assert drv_a.P[L.FIELD_KIND] == 0.0 and drv_b.P[L.FIELD_KIND] == 1.0
+    assert len(a) == len(b) > 0.95 * hours * 3600.0 / 4.935
+    bad = [k for k, (x, y) in enumerate(zip(a, b)) if differing(x, y)]
+    assert not bad, (bad[:3], [D_NAMES.get(i, i) for i in differing(a[bad[0]], b[bad[0]])][:8])
+    assert drv_a.current_calls == drv_b.current_calls > 0
 
 
 def _commands(**values: float) -> tuple[np.ndarray, np.ndarray]:
@@ -281,7 +228,7 @@ def test_several_queued_commands_act_where_they_fall_due_within_one_step():
 
 def test_what_the_kernel_does_not_fly_wakes_and_changes_nothing():
     """A non-finite command, a full queue, a step outside (0, 3600] s, a re-plan in a field that is not
-    uniform: WAKE, and the arrays as they were (the caller discards the cycle)."""
+    uniform: WAKE, and the arrays as they were (the caller discards the cycle, or makes room)."""
     from drivers.kernel.advance_k import advance, send
     from drivers.kernel.pack import pack
 

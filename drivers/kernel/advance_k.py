@@ -1,14 +1,12 @@
-"""The actuators and ``advance`` compiled: :meth:`drivers.actuators.Actuators.send` / ``apply`` with the
-latency queue, and :meth:`drivers.simdrvr.SimDriver.advance` (no schedule) with its end of step.
+"""The actuators and ``advance``: commands now or through the latency queue, the truth one step on.
 
-Why: the compiled cycle hands the flight software's changed commands to the motors and advances the
-truth one cycle without leaving numba. The latency queue is ``Q`` (:mod:`drivers.kernel.layout`):
-``D[Q_LEN]`` rows in due order, ``Q[i, Q_DUE]`` the seconds until row i acts, then one column per
-command (nan: not in that row), as Python's ``[due, {name: value}]`` list. The same floating-point
-operations as the Python code (``tests/test_kernel_substeps.py``); what the kernel does not mirror
-returns ``WAKE`` before it changes anything the caller could not roll back (the caller restores the
-arrays of the cycle): a command that is not finite (Python raises), a full queue, a step out of
-(0, 3600] s, a re-plan it cannot make. Times are s.
+Why here: both engines hand the flight software's changed commands to the motors and advance the truth
+with these (:class:`drivers.actuators.Actuators`, :meth:`drivers.simdrvr.SimDriver.advance`). The
+latency queue is ``Q`` (:mod:`drivers.kernel.layout`): ``D[Q_LEN]`` rows in due order, ``Q[i, Q_DUE]``
+the seconds until row i acts, then one column per command (nan: not in that row). What a caller must
+handle returns ``WAKE`` before anything changes that it could not roll back: a command that is not
+finite (Python raises), a full queue (Python makes room), a step out of (0, 3600] s, a re-plan that
+needs the field's Python call. Times are s.
 """
 
 from __future__ import annotations
@@ -26,13 +24,13 @@ from drivers.kernel.substeps_k import integrate
 from drivers.protocol import C_AIR_PUMP, C_BATTPOS, C_DE_OIL_VOL, C_FIN, C_GPS_ON, C_SIZE
 from simstack.jit import njit
 
-MAX_ADVANCE_S = 3600.0  #: s: as drivers.simdrvr.MAX_ADVANCE_S
+MAX_ADVANCE_S = 3600.0  #: s: the longest step
 
 
 @njit
-def _command(D: np.ndarray, P: np.ndarray, k: int, v: float) -> None:
-    """One command of Actuators.apply: ``k`` its index in the commands ``C`` (drivers.protocol), ``v`` its
-    finite value (rad, in, cc, 0/1)."""
+def command(D: np.ndarray, P: np.ndarray, k: int, v: float) -> None:
+    """One command now: ``k`` its index in the commands ``C`` (drivers.protocol), ``v`` its finite value
+    (rad, in, cc, 0/1): a motor's target, or a switch (the GPS off forgets its time up)."""
     if k == C_FIN:
         motor_command(D, P, FIN, v)
     elif k == C_BATTPOS:
@@ -70,7 +68,7 @@ def apply_row(D: np.ndarray, P: np.ndarray, Q: np.ndarray, i: int) -> None:
     for k in range(C_SIZE):
         v = Q[i, _q_col(k)]
         if v == v:
-            _command(D, P, k, v)
+            command(D, P, k, v)
 
 
 @njit
@@ -88,12 +86,12 @@ def send(D: np.ndarray, P: np.ndarray, Q: np.ndarray, C: np.ndarray, changed: np
     if lat <= 0.0:
         for k in range(C_SIZE):
             if changed[k]:
-                _command(D, P, k, C[k])
+                command(D, P, k, C[k])
         return OK
     if n == 0:
         return OK
     qn = int(D[Q_LEN])
-    if qn >= Q_CAP:
+    if qn >= Q.shape[0]:
         return WAKE
     for j in range(Q_COLS):
         Q[qn, j] = math.nan
@@ -106,17 +104,38 @@ def send(D: np.ndarray, P: np.ndarray, Q: np.ndarray, C: np.ndarray, changed: np
 
 
 @njit
-def advance(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, Q: np.ndarray,
-            dt: float) -> int:
-    """SimDriver.advance(dt) without a schedule: the queued commands due within ``dt`` s act where they
-    fall due (between sub-step runs), the rest move ``dt`` closer; then the end of the step. OK /
-    WAKE (dt out of (0, 3600] s: Python raises; a re-plan the kernel cannot make)."""
-    if not (dt > 0.0 and dt <= MAX_ADVANCE_S):
-        return WAKE
+def due_rows(D: np.ndarray, Q: np.ndarray, dt: float) -> int:
+    """How many queue rows fall due within the next ``dt`` s (the first ones: the queue is in due order)."""
     qn = int(D[Q_LEN])
     n_due = 0
     while n_due < qn and Q[n_due, Q_DUE] <= dt:
         n_due += 1
+    return n_due
+
+
+@njit
+def drop_due(D: np.ndarray, Q: np.ndarray, n_due: int, dt: float) -> None:
+    """The first ``n_due`` rows off the queue, the rest ``dt`` s closer; the freed rows empty (nan)."""
+    qn = int(D[Q_LEN])
+    for i in range(n_due, qn):
+        for j in range(Q_COLS):
+            Q[i - n_due, j] = Q[i, j]
+        Q[i - n_due, Q_DUE] -= dt
+    for i in range(qn - n_due, qn):
+        for j in range(Q_COLS):
+            Q[i, j] = math.nan
+    D[Q_LEN] = qn - n_due
+
+
+@njit
+def advance(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, Q: np.ndarray,
+            dt: float) -> int:
+    """The truth ``dt`` s on: the queued commands due within it act where they fall due (between runs of
+    sub-steps), the rest move ``dt`` closer; then the end of the step. OK / WAKE (dt out of (0, 3600]
+    s: Python raises; a re-plan that needs the field's Python call)."""
+    if not (dt > 0.0 and dt <= MAX_ADVANCE_S):
+        return WAKE
+    n_due = due_rows(D, Q, dt)
     t_end = D[T] + dt
     if n_due > 0:
         done = 0.0
@@ -132,14 +151,7 @@ def advance(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: 
                 return WAKE
     elif integrate(D, P, TA, TF, PLAN, dt) != OK:
         return WAKE
-    for i in range(n_due, qn):  # Actuators.due_within: the due rows off the queue, the rest dt closer
-        for j in range(Q_COLS):
-            Q[i - n_due, j] = Q[i, j]
-        Q[i - n_due, Q_DUE] -= dt
-    for i in range(qn - n_due, qn):  # the rows freed: empty (nan), as pack leaves the unused ones
-        for j in range(Q_COLS):
-            Q[i, j] = math.nan
-    D[Q_LEN] = qn - n_due
+    drop_due(D, Q, n_due, dt)
     end_of_step(D, P, TA, TF, t_end, dt)
     return OK
 
