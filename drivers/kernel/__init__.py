@@ -1,9 +1,7 @@
-"""The driver compiled: :class:`drivers.simdrvr.SimDriver`'s sensing and ``advance`` over flat arrays.
+"""The driver's physics, each formula and each per-sub-step decision written once as a function over
+the flat float64 arrays of :mod:`drivers.kernel.layout`, compiled with :func:`simstack.jit.njit`.
 
-Why a second form of the driver: the Python driver costs ~34 us per 4.47-s cycle, almost all of it
-interpreter overhead (``docs/speed.md``). These functions do the same floating-point operations on
-the same values, over the arrays of :mod:`drivers.kernel.layout`, so numba can compile them
-(:func:`simstack.jit.njit`); ``tests/test_kernel_driver.py`` holds them to the Python driver bit for
-bit. They fly what the kernel supports (:func:`drivers.kernel.pack.supported`: the steady glide, no
-sensor noise); anything else they hand back (``WAKE``) and the Python driver flies it.
+Both engines call these: :class:`drivers.simdrvr.SimDriver` (whose attributes are views of the same
+arrays) and the compiled cycle (:mod:`simstack.glidersim.kernel_loop`, over the driver's own arrays,
+:mod:`drivers.kernel.pack`). With ``SIMSTACK_NO_NUMBA=1`` they run as plain Python.
 """

@@ -62,7 +62,7 @@ def _q_col(k: int) -> int:
 
 @njit
 def apply_row(D: np.ndarray, P: np.ndarray, Q: np.ndarray, i: int) -> None:
-    """Actuators.apply of queue row ``i`` (nan columns: not in it): motor targets and switches now.
+    """Queue row ``i``'s commands (nan columns: not in it): motor targets and switches now.
     (One row's commands touch different motors and switches: the order of Python's dict does not
     matter.)"""
     for k in range(C_SIZE):
@@ -73,7 +73,7 @@ def apply_row(D: np.ndarray, P: np.ndarray, Q: np.ndarray, i: int) -> None:
 
 @njit
 def send(D: np.ndarray, P: np.ndarray, Q: np.ndarray, C: np.ndarray, changed: np.ndarray) -> int:
-    """Actuators.send of the commands ``C[k]`` whose ``changed[k]``: applied now without a latency,
+    """The commands ``C[k]`` whose ``changed[k]``: applied now without a latency,
     else a queue row due in ``P[COMMAND_LATENCY]`` s. WAKE (nothing changed) for a command that is
     not finite (Python raises) or a full queue."""
     n = 0
@@ -158,7 +158,7 @@ def advance(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: 
 
 @njit
 def end_of_step(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, t_end: float, dt: float) -> None:
-    """SimDriver._end_of_step over a constant water depth: the clock to ``t_end`` (s), the glide at
+    """The end of a step (over the present water depth): the clock to ``t_end`` (s), the glide at
     the end pitch, the GPS's time up with the antenna out (s)."""
     D[T] = t_end
     flight(D, P, TA, TF, D[PITCH], D[Z], D[PUMP_POS])

@@ -1,15 +1,16 @@
 """The true current along the track: the plan, the re-plan decision, the current from the plan.
 
-Why: the sub-step loop takes the current at every sub-step's midpoint from the plan
-(``PLAN``, rows ``PLAN_X`` .. ``PLAN_VZ`` of :mod:`drivers.kernel.layout`); in steady flight the plan
-is re-made once a minute. A :class:`simstack.ocean.UniformCurrent` (``P[FIELD_KIND] == 0``) is re-planned
-here with the field's constant (u, v) and the arithmetic of ``_plan_current`` (the predicted track,
-the depth gradient (u - u) / PLAN_DZ_M). Any other field needs its Python ``velocity`` call (numpy's
-own exp / tanh differ from libm's in the last bit, so no compiled copy of a field could give its
-numbers): the re-plan writes the predicted track into PLAN's request rows and hands the cycle back
-(``NEED_PLAN``, seen by the loop as a WAKE with the request asked); the caller evaluates the field
-on exactly those points (:func:`simstack.glidersim.compiled.answer_plan`) and the cycle is flown
-again, this time taking the answer. Units: m, s, m/s.
+Why a plan: a field call costs tens of µs, as much as a vectorised call on 16 points; so the driver
+predicts its own track ``current_plan_s`` ahead (present glide, heading and turn rate, depth clamped
+to the surface and seafloor), takes the current there and ``PLAN_DZ_M`` deeper in one call (the depth
+gradient), and interpolates at each sub-step's midpoint (``PLAN``, rows ``PLAN_X`` .. ``PLAN_VZ`` of
+:mod:`drivers.kernel.layout`); the plan is redone when it runs out or the truth leaves it by more
+than the tolerances. A :class:`simstack.ocean.UniformCurrent` (``P[FIELD_KIND] == 0``) is planned
+here with its constant (u, v). Any other field needs its own Python ``velocity`` call (numpy's exp /
+tanh differ from libm's in the last bit): the re-plan writes the predicted track into PLAN's
+request rows and returns ``NEED_PLAN``; the caller answers with the field's call on exactly those
+points (:func:`drivers.current_sampling.answer_plan`) and flies the sub-step (or the cycle) again,
+which then takes the answer. Units: m, s, m/s.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ _DZ = PLAN_DZ_M  #: m: the plan's depth offset for the gradient (a compile-time 
 
 @njit
 def _track(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, rx: int, ry: int, rz: int) -> None:
-    """The predicted track of ``_plan_current`` into PLAN's rows ``rx``, ``ry``, ``rz``: x, y, z (m, z
+    """The predicted track into PLAN's rows ``rx``, ``ry``, ``rz``: x, y, z (m, z
     clamped to the surface and seafloor) at the plan's points, with the present glide and turn."""
     n = int(P[PLAN_POINTS])
     dt = P[PLAN_DT]
@@ -59,7 +60,7 @@ def _track(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, rx: int, ry: int, rz:
 
 @njit
 def _planned(D: np.ndarray, P: np.ndarray, t0: float) -> None:
-    """The counters and the plan's time span, as ``_plan_current`` sets them after its field call."""
+    """The counters and the plan's time span, after a plan is taken."""
     n = int(P[PLAN_POINTS])
     D[CURRENT_CALLS] += 1.0
     D[CURRENT_POINTS] += 2.0 * n
@@ -69,7 +70,7 @@ def _planned(D: np.ndarray, P: np.ndarray, t0: float) -> None:
 
 @njit
 def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
-    """CurrentSampling._plan_current: ``OK``, or ``NEED_PLAN`` (the request written, see the module).
+    """``OK``, or ``NEED_PLAN`` (the request written, see the module).
 
     A UniformCurrent: the current at every point is the constant u, v (the gradient (u - u) / dz = 0).
     Any other field: the answer Python gave for exactly this track, if it has; else the request."""

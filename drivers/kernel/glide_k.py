@@ -28,7 +28,8 @@ Glide = tuple[float, float, float, float, float, float]
 @njit
 def glide_tuple(P: np.ndarray, TA: np.ndarray, TF: np.ndarray, b: float, pitch: float) -> Glide:
     """(U, gamma, alpha, w, uh, stalled 0/1) at net buoyancy ``b`` (N, + up) and ``pitch`` (rad):
-    :func:`drivers.flight.glide_tuple` over the table columns ``TA`` (alpha) and ``TF`` (factor)."""
+    from the pitch-indexed table (columns ``TA`` alpha, ``TF`` factor: U^2 = 2 |B| factor / (rho S));
+    below the flattest steady glide's pitch the stall blends linearly to sinking broadside."""
     if b == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 1.0
     up = b > 0.0
@@ -82,7 +83,8 @@ def buoyancy(P: np.ndarray, z: float, pumped_cc: float) -> float:
 @njit
 def node_turn_rate(P: np.ndarray, U_: float, uh: float, gamma: float, stalled: float, fin: float) -> float:
     """Heading rate (rad/s, + clockwise) of the glide (U, uh, gamma, stalled 0/1) at ``fin`` (rad):
-    GlideModel._node_turn_rate, the heel's K_roll sin(roll) taken afresh (no ``_roll_turn`` memo)."""
+    U (K_fin fin + K_roll sin(roll) sign(gamma)); stalled, the flow past the fin is the horizontal speed
+    over cos(gamma) of the flattest steady glide (the rate fades out continuously into the stall)."""
     if uh == 0.0:
         return 0.0
     if stalled != 0.0:
@@ -98,9 +100,9 @@ def node_turn_rate(P: np.ndarray, U_: float, uh: float, gamma: float, stalled: f
 @njit
 def flight(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, pitch: float, zb: float,
            vp: float) -> None:
-    """GlideModel._flight of the steady model: the glide at ``pitch`` (rad), hull compressed at ``zb``
-    (m), ``vp`` cc pumped (the caller passes D[Z] and D[PUMP_POS] where Python passes None); sets
-    the glide, NET_B, AT_SURFACE / ON_BOTTOM and SS0..SS5 (the steady tuple, zeroed when resting)."""
+    """The steady glide at ``pitch`` (rad), hull compressed at ``zb`` (m), ``vp`` cc pumped; sets the glide
+    (plus the dynamic glide's lag kept after its snap), NET_B, AT_SURFACE (buoyant at the surface:
+    floats) / ON_BOTTOM (heavy on the seafloor: rests) and SS0..SS5 (the steady tuple, zeroed resting)."""
     D[PITCH] = pitch
     z = D[Z]
     rg = P[RHO_G]
@@ -148,9 +150,12 @@ def flight(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, pitch: 
 def steady_transient(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, h: float, pump0: float,
                      p0: float, p1: float, fin0: float,
                      fin_mid: float) -> tuple[float, float, float, float, float]:
-    """GlideModel._steady_transient: mean (uh, w, uh sin psi, uh cos psi) over a sub-step of ``h`` s of the
-    steady glide in a transient and the heading at its end (Simpson on the start, middle and end
-    nodes, sqrt|B| integrated exactly); the start node and its sin/cos computed, not memoised."""
+    """Mean (uh, w, uh sin psi, uh cos psi) over a sub-step of ``h`` s of the steady glide in a transient
+    and the heading at its end: Simpson's rule on the glide at the start (pitch ``p0``, pump ``pump0``,
+    fin ``fin0``), middle (:func:`flight`'s glide, fin ``fin_mid``) and end (``p1``, now). The steady
+    glide is sqrt|B| times a function of the pitch alone: sqrt|B| of the linear buoyancy is integrated
+    exactly against the parabola of that function (sqrt has no derivative where B crosses zero, where
+    a sub-step ends); the heading integrates the nodes' turn rates. Fourth order where smooth."""
     z0, floor_m = D[Z], D[WATER_DEPTH]
     z1 = z0 + h * D[W]
     z1 = 0.0 if z1 < 0.0 else (floor_m if z1 > floor_m else z1)

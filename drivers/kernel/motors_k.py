@@ -1,12 +1,12 @@
-"""The motors compiled: :class:`drivers.motors.Motor` over a motor's blocks of ``D`` and ``P``.
+"""Rate-limited motors with deadbands (pump, battery, fin) over a motor's blocks of ``D`` and ``P``.
 
-Why: the sub-step loop steps the pump, battery and fin several times per cycle; as numba
-functions over the flat arrays of :mod:`drivers.kernel.layout` they cost nanoseconds instead of
-method calls. Motor ``m`` (0 pump, 1 battery, 2 fin) keeps its position, target and moving flag
-(0.0 / 1.0) at ``D[PUMP_POS + 3 m + M_*]`` and its configuration at ``P[PUMP_MIN + 8 m + C_*]``
-(MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP). Units are the motor's own (cc, in, rad; per s;
-bar). Every function does :class:`Motor`'s floating-point operations in its order, so the
-positions are bit for bit those of the Python motors (``tests/test_kernel_substeps.py``).
+A Slocum motor does not jump to its command: the controller switches it on only when the error
+|command - position| exceeds the deadband, then drives it at its finite speed until it is its stop
+distance short of the command; the deep pump is slower pumping out against the sea pressure, as
+rate / (1 + p / p_half). Motor ``m`` (0 pump, 1 battery, 2 fin) keeps its position, target and
+moving flag (0.0 / 1.0) at ``D[PUMP_POS + 3 m + M_*]`` and its configuration at ``P[PUMP_MIN + 8 m +
+C_*]`` (MIN, MAX, DEADBAND, RATE_P, RATE_M, PH, STOP); :class:`drivers.motors.Motor` is the view.
+Units are the motor's own (cc, in, rad; per s; bar).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from simstack.jit import njit
 
 @njit
 def motor_command(D: np.ndarray, P: np.ndarray, m: int, value: float) -> None:
-    """Motor.command: the target ``value`` clipped to the limits; start moving outside the deadband.
+    """the target ``value`` clipped to the limits; start moving outside the deadband.
 
     (A NaN command is the caller's to refuse: the actuators check commands before they get here.)"""
     d = PUMP_POS + 3 * m
@@ -38,7 +38,7 @@ def motor_command(D: np.ndarray, P: np.ndarray, m: int, value: float) -> None:
 
 @njit
 def motor_rate_at(P: np.ndarray, m: int, direction: float, p_bar: float) -> float:
-    """Motor.rate_at: speed (units/s) for a move in ``direction`` (sign) at ``p_bar`` (bar)."""
+    """speed (units/s) for a move in ``direction`` (sign) at ``p_bar`` (bar)."""
     c = PUMP_MIN + 8 * m
     if direction > 0.0:
         r = P[c + C_RATE_P]
@@ -51,7 +51,7 @@ def motor_rate_at(P: np.ndarray, m: int, direction: float, p_bar: float) -> floa
 
 @njit
 def motor_time_to_target(D: np.ndarray, P: np.ndarray, m: int, p_bar: float) -> float:
-    """Motor.time_to_target: seconds until the motor stops (0 if it is not moving)."""
+    """seconds until the motor stops (0 if it is not moving)."""
     d = PUMP_POS + 3 * m
     if D[d + M_MOVING] == 0.0:
         return 0.0
@@ -62,7 +62,7 @@ def motor_time_to_target(D: np.ndarray, P: np.ndarray, m: int, p_bar: float) -> 
 
 @njit
 def motor_step(D: np.ndarray, P: np.ndarray, m: int, dt: float, p_bar: float) -> float:
-    """Motor.step: move for ``dt`` s at ``p_bar`` (bar); return the time (s) spent moving."""
+    """move for ``dt`` s at ``p_bar`` (bar); return the time (s) spent moving."""
     d = PUMP_POS + 3 * m
     if D[d + M_MOVING] == 0.0:
         return 0.0
@@ -81,7 +81,7 @@ def motor_step(D: np.ndarray, P: np.ndarray, m: int, dt: float, p_bar: float) ->
 
 @njit
 def static_pitch_in(D: np.ndarray, P: np.ndarray, tau: float, p_bar: float) -> float:
-    """GlideModel._static_pitch_in: the trim pitch (rad) ``tau`` s ahead with the pump and battery
+    """The trim pitch (rad) ``tau`` s ahead with the pump and battery
     moving on at their speeds at ``p_bar`` (bar), stopping where Motor.step would."""
     v0 = v1 = 0.0
     for m in (PUMP, BATT):

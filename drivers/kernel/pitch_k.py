@@ -1,11 +1,12 @@
-"""The pitch oscillator compiled: :class:`drivers.pitch.PitchOscillator` over its constants in ``P``.
+"""The pitch as a damped oscillator about the trim pitch, solved exactly: pitch'' + 2 zeta wn pitch' +
+wn^2 (pitch - T(t)) = 0 for a ramp or parabola T.
 
-Why: the sub-step loop takes the exact pitch (pitch'' + 2 zeta wn pitch' + wn^2 (pitch - T) = 0)
-at every sub-step's middle and end and inside the stall-kink search; these are the same closed
-forms, term for term, over ``P[OSC_SIGMA]`` (1/s), ``P[OSC_OMEGA_D]`` (rad/s),
-``P[OSC_INV_OMEGA_D]`` (s), ``P[OSC_WN2]`` (1/s^2), ``P[OSC_RAMP_K]`` (s) and the snap tolerances
-``P[SNAP_PITCH]`` (rad), ``P[SNAP_RATE]`` (rad/s), so numba gives the Python floats bit for bit.
-Pitches are rad, rates rad/s, times s. See :mod:`drivers.pitch` for the derivations.
+Why closed forms: the pitch is the one state of the driver with an exact solution (a linear
+second-order system); the sub-steps take it at their middle and end and inside the stall-kink
+search. Constants ``P[OSC_SIGMA]`` (1/s), ``P[OSC_OMEGA_D]`` (rad/s), ``P[OSC_INV_OMEGA_D]`` (s),
+``P[OSC_WN2]`` (1/s^2), ``P[OSC_RAMP_K]`` (s) and the snap tolerances ``P[SNAP_PITCH]`` (rad),
+``P[SNAP_RATE]`` (rad/s); :class:`drivers.pitch.PitchOscillator` is the view and holds the
+derivations. Pitches are rad, rates rad/s, times s.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from simstack.jit import njit
 
 @njit
 def after_ramp(P: np.ndarray, pitch: float, rate: float, t0: float, t1: float, h: float) -> tuple[float, float]:
-    """PitchOscillator.after_ramp: (pitch, rate) after ``h`` s, the static pitch ramping t0 -> t1."""
+    """(pitch, rate) after ``h`` s, the static pitch ramping t0 -> t1."""
     c = (t1 - t0) / h
     off = P[OSC_RAMP_K] * c
     e0 = pitch - (t0 - off)
@@ -37,7 +38,7 @@ def after_ramp(P: np.ndarray, pitch: float, rate: float, t0: float, t1: float, h
 
 @njit
 def particular(P: np.ndarray, t0: float, tm: float, t1: float, h: float) -> tuple[float, float, float]:
-    """PitchOscillator._particular: (A, B, c2) of the parabola's particular solution A + B t + c2 t^2."""
+    """(A, B, c2) of the parabola's particular solution A + B t + c2 t^2."""
     c2 = 2.0 * (t0 - 2.0 * tm + t1) / (h * h)
     c1 = (t1 - t0) / h - c2 * h
     sig, wn2 = P[OSC_SIGMA], P[OSC_WN2]
@@ -48,7 +49,7 @@ def particular(P: np.ndarray, t0: float, tm: float, t1: float, h: float) -> tupl
 @njit
 def after_parabola(P: np.ndarray, pitch: float, rate: float, t0: float, tm: float, t1: float, h: float,
                    tau: float) -> tuple[float, float]:
-    """PitchOscillator.after_parabola: (pitch, rate) after ``tau`` s, the static pitch the parabola
+    """(pitch, rate) after ``tau`` s, the static pitch the parabola
     through t0, tm, t1 at 0, h/2, h."""
     A, B, c2 = particular(P, t0, tm, t1, h)
     sig, wn2 = P[OSC_SIGMA], P[OSC_WN2]
@@ -65,7 +66,7 @@ def after_parabola(P: np.ndarray, pitch: float, rate: float, t0: float, tm: floa
 
 @njit
 def free_swing(P: np.ndarray, pitch: float, rate: float, t: float, h: float) -> tuple[float, float, float, float]:
-    """PitchOscillator.free_swing: (pitch, rate) after ``h`` and ``2 h`` s about a constant static
+    """(pitch, rate) after ``h`` and ``2 h`` s about a constant static
     pitch ``t`` (after_ramp's arithmetic with c = off = 0.0, the subtractions of 0.0 kept: they keep
     the signs of zeros)."""
     c = off = 0.0
@@ -88,7 +89,7 @@ def free_swing(P: np.ndarray, pitch: float, rate: float, t: float, h: float) -> 
 @njit
 def parabola_nodes(P: np.ndarray, pitch: float, rate: float, t0: float, tm: float, t1: float,
                    h: float) -> tuple[float, float, float, float]:
-    """PitchOscillator.parabola_nodes: (pitch, rate) at ``h / 2`` and at ``h``, the coefficients once."""
+    """(pitch, rate) at ``h / 2`` and at ``h``, the coefficients once."""
     A, B, c2 = particular(P, t0, tm, t1, h)
     sig, wn2 = P[OSC_SIGMA], P[OSC_WN2]
     e0 = pitch - A
@@ -110,7 +111,7 @@ def parabola_nodes(P: np.ndarray, pitch: float, rate: float, t0: float, tm: floa
 
 @njit
 def snap_envelope(P: np.ndarray, e: float, q: float) -> float:
-    """PitchOscillator.snap_envelope: the free swing's envelope over the snap tolerances (> 1: keep
+    """the free swing's envelope over the snap tolerances (> 1: keep
     integrating) for the rest ``e`` (rad) from the static pitch and its rate ``q`` (rad/s)."""
     sig, iwd, sp, sq = P[OSC_SIGMA], P[OSC_INV_OMEGA_D], P[SNAP_PITCH], P[SNAP_RATE]
     a = (e * e + py_square((q + sig * e) * iwd)) / (sp * sp)  # ** 2 as CPython: libm pow
@@ -120,7 +121,7 @@ def snap_envelope(P: np.ndarray, e: float, q: float) -> float:
 
 @njit
 def time_to_snap(P: np.ndarray, e: float, q: float) -> float:
-    """PitchOscillator.time_to_snap: seconds until the swing's envelope is within the snap
+    """seconds until the swing's envelope is within the snap
     tolerances (0: now). (Python may pass the envelope it cached; it is this one, recomputed.)"""
     env = snap_envelope(P, e, q)
     return math.log(env) / P[OSC_SIGMA] if env > 1.0 else 0.0

@@ -1,15 +1,19 @@
-"""The sub-step loop compiled: :class:`drivers.integrator.SubStepIntegrator` over the driver's arrays.
+"""The sub-steps of one ``advance``: each ends at the next kink, so the truth converges with the sub-step.
 
-Why: ``_integrate`` is most of the driver's ~34 us per cycle, all interpreter overhead around a
-few dozen floating-point operations per sub-step. These functions are its methods for the steady
-flight model (``pack`` refuses the dynamic one, so ``D[DYN_ACTIVE]`` is 0 and the dynamic
-branches are left out), the same operations in the same order over :mod:`drivers.kernel.layout`'s
-``D`` / ``P`` / ``TA`` / ``TF`` / ``PLAN``: the sub-steps end where the Python ones end (surface,
-seafloor, motor stops, B = 0, stall kinks, the pitch snap) and the truth is the Python truth bit
-for bit. Where Python passes ``None`` (no pitch nodes, no transient) a flag and zeros are passed.
+Each sub-step: motors to the midpoint and the end (:mod:`drivers.kernel.motors_k`), pitch there (the
+exact oscillator, :mod:`drivers.kernel.pitch_k`), the glide at the midpoint
+(:mod:`drivers.kernel.glide_k`); in steady flight heading and position with the midpoint velocity
+(the chord of a steady turn exact: sinc(r h / 2)); in the steady glide's transients Simpson's rule on
+the start, middle and end (``glide_k.steady_transient``); with the dynamic model RK4
+(:mod:`drivers.kernel.dynamic_k`). Sub-steps end at the surface or the seafloor, where a motor stops,
+where B crosses zero, where the pitch crosses a stall kink (regula falsi on the exact pitch) and
+where the pitch swing may be snapped. Position dx/dt = U cos(gamma) sin(psi) + u_c, dy/dt = U
+cos(gamma) cos(psi) + v_c, dz/dt = w; at the surface (z = 0, rising) the glider floats and drifts,
+on the seafloor (sinking) it rests, without drift.
 
-A function that returns an int returns ``OK`` or ``WAKE``: ``WAKE`` comes up from ``current_at``
-(a re-plan in a field the kernel cannot evaluate) and the caller discards the cycle.
+A function that returns an int returns ``OK`` or ``WAKE``: ``WAKE`` comes up from ``current_at`` (a
+re-plan that needs the field's Python call) and the caller flies the sub-step again once it is
+answered (the Python driver) or discards the cycle (the compiled loop).
 Times are s, depths m (+ down), pitches rad, pressures bar.
 """
 
@@ -33,7 +37,7 @@ from drivers.kernel.pitch_k import after_parabola, after_ramp, free_swing, parab
 from simstack.pymath_k import py_square
 from simstack.jit import njit
 
-TWO_PI = 2.0 * math.pi  #: as drivers.integrator.TWO_PI
+TWO_PI = 2.0 * math.pi
 
 
 @njit
@@ -91,7 +95,7 @@ def substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: 
 @njit
 def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool, transient: bool,
                     dyn: bool) -> tuple[float, float, bool, float, float, float, float]:
-    """SubStepIntegrator._substep_length: (the sub-step s ending at the next event, the pump's pressure
+    """(the sub-step s ending at the next event, the pump's pressure
     bar at its middle, whether the stall-kink search left the pitch nodes, those nodes: pitch and
     rate at the middle and end)."""
     rho_g = P[RHO_G]
@@ -128,7 +132,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool, transi
 
 @njit
 def _until_surface_or_floor(D: np.ndarray, h: float) -> float:
-    """SubStepIntegrator._until_surface_or_floor: ``h`` (s) shortened to where the glider reaches the
+    """``h`` (s) shortened to where the glider reaches the
     surface or the seafloor at its present vertical speed (not below 1 ms)."""
     w0, z = D[W], D[Z]
     if w0 < 0.0 and z > 0.0:
@@ -145,7 +149,7 @@ def _until_surface_or_floor(D: np.ndarray, h: float) -> float:
 @njit
 def _steady_substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray,
                     h: float) -> tuple[float, int]:
-    """SubStepIntegrator._steady_substep: one sub-step of steady flight of at most ``h`` s; (its
+    """one sub-step of steady flight of at most ``h`` s; (its
     length s, OK / WAKE)."""
     h = _until_surface_or_floor(D, h)
     hh = 0.5 * h
@@ -164,7 +168,7 @@ def _steady_substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray
 
 @njit
 def _motor_event(D: np.ndarray, P: np.ndarray, h: float, dyn: bool) -> float:
-    """SubStepIntegrator._motor_event (steady model): ``h`` (s) shortened to where a moving motor
+    """``h`` (s) shortened to where a moving motor
     stops or the net buoyancy crosses zero."""
     rho_g = P[RHO_G]
     zp = D[Z] + 0.5 * h * D[W]
@@ -191,7 +195,7 @@ def _motor_event(D: np.ndarray, P: np.ndarray, h: float, dyn: bool) -> float:
 @njit
 def _time_to_stall_kink(D: np.ndarray, P: np.ndarray, h: float,
                         p_bar: float) -> tuple[float, float, float, float, float]:
-    """SubStepIntegrator._time_to_stall_kink: (seconds <= h until the pitch first crosses 0 or
+    """(seconds <= h until the pitch first crosses 0 or
     +-min_pitch_rad, h if it does not; pitch and rate at h/2 and h)."""
     p0, q0, T0 = D[PITCH_END], D[PITCH_RATE], D[PITCH_STATIC]
     hh = 0.5 * h
@@ -226,7 +230,7 @@ def _kink_pitch(P: np.ndarray, p0: float, q0: float, T0: float, ramp: bool, Tm: 
 @njit
 def _first_kink_crossing(P: np.ndarray, h: float, p0: float, q0: float, T0: float, ramp: bool, Tm: float,
                          T1: float, pm: float, p1: float, lo_p: float, hi_p: float) -> float:
-    """SubStepIntegrator._first_kink_crossing: seconds (<= h) until the pitch first crosses a stall
+    """seconds (<= h) until the pitch first crosses a stall
     kink within [lo_p, hi_p] (rad): regula falsi (Illinois) in the half sub-step bracketing it. The
     static pitch is ``T0`` constant, or (``ramp``) the parabola through T0, ``Tm``, ``T1``."""
     hh = 0.5 * h
@@ -295,7 +299,7 @@ def _step_motors(D: np.ndarray, P: np.ndarray, hh: float, p_bar: float, ramp: bo
 def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, h: float,
              p_bar: float, has_nodes: bool, n_pm: float, n_qm: float, n_p1: float, n_q1: float, moving: bool,
              transient: bool, dyn: bool) -> int:
-    """SubStepIntegrator._substep (steady model): one sub-step of ``h`` s: motors, pitch, the glide
+    """one sub-step of ``h`` s: motors, pitch, the glide
     at the midpoint, then heading and position. ``has_nodes``: the kink search's pitch and rate at
     the middle and end of this very sub-step (``n_*``). OK / WAKE."""
     hh = 0.5 * h
@@ -355,7 +359,7 @@ def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN:
 
 @njit
 def _settle_pitch(D: np.ndarray, P: np.ndarray, p_end: float, q_end: float) -> tuple[float, float]:
-    """SubStepIntegrator._settle_pitch: (pitch rad, rate rad/s) at the sub-step's end, snapped to the
+    """(pitch rad, rate rad/s) at the sub-step's end, snapped to the
     static pitch once the swing is below the snap tolerances; sets D[PITCH_SETTLING]."""
     if P[WN_POS] != 0.0:
         ps_ = D[PITCH_STATIC]
@@ -376,7 +380,7 @@ def _settle_pitch(D: np.ndarray, P: np.ndarray, p_end: float, q_end: float) -> t
 @njit
 def _move(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, h: float, fin_mid: float, has_tr: bool, tr_sx: float,
           tr_cy: float, tr_psi: float, uh_step: float, w_step: float, dyn: bool) -> int:
-    """SubStepIntegrator._move (steady model): heading, position and time over the sub-step from the
+    """heading, position and time over the sub-step from the
     glide's mean velocity (``uh_step`` m/s horizontal, ``w_step`` m/s + down; ``has_tr``: the
     transient's Simpson sums ``tr_sx``, ``tr_cy`` m/s and end heading ``tr_psi`` rad) plus the
     current at the midpoint; stopped at the surface, resting on the seafloor. OK / WAKE."""
