@@ -213,11 +213,13 @@ class EnergyIntegrator:
 
     @property
     def m_battery(self) -> float:
-        return self.p.v_open_v - self.p.r_internal_ohm * self._i_avg
+        """V (:func:`drivers.kernel.energy_k.battery_volts`)."""
+        return energy_k.battery_volts(self.D, self.P)
 
     @property
     def m_lithium_battery_relative_charge(self) -> float:
-        return 100.0 * (1.0 - self.m_coulomb_amphr_total / self.p.capacity_ah)
+        """% (:func:`drivers.kernel.energy_k.relative_charge`)."""
+        return energy_k.relative_charge(self.D, self.P)
 
     @property
     def used_wh(self) -> float:

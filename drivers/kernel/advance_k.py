@@ -17,11 +17,11 @@ import numpy as np
 
 from drivers.kernel.glide_k import flight
 from drivers.kernel.layout import (AIR_PUMP, BATT, COMMAND_LATENCY, FIN, GPS_MAX_DEPTH, GPS_ON, GPS_UP_S, OK,
-                                   PITCH, PUMP, PUMP_POS, Q_AIR, Q_BATTPOS, Q_CAP, Q_COLS, Q_DUE, Q_FIN, Q_GPS,
+                                   PITCH, PUMP, PUMP_POS, Q_AIR, Q_BATTPOS, Q_COLS, Q_DUE, Q_FIN, Q_GPS,
                                    Q_LEN, Q_OIL, T, WAKE, Z)
 from drivers.kernel.motors_k import motor_command
 from drivers.kernel.substeps_k import integrate
-from drivers.protocol import C_AIR_PUMP, C_BATTPOS, C_DE_OIL_VOL, C_FIN, C_GPS_ON, C_SIZE
+from drivers.protocol import C_BATTPOS, C_DE_OIL_VOL, C_FIN, C_GPS_ON, C_SIZE
 from simstack.jit import njit
 
 MAX_ADVANCE_S = 3600.0  #: s: the longest step

@@ -13,13 +13,25 @@ import math
 import numpy as np
 
 from drivers.flight import G
-from drivers.kernel.layout import (E_AMPHR, E_BATTPOS_J, E_CURRENT, E_DENSITY, E_FIN_J, E_HOTEL_W, E_I_AVG,
+from drivers.kernel.layout import (E_AMPHR, E_BATTPOS_J, E_CAPACITY, E_CURRENT, E_DENSITY, E_FIN_J, E_HOTEL_W, E_I_AVG,
                                    E_PREV_BATTPOS, E_PREV_FIN, E_PREV_PUMPED, E_PUMP_EFF, E_PUMP_IN, E_PUMP_OUT,
                                    E_R_INT, E_SURFACE_DEPTH, E_SURFACE_W, E_T0, E_T_LAST, E_TAU_V, E_USED_J,
                                    E_V_OPEN)
 from simstack.jit import njit
 
 _G = G  #: m/s2 (a compile-time constant)
+
+
+@njit
+def battery_volts(D: np.ndarray, P: np.ndarray) -> float:
+    """m_battery (V): the open-circuit voltage less the internal resistance times the smoothed current."""
+    return P[E_V_OPEN] - P[E_R_INT] * D[E_I_AVG]
+
+
+@njit
+def relative_charge(D: np.ndarray, P: np.ndarray) -> float:
+    """m_lithium_battery_relative_charge (%): 100 (1 - charge drawn / capacity)."""
+    return 100.0 * (1.0 - D[E_AMPHR] / P[E_CAPACITY])
 
 
 @njit
@@ -49,7 +61,7 @@ def battery_step(D: np.ndarray, P: np.ndarray, t_s: float, pumped_cc: float, bat
           + abs(fin_rad - D[E_PREV_FIN]) * P[E_FIN_J])
     if not math.isfinite(e):  # a NaN sensor (not yet read): charge the hotel load only
         e = dt * P[E_HOTEL_W]
-    i = e / ((P[E_V_OPEN] - P[E_R_INT] * D[E_I_AVG]) * dt)  # at the voltage before this interval's current
+    i = e / (battery_volts(D, P) * dt)  # at the voltage before this interval's current
     D[E_CURRENT] = i
     i_avg = D[E_I_AVG]
     a = dt / P[E_TAU_V]

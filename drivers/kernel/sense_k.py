@@ -14,11 +14,8 @@ import math
 
 import numpy as np
 
-from drivers.kernel.energy_k import battery_step
-from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS, E_AMPHR, E_BATTPOS_J, E_CAPACITY,
-                                   E_CURRENT, E_DENSITY, E_FIN_J, E_HOTEL_W, E_I_AVG, E_PREV_BATTPOS, E_PREV_FIN,
-                                   E_PREV_PUMPED, E_PUMP_EFF, E_PUMP_IN, E_PUMP_OUT, E_R_INT, E_SURFACE_DEPTH,
-                                   E_SURFACE_W, E_T0, E_T_LAST, E_TAU_V, E_USED_J, E_V_OPEN, FIN_POS,
+from drivers.kernel.energy_k import battery_step, battery_volts, relative_charge
+from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS, E_AMPHR, E_CURRENT, FIN_POS,
                                    GPS_ACQUIRE_S, GPS_LAT, GPS_LON, GPS_MAX_DEPTH, GPS_ON, GPS_UP_S, LAT0, LON0,
                                    M_LAT, M_LON, PITCH, PSI, PUMP_POS, RHO_G, ROLL0, ROLL_FIN, T, VACUUM,
                                    WATER_DEPTH, X, Y, Z)
@@ -75,7 +72,7 @@ def sense(D: np.ndarray, P: np.ndarray, R: np.ndarray) -> None:
     R[IO.R_GPS_ON] = 1.0 if gps_on else 0.0
     R[IO.R_AIR_PUMP] = 1.0 if D[AIR_PUMP] != 0.0 else 0.0
     R[IO.R_VACUUM] = P[VACUUM]
-    R[IO.R_BATTERY] = P[E_V_OPEN] - P[E_R_INT] * D[E_I_AVG]
+    R[IO.R_BATTERY] = battery_volts(D, P)
     R[IO.R_COULOMB_AMPHR_TOTAL] = amphr
     R[IO.R_COULOMB_CURRENT] = D[E_CURRENT]
-    R[IO.R_LITHIUM_BATTERY_RELATIVE_CHARGE] = 100.0 * (1.0 - amphr / P[E_CAPACITY])
+    R[IO.R_LITHIUM_BATTERY_RELATIVE_CHARGE] = relative_charge(D, P)
