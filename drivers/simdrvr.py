@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import math
 import random
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
+
+import numpy as np
 
 from drivers.actuators import ACTUATORS, Actuators, check_commands
 from drivers.current_sampling import CurrentSampling
@@ -43,10 +45,13 @@ from drivers.energy import EnergyIntegrator
 from drivers.environment import Environment
 from drivers.flight import G
 from drivers.glide_model import GlideModel
+from drivers.kernel import advance_k
+from drivers.kernel import layout as L
+from drivers.kernel.constants import constants, table_columns
 from drivers.integrator import TWO_PI, SubStepIntegrator
 from drivers.pitch import PitchOscillator
-from drivers.sensing import (GPS_INVALID, GPS_STATUS_NO_FIX, GPS_STATUS_VALID, TRUTH_FIELDS, TRUTH_ROW_FIELDS,
-                             Sensing, SensorNoise)
+from drivers.sensing import (GPS_INVALID, GPS_STATUS_NO_FIX, GPS_STATUS_VALID, SENSED, TRUTH_FIELDS,
+                             TRUTH_ROW_FIELDS, Sensing, SensorNoise)
 from drivers.state import StartState
 from drivers.vehicle import INCH_M, VehicleConfig
 from simstack.geo import metres_per_degree
@@ -79,6 +84,10 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
                  current_plan_s: float = 60.0, current_plan_points: int = 16,
                  current_tol_z_m: float = 0.5, current_tol_xy_m: float = 25.0,
                  dynamic_snap_mps2: float = 1e-5, command_latency_s: float = 0.0) -> None:
+        #: the state (drivers.kernel.layout): every true-state attribute below is a view of D, the plan's of PLAN
+        self.D = np.zeros(L.D_SIZE)
+        self.D[L.E_T0] = self.D[L.E_T_LAST] = math.nan
+        self.P = np.zeros(L.P_SIZE)  #: the constants (drivers.kernel.constants fills the rest once the parts are made)
         if not isinstance(vehicle, VehicleConfig):
             raise TypeError(f"vehicle must be a drivers.vehicle.VehicleConfig, got {type(vehicle).__name__}")
         if not isinstance(environment, Environment):
@@ -99,11 +108,13 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self.noise = noise or SensorNoise()
         self._noisy = self.noise.any()
         self._rng = random.Random(self.noise.seed)
+        self._R = np.zeros(len(SENSED))  # the readings, as drivers.kernel.sense_k.sense writes them
         self.max_substep_s = float(max_substep_s)
         self.max_steady_step_s = float(max_steady_step_s)
         self.max_dynamic_step_s = float(max_dynamic_step_s)
         self.current_plan_s = float(current_plan_s)
         self.current_plan_points = current_plan_points
+        self.PLAN = np.zeros((L.PLAN_ALL_ROWS, current_plan_points))
         self.current_tol_z_m = float(current_tol_z_m)
         self.current_tol_xy_m = float(current_tol_xy_m)
         self._plan_dt = self.current_plan_s / (current_plan_points - 1)
@@ -116,15 +127,17 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         v = vehicle
         pumped = v.pump.maximum - v.pump.stop_distance if start.pumped_cc is None else start.pumped_cc
         batt = 0.5 * (v.battpos.minimum + v.battpos.maximum) if start.battpos_in is None else start.battpos_in
-        self.actuators = Actuators(v, pumped, batt, start.fin_rad)
+        self.actuators = Actuators(v, pumped, batt, start.fin_rad, self.D, self.P)
         self.actuators.set_command_latency(command_latency_s)
         # the motors, as the integrator steps them (the same objects as the actuators')
         self.pump, self.batt, self.fin = self.actuators.pump, self.actuators.batt, self.actuators.fin
-        self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta)
+        self.osc = PitchOscillator(v.pitch_wn_rad_s, v.pitch_zeta, self.P)
         # the battery pack: charged per sensor reading with what the motors did (drivers.energy)
-        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0)
+        self.battery = EnergyIntegrator.for_vehicle(v, start.amphr_total0, self.D, self.P)
         self._init_constants(v, environment, float(dynamic_snap_mps2))
         self._field_dt = environment.field_t0_s - start.time_s  # field time = t + _field_dt
+        constants(self, self.P)  # the constants as the compiled functions read them
+        self.TA, self.TF = table_columns(self.table)
         self._init_truth(start)
 
     def _init_constants(self, v: VehicleConfig, environment: Environment, snap_mps2: float) -> None:
@@ -155,12 +168,6 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._cd_bs = v.broadside_cd_area_m2 / v.area_m2
         self._lam_fast = 0.5 * self._rho * v.area_m2 * self._a_lift / (v.mass_kg * (1.0 + v.added_mass_k2))
         self.dyn_active = False
-        pm_ = self.table.min_pitch_rad
-        self._kinks = (-pm_, 0.0, pm_)  # pitch (rad) of the steady glide's stall kinks
-        self._psi_trig = (math.nan, 0.0, 0.0)  # (heading, its sin, cos) at the last Simpson end node
-        self._roll_turn = (math.nan, 0.0)  # (fin rad, K_roll sin(roll)) of the last fin angle turned with
-        self._envelope_cache = (math.nan,) * 4  # (pitch, rate, static pitch, snap envelope) of the last swing
-        self._node_cache = None  # (t, pitch, sign B, glide per sqrt(N)) of the last Simpson end node
         self._db_dz = self._rho_g * self._vg_eff * self._eps * self._rho_g  # N/m: hull compression
         # The dynamic glide is replaced by the steady one plus a constant lag once the gap
         # between them changes by less than snap_mps2 (m/s^2): on a straight leg the
@@ -219,6 +226,21 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         """Commands actuated from now on reach the motors ``latency_s`` (>= 0) seconds later."""
         self.actuators.set_command_latency(latency_s)
 
+    @property
+    def Q(self) -> np.ndarray:
+        """The latency queue's rows (drivers.kernel.layout; it grows when full)."""
+        return self.actuators.Q
+
+    @property
+    def _ss(self) -> tuple[float, float, float, float, float, bool]:
+        """The steady glide (U, gamma, alpha, w, uh, stalled) at the last glide taken (zeroed resting)."""
+        d = self.D
+        return (d.item(L.SS0), d.item(L.SS1), d.item(L.SS2), d.item(L.SS3), d.item(L.SS4), d.item(L.SS5) != 0.0)
+
+    @_ss.setter
+    def _ss(self, ss: Any) -> None:
+        self.D[L.SS0:L.SS5 + 1] = ss
+
     def actuate(self, commands: Mapping[str, float]) -> None:
         """Send motor targets and switches: c_fin (rad), c_battpos (in), c_de_oil_vol or
         c_ballast_pumped (cc, the same pump), c_gps_on (0/1), c_air_pump (0/1); they act
@@ -244,8 +266,13 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
                 prev = off
             explicit = [(off, check_commands(c)) for off, c in schedule]
             due = sorted([*self.actuators.due_within(dt), *explicit], key=lambda e: e[0])
+        elif self.P[L.FIELD_KIND] == 0.0 and not self._depth_varies:  # the whole step in one call
+            points0 = self.current_points
+            advance_k.advance(self.D, self.P, self.TA, self.TF, self.PLAN, self.actuators.Q, dt)
+            self._count_uniform(points0)
+            return
         else:
-            due = self.actuators.due_within(dt) if self.actuators.queue else ()
+            due = self.actuators.due_within(dt)
         t_end = self.t + dt
         if due:
             done = 0.0
@@ -261,15 +288,28 @@ class SimDriver(Sensing, CurrentSampling, SubStepIntegrator, GlideModel):
         self._end_of_step(t_end, dt)
 
     def _end_of_step(self, t_end: float, dt: float) -> None:
-        """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up."""
+        """Seafloor under the new position, the clock, the glide at the end pitch, the GPS's time up
+        (:func:`drivers.kernel.advance_k.end_of_step`)."""
         if self._depth_varies:
             self.water_depth_m = self.env.water_depth_at(self.x, self.y)
             if self.z > self.water_depth_m:  # moved over shoaling ground: pushed up the slope
                 self.z = self.water_depth_m
-        self.t = t_end
-        self._flight(self.pitch)
-        a = self.actuators
-        if a.gps_on and self.z < self.vehicle.gps_max_depth_m:
-            a.gps_up_s += dt
-        else:
-            a.gps_up_s = 0.0
+        advance_k.end_of_step(self.D, self.P, self.TA, self.TF, t_end, dt)
+
+
+def _plan_row(r: int) -> property:
+    """The current plan's row ``r`` (drivers.kernel.layout PLAN_X .. PLAN_VZ) as an attribute."""
+    def get(self: SimDriver) -> np.ndarray:
+        return self.PLAN[r]
+
+    def put(self: SimDriver, v: Any) -> None:
+        self.PLAN[r] = v
+    return property(get, put)
+
+
+_BLOCK_OWNED = {"gps_on", "air_pump", "gps_up_s", *EnergyIntegrator._VIEWS}  # views of the actuators / battery
+for _name, _view in L.views(L.D_TABLE, "D").items():
+    if _name not in _BLOCK_OWNED:
+        setattr(SimDriver, _name, _view)
+for _r, _name in enumerate(("_plan_x", "_plan_y", "_plan_z", "_plan_u", "_plan_v", "_plan_uz", "_plan_vz")):
+    setattr(SimDriver, _name, _plan_row(_r))

@@ -1,15 +1,19 @@
-"""The sub-step loop compiled: :class:`drivers.integrator.SubStepIntegrator` over the driver's arrays.
+"""The sub-steps of one ``advance``: each ends at the next kink, so the truth converges with the sub-step.
 
-Why: ``_integrate`` is most of the driver's ~34 us per cycle, all interpreter overhead around a
-few dozen floating-point operations per sub-step. These functions are its methods for the steady
-flight model (``pack`` refuses the dynamic one, so ``D[DYN_ACTIVE]`` is 0 and the dynamic
-branches are left out), the same operations in the same order over :mod:`drivers.kernel.layout`'s
-``D`` / ``P`` / ``TA`` / ``TF`` / ``PLAN``: the sub-steps end where the Python ones end (surface,
-seafloor, motor stops, B = 0, stall kinks, the pitch snap) and the truth is the Python truth bit
-for bit. Where Python passes ``None`` (no pitch nodes, no transient) a flag and zeros are passed.
+Each sub-step: motors to the midpoint and the end (:mod:`drivers.kernel.motors_k`), pitch there (the
+exact oscillator, :mod:`drivers.kernel.pitch_k`), the glide at the midpoint
+(:mod:`drivers.kernel.glide_k`); in steady flight heading and position with the midpoint velocity
+(the chord of a steady turn exact: sinc(r h / 2)); in the steady glide's transients Simpson's rule on
+the start, middle and end (``glide_k.steady_transient``); with the dynamic model RK4
+(:mod:`drivers.kernel.dynamic_k`). Sub-steps end at the surface or the seafloor, where a motor stops,
+where B crosses zero, where the pitch crosses a stall kink (regula falsi on the exact pitch) and
+where the pitch swing may be snapped. Position dx/dt = U cos(gamma) sin(psi) + u_c, dy/dt = U
+cos(gamma) cos(psi) + v_c, dz/dt = w; at the surface (z = 0, rising) the glider floats and drifts,
+on the seafloor (sinking) it rests, without drift.
 
-A function that returns an int returns ``OK`` or ``WAKE``: ``WAKE`` comes up from ``current_at``
-(a re-plan in a field the kernel cannot evaluate) and the caller discards the cycle.
+A function that returns an int returns ``OK`` or ``WAKE``: ``WAKE`` comes up from ``current_at`` (a
+re-plan that needs the field's Python call) and the caller flies the sub-step again once it is
+answered (the Python driver) or discards the cycle (the compiled loop).
 Times are s, depths m (+ down), pitches rad, pressures bar.
 """
 
@@ -20,7 +24,9 @@ import math
 import numpy as np
 
 from drivers.kernel.current_k import current_at
+from drivers.kernel.dynamic_k import dyn_substep, settle_dynamic_glide
 from drivers.kernel.glide_k import buoyancy, flight, node_turn_rate, static_pitch, steady_transient
+from drivers.kernel.layout import (DYN_FIN_SPEED, DYN_FIN_SPEED_SIGNED, DYNAMIC, K_ROLL, K_TURN, ROLL0, ROLL_FIN)
 from drivers.kernel.layout import (AT_SURFACE, BATT, BATT_MOVING, DB_DZ, DYN_ACTIVE, FIN, FIN_MOVING, FIN_POS,
                                    GAMMA, LAG_U, LAG_W, MAX_DYNAMIC, MAX_STEADY, MAX_SUBSTEP, MIN_PITCH, NET_B,
                                    OK, ON_BOTTOM, PITCH, PITCH_END, PITCH_RATE, PITCH_SETTLING, PITCH_STATIC, PSI,
@@ -31,43 +37,65 @@ from drivers.kernel.pitch_k import after_parabola, after_ramp, free_swing, parab
 from simstack.pymath_k import py_square
 from simstack.jit import njit
 
-TWO_PI = 2.0 * math.pi  #: as drivers.integrator.TWO_PI
+TWO_PI = 2.0 * math.pi
 
 
 @njit
 def integrate(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray,
               h_total: float) -> int:
-    """SubStepIntegrator._integrate: sub-steps over ``h_total`` s; ``OK``, or ``WAKE`` from the current
-    (or a dynamic glide, which the kernel does not fly)."""
-    if D[DYN_ACTIVE] != 0.0:
-        return WAKE
-    max_steady = P[MAX_STEADY]
+    """Sub-steps over ``h_total`` s (the current from the plan at each one's midpoint); ``OK``, or
+    ``WAKE`` from the current (a re-plan by the field's Python call) or a dynamic glide."""
     rem = h_total
     while rem > 1e-9:
-        moving = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[FIN_MOVING] != 0.0
-        if not (moving or D[PITCH_SETTLING] != 0.0):
-            h, st = _steady_substep(D, P, TA, TF, PLAN, rem if rem < max_steady else max_steady)
-            if st != OK:
-                return st
-            rem -= h
-            continue
-        transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[PITCH_SETTLING] != 0.0
-        # (steady model: moving, else only the pitch swings; the dynamic glide's cases never arise)
-        hmax = P[MAX_SUBSTEP] if moving else P[MAX_DYNAMIC]
-        h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving,
-                                                               transient)
-        st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient)
-        if st != OK:
-            return st
+        h = substep(D, P, TA, TF, PLAN, rem)
+        if h < 0.0:
+            return WAKE
         rem -= h
     D[PITCH] = D[PITCH_END]
     return OK
 
 
 @njit
-def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
-                    transient: bool) -> tuple[float, float, bool, float, float, float, float]:
-    """SubStepIntegrator._substep_length: (the sub-step s ending at the next event, the pump's pressure
+def substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, rem: float) -> float:
+    """One sub-step of at most ``rem`` s, ending at the next kink; its length (s), or -1.0 (WAKE: a
+    re-plan needs the field's Python call)."""
+    moving = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or D[FIN_MOVING] != 0.0
+    settling = D[PITCH_SETTLING] != 0.0
+    if not (moving or settling or D[DYN_ACTIVE] != 0.0):
+        # steady flight, the usual sub-step: no motor, pitch swing or dynamic glide to end at
+        max_steady = P[MAX_STEADY]
+        h, st = _steady_substep(D, P, TA, TF, PLAN, rem if rem < max_steady else max_steady)
+        return h if st == OK else -1.0
+    # the glide itself changes only while the pump or battery move or the pitch swings (a fin-only
+    # move turns the glider but leaves the glide constant)
+    transient = D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0 or settling
+    if (moving or settling) and P[DYNAMIC] != 0.0 and D[DYN_ACTIVE] == 0.0:
+        D[DYN_ACTIVE] = 1.0  # from the steady glide: (u_dyn, w_up) hold it
+    dyn = D[DYN_ACTIVE] != 0.0
+    if moving:
+        hmax = P[MAX_SUBSTEP]
+    elif settling:
+        # only the pitch swings: exact oscillator, and Simpson's rule for the steady glide (fourth
+        # order) affords the longer step; the dynamic glide follows the swing
+        hmax = P[MAX_SUBSTEP] if dyn else P[MAX_DYNAMIC]
+    elif dyn:
+        hmax = P[MAX_DYNAMIC]  # only the glide's velocity still relaxes
+    else:
+        hmax = P[MAX_STEADY]
+    h, p_bar, has_nodes, pm, qm, p1, q1 = _substep_length(D, P, rem if rem < hmax else hmax, moving, transient,
+                                                           dyn)
+    st = _substep(D, P, TA, TF, PLAN, h, p_bar, has_nodes, pm, qm, p1, q1, moving, transient, dyn)
+    if st != OK:
+        return -1.0
+    if dyn:
+        settle_dynamic_glide(D, P, h)
+    return h
+
+
+@njit
+def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool, transient: bool,
+                    dyn: bool) -> tuple[float, float, bool, float, float, float, float]:
+    """(the sub-step s ending at the next event, the pump's pressure
     bar at its middle, whether the stall-kink search left the pitch nodes, those nodes: pitch and
     rate at the middle and end)."""
     rho_g = P[RHO_G]
@@ -75,7 +103,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
     h = _until_surface_or_floor(D, h)
     p_bar = 0.0
     if moving:
-        h = _motor_event(D, P, h)
+        h = _motor_event(D, P, h, dyn)
     if D[PITCH_SETTLING] != 0.0 and wn_pos and not (D[PUMP_MOVING] != 0.0 or D[BATT_MOVING] != 0.0):
         # the swing's snap instant (Python may reuse the envelope _settle_pitch cached: the same value)
         pe, qe, ps = D[PITCH_END], D[PITCH_RATE], D[PITCH_STATIC]
@@ -90,7 +118,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
         p_bar = rho_g * (zp if zp > 0.0 else 0.0) * 1e-5
     has_nodes = False
     pm = qm = p1 = q1 = 0.0
-    if transient and wn_pos:
+    if transient and not dyn and wn_pos:
         tk, pm, qm, p1, q1 = _time_to_stall_kink(D, P, h, p_bar if moving else 0.0)
         has_nodes = True
         if 1e-6 < tk < h:
@@ -104,7 +132,7 @@ def _substep_length(D: np.ndarray, P: np.ndarray, h: float, moving: bool,
 
 @njit
 def _until_surface_or_floor(D: np.ndarray, h: float) -> float:
-    """SubStepIntegrator._until_surface_or_floor: ``h`` (s) shortened to where the glider reaches the
+    """``h`` (s) shortened to where the glider reaches the
     surface or the seafloor at its present vertical speed (not below 1 ms)."""
     w0, z = D[W], D[Z]
     if w0 < 0.0 and z > 0.0:
@@ -121,7 +149,7 @@ def _until_surface_or_floor(D: np.ndarray, h: float) -> float:
 @njit
 def _steady_substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray,
                     h: float) -> tuple[float, int]:
-    """SubStepIntegrator._steady_substep: one sub-step of steady flight of at most ``h`` s; (its
+    """one sub-step of steady flight of at most ``h`` s; (its
     length s, OK / WAKE)."""
     h = _until_surface_or_floor(D, h)
     hh = 0.5 * h
@@ -133,14 +161,14 @@ def _steady_substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray
         z_mid = floor_m
     ps = D[PITCH_STATIC]
     flight(D, P, TA, TF, ps, z_mid, D[PUMP_POS])
-    st = _move(D, P, PLAN, h, D[FIN_POS], False, 0.0, 0.0, 0.0, D[UH], D[W])
+    st = _move(D, P, PLAN, h, D[FIN_POS], False, 0.0, 0.0, 0.0, D[UH], D[W], False)
     D[PITCH_END], D[PITCH_RATE] = ps, 0.0
     return h, st
 
 
 @njit
-def _motor_event(D: np.ndarray, P: np.ndarray, h: float) -> float:
-    """SubStepIntegrator._motor_event (steady model): ``h`` (s) shortened to where a moving motor
+def _motor_event(D: np.ndarray, P: np.ndarray, h: float, dyn: bool) -> float:
+    """``h`` (s) shortened to where a moving motor
     stops or the net buoyancy crosses zero."""
     rho_g = P[RHO_G]
     zp = D[Z] + 0.5 * h * D[W]
@@ -150,7 +178,8 @@ def _motor_event(D: np.ndarray, P: np.ndarray, h: float) -> float:
             ts = motor_time_to_target(D, P, m, p_bar)
             if 1e-6 < ts < h:
                 h = ts
-    if D[PUMP_MOVING] != 0.0:
+    if D[PUMP_MOVING] != 0.0 and not dyn:
+        # ... and where the net buoyancy crosses zero: the glide goes as sqrt|B| (not smooth there)
         b_now = buoyancy(P, D[Z], D[PUMP_POS])
         err = D[PUMP_TARGET] - D[PUMP_POS]
         bdot = (rho_g * 1e-6 * (motor_rate_at(P, PUMP, err, p_bar) if err > 0.0
@@ -166,7 +195,7 @@ def _motor_event(D: np.ndarray, P: np.ndarray, h: float) -> float:
 @njit
 def _time_to_stall_kink(D: np.ndarray, P: np.ndarray, h: float,
                         p_bar: float) -> tuple[float, float, float, float, float]:
-    """SubStepIntegrator._time_to_stall_kink: (seconds <= h until the pitch first crosses 0 or
+    """(seconds <= h until the pitch first crosses 0 or
     +-min_pitch_rad, h if it does not; pitch and rate at h/2 and h)."""
     p0, q0, T0 = D[PITCH_END], D[PITCH_RATE], D[PITCH_STATIC]
     hh = 0.5 * h
@@ -201,7 +230,7 @@ def _kink_pitch(P: np.ndarray, p0: float, q0: float, T0: float, ramp: bool, Tm: 
 @njit
 def _first_kink_crossing(P: np.ndarray, h: float, p0: float, q0: float, T0: float, ramp: bool, Tm: float,
                          T1: float, pm: float, p1: float, lo_p: float, hi_p: float) -> float:
-    """SubStepIntegrator._first_kink_crossing: seconds (<= h) until the pitch first crosses a stall
+    """seconds (<= h) until the pitch first crosses a stall
     kink within [lo_p, hi_p] (rad): regula falsi (Illinois) in the half sub-step bracketing it. The
     static pitch is ``T0`` constant, or (``ramp``) the parabola through T0, ``Tm``, ``T1``."""
     hh = 0.5 * h
@@ -269,8 +298,8 @@ def _step_motors(D: np.ndarray, P: np.ndarray, hh: float, p_bar: float, ramp: bo
 @njit
 def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN: np.ndarray, h: float,
              p_bar: float, has_nodes: bool, n_pm: float, n_qm: float, n_p1: float, n_q1: float, moving: bool,
-             transient: bool) -> int:
-    """SubStepIntegrator._substep (steady model): one sub-step of ``h`` s: motors, pitch, the glide
+             transient: bool, dyn: bool) -> int:
+    """one sub-step of ``h`` s: motors, pitch, the glide
     at the midpoint, then heading and position. ``has_nodes``: the kink search's pitch and rate at
     the middle and end of this very sub-step (``n_*``). OK / WAKE."""
     hh = 0.5 * h
@@ -312,7 +341,9 @@ def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN:
     uh_step, w_step = D[UH], D[W]
     has_tr = False
     tr_sx = tr_cy = tr_psi = 0.0
-    if (transient and not (D[AT_SURFACE] != 0.0 or D[ON_BOTTOM] != 0.0) and D[NET_B] != 0.0
+    if dyn:
+        uh_step, w_step = dyn_substep(D, P, h, moving, pump0, pump_mid, p_start, p_mid, p_end)
+    elif (transient and not (D[AT_SURFACE] != 0.0 or D[ON_BOTTOM] != 0.0) and D[NET_B] != 0.0
             and D[LAG_U] == 0.0 and D[LAG_W] == 0.0):
         uh_step, w_step, tr_sx, tr_cy, tr_psi = steady_transient(D, P, TA, TF, h, pump0, p_start, p_end, fin0,
                                                                  fin_mid)
@@ -321,14 +352,14 @@ def _substep(D: np.ndarray, P: np.ndarray, TA: np.ndarray, TF: np.ndarray, PLAN:
         p_end, q_end = _settle_pitch(D, P, p_end, q_end)
     else:
         p_end, q_end = D[PITCH_STATIC], 0.0
-    st = _move(D, P, PLAN, h, fin_mid, has_tr, tr_sx, tr_cy, tr_psi, uh_step, w_step)
+    st = _move(D, P, PLAN, h, fin_mid, has_tr, tr_sx, tr_cy, tr_psi, uh_step, w_step, dyn)
     D[PITCH_END], D[PITCH_RATE] = p_end, q_end
     return st
 
 
 @njit
 def _settle_pitch(D: np.ndarray, P: np.ndarray, p_end: float, q_end: float) -> tuple[float, float]:
-    """SubStepIntegrator._settle_pitch: (pitch rad, rate rad/s) at the sub-step's end, snapped to the
+    """(pitch rad, rate rad/s) at the sub-step's end, snapped to the
     static pitch once the swing is below the snap tolerances; sets D[PITCH_SETTLING]."""
     if P[WN_POS] != 0.0:
         ps_ = D[PITCH_STATIC]
@@ -348,8 +379,8 @@ def _settle_pitch(D: np.ndarray, P: np.ndarray, p_end: float, q_end: float) -> t
 
 @njit
 def _move(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, h: float, fin_mid: float, has_tr: bool, tr_sx: float,
-          tr_cy: float, tr_psi: float, uh_step: float, w_step: float) -> int:
-    """SubStepIntegrator._move (steady model): heading, position and time over the sub-step from the
+          tr_cy: float, tr_psi: float, uh_step: float, w_step: float, dyn: bool) -> int:
+    """heading, position and time over the sub-step from the
     glide's mean velocity (``uh_step`` m/s horizontal, ``w_step`` m/s + down; ``has_tr``: the
     transient's Simpson sums ``tr_sx``, ``tr_cy`` m/s and end heading ``tr_psi`` rad) plus the
     current at the midpoint; stopped at the surface, resting on the seafloor. OK / WAKE."""
@@ -360,7 +391,12 @@ def _move(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, h: float, fin_mid: flo
     if current_at(D, P, PLAN, t + hh, t, 0.0 if zm < 0.0 else (floor_m if zm > floor_m else zm)) != OK:
         return WAKE
     if not has_tr:
-        r = node_turn_rate(P, D[U], D[UH], D[GAMMA], D[STALLED], fin_mid)
+        if dyn:  # the turn of the dynamic sub-step's mean flow speed past the fin
+            r = P[K_TURN] * fin_mid * D[DYN_FIN_SPEED]
+            if P[K_ROLL] != 0.0:
+                r += P[K_ROLL] * math.sin(P[ROLL0] + P[ROLL_FIN] * fin_mid) * D[DYN_FIN_SPEED_SIGNED]
+        else:
+            r = node_turn_rate(P, D[U], D[UH], D[GAMMA], D[STALLED], fin_mid)
         psi = D[PSI]
         rh = r * hh
         psi_mid = psi + rh
