@@ -8,8 +8,13 @@ exits 2.
 
 from __future__ import annotations
 
-__all__ = ["UserError"]
+__all__ = ["UserError", "UserNote"]
 
 
 class UserError(Exception):
     """Bad input a user can fix: printed as one line, exit code 2."""
+
+
+class UserNote(UserWarning):
+    """Something a user should know that does not stop the command (e.g. land values a file does not
+    declare): ``simstack.cli`` prints it as one ``warning:`` line on stderr."""

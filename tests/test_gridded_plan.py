@@ -140,7 +140,7 @@ def test_glider_simulator_flies_the_goto_list_in_the_same_field(route, capsys):
 
 def test_a_glider_driven_onto_land_is_beached(tmp_path, capsys):
     """Gulf of Mexico HYCOM 3-D: a waypoint inland, yos 2-8 m over the 20+ m shelf; the run ends 'beached'
-    (an event and the summary's end_reason), not a traceback."""
+    (an event and the summary's end_reason), not a traceback, and exits 1."""
     g = open_currents(GOM3D)
     # a water node with land 10 nodes (~4 km) to the west on the same latitude row
     jj, ii = np.nonzero(g.water[:, 2:] & ~g.water[:, :-2] & (g.bottom_m[:, 2:] > 10.0))
@@ -156,9 +156,12 @@ def test_a_glider_driven_onto_land_is_beached(tmp_path, capsys):
                   f"{deg_to_ddmm(lon_w):.4f} {deg_to_ddmm(lat0):.4f}\n<end:waypoints>\n", encoding="utf-8")
     rc = main(["run", str(ma), "--origin", f"{lat0},{lon0}", "--field", str(GOM3D), "--json", "--max-hours", "12",
                "--climb-to", "2", "--dive-to", "8"])
-    assert rc == 0
-    s = json.loads(capsys.readouterr().out)
+    out = capsys.readouterr()
+    s = json.loads(out.out)
     assert s["end_reason"].startswith("beached"), s["end_reason"]
+    # a run the world stopped failed: exit 1, the reason in --json and as one line on stderr
+    assert rc == 1 and s["failed"] == s["end_reason"], (rc, s["failed"])
+    assert out.err.strip() == f"simstack run: failed: {s['end_reason']}", out.err
     # a start on land is bad input: one line, exit 2
     jl, il = np.argwhere(~g.water)[0]
     rc = main(["run", str(ma), "--origin", f"{g.lat_deg[jl]},{g.lon_deg[il]}", "--field", str(GOM3D)])

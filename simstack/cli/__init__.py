@@ -12,8 +12,10 @@ Exit codes: 0 success, 1 the job ran but failed (e.g. no path to the goal),
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
+import warnings
 from typing import NoReturn
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
@@ -119,6 +121,27 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def _notes_as_lines(command: str):
+    """A :class:`~simstack.errors.UserNote` raised by the library as one ``warning:`` line on stderr
+    (not Python's file:line and source line); other warnings as Python shows them."""
+    from simstack.errors import UserNote
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UserNote):
+            print(f"simstack {command}: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+    try:
+        yield
+    finally:
+        warnings.showwarning = shown
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv[0] if argv else "")
@@ -132,7 +155,8 @@ def main(argv: list[str] | None = None) -> int:
 
     resolve_args(args)  # missions/... from any folder: the repository's own copy
     try:
-        rc = int(args.func(args) or 0)
+        with _notes_as_lines(args.command):
+            rc = int(args.func(args) or 0)
         sys.stdout.flush()  # a reader that left shows here, not in the interpreter's exit
         return rc
     except BrokenPipeError:  # `simstack run ... | head -2`: the reader left; nothing more to say

@@ -315,7 +315,8 @@ def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehi
 
 def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilot_log: Any,
                 observers: list[Any], battery: Any) -> int:
-    """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run."""
+    """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run, or the run
+    failed (:func:`summary.run_failure`: off the field, beached, the time limit; said on stderr too)."""
     from simstack.glidersim import summary as pilot
     from simstack.logtargets import log_failures
     s = res.summary()
@@ -324,7 +325,10 @@ def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilo
     ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers), battery=battery)
     s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
     s["engine"], s["engine_why"] = res.meta.get("engine"), res.meta.get("engine_why")
-    rc = 1 if s["log_failures"] else 0
+    s["failed"] = pilot.run_failure(s, res.events, time_limit_chosen=args.max_hours is not None)
+    rc = 1 if s["log_failures"] or s["failed"] else 0
+    if s["failed"]:
+        print(f"simstack run: failed: {s['failed']}", file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return rc

@@ -28,7 +28,8 @@ from typing import Any, Mapping, Sequence
 
 from simstack.observer import NullObserver
 
-__all__ = ["PilotLog", "PilotSummary", "pilot_summary", "log_from_arrays", "format_summary", "goal_latlon"]
+__all__ = ["PilotLog", "PilotSummary", "pilot_summary", "log_from_arrays", "format_summary", "goal_latlon",
+           "run_failure"]
 
 
 class PilotLog(NullObserver):
@@ -117,6 +118,23 @@ def goal_latlon(mission: Any) -> tuple[float, float] | None:
         if rows:
             lon, lat = rows[-1]
             return float(ddmm_to_deg(lat)), float(ddmm_to_deg(lon))
+    return None
+
+
+def run_failure(summary: Mapping[str, Any], events: Sequence[tuple[float, str, Mapping[str, Any]]], *,
+                time_limit_chosen: bool) -> str | None:
+    """Why a run failed -- it ended because the world could not go on (the glider left the current
+    field's grid or time span, or beached) or at the runner's time limit the pilot did not choose --
+    or None for a run that ended as its mission or the pilot's ``--max-hours`` said.
+
+    Why not the abort: a mission abort is the glider's own safe ending, reported as such."""
+    for _t, kind, detail in events:
+        if kind == "environment_limit":
+            return str(detail.get("reason", "the environment ended the run"))
+    reason = str(summary.get("end_reason") or "")
+    if reason.startswith("max_mission_s") and not time_limit_chosen:
+        return (f"the mission did not finish within the run's time limit ({reason}); give --max-hours to "
+                "fly longer, or to stop there on purpose")
     return None
 
 

@@ -17,9 +17,20 @@ from pathlib import Path
 import numpy as np
 
 from simstack.ocean import cf, validate
+from simstack.errors import UserNote
 from simstack.ocean.cf import CurrentsError
 
-__all__ = ["Part", "read_file"]
+__all__ = ["Part", "read_file", "UndeclaredFill"]
+
+
+class UndeclaredFill(UserNote):
+    """Values a file uses for land without declaring them as ``_FillValue``: read as land, said once."""
+
+
+def _at(dims, mask: np.ndarray) -> str:
+    """The first True index of ``mask`` as ``[dim k, ...]``."""
+    first = np.unravel_index(int(np.argmax(mask)), mask.shape)
+    return "[" + ", ".join(f"{d} {int(k)}" for d, k in zip(dims, first)) + "]"
 
 
 @dataclass
@@ -130,6 +141,9 @@ def read_file(path: Path, bbox=None, time_window=None, used_bytes: int = 0) -> l
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         parts = _read_checked(path, bbox, time_window, used_bytes)
+    for w in caught:  # said to the user, not only kept for describe()
+        if issubclass(w.category, UserNote):
+            warnings.warn(w.message, w.category, stacklevel=2)
     notes = tuple(dict.fromkeys(f"{path.name}: {str(w.message).splitlines()[0]}" for w in caught))
     for p in parts:
         p.notes = notes
@@ -221,7 +235,7 @@ def _read_checked(path: Path, bbox, time_window, used_bytes: int) -> list[Part]:
                 mask = m if water_is_one else ~m
                 mask_how = f"mask variable {n!r}" + (f" ({sn})" if sn else "")
                 break
-        parts = []
+        parts, fills = [], []
         for c in comps:
             var = ds[c.choice.name]
             times = c.times
@@ -231,8 +245,13 @@ def _read_checked(path: Path, bbox, time_window, used_bytes: int) -> list[Part]:
                 if d not in (xdim, ydim, c.zdim, c.tdim):
                     var = var.isel({d: 0})
             order = [d for d in (c.tdim, c.zdim, ydim, xdim) if d is not None and d in var.dims]
-            data = np.asarray(var.transpose(*order).values, dtype=np.float64) * c.factor
-            validate.check_speeds(data, c.choice.name, c.units, where)
+            data = np.asarray(var.transpose(*order).values, dtype=np.float64)
+            fill = validate.undeclared_fill(data)
+            if fill.any():
+                data[fill] = np.nan
+                fills.append(f"{c.choice.name} has {int(fill.sum())}, first at {_at(order, fill)}")
+            data *= c.factor
+            validate.check_speeds(data, c.choice.name, c.units, where, order)
             if c.tdim is None or c.tdim not in order:
                 data = data[None]
             if c.zdim is None or c.zdim not in order:
@@ -245,6 +264,9 @@ def _read_checked(path: Path, bbox, time_window, used_bytes: int) -> list[Part]:
             rel = cf.attr(var, "standard_name") in cf.GRID_RELATIVE or not c.choice.how.startswith("standard_name")
             parts.append(Part(c.kind, path, c.choice, c.units, times, c.time_how, data, lon, lat, depth, c.zname,
                                rel, angle, mask, mask_how))
+        if fills:
+            warnings.warn(f"{where}: values of magnitude >= {validate.UNDECLARED_FILL_MIN:g} with no _FillValue "
+                          f"declaring them ({'; '.join(fills)}): read as land / no data", UndeclaredFill)
         return parts
     finally:
         ds.close()

@@ -23,7 +23,7 @@ from simstack.limits import CURRENT_MPS, WATER_DEPTH_M
 from simstack.ocean.cf import CurrentsError
 
 __all__ = ["MAX_FIELD_BYTES", "MAX_COORD_BYTES", "FLOAT_BYTES", "check_declared", "check_declared_velocity",
-           "check_axis", "check_depth", "check_lon_lat", "check_budget", "check_speeds", "separable",
+           "check_axis", "check_depth", "check_lon_lat", "check_budget", "check_speeds", "undeclared_fill", "separable",
            "resampled_shape", "gib"]
 
 #: Float64 bytes of U and V together (all files, after the window) the reader accepts. Why 1 GiB: while
@@ -39,6 +39,9 @@ FLOAT_BYTES = 8
 #: Plausible horizontal coordinates (degrees); beyond them is a fill value read as a position.
 LAT_RANGE_DEG = (-90.0, 90.0)
 LON_RANGE_DEG = (-360.0, 360.0)
+#: A raw velocity this large (any unit) is a fill value, not a measurement: models write 1e20, 1e30,
+#: 9.97e36 for land, and a file that forgets its ``_FillValue`` hands them over as numbers.
+UNDECLARED_FILL_MIN = 1e10
 
 SUBSET_HINT = ("cut a window out of it first, e.g. `ncks -d time,0,23 -d lat,30.,35. -d lon,-80.,-75. IN.nc OUT.nc` "
                "or xarray's .sel(...).to_netcdf(...), or read one with "
@@ -150,8 +153,9 @@ def check_lon_lat(lon: np.ndarray, lat: np.ndarray, lon_name: str, lat_name: str
                                 f"flat index {bad[0]}): expected a position at every node (land too)")
         out = np.flatnonzero((a.ravel() < lo) | (a.ravel() > hi))
         if len(out):
+            at = tuple(int(k) for k in np.unravel_index(int(out[0]), a.shape))
             raise CurrentsError(f"{where}: {what} {n!r} has {len(out)} value(s) outside {lo:g}..{hi:g} (first "
-                                f"{a.ravel()[out[0]]:.6g}; a fill value read as a coordinate?)")
+                                f"{a.ravel()[out[0]]:.6g} at index {at}; a fill value read as a coordinate?)")
     if separable(lon, lat):  # read as 1-D axes: the same checks as those
         check_axis(lon[0], lon_name, "longitude", where)
         check_axis(lat[:, 0], lat_name, "latitude", where)
@@ -190,16 +194,29 @@ def check_budget(need_bytes: int, used_bytes: int, where: str, detail: str) -> N
                         f"simstack reads at most {gib(MAX_FIELD_BYTES)} of U and V (MAX_FIELD_BYTES); {SUBSET_HINT}")
 
 
-def check_speeds(data: np.ndarray, name: str, units: str, where: str) -> None:
+def undeclared_fill(raw: np.ndarray) -> np.ndarray:
+    """True where a raw velocity value (file units, after xarray's own masking) is at least
+    :data:`UNDECLARED_FILL_MIN`: a land value the file does not declare as ``_FillValue``."""
+    with np.errstate(invalid="ignore"):
+        return np.abs(raw) >= UNDECLARED_FILL_MIN
+
+
+def check_speeds(data: np.ndarray, name: str, units: str, where: str, dims: Sequence[str] = ()) -> None:
     """A velocity component (m/s, NaN = no data) no faster than :data:`limits.CURRENT_MPS` anywhere: a
-    larger value is a fill value the file does not declare, or the wrong units -- never a current."""
+    larger value is a fill value the file does not declare, or the wrong units -- never a current.
+    The message names the first bad index (along ``dims``, the order ``data`` is in)."""
     finite = np.isfinite(data)
     hi = float(np.max(data, initial=-np.inf, where=finite))
     lo = float(np.min(data, initial=np.inf, where=finite))
     limit = CURRENT_MPS.hi
     if hi <= limit and lo >= -limit:
         return
-    n = int(np.count_nonzero(np.abs(np.where(finite, data, 0.0)) > limit))
+    fast = np.abs(np.where(finite, data, 0.0)) > limit
+    n = int(np.count_nonzero(fast))
+    first = np.unravel_index(int(np.argmax(fast)), data.shape)
+    at = ", ".join(f"{d} {int(k)}" for d, k in zip(dims, first)) if len(dims) == data.ndim else \
+        str(tuple(int(k) for k in first))
     worst = hi if hi > -lo else lo
-    raise CurrentsError(f"{where}: {name} has {n} value(s) faster than {limit:g} m/s (up to {worst:.6g} m/s read "
-                        f"as {units!r}; {CURRENT_MPS.why}): a fill value without _FillValue, or the wrong units?")
+    raise CurrentsError(f"{where}: {name} has {n} value(s) faster than {limit:g} m/s (first {float(data[first]):.6g} "
+                        f"m/s at index [{at}], up to {worst:.6g} m/s read as {units!r}; {CURRENT_MPS.why}): "
+                        "a fill value without _FillValue, or the wrong units?")
