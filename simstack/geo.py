@@ -12,6 +12,7 @@ tools use; it is exact at the origin and drifts by well under 0.1 % over
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,14 +122,52 @@ class LocalFrame:
 PAPER_ORIGIN = LocalFrame(lat0_deg=36.0, lon0_deg=-70.0)
 
 
+_COORD = re.compile(r"^([NSEW])?\s*([+-])?\s*(\d+(?:\.\d*)?|\.\d+)(?:[\s°:]+(\d+(?:\.\d*)?)['′]?"
+                    r"(?:[\s:]+(\d+(?:\.\d*)?)[\"″]?)?)?\s*°?\s*([NSEW])?$", re.IGNORECASE)
+LATLON_FORMS = "decimal degrees (-38.5), DD MM.mmm (-38 30.0) or with a hemisphere (38 30.0S, W74 12.3)"
+
+
+def parse_coordinate(text: str, axis: str) -> float:
+    """One latitude (``axis="lat"``) or longitude (``"lon"``) as pilots write it, in decimal degrees:
+    ``-38.5``, ``-38 30.0`` (DD MM.mmm), ``38 30 15`` (DD MM SS), ``38°30.0'S``, ``S38 30.0``, ``74.2W``.
+
+    ValueError (a one-line reason) for anything else: minutes or seconds of 60 or more, a fraction of
+    degrees with minutes, a hemisphere of the other axis or given twice, a sign with a hemisphere."""
+    m = _COORD.match(text.strip())
+    if not m:
+        raise ValueError(f"{text.strip()!r} is not a {'latitude' if axis == 'lat' else 'longitude'}")
+    h1, sign, deg, minutes, seconds, h2 = m.groups()
+    if h1 and h2:
+        raise ValueError(f"{text.strip()!r} gives its hemisphere twice")
+    hemi = (h1 or h2 or "").upper()
+    if hemi and hemi not in ("NS" if axis == "lat" else "EW"):
+        raise ValueError(f"{text.strip()!r}: hemisphere {hemi} is not one of a {'latitude' if axis == 'lat' else 'longitude'}")
+    if hemi and sign:
+        raise ValueError(f"{text.strip()!r} gives both a sign and a hemisphere")
+    value = float(deg)
+    if minutes is not None:
+        if "." in deg:
+            raise ValueError(f"{text.strip()!r}: degrees with a fraction and minutes too")
+        if float(minutes) >= 60.0 or (seconds is not None and float(seconds) >= 60.0):
+            raise ValueError(f"{text.strip()!r}: minutes and seconds must be below 60")
+        if seconds is not None and "." in minutes:
+            raise ValueError(f"{text.strip()!r}: minutes with a fraction and seconds too")
+        value += float(minutes) / 60.0 + (float(seconds) / 3600.0 if seconds is not None else 0.0)
+    return -value if sign == "-" or hemi in ("S", "W") else value
+
+
 def parse_latlon(text: str, what: str, example: str = "35.0,-74.9") -> tuple[float, float]:
-    """``LAT,LON`` in decimal degrees from a command-line option ``what``; a one-line UserError otherwise."""
+    """``LAT,LON`` from a command-line option ``what`` in any :func:`parse_coordinate` form
+    (``-38.5,30.0``, ``-38 30.0,30 00.0``, ``38 30.0S,74 12.3W``); a one-line UserError otherwise."""
     from simstack.errors import UserError
 
+    parts = text.split(",")
     try:
-        lat, lon = (float(p) for p in text.split(","))
-    except ValueError:
-        raise UserError(f"{what} must be LAT,LON in decimal degrees (e.g. {example}), got {text!r}") from None
+        if len(parts) != 2:
+            raise ValueError(f"{len(parts)} part(s) separated by ','")
+        lat, lon = parse_coordinate(parts[0], "lat"), parse_coordinate(parts[1], "lon")
+    except ValueError as e:
+        raise UserError(f"{what} must be LAT,LON in {LATLON_FORMS} (e.g. {example}), got {text!r}: {e}") from None
     if not (-90 < lat < 90 and -180 <= lon <= 180):
         raise UserError(f"{what} {text}: latitude must be in (-90, 90), longitude in [-180, 180]")
     return lat, lon

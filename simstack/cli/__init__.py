@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import re
 import sys
 import warnings
 from typing import NoReturn
@@ -142,8 +143,23 @@ def _notes_as_lines(command: str):
         warnings.showwarning = shown
 
 
+_NEGATIVE_PAIR = re.compile(r"^-\s*[\d.].*[,\s]")
+
+
+def negative_values_attached(argv: list[str]) -> list[str]:
+    """``--start -38.5,30.0`` as ``--start=-38.5,30.0``: argparse reads a value that starts with '-'
+    and is not a plain number as an option, so a southern/western LAT,LON could not be typed."""
+    out: list[str] = []
+    for a in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_PAIR.match(a):
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = negative_values_attached(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(argv[0] if argv else "")
     try:
         args = parser.parse_args(argv)

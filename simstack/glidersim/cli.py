@@ -404,7 +404,7 @@ def register(sub) -> None:
     p.add_argument("--field-t0", type=arg(FIELD_T0_DAYS), default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
-                   help="start position and LMC origin, decimal degrees (default: a list's origin, else the "
+                   help="start position and LMC origin, decimal degrees or DD MM.mmm as for plan --start (default: a list's origin, else the "
                         "mission's s_ini_lat/s_ini_lon, else the first waypoint of the mission's first goto_list, else 36.0,-70.0)")
     p.add_argument("--water-depth", type=arg(WATER_DEPTH_M), default=None, metavar="M",
                    help="water depth (m; default the mission's s_water_depth_avg (+- s_water_depth_delta), else 1000)")

@@ -54,11 +54,9 @@ def make_field(spec: str, frame: LocalFrame | None = None):
 def parse_origin(text: str | None) -> LocalFrame | None:
     if text is None:
         return None
-    try:
-        lat, lon = (float(p) for p in text.split(","))
-        return LocalFrame(lat, lon)
-    except ValueError as e:
-        raise UserError(f"--origin must be LAT,LON in decimal degrees (e.g. 36.0,-70.0): {e}") from None
+    from simstack.geo import parse_latlon
+
+    return LocalFrame(*parse_latlon(text, "--origin", example="36.0,-70.0"))
 
 
 def _scenario(args):

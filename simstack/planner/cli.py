@@ -37,8 +37,8 @@ def register(sub) -> None:
     f = p.add_argument_group("plan on a current file without a scenario (writes DIR/path.csv, DIR/dr_list.csv, "
                              "DIR/goto_l10.ma)")
     f.add_argument("--field", metavar="FILE", help="current file(s): FILE.nc[,FILE...], a glob or a folder")
-    f.add_argument("--start", metavar="LAT,LON", help="start position (decimal degrees); the local x/y origin")
-    f.add_argument("--goal", metavar="LAT,LON", help="goal position (decimal degrees)")
+    f.add_argument("--start", metavar="LAT,LON", help="start position: decimal degrees (-38.5,30.0) or DD MM.mmm (-38 30.0,30 00.0; 38 30.0S,...); the local x/y origin")
+    f.add_argument("--goal", metavar="LAT,LON", help="goal position, as --start")
     f.add_argument("--start-time", metavar="ISO8601", help="departure, UTC (e.g. 2019-03-07T15:00:00Z)")
     f.add_argument("--grid-km", type=arg(GRID_KM), default=2.0, metavar="K", help="grid spacing in km (default 2)")
     f.add_argument("--v-sim", type=arg(VEHICLE_SPEED_MPS), metavar="M/S", help="speed through water (default Table XI: 0.382)")

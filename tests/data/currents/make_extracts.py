@@ -1,4 +1,4 @@
-"""Cut the two large CMEMS files down to the window the tests need (run once, by hand).
+"""Cut the large CMEMS files down to the window the tests need (run once, by hand).
 
 Why: the full files are 4 MB and 3 MB; a crop keeps every trap they hold
 (standard names, NaN land, the 1-D lat/lon, the time axis) at a fraction of
@@ -16,11 +16,13 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-CROPS = {
-    # file: (lat_min, lat_max, lon_min, lon_max) -- the Gulf Stream off Cape Hatteras and the Mid-Atlantic Bight
-    "cmems_glo12_anfc_P1D_20240101_natl_surface.nc": (33.0, 42.0, -77.0, -66.0),
-    "cmems_glo12_anfc_2024-01_coarsened1deg_5day_global.nc": (20.0, 50.0, -85.0, -40.0),
-}
+CROPS = [
+    # (file, extract's suffix, (lat_min, lat_max, lon_min, lon_max)) -- the Gulf Stream off Cape Hatteras and
+    # the Mid-Atlantic Bight; the western North Atlantic; the Agulhas Current (southern latitudes)
+    ("cmems_glo12_anfc_P1D_20240101_natl_surface.nc", "_extract", (33.0, 42.0, -77.0, -66.0)),
+    ("cmems_glo12_anfc_2024-01_coarsened1deg_5day_global.nc", "_extract", (20.0, 50.0, -85.0, -40.0)),
+    ("cmems_glo12_anfc_2024-01_coarsened1deg_5day_global.nc", "_agulhas_extract", (-45.0, -28.0, 10.0, 40.0)),
+]
 
 
 def crop(src: Path, dst: Path, box) -> None:
@@ -50,5 +52,5 @@ def crop(src: Path, dst: Path, box) -> None:
 if __name__ == "__main__":
     src_dir = Path(sys.argv[1])
     here = Path(__file__).parent
-    for name, box in CROPS.items():
-        crop(src_dir / name, here / name.replace(".nc", "_extract.nc"), box)
+    for name, suffix, box in CROPS:
+        crop(src_dir / name, here / name.replace(".nc", f"{suffix}.nc"), box)
