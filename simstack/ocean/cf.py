@@ -24,13 +24,22 @@ from simstack.errors import UserError
 
 #: standard_names of the eastward / northward component, best first.
 U_STANDARD_NAMES = ("eastward_sea_water_velocity", "surface_eastward_sea_water_velocity",
-                    "eastward_sea_water_velocity_assuming_no_tide", "sea_water_x_velocity")
+                    "eastward_sea_water_velocity_assuming_no_tide", "sea_water_x_velocity", "x_sea_water_velocity",
+                    "surface_sea_water_x_velocity", "grid_eastward_sea_water_velocity",
+                    "surface_geostrophic_eastward_sea_water_velocity", "eastward_eulerian_current_velocity")
 V_STANDARD_NAMES = ("northward_sea_water_velocity", "surface_northward_sea_water_velocity",
-                    "northward_sea_water_velocity_assuming_no_tide", "sea_water_y_velocity")
-#: Usual variable names, in order (CMEMS, HYCOM, HF radar / generic, NEMO-ish).
-UV_NAMES = (("uo", "vo"), ("water_u", "water_v"), ("u", "v"), ("U", "V"), ("vozocrtx", "vomecrty"))
+                    "northward_sea_water_velocity_assuming_no_tide", "sea_water_y_velocity", "y_sea_water_velocity",
+                    "surface_sea_water_y_velocity", "grid_northward_sea_water_velocity",
+                    "surface_geostrophic_northward_sea_water_velocity", "northward_eulerian_current_velocity")
+#: Usual variable names, in order (CMEMS, HYCOM, HF radar / OSCAR / generic, NEMO, and the rest).
+UV_NAMES = (("uo", "vo"), ("water_u", "water_v"), ("u", "v"), ("U", "V"), ("vozocrtx", "vomecrty"),
+            # GlobCurrent, RTOFS, NEMO surface, CMEMS altimetry (geostrophic)
+            ("eastward_eulerian_current_velocity", "northward_eulerian_current_velocity"),
+            ("u_velocity", "v_velocity"), ("uos", "vos"), ("ugos", "vgos"))
 #: standard_names that mean "relative to the grid's axes", turned by the grid angle.
-GRID_RELATIVE = ("sea_water_x_velocity", "sea_water_y_velocity")
+GRID_RELATIVE = ("sea_water_x_velocity", "sea_water_y_velocity", "x_sea_water_velocity", "y_sea_water_velocity",
+                 "surface_sea_water_x_velocity", "surface_sea_water_y_velocity", "grid_eastward_sea_water_velocity",
+                 "grid_northward_sea_water_velocity")
 
 #: Units of speed we convert, to m/s.
 SPEED_UNITS = {
@@ -56,6 +65,9 @@ TIME_NAMES = ("time", "time_counter", "ocean_time", "t")
 MASK_NAMES = ("mask", "tmask", "umask", "land_mask", "mask_rho")
 MASK_STANDARD_NAMES = {"sea_binary_mask": True, "land_binary_mask": False}  # value True where 1 means water?
 ANGLE_NAMES = ("angle", "grid_angle", "rotation")
+BATHYMETRY_STANDARD_NAMES = ("sea_floor_depth_below_geoid", "sea_floor_depth_below_sea_surface",
+                             "sea_floor_depth_below_mean_sea_level", "sea_floor_depth")
+BATHYMETRY_NAMES = ("h", "deptho", "bathymetry", "bathy", "depth_bottom", "model_depth")
 
 ROMS_MARKERS = ("s_rho", "s_w", "xi_u", "eta_u", "xi_rho", "eta_rho")
 
@@ -75,6 +87,26 @@ class Choice:
 
     name: str
     how: str
+
+
+def velocity_units(var) -> str:
+    """A velocity's units: CF ``units``, else the ``Unit`` / ``unit`` some products (GlobCurrent) write."""
+    for key in ("units", "Unit", "unit", "UNITS"):
+        u = attr(var, key)
+        if u:
+            return u
+    return ""
+
+
+def find_bathymetry(ds, ydim: str, xdim: str) -> str | None:
+    """A water-depth variable on the (y, x) grid: by standard_name, then the usual names."""
+    for n, var in ds.variables.items():
+        if attr(var, "standard_name") in BATHYMETRY_STANDARD_NAMES and set(var.dims) >= {ydim, xdim}:
+            return n
+    for n in BATHYMETRY_NAMES:
+        if n in ds.variables and set(ds[n].dims) >= {ydim, xdim} and ds[n].ndim <= 3:
+            return n
+    return None
 
 
 def speed_factor(units: str, where: str) -> float:

@@ -28,8 +28,13 @@ What it handles (each choice is reported by ``describe()``):
   cannot break the file; a single time is a steady field;
 - rectilinear lat/lon, or curvilinear 2-D (NEMO ``nav_lon``/``nav_lat``), which
   is resampled once onto a regular lat/lon grid at its own resolution (linear
-  on the triangulated nodes); vectors relative to a rotated grid (``angle``)
-  are turned east/north first.
+  on the triangulated nodes; a level is kept only where the nodes around have
+  data, so the seabed stays where it is); grid-relative vectors (CF
+  ``sea_water_x_velocity`` and kin) are turned east/north first, by the grid's
+  angle from an ``angle`` variable, its ``grid_mapping`` or its 2-D lon/lat
+  (:mod:`simstack.ocean.rotation`);
+- a bathymetry variable (``h``, ``deptho``, ``sea_floor_depth_below_geoid``...)
+  is the water depth where it has one.
 
 Not supported, with a clear error: ROMS native s-coordinates / C-grid, non-standard
 calendars, U and V on different (staggered) grids.
@@ -53,6 +58,7 @@ from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
 from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
 from simstack.ocean.reader import Part, read_file
+from simstack.ocean.rotation import to_east_north
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
@@ -316,8 +322,13 @@ def _stack(parts: list[Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[P
     return times, data, ps
 
 
-def _resample_curvilinear(lon2, lat2, u, v, water):
-    """A 2-D lon/lat grid onto a regular lat/lon grid at its median spacing (linear on a triangulation)."""
+def _resample_curvilinear(lon2, lat2, u, v, valid, extra=()):
+    """A 2-D lon/lat grid onto a regular lat/lon grid at its median spacing (linear on a triangulation).
+
+    ``valid`` (nz, ny, nx): where each level has data; a regular node is valid at a level only if all
+    three nodes around it are (NaN below the seabed stays NaN: the bottom is kept). ``extra``: more
+    (ny, nx) fields (a bathymetry) resampled alike, NaN where a node around is NaN. Returns
+    (lon1, lat1, u, v, valid, extras)."""
     from scipy.interpolate import LinearNDInterpolator
     from scipy.spatial import Delaunay
 
@@ -328,13 +339,16 @@ def _resample_curvilinear(lon2, lat2, u, v, water):
     tri = Delaunay(np.column_stack([lon2.ravel(), lat2.ravel()]))
     nt, nz = u.shape[:2]
     vals = np.concatenate([np.nan_to_num(u).reshape(nt * nz, -1), np.nan_to_num(v).reshape(nt * nz, -1),
-                           water.reshape(1, -1).astype(float)], axis=0).T
+                           valid.reshape(nz, -1).astype(float)] + [np.reshape(e, (1, -1)) for e in extra], axis=0).T
     Lo, La = np.meshgrid(lon1, lat1)
-    out = LinearNDInterpolator(tri, vals)(Lo, La)  # (ny1, nx1, 2 nt nz + 1), NaN outside the hull
-    w1 = np.nan_to_num(out[..., -1], nan=0.0) > 1.0 - 1e-9
-    uu = np.moveaxis(out[..., :nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
-    vv = np.moveaxis(out[..., nt * nz:2 * nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
-    return lon1, lat1, np.where(w1, uu, np.nan), np.where(w1, vv, np.nan)
+    out = LinearNDInterpolator(tri, vals)(Lo, La)  # (ny1, nx1, 2 nt nz + nz + len(extra)), NaN outside the hull
+    shape = (nt, nz, len(lat1), len(lon1))
+    uu = np.moveaxis(out[..., :nt * nz], -1, 0).reshape(shape)
+    vv = np.moveaxis(out[..., nt * nz:2 * nt * nz], -1, 0).reshape(shape)
+    k = 2 * nt * nz
+    valid1 = np.moveaxis(np.nan_to_num(out[..., k:k + nz], nan=0.0), -1, 0) > 1.0 - 1e-9  # (nz, ny1, nx1)
+    extras = [out[..., k + nz + i] for i in range(len(extra))]
+    return lon1, lat1, np.where(valid1[None], uu, np.nan), np.where(valid1[None], vv, np.nan), valid1, extras
 
 
 def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame | None = None,
@@ -360,6 +374,23 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
     parts: list[Part] = []
     for f in files:
         parts.extend(read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
+    tu, U, V, pu, pv = _paired(parts, files, window)
+    ref = pu[0]
+    report = _report(parts, ref, pv[0], len(tu))
+    U, V = _rotated(ref, pv[0], U, V, report)
+    finite = _land(ref, U, V, land, report)
+    lon, lat, U, V, finite, bathy = _regular(ref, U, V, finite, report)
+    lon, lat, depth, U, V, finite, bathy = _ascending(lon, lat, ref.depth, U, V, finite, bathy, ref.path)
+    water, bottom, U, V = _water_and_bottom(depth, U, V, finite, bathy, ref, report)
+    ep = (cf.parse_iso_time(epoch, "epoch") if isinstance(epoch, str) else np.datetime64(epoch, "ms")) \
+        if epoch is not None else tu[0]
+    t_s = (tu - ep).astype("timedelta64[ms]").astype(np.int64) / 1000.0
+    return GriddedCurrent(lon, lat, depth, t_s, U, V, water, frame=frame, epoch=ep, bottom_m=bottom,
+                          sources=[str(f) for f in files], report=report)
+
+
+def _paired(parts: list[Part], files: list[Path], window):
+    """(times, U, V, U parts, V parts): U and V stacked in time, on one grid, cut to ``window``."""
     kinds = {p.kind for p in parts}
     if kinds != {"u", "v"}:
         missing = "northward (v)" if "v" not in kinds else "eastward (u)"
@@ -382,22 +413,39 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         hi = min(int(np.searchsorted(tu, b, "left")) + 1, len(tu))
         sl = slice(min(lo, keep.min()) if len(keep) else lo, max(hi, keep.max() + 1) if len(keep) else hi)
         tu, U, V = tu[sl], U[sl], V[sl]
+    return tu, U, V, pu, pv
+
+
+def _report(parts: list[Part], ref: Part, vref: Part, nt: int) -> dict:
+    """The describe() lines on what was read: decoding notes, variables, time, depth."""
     notes = list(dict.fromkeys(n for p in parts for n in p.notes))
-    report: dict = {
+    return {
         **({"decoding": "; ".join(notes[:5]) + (f"; +{len(notes) - 5} more" if len(notes) > 5 else "")}
            if notes else {}),
         "u": {"variable": ref.choice.name, "how": ref.choice.how, "units": ref.units},
-        "v": {"variable": pv[0].choice.name, "how": pv[0].choice.how, "units": pv[0].units},
-        "time": ref.time_how + ("" if len(tu) > 1 else "; one time: held steady"),
+        "v": {"variable": vref.choice.name, "how": vref.choice.how, "units": vref.units},
+        "time": ref.time_how + ("" if nt > 1 else "; one time: held steady"),
         "depth": f"{ref.depth_name!r}, positive down" if ref.depth_name else "none (surface field, any depth)",
     }
-    lon, lat = ref.lon, ref.lat
-    # vectors relative to a rotated grid -> east/north
-    if ref.angle is not None and ref.grid_relative:
-        ca, sa = np.cos(ref.angle), np.sin(ref.angle)
-        U, V = U * ca - V * sa, U * sa + V * ca
-        report["rotation"] = "turned east/north by the grid's 'angle'"
-    # land / no data
+
+
+def _rotated(ref: Part, vref: Part, U, V, report: dict):
+    """Grid-relative U, V turned east/north by the grid's angle (:mod:`simstack.ocean.rotation`)."""
+    if ref.grid_relative != vref.grid_relative:
+        raise CurrentsError(f"{ref.path}: one velocity component is grid-relative ({ref.choice.name if ref.grid_relative else vref.choice.name}) "
+                            "and the other is not: expected both east/north or both along the grid's x/y")
+    if not ref.grid_relative or ref.angle is None:
+        return U, V
+    a = ref.angle
+    report["rotation"] = (f"grid-relative x/y turned east/north by the angle from {ref.rotation_how}; "
+                          f"grid x axis {np.degrees(np.nanmin(a)):.1f}..{np.degrees(np.nanmax(a)):.1f} deg "
+                          "from east (counter-clockwise)")
+    report["grid_angle_deg"] = [float(np.degrees(np.nanmin(a))), float(np.degrees(np.nanmax(a)))]
+    return to_east_north(U, V, a)
+
+
+def _land(ref: Part, U, V, land: str, report: dict) -> np.ndarray:
+    """Where U and V have data (nt, nz, ny, nx): finite, in the mask, not 0-filled land."""
     finite = np.isfinite(U) & np.isfinite(V)
     how_land = "NaN (fill values)"
     if ref.mask is not None and land == "auto":
@@ -409,30 +457,50 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         finite &= ~zero_all_t
         how_land = "exact zeros at every time (0-filled land)"
     report["land"] = how_land
-    if lon.ndim == 2:
-        if validate.separable(lon, lat):
-            lon, lat = lon[0], lat[:, 0]
-            report["grid_kind"] = "2-D lon/lat that is rectilinear"
-        else:
-            water_c = finite[:, 0].all(axis=0)
-            lon, lat, U, V = _resample_curvilinear(lon, lat, np.where(finite, U, np.nan), np.where(finite, V, np.nan),
-                                                   water_c)
-            finite = np.isfinite(U) & np.isfinite(V)
-            report["grid_kind"] = "curvilinear 2-D lon/lat, resampled once onto a regular lat/lon grid (linear)"
-    else:
+    return finite
+
+
+def _regular(ref: Part, U, V, finite, report: dict):
+    """(lon, lat 1-D, U, V, finite, bathymetry or None) on a regular lat/lon grid: a 2-D grid that is
+    rectilinear read as such, a curvilinear one resampled (keeping its land and its bottom)."""
+    lon, lat = ref.lon, ref.lat
+    bathy = None if ref.bathymetry is None else ref.bathymetry[0]
+    if lon.ndim == 1:
         report["grid_kind"] = "rectilinear lat/lon"
+    elif validate.separable(lon, lat):
+        lon, lat = lon[0], lat[:, 0]
+        report["grid_kind"] = "2-D lon/lat that is rectilinear"
+    else:
+        valid = finite.all(axis=0)  # (nz, ny, nx): data at every time
+        lon, lat, U, V, _valid1, ex = _resample_curvilinear(lon, lat, np.where(finite, U, np.nan),
+                                                            np.where(finite, V, np.nan), valid,
+                                                            () if bathy is None else (bathy,))
+        bathy = ex[0] if ex else None
+        finite = np.isfinite(U) & np.isfinite(V)
+        report["grid_kind"] = "curvilinear 2-D lon/lat, resampled once onto a regular lat/lon grid (linear)"
+    return lon, lat, U, V, finite, bathy
+
+
+def _ascending(lon, lat, depth, U, V, finite, bathy, path):
+    """Every axis ascending (longitudes in -180..180), the arrays flipped alike."""
     lon = np.where(lon > 180.0, lon - 360.0, lon) if lon.max() > 180.0 else lon
-    # ascending axes
     if len(lon) > 1 and lon[0] > lon[-1]:
         lon, U, V, finite = lon[::-1], U[..., ::-1], V[..., ::-1], finite[..., ::-1]
+        bathy = None if bathy is None else bathy[:, ::-1]
     if len(lat) > 1 and lat[0] > lat[-1]:
         lat, U, V, finite = lat[::-1], U[..., ::-1, :], V[..., ::-1, :], finite[..., ::-1, :]
-    depth = ref.depth
+        bathy = None if bathy is None else bathy[::-1]
     if len(depth) > 1 and depth[0] > depth[-1]:
         depth, U, V, finite = depth[::-1], U[:, ::-1], V[:, ::-1], finite[:, ::-1]
     if len(lon) > 1 and not np.all(np.diff(lon) > 0):
-        raise CurrentsError(f"{ref.path}: longitudes are not monotonic (a grid across the dateline is not supported)")
-    # water: data at the top level at every time; bottom: the last level with data
+        raise CurrentsError(f"{path}: longitudes are not monotonic (a grid across the dateline is not supported)")
+    return lon, lat, depth, U, V, finite, bathy
+
+
+def _water_and_bottom(depth, U, V, finite, bathy, ref: Part, report: dict):
+    """(water (ny, nx), water depth (ny, nx) m or None, U, V): water has data at the top level at every
+    time; the water depth is the bathymetry variable's where it has one, else the last level with data;
+    below it the deepest valid value holds; land is 0."""
     water = finite[:, 0].all(axis=0)
     some = finite[:, 0].any(axis=0) & ~water
     if some.any():
@@ -446,14 +514,15 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         bottom = np.where(water, depth[kbot], np.nan)
         ks = np.arange(len(depth))[:, None, None]
         src = np.minimum(ks, kbot[None])  # below the bottom: the deepest valid level's value
-        jj, ii = np.meshgrid(np.arange(len(lat)), np.arange(len(lon)), indexing="ij")
+        jj, ii = np.meshgrid(np.arange(U.shape[2]), np.arange(U.shape[3]), indexing="ij")
         U = U[:, src, jj[None], ii[None]]
         V = V[:, src, jj[None], ii[None]]
         report["bottom"] = "the last level with data in each column is the water depth"
+    if bathy is not None:
+        have = water & np.isfinite(bathy)
+        bottom = np.where(have, bathy, np.nan if bottom is None else bottom)
+        report["bottom"] = (f"{ref.bathymetry[1]} is the water depth ({int(have.sum())} of {int(water.sum())} "
+                            "water nodes" + (", the others the last level with data)" if len(depth) > 1 else ")"))
     U = np.where(water[None, None], np.nan_to_num(U, nan=0.0), 0.0)
     V = np.where(water[None, None], np.nan_to_num(V, nan=0.0), 0.0)
-    ep = (cf.parse_iso_time(epoch, "epoch") if isinstance(epoch, str) else np.datetime64(epoch, "ms")) \
-        if epoch is not None else tu[0]
-    t_s = (tu - ep).astype("timedelta64[ms]").astype(np.int64) / 1000.0
-    return GriddedCurrent(lon, lat, depth, t_s, U, V, water, frame=frame, epoch=ep, bottom_m=bottom,
-                          sources=[str(f) for f in files], report=report)
+    return water, bottom, U, V
