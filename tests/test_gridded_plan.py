@@ -121,8 +121,8 @@ def test_glider_simulator_flies_the_goto_list_in_the_same_field(route, capsys):
     name, fp, out = route
     spec, start, goal, when = ROUTES[name]
     rc = main(["run", str(out / "goto_l10.ma"), "--origin", f"{start[0]},{start[1]}", "--field", spec,
-               "--field-t0", repr(fp.plan.scenario.start_time_s / 86400.0), "--json"])
-    assert rc == 0
+               "--field-t0", repr(fp.plan.scenario.start_time_s / 86400.0), "--json", "--max-hours", "24"])
+    assert rc == 0  # the first day of the route, asked for: not a failed run
     s = json.loads(capsys.readouterr().out)
     assert "beached" not in s["end_reason"] and "outside" not in s["end_reason"], s["end_reason"]
     assert s["mission_hours"] > 5.0

@@ -225,12 +225,15 @@ def astar_tve(
     while verts[-1] != src:
         verts.append(int(parent[verts[-1]]))
     verts = np.array(verts[::-1])
-    t_s = g[verts]
+    xy, t_s, goal_end = _to_exact_goal(graph, cost, graph.xy(verts).astype(float), g[verts].copy(),
+                                       np.asarray(goal_xy, dtype=float), n_segments)
+    calls = field.calls - calls0
+    cost_calls = cost.cost_function_calls - cost_calls0
     return PlanResult(
         success=True,
-        message="ok",
-        xy_m=graph.xy(verts).astype(float),
-        t_s=t_s.copy(),
+        message="ok" if goal_end.get("goal_reached", True) else goal_end["goal_note"],
+        xy_m=xy,
+        t_s=t_s,
         leg_times_s=np.diff(t_s),
         vertices=verts,
         cost_function_calls=cost_calls,
@@ -246,8 +249,46 @@ def astar_tve(
             # start and goal are taken at their nearest vertices: how far they moved
             "start_snap": float(np.hypot(*(graph.xy(src) - np.asarray(start_xy, dtype=float)))),
             "goal_snap": float(np.hypot(*(graph.xy(dst) - np.asarray(goal_xy, dtype=float)))),
+            **goal_end,
         },
     )
+
+
+#: How many vertices before the last the path's final leg to the exact goal may start from.
+GOAL_TAIL = 4
+
+
+def _to_exact_goal(graph: GridGraph, cost, xy: np.ndarray, t_s: np.ndarray, goal: np.ndarray,
+                   n_segments: int) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The vertex path ended at the goal itself, not at its nearest vertex (up to 0.7 grid steps short,
+    that last leg's time left out): a straight last leg from the last vertex or one of the
+    :data:`GOAL_TAIL` before it -- the earliest arrival of those clear of obstacles and flyable (in a
+    strong current the goal may be reachable only from upstream). If none is, the path ends at the
+    nearest vertex, and ``goal_reached`` False says so with ``goal_miss_m``.
+
+    A leg of length L is flown in ``n_segments * ceil(L / longest edge)`` dives, as smoothing does."""
+    miss = float(np.hypot(*(xy[-1] - goal)))
+    if miss <= 1e-9 * graph.grid:
+        return xy, t_s, {}
+    max_edge = float(np.max(graph.offset_lengths))
+    best = None
+    for k in range(max(len(xy) - 1 - GOAL_TAIL, 0), len(xy)):  # the last leg from one of the last vertices
+        a = xy[k]
+        if graph.segment_blocked(a, goal):
+            continue
+        L = float(np.hypot(*(goal - a)))
+        dt = cost.leg(a[0], a[1], goal[0], goal[1], float(t_s[k]),
+                      n_segments * max(1, math.ceil(L / max_edge * (1 - 1e-12))))
+        if math.isfinite(dt) and (best is None or t_s[k] + dt < best[1]):
+            best = (k, float(t_s[k] + dt))
+    if best is None:
+        return xy, t_s, {"goal_reached": False, "goal_miss_m": miss,
+                         "goal_note": f"the last leg to the goal is not flyable (land, or a current the vehicle "
+                                      f"cannot beat): the path ends at the nearest feasible vertex, {miss:.0f} m "
+                                      "from the goal"}
+    k, t_goal = best
+    return (np.vstack([xy[:k + 1], goal[None]]), np.append(t_s[:k + 1], t_goal),
+            {"goal_reached": True, "goal_miss_m": 0.0})
 
 
 def _search_eager(graph, cost, src, dst, t_start, h_scale, kappa):

@@ -121,10 +121,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'':{w}}  {'simstack':>12}  {'paper':>12}")
     for name, ours, theirs in rows:
         print(f"{name:{w}}  {_fmt(ours):>12}  {_fmt(theirs):>12}")
-    for key, what in (("start_snap", "start"), ("goal_snap", "goal")):
-        snap = res.unsmoothed.extra.get(key, 0.0)
-        if snap > 1e-9 * sc.grid_m:
-            print(f"note: the {what} is not on a grid vertex; planned from the nearest vertex, {snap:.6g} away")
+    snap = res.unsmoothed.extra.get("start_snap", 0.0)
+    if snap > 1e-9 * sc.grid_m:
+        print(f"note: the start is not on a grid vertex; planned from the nearest vertex, {snap:.6g} away")
+    if not d["goal_reached"]:
+        print(f"note: {res.unsmoothed.message}")
     for f in files:
         print(f"wrote {f}")
     return 0
@@ -170,6 +171,8 @@ def _run_field(args: argparse.Namespace) -> int:
     print(f"from {start[0]:.4f},{start[1]:.4f} at {args.start_time} to {goal[0]:.4f},{goal[1]:.4f}: "
           f"{p['length_km']:.1f} km, {p['waypoints']} legs, {p['travel_time_s'] / 3600.0:.2f} h "
           f"({d['computing_time_s']:.3f} s, {d['current_model_calls']} current-model calls)")
+    if not d["goal_reached"]:
+        print(f"note: {fp.plan.unsmoothed.message}")
     for f in fp.files.values():
         print(f"wrote {f}")
     if "dr_list" in fp.files:

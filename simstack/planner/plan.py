@@ -103,6 +103,9 @@ class ScenarioPlan:
             "expanded_vertices": self.unsmoothed.n_expanded,
             "start_snap": self.unsmoothed.extra.get("start_snap", 0.0),
             "goal_snap": self.unsmoothed.extra.get("goal_snap", 0.0),
+            # the path ends at the goal itself unless its last leg is not flyable (then how far short)
+            "goal_reached": self.unsmoothed.extra.get("goal_reached", True),
+            "goal_miss_m": self.unsmoothed.extra.get("goal_miss_m", 0.0),
             "unsmoothed": one(self.unsmoothed),
             "smoothed": one(self.smoothed) if self.smoothed is not None else None,
             "paper": dict(sc.paper),
