@@ -139,12 +139,13 @@ def test_a_coordinate_declaring_gigabytes_is_refused_before_it_is_read(tmp_path,
 
 
 def test_plan_field_takes_the_scenarios_vertex_cap(tmp_path, capsys):
-    """--grid-km 0.01 over the Cape Hatteras file is 177 million vertices (4.3 GiB): refused, exit 2, with
+    """--grid-km 0.01 over the Cape Hatteras corridor is 176 million vertices (4.3 GiB): refused, exit 2, with
     the spacing that fits; that spacing is accepted, and the same cap refuses a scenario."""
     argv = ["plan", "--field", str(HATTERAS), "--start", "34.5,-75.1", "--goal", "35.3,-74.5",
             "--start-time", "2019-03-07T15:00:00Z", "--no-write", "--grid-km"]
-    err = _refused(capsys, argv + ["0.01"], "--grid-km 0.01", "hycom_glby0.08", "12490 x 14200 = 177358000 vertices",
-                   "<= 1e+06")
+    # the graph covers the corridor around start and goal (here most of the file, 123.9 x 142 km)
+    err = _refused(capsys, argv + ["0.01"], "--grid-km 0.01 over the corridor around start and goal in",
+                   "hycom_glby0.08", "12387 x 14200 = 175895400 vertices", "<= 1e+06")
     coarser = float(re.search(r"use --grid-km ([\d.]+) or coarser", err).group(1))
     for g in ("1e-300", "1e-320", "1e308"):  # the option's own range says it first (a scenario's below: the cap)
         _refused(capsys, argv + [g], "--grid-km", "expected a grid spacing >= 0.01 and <= 1000 km")

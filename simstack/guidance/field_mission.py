@@ -8,14 +8,15 @@ as a Slocum ``goto_list`` behaviour file) -- turning a plan into lists is this l
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field as dc_field
 from pathlib import Path
 
 from simstack.errors import UserError
 from simstack.geo import LocalFrame
 from simstack.guidance.lists import create_dr_list, goto_list_ma
-from simstack.planner.field_plan import field_scenario
-from simstack.planner.plan import ScenarioPlan, plan_scenario
+from simstack.ocean.factory import open_field_files
+from simstack.planner.field_plan import plan_in_corridor
+from simstack.planner.plan import ScenarioPlan
 
 __all__ = ["FieldPlan", "plan_on_field"]
 
@@ -30,6 +31,7 @@ class FieldPlan:
     start: tuple[float, float]
     goal: tuple[float, float]
     files: dict
+    corridor: dict = dc_field(default_factory=dict)  # the area the graph covered (planner.field_plan.plan_in_corridor)
 
     def to_dict(self) -> dict:
         d = self.plan.to_dict()
@@ -44,6 +46,7 @@ class FieldPlan:
         d["field"] = {"files": list(self.field.sources), "epoch": str(self.field.epoch) + "Z",
                       "start_time_s": self.plan.scenario.start_time_s}
         d["outputs"] = {k: str(v) for k, v in self.files.items()}
+        d["corridor"] = dict(self.corridor)
         return d
 
 
@@ -53,10 +56,10 @@ def plan_on_field(field_spec, start, goal, start_time, out_dir: str | Path | Non
     Raises ``simstack.planner.astar.NoPathError`` if the goal cannot be reached."""
     from simstack.planner.astar import NoPathError
 
-    sc, field = field_scenario(field_spec, start, goal, start_time, **kw)
     try:
-        res = plan_scenario(sc)
+        res, sc, field, where = plan_in_corridor(field_spec, start, goal, start_time, **kw)
     except NoPathError as e:
+        field = open_field_files(field_spec)
         if field.steady:
             raise
         end = field.datetime(field.time_span_s[1])
@@ -84,4 +87,4 @@ def plan_on_field(field_spec, start, goal, start_time, out_dir: str | Path | Non
             files["ma"].write_text(goto_list_ma(dr, sc.origin), encoding="utf-8")
         except OSError as e:
             raise UserError(f"cannot write into {out}: {e.strerror}") from None
-    return FieldPlan(res, sc.origin, field, tuple(start), tuple(goal), files)
+    return FieldPlan(res, sc.origin, field, tuple(start), tuple(goal), files, where)
