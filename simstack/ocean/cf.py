@@ -58,8 +58,8 @@ CALENDARS = ("", "standard", "gregorian", "proleptic_gregorian")
 #: observation does; a fill value (9.97e36) or garbled units does, and overflows the int64 milliseconds.
 MAX_TIME_OFFSET_S = 10_000 * 365.25 * 86400.0
 
-LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "lon_rho", "x")
-LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "lat_rho", "y")
+LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "glamu", "glamv", "nav_lon_u", "nav_lon_v", "lon_rho", "x")
+LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "gphiu", "gphiv", "nav_lat_u", "nav_lat_v", "lat_rho", "y")
 DEPTH_NAMES = ("depth", "deptht", "depthu", "depthv", "z", "lev", "level")
 TIME_NAMES = ("time", "time_counter", "ocean_time", "t")
 MASK_NAMES = ("mask", "tmask", "umask", "land_mask", "mask_rho")
@@ -164,7 +164,24 @@ def _pick(ds, names, standard: str, units_ok) -> str | None:
     return None
 
 
-def find_lon_lat(ds, where: str) -> tuple[str, str]:
+def _named_coordinates(ds, velocity: str | None) -> tuple[str | None, str | None]:
+    """(lon, lat) named in the velocity's CF ``coordinates`` attribute (a NEMO U file names its U points)."""
+    if velocity is None or velocity not in ds.variables:
+        return None, None
+    names = [n for n in attr(ds[velocity], "coordinates").split() if n in ds.variables]
+    lon = next((n for n in names if attr(ds[n], "standard_name") == "longitude" or n in LON_NAMES
+                or attr(ds[n], "units").lower() in ("degrees_east", "degree_east")), None)
+    lat = next((n for n in names if attr(ds[n], "standard_name") == "latitude" or n in LAT_NAMES
+                or attr(ds[n], "units").lower() in ("degrees_north", "degree_north")), None)
+    return lon, lat
+
+
+def find_lon_lat(ds, where: str, velocity: str | None = None) -> tuple[str, str]:
+    """(lon, lat) names: those the velocity's ``coordinates`` attribute names, else by standard_name,
+    units, then the usual names."""
+    named = _named_coordinates(ds, velocity)
+    if named[0] is not None and named[1] is not None:
+        return named[0], named[1]
     lon = _pick(ds, LON_NAMES, "longitude", lambda u: u in ("degrees_east", "degree_east", "degrees_e"))
     lat = _pick(ds, LAT_NAMES, "latitude", lambda u: u in ("degrees_north", "degree_north", "degrees_n"))
     if lon is None or lat is None:

@@ -36,8 +36,12 @@ What it handles (each choice is reported by ``describe()``):
 - a bathymetry variable (``h``, ``deptho``, ``sea_floor_depth_below_geoid``...)
   is the water depth where it has one.
 
+U and V on grids of their own (a staggered C-grid: NEMO's U and V files, each
+with its ``nav_lon``/``nav_lat`` or ``glamu``/``gphiu``-style coordinates) are read
+with V interpolated onto U's nodes (linear), before the vectors are turned.
+
 Not supported, with a clear error: ROMS native s-coordinates / C-grid, non-standard
-calendars, U and V on different (staggered) grids.
+calendars.
 
 Outside the grid, below the deepest level, outside the time span or on land
 ``velocity`` raises :class:`OutsideField` -- never a silent extrapolation.
@@ -375,7 +379,7 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
     for f in files:
         parts.extend(read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
     tu, U, V, pu, pv = _paired(parts, files, window)
-    ref = pu[0]
+    ref = pu[0]  # V is on its grid (staggered files: interpolated onto it)
     report = _report(parts, ref, pv[0], len(tu))
     U, V = _rotated(ref, pv[0], U, V, report)
     finite = _land(ref, U, V, land, report)
@@ -401,9 +405,16 @@ def _paired(parts: list[Part], files: list[Path], window):
     if not np.array_equal(tu, tv):
         raise CurrentsError(f"{ref.path}: U and V have different times ({len(tu)} vs {len(tv)})")
     for p in pu[1:] + pv:
-        if not (_same(p.lon, ref.lon) and _same(p.lat, ref.lat) and _same(p.depth, ref.depth)):
-            raise CurrentsError(f"{p.path}: its grid differs from {ref.path}'s (U and V on staggered grids, or "
-                                "files from different products, are not supported)")
+        if not _same(p.depth, ref.depth):
+            raise CurrentsError(f"{p.path}: its depth levels differ from {ref.path}'s (files from different "
+                                "products?)")
+        if not (_same(p.lon, ref.lon) and _same(p.lat, ref.lat)) and (p.kind == "u" or not _same(p.lon, pv[0].lon)
+                                                                      or not _same(p.lat, pv[0].lat)):
+            raise CurrentsError(f"{p.path}: its grid differs from {(ref if p.kind == 'u' else pv[0]).path}'s "
+                                "(files of one component from different grids or products)")
+    if not (_same(pv[0].lon, ref.lon) and _same(pv[0].lat, ref.lat)):  # staggered (C-grid): V onto U's nodes
+        V = _onto(pv[0].lon, pv[0].lat, V, ref.lon, ref.lat, ref.path, pv[0].path)
+        ref.staggered = f"V interpolated onto U's nodes (linear; V's grid in {pv[0].path.name})"
     if U.shape != V.shape:
         raise CurrentsError(f"{ref.path}: U {U.shape} and V {V.shape} differ in shape")
     if window is not None:
@@ -416,6 +427,25 @@ def _paired(parts: list[Part], files: list[Path], window):
     return tu, U, V, pu, pv
 
 
+def _onto(lon_a, lat_a, data, lon_b, lat_b, path_b, path_a) -> np.ndarray:
+    """``data`` (nt, nz, ny_a, nx_a) on grid a, linear on its triangulated nodes, at grid b's nodes; NaN
+    where a node around is NaN (land stays land) or outside grid a."""
+    from scipy.interpolate import LinearNDInterpolator
+
+    def nodes(lon, lat):
+        lon2, lat2 = (lon, lat) if lon.ndim == 2 else np.meshgrid(lon, lat)
+        return np.column_stack([lon2.ravel(), lat2.ravel()]), lon2.shape
+
+    pa, _ = nodes(lon_a, lat_a)
+    pb, shape_b = nodes(lon_b, lat_b)
+    span = [max(pa[:, k].min(), pb[:, k].min()) - min(pa[:, k].max(), pb[:, k].max()) for k in (0, 1)]
+    if max(span) >= 0.0:
+        raise CurrentsError(f"{path_a}: its grid does not overlap {path_b}'s (U and V of different areas?)")
+    nt, nz = data.shape[:2]
+    out = LinearNDInterpolator(pa, data.reshape(nt * nz, -1).T)(pb)  # NaN propagates from any corner
+    return np.moveaxis(out, -1, 0).reshape(nt, nz, *shape_b)
+
+
 def _report(parts: list[Part], ref: Part, vref: Part, nt: int) -> dict:
     """The describe() lines on what was read: decoding notes, variables, time, depth."""
     notes = list(dict.fromkeys(n for p in parts for n in p.notes))
@@ -426,6 +456,7 @@ def _report(parts: list[Part], ref: Part, vref: Part, nt: int) -> dict:
         "v": {"variable": vref.choice.name, "how": vref.choice.how, "units": vref.units},
         "time": ref.time_how + ("" if nt > 1 else "; one time: held steady"),
         "depth": f"{ref.depth_name!r}, positive down" if ref.depth_name else "none (surface field, any depth)",
+        **({"staggered": ref.staggered} if ref.staggered else {}),
     }
 
 

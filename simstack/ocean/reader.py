@@ -55,6 +55,7 @@ class Part:
     notes: tuple[str, ...] = ()  # what the decoders warned about (xarray, numpy), for describe()
     rotation_how: str = ""
     bathymetry: tuple[np.ndarray, str] | None = None  # (water depth (ny, nx) m, how) from a bathymetry variable
+    staggered: str = ""  # how V was put on this (U) part's grid, if it had its own
 
 
 def _open_kwargs(opener) -> dict:
@@ -163,7 +164,7 @@ def _read_checked(path: Path, bbox, time_window, used_bytes: int) -> list[Part]:
                                 "eastward/northward_sea_water_velocity, or uo/vo, water_u/water_v, u/v, U/V)")
         if bbox is None and time_window is None:
             validate.check_declared_velocity(ds, [c.name for c in (cu, cv) if c is not None], used_bytes, where)
-        ds, grid = _grid(ds, bbox, where)
+        ds, grid = _grid(ds, bbox, where, (cu or cv).name)
         comps = [_component(ds, kind, ch, grid, time_window, where) for kind, ch in (("u", cu), ("v", cv))
                  if ch is not None]
         _check_size(comps, grid.lon, grid.lat, grid.lon_name, grid.lat_name, used_bytes, where)
@@ -195,9 +196,9 @@ class _Grid:
     ydim: str
 
 
-def _grid(ds, bbox, where: str):
+def _grid(ds, bbox, where: str, velocity: str):
     """(the dataset cut to ``bbox``, its :class:`_Grid`), the coordinates checked."""
-    lon_name, lat_name = cf.find_lon_lat(ds, where)
+    lon_name, lat_name = cf.find_lon_lat(ds, where, velocity)
     validate.check_declared(ds, [lon_name, lat_name], where)
     lon = np.asarray(ds[lon_name].values, dtype=float)
     lat = np.asarray(ds[lat_name].values, dtype=float)
