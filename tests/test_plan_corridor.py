@@ -45,3 +45,30 @@ def test_a_corridor_too_narrow_grows(monkeypatch):
     fp = plan_on_field(str(CMEMS), START, GOAL, WHEN, out_dir=None, grid_km=4.0, smooth=False)
     assert fp.corridor["tries"] > 1 and fp.corridor["margin_m"] > 4000.0
     assert fp.plan.unsmoothed.travel_time_s == pytest.approx(wide.plan.unsmoothed.travel_time_s, rel=1e-9)
+
+
+def test_an_edge_that_clips_a_land_cells_corner_is_blocked():
+    """A leg passing 35 m inside the corner of a land cell of the CMEMS extract (its nearest-node cell):
+    sampling every 500 m missed it and the Long Island path crossed land twice; each cell the leg
+    crosses is tested now. The truth: the same leg sampled every metre."""
+    import numpy as np
+
+    from simstack.ocean import open_currents
+    from simstack.planner.graph import GridGraph
+    from simstack.planner.scenario import land_obstacles
+
+    g = open_currents(CMEMS)
+    w = g.water
+    jj, ii = np.nonzero(~w[:-1, :-1] & w[1:, :-1] & w[:-1, 1:] & w[1:, 1:])  # land with water N, E, NE
+    j, i = jj[len(jj) // 2], ii[len(ii) // 2]
+    cx, cy = 0.5 * (g.x_m[i] + g.x_m[i + 1]), 0.5 * (g.y_m[j] + g.y_m[j + 1])  # the land cell's NE corner
+    a, b = np.array([cx - 1000.0, cy + 965.0]), np.array([cx + 3965.0, cy - 4000.0])  # x + y = cx + cy - 35 m
+    f = np.linspace(0.0, 1.0, 4001)
+    fine = g.is_water(a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
+    assert fine[0] and fine[-1] and not fine.all()  # on land for a few metres only
+    f = np.linspace(0.0, 1.0, 13)  # every ~590 m: all in water
+    assert g.is_water(a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f).all()
+    x0, x1, y0, y1 = g.bounds_xy_m
+    graph = GridGraph((x0, x1), (y0, y1), 20_000.0, sectors=1, obstacles=land_obstacles(g))
+    assert graph.segment_blocked(a, b)
+    assert not graph.segment_blocked(a + 50.0, b + 50.0)  # 100 m further out: x + y = cx + cy + 65 m

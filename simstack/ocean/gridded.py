@@ -242,6 +242,11 @@ class GriddedCurrent(CurrentField):
                 bad |= ~(self.bottom_m[j, i] >= min_water_depth_m)
         return bad
 
+    def cell_lines_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) midlines between the nodes (m, in the frame): the sides of the cells over which
+        :meth:`is_water` / :meth:`not_navigable` (nearest node) are constant."""
+        return 0.5 * (self.x_m[:-1] + self.x_m[1:]), 0.5 * (self.y_m[:-1] + self.y_m[1:])
+
     @property
     def node_spacing_m(self) -> float:
         """The smallest node spacing in x or y (m): the resolution land is sampled at."""

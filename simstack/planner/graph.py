@@ -62,6 +62,10 @@ class Obstacles:
     #: at every vertex and along every edge at ``blocked_step`` (m) at most.
     blocked_at: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     blocked_step: float = math.inf
+    #: (x, y) sorted lines (m) between which ``blocked_at`` is constant (a current file's nearest-node
+    #: cells: the midlines between its nodes). Given, an edge is tested once inside every cell it
+    #: crosses -- exactly, where sampling at ``blocked_step`` misses a corner it clips.
+    cell_lines: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         polys = []
@@ -147,6 +151,36 @@ def vertices_within_cap(nx: int, ny: int) -> bool:
 def vertex_count_text(nx: int, ny: int) -> str:
     """'nx x ny = n' for a message, short for an absurd count."""
     return f"{nx} x {ny} = {nx * ny}" if nx * ny < 10**12 else f"about 10^{len(str(nx * ny)) - 1}"
+
+
+def _crossings(lines: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n, k) parameters t in (0, 1) where segments a -> b (one coordinate) cross ``lines``; 1.0 pads."""
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    i0, i1 = np.searchsorted(lines, lo, "right"), np.searchsorted(lines, hi, "left")
+    k = int(np.max(i1 - i0, initial=0))
+    if k == 0:
+        return np.ones((len(a), 0))
+    idx = i0[:, None] + np.arange(k)[None, :]
+    ok = idx < i1[:, None]
+    d = np.where(b == a, 1.0, b - a)
+    t = (lines[np.minimum(idx, len(lines) - 1)] - a[:, None]) / d[:, None]
+    return np.where(ok, t, 1.0)
+
+
+def _cell_hits(blocked_at, cell_lines, ax, ay, bx, by, chunk: int = 20000) -> np.ndarray:
+    """True where a segment passes through a blocked cell: ``blocked_at`` at both ends and between every
+    two successive crossings of the cell lines (a point inside each cell crossed)."""
+    hit = np.zeros(len(ax), dtype=bool)
+    for s in range(0, len(ax), chunk):
+        sl = slice(s, s + chunk)
+        t = np.concatenate([np.zeros((len(ax[sl]), 1)), _crossings(cell_lines[0], ax[sl], bx[sl]),
+                            _crossings(cell_lines[1], ay[sl], by[sl]), np.ones((len(ax[sl]), 1))], axis=1)
+        t.sort(axis=1)
+        f = np.concatenate([t[:, :1], 0.5 * (t[:, :-1] + t[:, 1:]), t[:, -1:]], axis=1)
+        px = ax[sl, None] + (bx - ax)[sl, None] * f
+        py = ay[sl, None] + (by - ay)[sl, None] * f
+        hit[sl] = np.asarray(blocked_at(px, py), dtype=bool).any(axis=1)
+    return hit
 
 
 class GridGraph:
@@ -292,10 +326,13 @@ class GridGraph:
         return m[ci, cj].any(axis=1)
 
     def _predicate_hits(self, ax, ay, bx, by) -> np.ndarray:
-        """Sample each segment at most every ``blocked_step`` (and a quarter grid step); hit if any sample is blocked."""
+        """Sample each segment at most every ``blocked_step`` (and a quarter grid step) -- or, with
+        ``cell_lines``, once inside every cell it crosses; hit if any sample is blocked."""
         L = np.hypot(bx - ax, by - ay)
         if not len(L):
             return np.zeros(0, dtype=bool)
+        if self.obstacles.cell_lines is not None:
+            return _cell_hits(self.obstacles.blocked_at, self.obstacles.cell_lines, ax, ay, bx, by)
         step = min(self.obstacles.blocked_step, 0.25 * self.grid)
         n = int(np.ceil(np.max(L) / step)) + 1
         f = np.linspace(0.0, 1.0, n + 1)

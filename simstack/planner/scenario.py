@@ -99,10 +99,12 @@ class Scenario:
 
 def land_obstacles(field, min_water_depth_m: float = 0.0, polygons=()) -> Obstacles:
     """Obstacles of a gridded field: land / no data (and water shallower than ``min_water_depth_m``),
-    sampled at an eighth of the field's node spacing along every edge."""
+    tested inside every one of the field's cells an edge crosses (``cell_lines_m``), else sampled at an
+    eighth of the field's node spacing along every edge."""
+    lines = getattr(field, "cell_lines_m", None)
     return Obstacles(polygons=list(polygons),
                      blocked_at=lambda x, y: field.not_navigable(x, y, min_water_depth_m),
-                     blocked_step=field.node_spacing_m / 8.0)
+                     blocked_step=field.node_spacing_m / 8.0, cell_lines=lines() if callable(lines) else None)
 
 
 def make_current(spec: dict, frame: LocalFrame | None = None) -> CurrentField:
