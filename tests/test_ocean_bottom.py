@@ -97,3 +97,30 @@ def test_a_bathymetry_variable_is_the_water_depth(tmp_path):
     r = open_currents(rect_path)
     np.testing.assert_array_equal(r.bottom_m, np.where(r.water, h, np.nan))
     assert r.water_depth_m(*r.frame.to_xy(r.lat_deg[5], r.lon_deg[4])) == pytest.approx(h[5, 4])
+
+
+def test_the_resampling_is_scipys_linear_interpolation(tmp_path):
+    """The regular grid's values are those of scipy's LinearNDInterpolator on the same triangulation
+    (the reader locates the nodes itself: scipy's transforms took seconds on float32 HYCOM axes)."""
+    from scipy.interpolate import LinearNDInterpolator
+    from scipy.spatial import Delaunay
+
+    from simstack.ocean.gridded import _resample_curvilinear
+
+    path, lon2, lat2 = _sheared(tmp_path)
+    ds = xr.open_dataset(path, decode_times=False)
+    b = (slice(None), slice(0, 8), slice(8, 22), slice(2, 16))  # a 14 x 14 block: scipy's side is slow
+    u, v = ds["water_u"].values[b].astype(float), ds["water_v"].values[b].astype(float)
+    lon2, lat2 = lon2[b[2:]], lat2[b[2:]]
+    valid = np.isfinite(u[0]) & np.isfinite(v[0])
+    lon1, lat1, uu, vv, valid1, _ = _resample_curvilinear(lon2, lat2, u, v, valid)
+    tri = Delaunay(np.column_stack([lon2.ravel(), lat2.ravel()]))
+    Lo, La = np.meshgrid(lon1, lat1)
+    ref = LinearNDInterpolator(tri, np.nan_to_num(u).reshape(8, -1).T)(Lo, La)
+    ref = np.moveaxis(ref, -1, 0)[None]
+    ok = valid1[None] & np.isfinite(ref)
+    # the same nodes, but for some on the grid's outer edge (the hull) that scipy's tolerance leaves out
+    assert ok.sum() > 500 and not (ok & ~np.isfinite(uu)).any()
+    _t, _k, jx, ix = np.nonzero(np.isfinite(uu) & ~ok)
+    assert np.all((jx == 0) | (jx == len(lat1) - 1) | (ix == 0) | (ix == len(lon1) - 1))
+    np.testing.assert_allclose(uu[ok], ref[ok], rtol=0, atol=1e-12)
