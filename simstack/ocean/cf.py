@@ -54,6 +54,10 @@ TIME_UNITS_S = {"second": 1.0, "seconds": 1.0, "sec": 1.0, "secs": 1.0, "s": 1.0
                 "hour": 3600.0, "hours": 3600.0, "hr": 3600.0, "hrs": 3600.0, "h": 3600.0,
                 "day": 86400.0, "days": 86400.0, "d": 86400.0}
 CALENDARS = ("", "standard", "gregorian", "proleptic_gregorian")
+#: The other CF calendars: a model's time axis in one of them is read as the elapsed time from its
+#: reference date (what "<unit> since <date>" counts in every calendar); the dates it labels may
+#: differ from the real ones by the leap days one calendar has and the other does not.
+MODEL_CALENDARS = ("noleap", "365_day", "all_leap", "366_day", "360_day", "julian")
 #: Farthest a time may lie from its units' reference date (10,000 years in s): no forecast or
 #: observation does; a fill value (9.97e36) or garbled units does, and overflows the int64 milliseconds.
 MAX_TIME_OFFSET_S = 10_000 * 365.25 * 86400.0
@@ -264,9 +268,9 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
     variable's ``time_origin`` attribute (HYCOM writes one)."""
     units = attr(var, "units")
     cal = attr(var, "calendar").lower()
-    if cal not in CALENDARS:
-        raise CurrentsError(f"{where}: time {var.name!r} has calendar {cal!r}; only the standard/gregorian "
-                            "calendar is supported")
+    if cal not in CALENDARS + MODEL_CALENDARS:
+        raise CurrentsError(f"{where}: time {var.name!r} has calendar {cal!r}; expected one of the CF calendars "
+                            f"({', '.join(c for c in CALENDARS + MODEL_CALENDARS if c)})")
     m = _SINCE.match(units)
     if not m or m.group(1).lower() not in TIME_UNITS_S:
         raise CurrentsError(f"{where}: time {var.name!r} has units {units!r} (expected '<seconds|hours|days> "
@@ -290,6 +294,9 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
                             f"reference date (first {vals[far[0]]:.6g} {m.group(1)} at index {far[0]}; "
                             f"units {units!r})")
     ms = np.rint(vals * scale * 1000.0).astype(np.int64)
+    if cal in MODEL_CALENDARS:
+        how += (f"; calendar {cal!r}: the elapsed time from {m.group(2).strip()} (its dates may differ from the "
+                "file's own by its leap days)")
     return ref + ms.astype("timedelta64[ms]"), how
 
 

@@ -40,8 +40,9 @@ U and V on grids of their own (a staggered C-grid: NEMO's U and V files, each
 with its ``nav_lon``/``nav_lat`` or ``glamu``/``gphiu``-style coordinates) are read
 with V interpolated onto U's nodes (linear), before the vectors are turned.
 
-Not supported, with a clear error: ROMS native s-coordinates / C-grid, non-standard
-calendars.
+Not supported, with a clear error: ROMS native s-coordinates / C-grid, calendars
+outside CF's (a model calendar such as ``noleap`` or ``360_day`` is read as the elapsed
+time from its reference date).
 
 Outside the grid, below the deepest level, outside the time span or on land
 ``velocity`` raises :class:`OutsideField` -- never a silent extrapolation.
