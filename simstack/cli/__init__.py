@@ -12,8 +12,11 @@ Exit codes: 0 success, 1 the job ran but failed (e.g. no path to the goal),
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import re
 import sys
+import warnings
 from typing import NoReturn
 
 #: Modules that contribute subcommands, in the order ``--help`` lists them.
@@ -119,8 +122,44 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def _notes_as_lines(command: str):
+    """A :class:`~simstack.errors.UserNote` raised by the library as one ``warning:`` line on stderr
+    (not Python's file:line and source line); other warnings as Python shows them."""
+    from simstack.errors import UserNote
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UserNote):
+            print(f"simstack {command}: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+    try:
+        yield
+    finally:
+        warnings.showwarning = shown
+
+
+_NEGATIVE_PAIR = re.compile(r"^-\s*[\d.].*[,\s]")
+
+
+def negative_values_attached(argv: list[str]) -> list[str]:
+    """``--start -38.5,30.0`` as ``--start=-38.5,30.0``: argparse reads a value that starts with '-'
+    and is not a plain number as an option, so a southern/western LAT,LON could not be typed."""
+    out: list[str] = []
+    for a in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_PAIR.match(a):
+            out[-1] = f"{out[-1]}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = negative_values_attached(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(argv[0] if argv else "")
     try:
         args = parser.parse_args(argv)
@@ -132,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
 
     resolve_args(args)  # missions/... from any folder: the repository's own copy
     try:
-        rc = int(args.func(args) or 0)
+        with _notes_as_lines(args.command):
+            rc = int(args.func(args) or 0)
         sys.stdout.flush()  # a reader that left shows here, not in the interpreter's exit
         return rc
     except BrokenPipeError:  # `simstack run ... | head -2`: the reader left; nothing more to say

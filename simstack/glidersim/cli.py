@@ -315,7 +315,8 @@ def _fly_run(args: argparse.Namespace, mission: Any, hints: dict[str, Any], vehi
 
 def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilot_log: Any,
                 observers: list[Any], battery: Any) -> int:
-    """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run."""
+    """Print the run's summary (text or ``--json``); exit status 1 if a log was lost mid-run, or the run
+    failed (:func:`summary.run_failure`: off the field, beached, the time limit; said on stderr too)."""
     from simstack.glidersim import summary as pilot
     from simstack.logtargets import log_failures
     s = res.summary()
@@ -324,7 +325,10 @@ def _report_run(args: argparse.Namespace, mission: Any, env: Any, res: Any, pilo
     ps = pilot.pilot_summary(pilot_log, env, goal=goal, files=pilot.observer_files(observers), battery=battery)
     s["log_failures"] = log_failures(observers, s)  # a log lost mid-run fails the run (exit 1)
     s["engine"], s["engine_why"] = res.meta.get("engine"), res.meta.get("engine_why")
-    rc = 1 if s["log_failures"] else 0
+    s["failed"] = pilot.run_failure(s, res.events, time_limit_chosen=args.max_hours is not None)
+    rc = 1 if s["log_failures"] or s["failed"] else 0
+    if s["failed"]:
+        print(f"simstack run: failed: {s['failed']}", file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps({**s, **ps.as_dict()}, default=_json_default))
         return rc
@@ -400,7 +404,7 @@ def register(sub) -> None:
     p.add_argument("--field-t0", type=arg(FIELD_T0_DAYS), default=None, metavar="DAYS",
                    help="field time at mission start in days (default: the list's start_time_s, else 0)")
     p.add_argument("--origin", default=None, metavar="LAT,LON",
-                   help="start position and LMC origin, decimal degrees (default: a list's origin, else the "
+                   help="start position and LMC origin, decimal degrees or DD MM.mmm as for plan --start (default: a list's origin, else the "
                         "mission's s_ini_lat/s_ini_lon, else the first waypoint of the mission's first goto_list, else 36.0,-70.0)")
     p.add_argument("--water-depth", type=arg(WATER_DEPTH_M), default=None, metavar="M",
                    help="water depth (m; default the mission's s_water_depth_avg (+- s_water_depth_delta), else 1000)")

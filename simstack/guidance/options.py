@@ -22,11 +22,9 @@ _PAPER_BASE = {"paper_3d_jet": PAPER_TABLE11, "dimensional_jet": PAPER_TABLE11, 
 def parse_origin(text: str | None) -> LocalFrame | None:
     if text is None:
         return None
-    try:
-        lat, lon = (float(p) for p in text.split(","))
-        return LocalFrame(lat, lon)
-    except ValueError as e:
-        raise UserError(f"--origin must be LAT,LON in decimal degrees (e.g. 36.0,-70.0): {e}") from None
+    from simstack.geo import parse_latlon
+
+    return LocalFrame(*parse_latlon(text, "--origin", example="36.0,-70.0"))
 
 
 def _scenario(args):

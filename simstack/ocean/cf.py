@@ -24,13 +24,22 @@ from simstack.errors import UserError
 
 #: standard_names of the eastward / northward component, best first.
 U_STANDARD_NAMES = ("eastward_sea_water_velocity", "surface_eastward_sea_water_velocity",
-                    "eastward_sea_water_velocity_assuming_no_tide", "sea_water_x_velocity")
+                    "eastward_sea_water_velocity_assuming_no_tide", "sea_water_x_velocity", "x_sea_water_velocity",
+                    "surface_sea_water_x_velocity", "grid_eastward_sea_water_velocity",
+                    "surface_geostrophic_eastward_sea_water_velocity", "eastward_eulerian_current_velocity")
 V_STANDARD_NAMES = ("northward_sea_water_velocity", "surface_northward_sea_water_velocity",
-                    "northward_sea_water_velocity_assuming_no_tide", "sea_water_y_velocity")
-#: Usual variable names, in order (CMEMS, HYCOM, HF radar / generic, NEMO-ish).
-UV_NAMES = (("uo", "vo"), ("water_u", "water_v"), ("u", "v"), ("U", "V"), ("vozocrtx", "vomecrty"))
+                    "northward_sea_water_velocity_assuming_no_tide", "sea_water_y_velocity", "y_sea_water_velocity",
+                    "surface_sea_water_y_velocity", "grid_northward_sea_water_velocity",
+                    "surface_geostrophic_northward_sea_water_velocity", "northward_eulerian_current_velocity")
+#: Usual variable names, in order (CMEMS, HYCOM, HF radar / OSCAR / generic, NEMO, and the rest).
+UV_NAMES = (("uo", "vo"), ("water_u", "water_v"), ("u", "v"), ("U", "V"), ("vozocrtx", "vomecrty"),
+            # GlobCurrent, RTOFS, NEMO surface, CMEMS altimetry (geostrophic)
+            ("eastward_eulerian_current_velocity", "northward_eulerian_current_velocity"),
+            ("u_velocity", "v_velocity"), ("uos", "vos"), ("ugos", "vgos"))
 #: standard_names that mean "relative to the grid's axes", turned by the grid angle.
-GRID_RELATIVE = ("sea_water_x_velocity", "sea_water_y_velocity")
+GRID_RELATIVE = ("sea_water_x_velocity", "sea_water_y_velocity", "x_sea_water_velocity", "y_sea_water_velocity",
+                 "surface_sea_water_x_velocity", "surface_sea_water_y_velocity", "grid_eastward_sea_water_velocity",
+                 "grid_northward_sea_water_velocity")
 
 #: Units of speed we convert, to m/s.
 SPEED_UNITS = {
@@ -45,17 +54,24 @@ TIME_UNITS_S = {"second": 1.0, "seconds": 1.0, "sec": 1.0, "secs": 1.0, "s": 1.0
                 "hour": 3600.0, "hours": 3600.0, "hr": 3600.0, "hrs": 3600.0, "h": 3600.0,
                 "day": 86400.0, "days": 86400.0, "d": 86400.0}
 CALENDARS = ("", "standard", "gregorian", "proleptic_gregorian")
+#: The other CF calendars: a model's time axis in one of them is read as the elapsed time from its
+#: reference date (what "<unit> since <date>" counts in every calendar); the dates it labels may
+#: differ from the real ones by the leap days one calendar has and the other does not.
+MODEL_CALENDARS = ("noleap", "365_day", "all_leap", "366_day", "360_day", "julian")
 #: Farthest a time may lie from its units' reference date (10,000 years in s): no forecast or
 #: observation does; a fill value (9.97e36) or garbled units does, and overflows the int64 milliseconds.
 MAX_TIME_OFFSET_S = 10_000 * 365.25 * 86400.0
 
-LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "lon_rho", "x")
-LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "lat_rho", "y")
+LON_NAMES = ("lon", "longitude", "nav_lon", "glamt", "glamu", "glamv", "nav_lon_u", "nav_lon_v", "lon_rho", "x")
+LAT_NAMES = ("lat", "latitude", "nav_lat", "gphit", "gphiu", "gphiv", "nav_lat_u", "nav_lat_v", "lat_rho", "y")
 DEPTH_NAMES = ("depth", "deptht", "depthu", "depthv", "z", "lev", "level")
 TIME_NAMES = ("time", "time_counter", "ocean_time", "t")
 MASK_NAMES = ("mask", "tmask", "umask", "land_mask", "mask_rho")
 MASK_STANDARD_NAMES = {"sea_binary_mask": True, "land_binary_mask": False}  # value True where 1 means water?
 ANGLE_NAMES = ("angle", "grid_angle", "rotation")
+BATHYMETRY_STANDARD_NAMES = ("sea_floor_depth_below_geoid", "sea_floor_depth_below_sea_surface",
+                             "sea_floor_depth_below_mean_sea_level", "sea_floor_depth")
+BATHYMETRY_NAMES = ("h", "deptho", "bathymetry", "bathy", "depth_bottom", "model_depth")
 
 ROMS_MARKERS = ("s_rho", "s_w", "xi_u", "eta_u", "xi_rho", "eta_rho")
 
@@ -75,6 +91,26 @@ class Choice:
 
     name: str
     how: str
+
+
+def velocity_units(var) -> str:
+    """A velocity's units: CF ``units``, else the ``Unit`` / ``unit`` some products (GlobCurrent) write."""
+    for key in ("units", "Unit", "unit", "UNITS"):
+        u = attr(var, key)
+        if u:
+            return u
+    return ""
+
+
+def find_bathymetry(ds, ydim: str, xdim: str) -> str | None:
+    """A water-depth variable on the (y, x) grid: by standard_name, then the usual names."""
+    for n, var in ds.variables.items():
+        if attr(var, "standard_name") in BATHYMETRY_STANDARD_NAMES and set(var.dims) >= {ydim, xdim}:
+            return n
+    for n in BATHYMETRY_NAMES:
+        if n in ds.variables and set(ds[n].dims) >= {ydim, xdim} and ds[n].ndim <= 3:
+            return n
+    return None
 
 
 def speed_factor(units: str, where: str) -> float:
@@ -132,7 +168,24 @@ def _pick(ds, names, standard: str, units_ok) -> str | None:
     return None
 
 
-def find_lon_lat(ds, where: str) -> tuple[str, str]:
+def _named_coordinates(ds, velocity: str | None) -> tuple[str | None, str | None]:
+    """(lon, lat) named in the velocity's CF ``coordinates`` attribute (a NEMO U file names its U points)."""
+    if velocity is None or velocity not in ds.variables:
+        return None, None
+    names = [n for n in attr(ds[velocity], "coordinates").split() if n in ds.variables]
+    lon = next((n for n in names if attr(ds[n], "standard_name") == "longitude" or n in LON_NAMES
+                or attr(ds[n], "units").lower() in ("degrees_east", "degree_east")), None)
+    lat = next((n for n in names if attr(ds[n], "standard_name") == "latitude" or n in LAT_NAMES
+                or attr(ds[n], "units").lower() in ("degrees_north", "degree_north")), None)
+    return lon, lat
+
+
+def find_lon_lat(ds, where: str, velocity: str | None = None) -> tuple[str, str]:
+    """(lon, lat) names: those the velocity's ``coordinates`` attribute names, else by standard_name,
+    units, then the usual names."""
+    named = _named_coordinates(ds, velocity)
+    if named[0] is not None and named[1] is not None:
+        return named[0], named[1]
     lon = _pick(ds, LON_NAMES, "longitude", lambda u: u in ("degrees_east", "degree_east", "degrees_e"))
     lat = _pick(ds, LAT_NAMES, "latitude", lambda u: u in ("degrees_north", "degree_north", "degrees_n"))
     if lon is None or lat is None:
@@ -215,9 +268,9 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
     variable's ``time_origin`` attribute (HYCOM writes one)."""
     units = attr(var, "units")
     cal = attr(var, "calendar").lower()
-    if cal not in CALENDARS:
-        raise CurrentsError(f"{where}: time {var.name!r} has calendar {cal!r}; only the standard/gregorian "
-                            "calendar is supported")
+    if cal not in CALENDARS + MODEL_CALENDARS:
+        raise CurrentsError(f"{where}: time {var.name!r} has calendar {cal!r}; expected one of the CF calendars "
+                            f"({', '.join(c for c in CALENDARS + MODEL_CALENDARS if c)})")
     m = _SINCE.match(units)
     if not m or m.group(1).lower() not in TIME_UNITS_S:
         raise CurrentsError(f"{where}: time {var.name!r} has units {units!r} (expected '<seconds|hours|days> "
@@ -241,6 +294,9 @@ def decode_time(var, where: str) -> tuple[np.ndarray, str]:
                             f"reference date (first {vals[far[0]]:.6g} {m.group(1)} at index {far[0]}; "
                             f"units {units!r})")
     ms = np.rint(vals * scale * 1000.0).astype(np.int64)
+    if cal in MODEL_CALENDARS:
+        how += (f"; calendar {cal!r}: the elapsed time from {m.group(2).strip()} (its dates may differ from the "
+                "file's own by its leap days)")
     return ref + ms.astype("timedelta64[ms]"), how
 
 

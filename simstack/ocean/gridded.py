@@ -28,11 +28,21 @@ What it handles (each choice is reported by ``describe()``):
   cannot break the file; a single time is a steady field;
 - rectilinear lat/lon, or curvilinear 2-D (NEMO ``nav_lon``/``nav_lat``), which
   is resampled once onto a regular lat/lon grid at its own resolution (linear
-  on the triangulated nodes); vectors relative to a rotated grid (``angle``)
-  are turned east/north first.
+  on the triangulated nodes; a level is kept only where the nodes around have
+  data, so the seabed stays where it is); grid-relative vectors (CF
+  ``sea_water_x_velocity`` and kin) are turned east/north first, by the grid's
+  angle from an ``angle`` variable, its ``grid_mapping`` or its 2-D lon/lat
+  (:mod:`simstack.ocean.rotation`);
+- a bathymetry variable (``h``, ``deptho``, ``sea_floor_depth_below_geoid``...)
+  is the water depth where it has one.
 
-Not supported, with a clear error: ROMS native s-coordinates / C-grid, non-standard
-calendars, U and V on different (staggered) grids.
+U and V on grids of their own (a staggered C-grid: NEMO's U and V files, each
+with its ``nav_lon``/``nav_lat`` or ``glamu``/``gphiu``-style coordinates) are read
+with V interpolated onto U's nodes (linear), before the vectors are turned.
+
+Not supported, with a clear error: ROMS native s-coordinates / C-grid, calendars
+outside CF's (a model calendar such as ``noleap`` or ``360_day`` is read as the elapsed
+time from its reference date).
 
 Outside the grid, below the deepest level, outside the time span or on land
 ``velocity`` raises :class:`OutsideField` -- never a silent extrapolation.
@@ -53,6 +63,7 @@ from simstack.ocean.base import CurrentField, EnvironmentLimit
 from simstack.ocean.cf import CurrentsError
 from simstack.ocean.grid_kernel import STATUS_TEXT, grid_bottom, grid_uv_many, pack
 from simstack.ocean.reader import Part, read_file
+from simstack.ocean.rotation import to_east_north
 
 __all__ = ["GriddedCurrent", "open_currents", "OutsideField", "CurrentsError", "expand_paths"]
 
@@ -232,6 +243,11 @@ class GriddedCurrent(CurrentField):
                 bad |= ~(self.bottom_m[j, i] >= min_water_depth_m)
         return bad
 
+    def cell_lines_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) midlines between the nodes (m, in the frame): the sides of the cells over which
+        :meth:`is_water` / :meth:`not_navigable` (nearest node) are constant."""
+        return 0.5 * (self.x_m[:-1] + self.x_m[1:]), 0.5 * (self.y_m[:-1] + self.y_m[1:])
+
     @property
     def node_spacing_m(self) -> float:
         """The smallest node spacing in x or y (m): the resolution land is sampled at."""
@@ -316,25 +332,73 @@ def _stack(parts: list[Part], kind: str) -> tuple[np.ndarray, np.ndarray, list[P
     return times, data, ps
 
 
-def _resample_curvilinear(lon2, lat2, u, v, water):
-    """A 2-D lon/lat grid onto a regular lat/lon grid at its median spacing (linear on a triangulation)."""
-    from scipy.interpolate import LinearNDInterpolator
+def _grid_barycentric(points: np.ndarray, simplices: np.ndarray, lon1: np.ndarray, lat1: np.ndarray):
+    """(flat node index, (n, 3) triangle corners, (n, 3) weights) of every node of the grid lon1 x lat1
+    (ascending axes) inside a triangle -- each triangle's bounding box of nodes tested, all at once.
+
+    Why not scipy's ``find_simplex``: its barycentric transforms took 7 s for the 6 000 triangles of a
+    51 x 64 HYCOM grid (float32 axes make slivers), on every read of a curvilinear file."""
+    P = points[simplices]  # (m, 3, 2)
+    dx, dy = float(np.min(np.diff(lon1))), float(np.min(np.diff(lat1)))
+    ex, ey = 1e-9 * dx, 1e-9 * dy
+    i0 = np.searchsorted(lon1, P[..., 0].min(axis=1) - ex, "left")
+    i1 = np.searchsorted(lon1, P[..., 0].max(axis=1) + ex, "right") - 1
+    j0 = np.searchsorted(lat1, P[..., 1].min(axis=1) - ey, "left")
+    j1 = np.searchsorted(lat1, P[..., 1].max(axis=1) + ey, "right") - 1
+    ni, nj = np.maximum(i1 - i0 + 1, 0), np.maximum(j1 - j0 + 1, 0)
+    cnt = ni * nj
+    t = np.repeat(np.arange(len(P)), cnt)
+    k = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    ii, jj = i0[t] + k % ni[t], j0[t] + k // ni[t]
+    px, py = lon1[ii], lat1[jj]
+    (ax, ay), (bx, by), (cx, cy) = (P[t, q].T for q in range(3))
+    det = (by - cy) * (ax - cx) + (cx - bx) * (ay - cy)
+    ok = np.abs(det) > 1e-12 * abs(dx * dy)  # slivers of no area hold no node of their own
+    d = np.where(ok, det, 1.0)
+    w0 = ((by - cy) * (px - cx) + (cx - bx) * (py - cy)) / d
+    w1 = ((cy - ay) * (px - cx) + (ax - cx) * (py - cy)) / d
+    w = np.stack([w0, w1, 1.0 - w0 - w1], axis=1)
+    ok &= (w >= -1e-9).all(axis=1)
+    flat = jj * len(lon1) + ii
+    nodes, first = np.unique(flat[ok], return_index=True)  # a node on a shared side: one triangle's
+    sel = np.flatnonzero(ok)[first]
+    return nodes, simplices[t[sel]], np.clip(w[sel], 0.0, 1.0)
+
+
+def _weighted(vals: np.ndarray, nodes, corners, w, n: int) -> np.ndarray:
+    """(rows, n): each row of ``vals`` (rows, source nodes) at the target nodes, NaN where none."""
+    out = np.full((len(vals), n), np.nan)
+    for c in range(0, len(vals), 64):  # 64 rows at a time: bounded memory on long time series
+        vc = vals[c:c + 64]
+        out[c:c + 64, nodes] = sum(vc[:, corners[:, q]] * w[:, q] for q in range(3))
+    return out
+
+
+def _resample_curvilinear(lon2, lat2, u, v, valid, extra=()):
+    """A 2-D lon/lat grid onto a regular lat/lon grid at its median spacing (linear on a triangulation).
+
+    ``valid`` (nz, ny, nx): where each level has data; a regular node is valid at a level only if all
+    three nodes around it are (NaN below the seabed stays NaN: the bottom is kept). ``extra``: more
+    (ny, nx) fields (a bathymetry) resampled alike, NaN where a node around is NaN. Returns
+    (lon1, lat1, u, v, valid, extras); outside the grid's hull is NaN."""
     from scipy.spatial import Delaunay
 
     dlon = float(np.median(np.abs(np.diff(lon2, axis=1))))
     dlat = float(np.median(np.abs(np.diff(lat2, axis=0))))
     lon1 = np.arange(lon2.min(), lon2.max() + 1e-9, dlon)
     lat1 = np.arange(lat2.min(), lat2.max() + 1e-9, dlat)
-    tri = Delaunay(np.column_stack([lon2.ravel(), lat2.ravel()]))
+    pts = np.column_stack([lon2.ravel(), lat2.ravel()])
+    nodes, corners, w = _grid_barycentric(pts, Delaunay(pts).simplices, lon1, lat1)
     nt, nz = u.shape[:2]
     vals = np.concatenate([np.nan_to_num(u).reshape(nt * nz, -1), np.nan_to_num(v).reshape(nt * nz, -1),
-                           water.reshape(1, -1).astype(float)], axis=0).T
-    Lo, La = np.meshgrid(lon1, lat1)
-    out = LinearNDInterpolator(tri, vals)(Lo, La)  # (ny1, nx1, 2 nt nz + 1), NaN outside the hull
-    w1 = np.nan_to_num(out[..., -1], nan=0.0) > 1.0 - 1e-9
-    uu = np.moveaxis(out[..., :nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
-    vv = np.moveaxis(out[..., nt * nz:2 * nt * nz], -1, 0).reshape(nt, nz, len(lat1), len(lon1))
-    return lon1, lat1, np.where(w1, uu, np.nan), np.where(w1, vv, np.nan)
+                           valid.reshape(nz, -1).astype(float)] + [np.reshape(e, (1, -1)) for e in extra], axis=0)
+    out = _weighted(vals, nodes, corners, w, len(lat1) * len(lon1)).reshape(len(vals), len(lat1), len(lon1))
+    shape = (nt, nz, len(lat1), len(lon1))
+    uu, vv = out[:nt * nz].reshape(shape), out[nt * nz:2 * nt * nz].reshape(shape)
+    k = 2 * nt * nz
+    valid1 = np.nan_to_num(out[k:k + nz], nan=0.0) > 1.0 - 1e-9  # (nz, ny1, nx1)
+    extras = [out[k + nz + i] for i in range(len(extra))]
+    return lon1, lat1, np.where(valid1[None], uu, np.nan), np.where(valid1[None], vv, np.nan), valid1, extras
 
 
 def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame | None = None,
@@ -360,6 +424,23 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
     parts: list[Part] = []
     for f in files:
         parts.extend(read_file(f, bbox, window, used_bytes=sum(p.data.nbytes for p in parts)))
+    tu, U, V, pu, pv = _paired(parts, files, window)
+    ref = pu[0]  # V is on its grid (staggered files: interpolated onto it)
+    report = _report(parts, ref, pv[0], len(tu))
+    U, V = _rotated(ref, pv[0], U, V, report)
+    finite = _land(ref, U, V, land, report)
+    lon, lat, U, V, finite, bathy = _regular(ref, U, V, finite, report)
+    lon, lat, depth, U, V, finite, bathy = _ascending(lon, lat, ref.depth, U, V, finite, bathy, ref.path)
+    water, bottom, U, V = _water_and_bottom(depth, U, V, finite, bathy, ref, report)
+    ep = (cf.parse_iso_time(epoch, "epoch") if isinstance(epoch, str) else np.datetime64(epoch, "ms")) \
+        if epoch is not None else tu[0]
+    t_s = (tu - ep).astype("timedelta64[ms]").astype(np.int64) / 1000.0
+    return GriddedCurrent(lon, lat, depth, t_s, U, V, water, frame=frame, epoch=ep, bottom_m=bottom,
+                          sources=[str(f) for f in files], report=report)
+
+
+def _paired(parts: list[Part], files: list[Path], window):
+    """(times, U, V, U parts, V parts): U and V stacked in time, on one grid, cut to ``window``."""
     kinds = {p.kind for p in parts}
     if kinds != {"u", "v"}:
         missing = "northward (v)" if "v" not in kinds else "eastward (u)"
@@ -370,9 +451,16 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
     if not np.array_equal(tu, tv):
         raise CurrentsError(f"{ref.path}: U and V have different times ({len(tu)} vs {len(tv)})")
     for p in pu[1:] + pv:
-        if not (_same(p.lon, ref.lon) and _same(p.lat, ref.lat) and _same(p.depth, ref.depth)):
-            raise CurrentsError(f"{p.path}: its grid differs from {ref.path}'s (U and V on staggered grids, or "
-                                "files from different products, are not supported)")
+        if not _same(p.depth, ref.depth):
+            raise CurrentsError(f"{p.path}: its depth levels differ from {ref.path}'s (files from different "
+                                "products?)")
+        if not (_same(p.lon, ref.lon) and _same(p.lat, ref.lat)) and (p.kind == "u" or not _same(p.lon, pv[0].lon)
+                                                                      or not _same(p.lat, pv[0].lat)):
+            raise CurrentsError(f"{p.path}: its grid differs from {(ref if p.kind == 'u' else pv[0]).path}'s "
+                                "(files of one component from different grids or products)")
+    if not (_same(pv[0].lon, ref.lon) and _same(pv[0].lat, ref.lat)):  # staggered (C-grid): V onto U's nodes
+        V = _onto(pv[0].lon, pv[0].lat, V, ref.lon, ref.lat, ref.path, pv[0].path)
+        ref.staggered = f"V interpolated onto U's nodes (linear; V's grid in {pv[0].path.name})"
     if U.shape != V.shape:
         raise CurrentsError(f"{ref.path}: U {U.shape} and V {V.shape} differ in shape")
     if window is not None:
@@ -382,22 +470,70 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         hi = min(int(np.searchsorted(tu, b, "left")) + 1, len(tu))
         sl = slice(min(lo, keep.min()) if len(keep) else lo, max(hi, keep.max() + 1) if len(keep) else hi)
         tu, U, V = tu[sl], U[sl], V[sl]
+    return tu, U, V, pu, pv
+
+
+def _onto(lon_a, lat_a, data, lon_b, lat_b, path_b, path_a) -> np.ndarray:
+    """``data`` (nt, nz, ny_a, nx_a) on grid a, linear on its triangulated nodes, at grid b's nodes; NaN
+    where a node around is NaN (land stays land) or outside grid a."""
+    from scipy.interpolate import LinearNDInterpolator
+
+    def nodes(lon, lat):
+        lon2, lat2 = (lon, lat) if lon.ndim == 2 else np.meshgrid(lon, lat)
+        return np.column_stack([lon2.ravel(), lat2.ravel()]), lon2.shape
+
+    pa, _ = nodes(lon_a, lat_a)
+    pb, shape_b = nodes(lon_b, lat_b)
+    span = [max(pa[:, k].min(), pb[:, k].min()) - min(pa[:, k].max(), pb[:, k].max()) for k in (0, 1)]
+    if max(span) >= 0.0:
+        raise CurrentsError(f"{path_a}: its grid does not overlap {path_b}'s (U and V of different areas?)")
+    nt, nz = data.shape[:2]
+    flat = data.reshape(nt * nz, -1)  # NaN propagates from any corner
+    lon_b1, lat_b1 = (lon_b, lat_b) if lon_b.ndim == 1 else (lon_b[0], lat_b[:, 0])
+    if lon_b.ndim == 1 or validate.separable(lon_b, lat_b):  # U's nodes on axes: each triangle's nodes at once
+        from scipy.spatial import Delaunay
+
+        order_x, order_y = np.argsort(lon_b1), np.argsort(lat_b1)
+        nodes, corners, w = _grid_barycentric(pa, Delaunay(pa).simplices, lon_b1[order_x], lat_b1[order_y])
+        out = _weighted(flat, nodes, corners, w, len(lat_b1) * len(lon_b1)).reshape(nt * nz, len(lat_b1), -1)
+        back = np.empty_like(out)
+        back[:, order_y[:, None], order_x[None, :]] = out
+        return back.reshape(nt, nz, *shape_b)
+    out = LinearNDInterpolator(pa, flat.T)(pb)
+    return np.moveaxis(out, -1, 0).reshape(nt, nz, *shape_b)
+
+
+def _report(parts: list[Part], ref: Part, vref: Part, nt: int) -> dict:
+    """The describe() lines on what was read: decoding notes, variables, time, depth."""
     notes = list(dict.fromkeys(n for p in parts for n in p.notes))
-    report: dict = {
+    return {
         **({"decoding": "; ".join(notes[:5]) + (f"; +{len(notes) - 5} more" if len(notes) > 5 else "")}
            if notes else {}),
         "u": {"variable": ref.choice.name, "how": ref.choice.how, "units": ref.units},
-        "v": {"variable": pv[0].choice.name, "how": pv[0].choice.how, "units": pv[0].units},
-        "time": ref.time_how + ("" if len(tu) > 1 else "; one time: held steady"),
+        "v": {"variable": vref.choice.name, "how": vref.choice.how, "units": vref.units},
+        "time": ref.time_how + ("" if nt > 1 else "; one time: held steady"),
         "depth": f"{ref.depth_name!r}, positive down" if ref.depth_name else "none (surface field, any depth)",
+        **({"staggered": ref.staggered} if ref.staggered else {}),
     }
-    lon, lat = ref.lon, ref.lat
-    # vectors relative to a rotated grid -> east/north
-    if ref.angle is not None and ref.grid_relative:
-        ca, sa = np.cos(ref.angle), np.sin(ref.angle)
-        U, V = U * ca - V * sa, U * sa + V * ca
-        report["rotation"] = "turned east/north by the grid's 'angle'"
-    # land / no data
+
+
+def _rotated(ref: Part, vref: Part, U, V, report: dict):
+    """Grid-relative U, V turned east/north by the grid's angle (:mod:`simstack.ocean.rotation`)."""
+    if ref.grid_relative != vref.grid_relative:
+        raise CurrentsError(f"{ref.path}: one velocity component is grid-relative ({ref.choice.name if ref.grid_relative else vref.choice.name}) "
+                            "and the other is not: expected both east/north or both along the grid's x/y")
+    if not ref.grid_relative or ref.angle is None:
+        return U, V
+    a = ref.angle
+    report["rotation"] = (f"grid-relative x/y turned east/north by the angle from {ref.rotation_how}; "
+                          f"grid x axis {np.degrees(np.nanmin(a)):.1f}..{np.degrees(np.nanmax(a)):.1f} deg "
+                          "from east (counter-clockwise)")
+    report["grid_angle_deg"] = [float(np.degrees(np.nanmin(a))), float(np.degrees(np.nanmax(a)))]
+    return to_east_north(U, V, a)
+
+
+def _land(ref: Part, U, V, land: str, report: dict) -> np.ndarray:
+    """Where U and V have data (nt, nz, ny, nx): finite, in the mask, not 0-filled land."""
     finite = np.isfinite(U) & np.isfinite(V)
     how_land = "NaN (fill values)"
     if ref.mask is not None and land == "auto":
@@ -409,30 +545,50 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         finite &= ~zero_all_t
         how_land = "exact zeros at every time (0-filled land)"
     report["land"] = how_land
-    if lon.ndim == 2:
-        if validate.separable(lon, lat):
-            lon, lat = lon[0], lat[:, 0]
-            report["grid_kind"] = "2-D lon/lat that is rectilinear"
-        else:
-            water_c = finite[:, 0].all(axis=0)
-            lon, lat, U, V = _resample_curvilinear(lon, lat, np.where(finite, U, np.nan), np.where(finite, V, np.nan),
-                                                   water_c)
-            finite = np.isfinite(U) & np.isfinite(V)
-            report["grid_kind"] = "curvilinear 2-D lon/lat, resampled once onto a regular lat/lon grid (linear)"
-    else:
+    return finite
+
+
+def _regular(ref: Part, U, V, finite, report: dict):
+    """(lon, lat 1-D, U, V, finite, bathymetry or None) on a regular lat/lon grid: a 2-D grid that is
+    rectilinear read as such, a curvilinear one resampled (keeping its land and its bottom)."""
+    lon, lat = ref.lon, ref.lat
+    bathy = None if ref.bathymetry is None else ref.bathymetry[0]
+    if lon.ndim == 1:
         report["grid_kind"] = "rectilinear lat/lon"
+    elif validate.separable(lon, lat):
+        lon, lat = lon[0], lat[:, 0]
+        report["grid_kind"] = "2-D lon/lat that is rectilinear"
+    else:
+        valid = finite.all(axis=0)  # (nz, ny, nx): data at every time
+        lon, lat, U, V, _valid1, ex = _resample_curvilinear(lon, lat, np.where(finite, U, np.nan),
+                                                            np.where(finite, V, np.nan), valid,
+                                                            () if bathy is None else (bathy,))
+        bathy = ex[0] if ex else None
+        finite = np.isfinite(U) & np.isfinite(V)
+        report["grid_kind"] = "curvilinear 2-D lon/lat, resampled once onto a regular lat/lon grid (linear)"
+    return lon, lat, U, V, finite, bathy
+
+
+def _ascending(lon, lat, depth, U, V, finite, bathy, path):
+    """Every axis ascending (longitudes in -180..180), the arrays flipped alike."""
     lon = np.where(lon > 180.0, lon - 360.0, lon) if lon.max() > 180.0 else lon
-    # ascending axes
     if len(lon) > 1 and lon[0] > lon[-1]:
         lon, U, V, finite = lon[::-1], U[..., ::-1], V[..., ::-1], finite[..., ::-1]
+        bathy = None if bathy is None else bathy[:, ::-1]
     if len(lat) > 1 and lat[0] > lat[-1]:
         lat, U, V, finite = lat[::-1], U[..., ::-1, :], V[..., ::-1, :], finite[..., ::-1, :]
-    depth = ref.depth
+        bathy = None if bathy is None else bathy[::-1]
     if len(depth) > 1 and depth[0] > depth[-1]:
         depth, U, V, finite = depth[::-1], U[:, ::-1], V[:, ::-1], finite[:, ::-1]
     if len(lon) > 1 and not np.all(np.diff(lon) > 0):
-        raise CurrentsError(f"{ref.path}: longitudes are not monotonic (a grid across the dateline is not supported)")
-    # water: data at the top level at every time; bottom: the last level with data
+        raise CurrentsError(f"{path}: longitudes are not monotonic (a grid across the dateline is not supported)")
+    return lon, lat, depth, U, V, finite, bathy
+
+
+def _water_and_bottom(depth, U, V, finite, bathy, ref: Part, report: dict):
+    """(water (ny, nx), water depth (ny, nx) m or None, U, V): water has data at the top level at every
+    time; the water depth is the bathymetry variable's where it has one, else the last level with data;
+    below it the deepest valid value holds; land is 0."""
     water = finite[:, 0].all(axis=0)
     some = finite[:, 0].any(axis=0) & ~water
     if some.any():
@@ -446,14 +602,15 @@ def open_currents(paths: str | Path | Sequence[str | Path], *, frame: LocalFrame
         bottom = np.where(water, depth[kbot], np.nan)
         ks = np.arange(len(depth))[:, None, None]
         src = np.minimum(ks, kbot[None])  # below the bottom: the deepest valid level's value
-        jj, ii = np.meshgrid(np.arange(len(lat)), np.arange(len(lon)), indexing="ij")
+        jj, ii = np.meshgrid(np.arange(U.shape[2]), np.arange(U.shape[3]), indexing="ij")
         U = U[:, src, jj[None], ii[None]]
         V = V[:, src, jj[None], ii[None]]
         report["bottom"] = "the last level with data in each column is the water depth"
+    if bathy is not None:
+        have = water & np.isfinite(bathy)
+        bottom = np.where(have, bathy, np.nan if bottom is None else bottom)
+        report["bottom"] = (f"{ref.bathymetry[1]} is the water depth ({int(have.sum())} of {int(water.sum())} "
+                            "water nodes" + (", the others the last level with data)" if len(depth) > 1 else ")"))
     U = np.where(water[None, None], np.nan_to_num(U, nan=0.0), 0.0)
     V = np.where(water[None, None], np.nan_to_num(V, nan=0.0), 0.0)
-    ep = (cf.parse_iso_time(epoch, "epoch") if isinstance(epoch, str) else np.datetime64(epoch, "ms")) \
-        if epoch is not None else tu[0]
-    t_s = (tu - ep).astype("timedelta64[ms]").astype(np.int64) / 1000.0
-    return GriddedCurrent(lon, lat, depth, t_s, U, V, water, frame=frame, epoch=ep, bottom_m=bottom,
-                          sources=[str(f) for f in files], report=report)
+    return water, bottom, U, V

@@ -37,8 +37,8 @@ def register(sub) -> None:
     f = p.add_argument_group("plan on a current file without a scenario (writes DIR/path.csv, DIR/dr_list.csv, "
                              "DIR/goto_l10.ma)")
     f.add_argument("--field", metavar="FILE", help="current file(s): FILE.nc[,FILE...], a glob or a folder")
-    f.add_argument("--start", metavar="LAT,LON", help="start position (decimal degrees); the local x/y origin")
-    f.add_argument("--goal", metavar="LAT,LON", help="goal position (decimal degrees)")
+    f.add_argument("--start", metavar="LAT,LON", help="start position: decimal degrees (-38.5,30.0) or DD MM.mmm (-38 30.0,30 00.0; 38 30.0S,...); the local x/y origin")
+    f.add_argument("--goal", metavar="LAT,LON", help="goal position, as --start")
     f.add_argument("--start-time", metavar="ISO8601", help="departure, UTC (e.g. 2019-03-07T15:00:00Z)")
     f.add_argument("--grid-km", type=arg(GRID_KM), default=2.0, metavar="K", help="grid spacing in km (default 2)")
     f.add_argument("--v-sim", type=arg(VEHICLE_SPEED_MPS), metavar="M/S", help="speed through water (default Table XI: 0.382)")
@@ -121,10 +121,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'':{w}}  {'simstack':>12}  {'paper':>12}")
     for name, ours, theirs in rows:
         print(f"{name:{w}}  {_fmt(ours):>12}  {_fmt(theirs):>12}")
-    for key, what in (("start_snap", "start"), ("goal_snap", "goal")):
-        snap = res.unsmoothed.extra.get(key, 0.0)
-        if snap > 1e-9 * sc.grid_m:
-            print(f"note: the {what} is not on a grid vertex; planned from the nearest vertex, {snap:.6g} away")
+    snap = res.unsmoothed.extra.get("start_snap", 0.0)
+    if snap > 1e-9 * sc.grid_m:
+        print(f"note: the start is not on a grid vertex; planned from the nearest vertex, {snap:.6g} away")
+    if not d["goal_reached"]:
+        print(f"note: {res.unsmoothed.message}")
     for f in files:
         print(f"wrote {f}")
     return 0
@@ -170,6 +171,8 @@ def _run_field(args: argparse.Namespace) -> int:
     print(f"from {start[0]:.4f},{start[1]:.4f} at {args.start_time} to {goal[0]:.4f},{goal[1]:.4f}: "
           f"{p['length_km']:.1f} km, {p['waypoints']} legs, {p['travel_time_s'] / 3600.0:.2f} h "
           f"({d['computing_time_s']:.3f} s, {d['current_model_calls']} current-model calls)")
+    if not d["goal_reached"]:
+        print(f"note: {fp.plan.unsmoothed.message}")
     for f in fp.files.values():
         print(f"wrote {f}")
     if "dr_list" in fp.files:
