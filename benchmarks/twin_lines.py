@@ -159,13 +159,22 @@ def is_twin(k: Func, c: Func | None, ratio: float, threshold: float) -> bool:
 
 
 def _is_declared_table(node: ast.stmt) -> bool:
-    """A module-level tuple/list of (name, unit, meaning, ...) string tuples."""
+    """A module-level tuple/list of (name, unit, meaning, ...) rows: string tuples, or calls of a row
+    type (``Field("Z", "m", "depth, + down", "z")``) whose arguments hold the strings."""
     value = getattr(node, "value", None)
     if not isinstance(node, (ast.Assign, ast.AnnAssign)) or not isinstance(value, (ast.Tuple, ast.List)):
         return False
     rows = value.elts
-    return bool(rows) and all(isinstance(r, ast.Tuple) and len(r.elts) >= 3 and sum(
-        isinstance(e, ast.Constant) and isinstance(e.value, str) for e in r.elts) >= 3 for r in rows)
+    return bool(rows) and all(_is_table_row(r) for r in rows)
+
+
+def _is_table_row(r: ast.expr) -> bool:
+    """A row of at least three string constants: a tuple, or a call with them as arguments; or rows a
+    call makes from its string arguments (``*_motor_config("PUMP", "cc")``: a block of rows)."""
+    if isinstance(r, ast.Starred) and isinstance(r.value, ast.Call):
+        return all(isinstance(e, ast.Constant) for e in r.value.args)
+    elts = r.elts if isinstance(r, ast.Tuple) else r.args if isinstance(r, ast.Call) else None
+    return elts is not None and sum(isinstance(e, ast.Constant) and isinstance(e.value, str) for e in elts) >= 3
 
 
 def bridge_lines() -> list[tuple[str, int, int]]:
