@@ -23,71 +23,61 @@ becomes motor commands here, as in the glider's ``control`` layer:
 
 Overshoot at an inflection is not modelled here: it arises from the pump's
 travel time in the driver.
+
+The state lives in the flight software's array ``F`` (the ``AP_*`` / ``SV_*`` fields of
+:mod:`simstack.control.kernel.fs_layout`); the classes here are views of it whose per-cycle
+steps are the compiled cycle's own functions (:mod:`simstack.control.kernel.autopilot_k`).
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
+
+from simstack.control.kernel import fs_layout as L
+from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos, wrap_pi
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["HeadingAutopilot", "PitchServo", "wrap_pi"]
 
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_pi(a: float) -> float:
-    """An angle difference wrapped into (-pi, pi]."""
-    a = math.fmod(a, TWO_PI)
-    if a > math.pi:
-        a -= TWO_PI
-    elif a <= -math.pi:
-        a += TWO_PI
-    return a
-
 
 class HeadingAutopilot:
-    """PID from heading error to fin angle (rad), with one integral for dives and one for climbs."""
+    """PID from heading error to fin angle (rad), with one integral for dives and one for climbs:
+    a view of ``F`` (a new one if None); ``owner`` is the heading owner the integrals belong to."""
 
-    __slots__ = ("kp", "ki", "kd", "fin_max", "deadband", "ints", "owner")
+    __slots__ = ("F", "owner")
 
-    def __init__(self, kp: float, ki: float, kd: float, fin_max: float, deadband: float = 0.0) -> None:
+    def __init__(self, kp: float, ki: float, kd: float, fin_max: float, deadband: float = 0.0,
+                 F: np.ndarray | None = None) -> None:
+        self.F = np.zeros(L.F_SIZE) if F is None else F
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
         self.fin_max = float(fin_max)
         self.deadband = float(deadband)
-        self.ints = [0.0, 0.0]  # [dive, climb] integrals of the heading error (rad s)
+        self.reset()
         self.owner: object = None
 
+    @property
+    def ints(self) -> np.ndarray:
+        """[dive, climb] integrals of the heading error (rad s): a view of ``F``."""
+        return self.F[L.AP_INT_DIVE:L.AP_INT_CLIMB + 1]
+
     def reset(self) -> None:
-        self.ints[0] = self.ints[1] = 0.0
+        ap_reset(self.F)
 
     def fin(self, c_heading: float, m_heading: float, hdg_rate: float, dt: float, freeze: bool,
             climbing: bool = False) -> float:
         """The fin command for this cycle; ``freeze`` holds the integrator (inflection holdoff);
         ``climbing`` selects the climb integral (else the dive one)."""
-        e = c_heading - m_heading
-        if e > math.pi or e <= -math.pi:
-            e = wrap_pi(e)
-        if -self.deadband < e < self.deadband:
-            e = 0.0
-        k = 1 if climbing else 0
-        ints = self.ints
-        u = self.kp * e + self.ki * ints[k] - self.kd * hdg_rate
-        fm = self.fin_max
-        if u > fm:
-            u = fm
-        elif u < -fm:
-            u = -fm
-        elif not freeze and dt > 0.0:
-            ints[k] += e * dt
-        return u
+        return ap_fin(self.F, c_heading, m_heading, hdg_rate, dt, freeze, climbing)
 
 
 class PitchServo:
-    """The battery position that gives a commanded pitch (use_pitch 2 and 3)."""
+    """The battery position that gives a commanded pitch (use_pitch 2 and 3): a view of ``F``."""
 
-    __slots__ = ("gain", "deadband", "max_step", "lo", "hi", "settled")
+    __slots__ = ("F",)
 
     def __init__(self, gain_in_per_rad: float, deadband_rad: float, max_step_in: float,
-                 lo_in: float, hi_in: float) -> None:
+                 lo_in: float, hi_in: float, F: np.ndarray | None = None) -> None:
+        self.F = np.zeros(L.F_SIZE) if F is None else F
         self.gain = float(gain_in_per_rad)
         self.deadband = float(deadband_rad)
         self.max_step = float(max_step_in)
@@ -97,23 +87,8 @@ class PitchServo:
     def battpos(self, c_pitch: float, m_pitch: float, m_battpos: float, c_battpos: float,
                 motors_idle: bool, once: bool) -> float:
         """The new c_battpos (in): move only when the motors rest and the error is outside the deadband."""
-        if once and self.settled:
-            return c_battpos
-        e = c_pitch - m_pitch
-        if -self.deadband < e < self.deadband:
-            self.settled = True
-            return c_battpos
-        if not motors_idle:
-            return c_battpos
-        step = self.gain * e
-        ms = self.max_step
-        if step > ms:
-            step = ms
-        elif step < -ms:
-            step = -ms
-        b = m_battpos + step
-        if b > self.hi:
-            b = self.hi
-        elif b < self.lo:
-            b = self.lo
-        return b
+        return servo_battpos(self.F, c_pitch, m_pitch, m_battpos, c_battpos, motors_idle, once)
+
+
+bind(HeadingAutopilot, L.FS, "ap")
+bind(PitchServo, L.FS, "servo")

@@ -32,27 +32,26 @@ current: under water and the surface drift before the fix). With current
 correction on, dead reckoning already included the old estimate, so the
 difference is added to it (``m_water_delta_vx`` on real gliders).
 
-Pure floats and ``math``: this runs every cycle on the 65 µs budget.
+The state lives in the flight software's array ``F`` (the ``DR_*`` fields of
+:mod:`simstack.control.kernel.fs_layout`); :class:`DeadReckoning` is a view of it whose per-cycle
+step and fix are the compiled cycle's own functions (:mod:`simstack.control.kernel.dr_k`).
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
+
+from simstack.control.kernel import fs_layout as L
+from simstack.control.kernel.dr_k import dr_fix, dr_step
+from simstack.control.kernel.fs_layout import AWAITING_DIVE, AWAITING_FIX, AWAITING_POSTFIX, MISSION_START, UNDERWATER
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["DeadReckoning", "MISSION_START", "UNDERWATER", "AWAITING_FIX", "AWAITING_POSTFIX",
            "AWAITING_DIVE"]
 
-MISSION_START = 0
-UNDERWATER = 1
-AWAITING_FIX = 2
-AWAITING_POSTFIX = 3
-AWAITING_DIVE = 4
-
-TWO_PI = 2.0 * math.pi
-
 
 class DeadReckoning:
-    """The glider's own position estimate (LMC metres) and water-velocity estimate.
+    """The glider's own position estimate (LMC metres) and water-velocity estimate: a view of ``F``.
 
     ``min_pitch_rad``: below this |pitch| the depth-rate speed would blow up;
     the speed is then 0, as it is when the depth did not change or pitch and
@@ -62,71 +61,28 @@ class DeadReckoning:
     of attack the estimate assumes (``u_angle_of_attack``, its magnitude is
     added to |pitch|). ``avg_alpha`` is the weight of a new
     speed in the running mean ``m_avg_speed`` that steering against the
-    current uses.
+    current uses. ``F``: the flight software's state array (a new one if None).
+    The attributes (``x``, ``y``, ``state``, ``speed`` ...) are the ``DR_*`` fields of ``F``.
     """
 
-    __slots__ = ("x", "y", "state", "speed", "avg_speed", "water_vx", "water_vy",
-                 "t_last_fix", "surf_x", "surf_y", "t_surf", "fix_x", "fix_y",
-                 "min_pitch", "max_speed", "avg_alpha", "fixes", "water_estimates", "last_dr_time", "aoa")
+    __slots__ = ("F",)
 
     def __init__(self, min_pitch_rad: float = 0.05, max_speed_mps: float = 1.0,
-                 avg_alpha: float = 0.05, angle_of_attack_rad: float = 0.0) -> None:
-        self.x = 0.0
-        self.y = 0.0
+                 avg_alpha: float = 0.05, angle_of_attack_rad: float = 0.0, F: np.ndarray | None = None) -> None:
+        self.F = np.zeros(L.F_SIZE) if F is None else F
+        self.F[L.DR_X:L.DR_AOA + 1] = 0.0
         self.state = MISSION_START
-        self.speed = 0.0
-        self.avg_speed = 0.0
-        self.water_vx = 0.0
-        self.water_vy = 0.0
-        self.t_last_fix = 0.0
-        self.surf_x = 0.0
-        self.surf_y = 0.0
-        self.t_surf = 0.0
-        self.fix_x = 0.0
-        self.fix_y = 0.0
         self.min_pitch = float(min_pitch_rad)
         self.max_speed = float(max_speed_mps)
         self.avg_alpha = float(avg_alpha)
-        self.fixes = 0
-        self.water_estimates = 0
-        self.last_dr_time = 0.0
         self.aoa = abs(float(angle_of_attack_rad))
 
     # ------------------------------------------------------------------ per cycle
     def step(self, dt: float, depth_prev: float, depth: float, pitch_prev: float, pitch: float,
              heading_prev: float, heading: float, at_surface: bool, use_cc: bool) -> None:
-        """Integrate over the last cycle (``dt`` s) from the two ends' sensor readings.
-
-        Only in states underwater and awaiting_dive; in the other states the
-        glider is at the surface and takes its position from GPS.
-        """
-        st = self.state
-        if (st != UNDERWATER and st != AWAITING_DIVE) or dt <= 0.0:
-            return
-        w = (depth - depth_prev) / dt
-        p = 0.5 * (pitch + pitch_prev)
-        ap = -p if p < 0.0 else p
-        if ap >= self.min_pitch and w * p < 0.0:  # nose down and sinking, or nose up and rising
-            v = (-w if w < 0.0 else w) / math.tan(ap + self.aoa)
-            if v > self.max_speed:
-                v = self.max_speed
-            self.avg_speed += self.avg_alpha * (v - self.avg_speed) if self.avg_speed > 0.0 else v
-        else:  # no depth change, pitch and depth rate disagree (an inflection), or too flat to trust
-            v = 0.0
-        self.speed = v
-        d = heading - heading_prev
-        if d > math.pi:
-            d -= TWO_PI
-        elif d < -math.pi:
-            d += TWO_PI
-        h = heading_prev + 0.5 * d
-        vx = v * math.sin(h)
-        vy = v * math.cos(h)
-        if use_cc:
-            vx += self.water_vx
-            vy += self.water_vy
-        self.x += vx * dt
-        self.y += vy * dt
+        """Integrate over the last cycle (``dt`` s) from the two ends' sensor readings
+        (:func:`simstack.control.kernel.dr_k.dr_step`; ``at_surface`` is not used)."""
+        dr_step(self.F, dt, depth_prev, depth, pitch_prev, pitch, heading_prev, heading, use_cc)
 
     # ------------------------------------------------------------------ events
     def dived(self) -> None:
@@ -145,31 +101,9 @@ class DeadReckoning:
             self.state = AWAITING_DIVE
 
     def fix(self, t: float, x: float, y: float, use_cc: bool) -> bool:
-        """A valid GPS fix at LMC (x, y). Returns True if it was the first after a dive.
+        """A valid GPS fix at LMC (x, y). Returns True if it was the first after a dive
+        (:func:`simstack.control.kernel.dr_k.dr_fix`); under water it is ignored."""
+        return dr_fix(self.F, t, x, y, use_cc)
 
-        Under water (state 1) a fix cannot happen on a real glider; it is ignored.
-        """
-        st = self.state
-        if st == UNDERWATER:
-            return False
-        first_after_dive = st == AWAITING_FIX
-        if first_after_dive:
-            dt = t - self.t_last_fix
-            self.last_dr_time = dt
-            if dt > 0.0:
-                dvx = (x - self.x) / dt
-                dvy = (y - self.y) / dt
-                if use_cc:
-                    self.water_vx += dvx
-                    self.water_vy += dvy
-                else:
-                    self.water_vx, self.water_vy = dvx, dvy
-                self.water_estimates += 1
-            self.fix_x, self.fix_y = x, y
-            self.state = AWAITING_POSTFIX
-        elif st == MISSION_START:
-            self.state = AWAITING_POSTFIX
-        self.x, self.y = x, y
-        self.t_last_fix = t
-        self.fixes += 1
-        return first_after_dive
+
+bind(DeadReckoning, L.FS, "dr")

@@ -28,12 +28,15 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable, Mapping, Sequence
 
+import numpy as np
+
 from simstack.control.autopilot import HeadingAutopilot, PitchServo
 from simstack.control.behaviors import Behavior
 from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.flight_api import ABORTED, COMPLETED, RUNNING, BehaviorInterface
 from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
                                              DeadReckoning)
+from simstack.control.kernel.fs_layout import F_SIZE
 from simstack.control.flight_settings import (MissionConfigError, behaviors_from_mission, mission_settings,
                                               settings_from_overrides)
 from simstack.control.vocabulary import SIMULATOR_SETTINGS, sensor_vocabulary
@@ -66,6 +69,8 @@ class FlightSoftware(BehaviorInterface):
         #: sensors the mission (or caller) set that simstack keeps but does not model, each once
         self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
                                                           if n not in SIMULATOR_SETTINGS))
+        #: the state array the dead reckoning, autopilot and servo are views of (and the compiled cycle flies)
+        self.F = np.zeros(F_SIZE)
         self._init_controllers(self.u)
         self._init_origin(initial_fix)
         self._init_readings()
@@ -84,15 +89,16 @@ class FlightSoftware(BehaviorInterface):
         self.pump_max = u["f_ballast_pumped_safety_max"]
         self.batt_lo, self.batt_hi = u["f_battpos_safety_min"], u["f_battpos_safety_max"]
         self.surface_battpos = min(max(u["u_pitch_surface_battpos"], self.batt_lo), self.batt_hi)
+        F = self.F
         self.dr = DeadReckoning(u["u_min_pitch_for_speed"], u["u_max_dr_speed"], u["u_avg_speed_alpha"],
-                                u["u_angle_of_attack"])
+                                u["u_angle_of_attack"], F=F)
         self.ap = HeadingAutopilot(u["u_hd_fin_ap_gain"], u["u_hd_fin_ap_igain"], u["u_hd_fin_ap_dgain"],
-                                   u["f_fin_safety_max"], u["u_heading_deadband"])
+                                   u["f_fin_safety_max"], u["u_heading_deadband"], F=F)
         self.holdoff = u["u_hd_fin_ap_inflection_holdoff"]
         self.pitch_steady = u["u_pitch_ap_steady"]
         self._pitch_prev = 0.0
         self.servo = PitchServo(u["u_pitch_ap_gain"], u["u_pitch_ap_deadband"], u["u_pitch_max_delta_battpos"],
-                                self.batt_lo, self.batt_hi)
+                                self.batt_lo, self.batt_hi, F=F)
 
     def _init_origin(self, initial_fix: tuple[float, float] | None) -> None:
         """The LMC origin: GliderDOS's fix at mission start, or none until the first GPS fix."""

@@ -1,9 +1,8 @@
-"""The heading autopilot and the pitch servo compiled: :mod:`simstack.control.autopilot` over ``F``.
+"""The heading autopilot and the pitch servo over ``F``: one definition for both engines.
 
-Why: the fin PID and the battery servo run every cycle; as numba functions over the flat array
-``F`` (:mod:`simstack.control.kernel.fs_layout`, the ``AP_*`` / ``SV_*`` fields) the compiled cycle
-needs no Python object. Each function does the floating-point operations of the method it mirrors,
-in the same order, so the commands are the Python ones bit for bit.
+Why: the fin PID and the battery servo run every cycle; :mod:`simstack.control.autopilot`'s classes
+are views of the ``AP_*`` / ``SV_*`` fields of :mod:`simstack.control.kernel.fs_layout` and call
+these, and so does the compiled cycle.
 """
 
 from __future__ import annotations
@@ -23,8 +22,8 @@ TWO_PI = 2.0 * math.pi
 
 @njit
 def wrap_pi(a: float) -> float:
-    """An angle difference (rad) wrapped into (-pi, pi]: autopilot.wrap_pi. ``np.fmod`` because numba
-    has no ``math.fmod``; fmod is exact, so any correct implementation gives the same float."""
+    """An angle difference (rad) wrapped into (-pi, pi]. ``np.fmod`` because numba has no
+    ``math.fmod``; fmod is exact, so any correct implementation gives the same float."""
     a = np.fmod(a, TWO_PI)
     if a > math.pi:
         a -= TWO_PI
@@ -35,7 +34,7 @@ def wrap_pi(a: float) -> float:
 
 @njit
 def ap_reset(F: np.ndarray) -> None:
-    """HeadingAutopilot.reset: both integrals (dive, climb) cleared (a new heading owner)."""
+    """Both integrals (dive, climb) cleared (a new heading owner)."""
     F[AP_INT_DIVE] = 0.0
     F[AP_INT_CLIMB] = 0.0
 
@@ -43,9 +42,9 @@ def ap_reset(F: np.ndarray) -> None:
 @njit
 def ap_fin(F: np.ndarray, c_heading: float, m_heading: float, hdg_rate: float, dt: float, freeze: bool,
            climbing: bool) -> float:
-    """HeadingAutopilot.fin: the fin command (rad) from the heading error (rad), the heading rate
-    (rad/s) and the dive or climb integral (rad s); the integral holds while ``freeze`` or the fin is
-    saturated."""
+    """The fin command (rad): c_fin = Kp e + Ki int(e) dt - Kd r from the heading error e (rad),
+    the heading rate r (rad/s) and the dive or climb integral (rad s), clipped to +-fin_max; the
+    integral holds while ``freeze`` (inflection holdoff, the surface) or the fin is saturated."""
     e = c_heading - m_heading
     if e > math.pi or e <= -math.pi:
         e = wrap_pi(e)
@@ -61,14 +60,14 @@ def ap_fin(F: np.ndarray, c_heading: float, m_heading: float, hdg_rate: float, d
         u = -fm
     elif not freeze and dt > 0.0:
         F[k] += e * dt
-    return u
+    return float(u)  # (uncompiled: a Python float, not numpy's)
 
 
 @njit
 def servo_battpos(F: np.ndarray, c_pitch: float, m_pitch: float, m_battpos: float, c_battpos: float,
                   motors_idle: bool, once: bool) -> float:
-    """PitchServo.battpos: the new c_battpos (in) for the commanded pitch (rad); moves only when the
-    motors rest and the error is outside the deadband; ``once`` (use_pitch 2) holds after settling."""
+    """The new c_battpos (in) for the commanded pitch (rad); moves only when the motors rest and
+    the error is outside the deadband; ``once`` (use_pitch 2) holds after settling."""
     if once and F[SV_SETTLED] != 0.0:
         return c_battpos
     e = c_pitch - m_pitch
@@ -89,4 +88,4 @@ def servo_battpos(F: np.ndarray, c_pitch: float, m_pitch: float, m_battpos: floa
         b = F[SV_HI]
     elif b < F[SV_LO]:
         b = F[SV_LO]
-    return b
+    return float(b)

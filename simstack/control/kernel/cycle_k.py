@@ -16,14 +16,14 @@ import math
 
 import numpy as np
 
-from simstack.control.dead_reckoning import AWAITING_FIX, MISSION_START, UNDERWATER
 from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import fs_layout as L
 from drivers import protocol as IO
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
 from simstack.control.kernel.behavior_api_k import reset_requests
 from simstack.control.kernel.behaviors_k import behaviors_step
-from simstack.control.kernel.dr_k import dr_step
+from simstack.control.kernel.dr_k import dr_fix, dr_step
+from simstack.control.kernel.fs_layout import AWAITING_FIX, MISSION_START, UNDERWATER
 from simstack.jit import njit
 
 __all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "abort_step", "fs_control"]
@@ -45,7 +45,7 @@ def ddmm_to_deg(v: float) -> float:
 @njit
 def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
     """FlightSoftware._gps (the receiver reports a fix and the GPS is on) for the fixes that are no
-    event: at the surface after the first fix, DeadReckoning.fix puts the position on the fix. WAKE
+    event: at the surface after the first fix, :func:`dr_fix` puts the position on the fix. WAKE
     for the first fix after a dive or of the mission (events) and without an origin (it sets one)."""
     F[L.GPS_FIX] = 0.0
     glat, glon = R[IO.R_GPS_LAT], R[IO.R_GPS_LON]
@@ -61,9 +61,7 @@ def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
             return WAKE
         F[L.GPS_FIX] = 1.0
         F[L.M_GPS_LAT], F[L.M_GPS_LON] = glat, glon
-        F[L.DR_X], F[L.DR_Y] = x, y
-        F[L.DR_T_LAST_FIX] = F[L.T]
-        F[L.DR_FIXES] += 1.0
+        dr_fix(F, F[L.T], x, y, F[L.USE_CC] != 0.0)
     return OK
 
 
