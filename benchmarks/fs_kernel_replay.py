@@ -15,7 +15,9 @@ the timing means nothing).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +45,11 @@ def _flight_software() -> tuple:
     return drv, _start_flight_software(load_mission(str(REPO / "missions/comet/missions/nsb3.mi")), (), drv)
 
 
+def _snapshot(a: Any) -> Any:
+    """The packed arrays with a copy of ``F`` (pack_fs gives the flight software's own, which flies on)."""
+    return dataclasses.replace(a, F=a.F.copy())
+
+
 def record(hours: float) -> tuple[list[dict], np.ndarray, list]:
     """Fly nsb3: the readings of every cycle (dicts and rows of R) and the packed fs before each cycle."""
     drv, fs = _flight_software()
@@ -51,12 +58,12 @@ def record(hours: float) -> tuple[list[dict], np.ndarray, list]:
 
     def cycle(s):
         readings.append(dict(s))
-        packs.append(pack_fs(fs))
+        packs.append(_snapshot(pack_fs(fs)))
         return py_cycle(s)
 
     fs.cycle = cycle
     fly(fs, driver=drv, max_mission_s=hours * 3600.0, record=False)
-    packs.append(pack_fs(fs))
+    packs.append(_snapshot(pack_fs(fs)))
     return readings, np.array([[s[k] for k in READINGS] for s in readings]), packs
 
 

@@ -44,7 +44,7 @@ def _record(hours: float) -> tuple[list, list[float]]:
 
     def timed(fs: FlightSoftware) -> None:
         a = pack_fs(fs)
-        cases.append((a.F, a.BK, a.BS, a.BD))
+        cases.append((a.F.copy(), a.BK, a.BS, a.BD))  # (a.F is fs.F, which flies on)
         t0 = time.process_time()
         python_step(fs)
         py_s.append(time.process_time() - t0)

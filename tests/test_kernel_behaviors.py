@@ -49,8 +49,8 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        a = pack_fs(fs)  # kfsa's: every field of F (a stray write of the kernel shows) and pack_behaviors
-        F, BK, BS, BD = a.F, a.BK, a.BS, a.BD
+        a = pack_fs(fs)  # fs.F itself: the kernel flies a copy (every field: a stray write of the kernel shows)
+        F, BK, BS, BD = a.F.copy(), a.BK, a.BS, a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD, a.EV)
         n_ev = len(fs.events)
@@ -122,11 +122,13 @@ def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: An
 
     def kernel_step(fs: FlightSoftware) -> None:
         arrays = pack_fs(fs)
+        F0 = arrays.F.copy()
         if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD, arrays.EV) == OK:
             fs.events.extend(kernel_events(arrays.EV, arrays.F, fs))
             unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
             flown[0] += 1
         else:
+            fs.F[:] = F0  # (the caller's roll back: the kernel may have half written fs.F)
             python_step(fs)
             flown[1] += 1
 

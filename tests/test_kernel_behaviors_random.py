@@ -135,9 +135,10 @@ def test_random_states_step_like_python(kind: str) -> None:
         fs.events.clear()
         _randomise(b, fs, rng)
         a = pack_fs(fs)
+        F = a.F.copy()  # (a.F is fs.F: the kernel flies a copy)
         unpack_behaviors(a.BK, a.BS, a.BD, fs)  # the round trip leaves the objects as they were
         assert np.array_equal(_bits(pack_behaviors(fs)[1]), _bits(a.BS))
-        rc = behaviors_step(a.F, a.BK, a.BS, a.BD, a.EV)
+        rc = behaviors_step(F, a.BK, a.BS, a.BD, a.EV)
         state = b.state
         fs._behaviors_step()
         changed = bool(fs.events) or b.state != state or fs.status != 0 or fs._abort_phase != 0
@@ -146,14 +147,14 @@ def test_random_states_step_like_python(kind: str) -> None:
             quiet += not changed
             continue
         flown += 1
-        ev = kernel_events(a.EV, a.F, fs)  # the yo's inflections are the kernel's own (F[EV_LEN] back to 0)
+        ev = kernel_events(a.EV, F, fs)  # the yo's inflections are the kernel's own (F[EV_LEN] back to 0)
         assert repr(ev) == repr(fs.events), f"{kind}: kernel events {ev}, Python's {fs.events}"
         inflections += len(ev)
         changed = b.state != state or fs.status != 0 or fs._abort_phase != 0
         assert not changed, f"{kind}: the kernel flew a step Python reported on: {fs.events}"
         a2 = pack_fs(fs)
-        bad = np.nonzero(_bits(a.F) != _bits(a2.F))[0]
-        assert bad.size == 0, f"{kind}: F {bad.tolist()}: {a.F[bad]} vs {a2.F[bad]}"
+        bad = np.nonzero(_bits(F) != _bits(a2.F))[0]
+        assert bad.size == 0, f"{kind}: F {bad.tolist()}: {F[bad]} vs {a2.F[bad]}"
         bad = np.nonzero(_bits(a.BS) != _bits(a2.BS))[1]
         assert bad.size == 0, f"{kind}: BS columns {bad.tolist()}: {a.BS[0, bad]} vs {a2.BS[0, bad]}"
     print(f"{kind}: {flown} steps flown by the kernel ({inflections} inflections), {wakes} woken "

@@ -163,9 +163,7 @@ def test_pack_unpack_pack_is_the_identity_on_every_cycle():
 
     def types(fs: Any) -> list[tuple[str, type]]:
         parts = [(fs, FS_ATTRS + OWNER_ATTRS), (fs.dr, DR_ATTRS), (fs.ap, AP_ATTRS), (fs.servo, SV_ATTRS)]
-        return [(a, type(getattr(o, a))) for o, attrs in parts for _, a in attrs] + [
-            ("want_fin_value", type(fs.want_fin_value)), ("_servo_key", type(fs._servo_key[0])),
-            ("ints", type(fs.ap.ints[0])), ("ap.owner", type(fs.ap.owner))]
+        return [(a, type(getattr(o, a))) for o, attrs in parts for _, a in attrs]
 
     def check(fs: Any, s: Any, py_cycle: Any) -> dict[str, float]:
         a = pack_fs(fs)

@@ -35,25 +35,25 @@ import numpy as np
 
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos, wrap_pi
-from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.state_table import attach, bind
 
 __all__ = ["HeadingAutopilot", "PitchServo", "wrap_pi"]
 
 
 class HeadingAutopilot:
     """PID from heading error to fin angle (rad), with one integral for dives and one for climbs:
-    a view of ``F`` (a new one if None); ``owner`` is the heading owner the integrals belong to."""
+    a view of ``F`` (a new one if None; ``F[AP_OWNER]``: the heading owner the integrals belong to)."""
 
-    __slots__ = ("F", "owner")
+    __slots__ = ("F", "_Fitem")
 
     def __init__(self, kp: float, ki: float, kd: float, fin_max: float, deadband: float = 0.0,
                  F: np.ndarray | None = None) -> None:
-        self.F = np.zeros(L.F_SIZE) if F is None else F
+        attach(self, np.zeros(L.F_SIZE) if F is None else F)
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
         self.fin_max = float(fin_max)
         self.deadband = float(deadband)
         self.reset()
-        self.owner: object = None
+        self.F[L.AP_OWNER] = L.NO_OWNER
 
     @property
     def ints(self) -> np.ndarray:
@@ -73,11 +73,11 @@ class HeadingAutopilot:
 class PitchServo:
     """The battery position that gives a commanded pitch (use_pitch 2 and 3): a view of ``F``."""
 
-    __slots__ = ("F",)
+    __slots__ = ("F", "_Fitem")
 
     def __init__(self, gain_in_per_rad: float, deadband_rad: float, max_step_in: float,
                  lo_in: float, hi_in: float, F: np.ndarray | None = None) -> None:
-        self.F = np.zeros(L.F_SIZE) if F is None else F
+        attach(self, np.zeros(L.F_SIZE) if F is None else F)
         self.gain = float(gain_in_per_rad)
         self.deadband = float(deadband_rad)
         self.max_step = float(max_step_in)

@@ -44,7 +44,7 @@ import numpy as np
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.dr_k import dr_fix, dr_step
 from simstack.control.kernel.fs_layout import AWAITING_DIVE, AWAITING_FIX, AWAITING_POSTFIX, MISSION_START, UNDERWATER
-from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.state_table import attach, bind
 
 __all__ = ["DeadReckoning", "MISSION_START", "UNDERWATER", "AWAITING_FIX", "AWAITING_POSTFIX",
            "AWAITING_DIVE"]
@@ -65,11 +65,11 @@ class DeadReckoning:
     The attributes (``x``, ``y``, ``state``, ``speed`` ...) are the ``DR_*`` fields of ``F``.
     """
 
-    __slots__ = ("F",)
+    __slots__ = ("F", "_Fitem")
 
     def __init__(self, min_pitch_rad: float = 0.05, max_speed_mps: float = 1.0,
                  avg_alpha: float = 0.05, angle_of_attack_rad: float = 0.0, F: np.ndarray | None = None) -> None:
-        self.F = np.zeros(L.F_SIZE) if F is None else F
+        attach(self, np.zeros(L.F_SIZE) if F is None else F)
         self.F[L.DR_X:L.DR_AOA + 1] = 0.0
         self.state = MISSION_START
         self.min_pitch = float(min_pitch_rad)

@@ -34,9 +34,14 @@ from simstack.control.autopilot import HeadingAutopilot, PitchServo
 from simstack.control.behaviors import Behavior
 from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.flight_api import ABORTED, COMPLETED, RUNNING, BehaviorInterface
-from simstack.control.dead_reckoning import (AWAITING_DIVE, AWAITING_FIX, MISSION_START, UNDERWATER,
-                                             DeadReckoning)
-from simstack.control.kernel.fs_layout import F_SIZE
+from simstack.control.dead_reckoning import MISSION_START, UNDERWATER, DeadReckoning
+from simstack.control.kernel.behavior_api_k import count_idle, hold_at_surface, reset_requests
+from simstack.control.kernel.cycle_k import (abort_climb, abort_wait, control, dives, gps_reports, gps_xy,
+                                             read_sensors)
+from simstack.control.kernel.dr_k import dr_step
+from simstack.control.kernel.fs_layout import FS, F_SIZE, HOLDER, NO_OWNER, WANT_FIN_VALUE
+from simstack.control.kernel.state_table import OWNER, attach, bind
+from drivers.protocol import C_SIZE, R_SIZE, READINGS
 from simstack.control.flight_settings import (MissionConfigError, behaviors_from_mission, mission_settings,
                                               settings_from_overrides)
 from simstack.control.vocabulary import SIMULATOR_SETTINGS, sensor_vocabulary
@@ -69,8 +74,13 @@ class FlightSoftware(BehaviorInterface):
         #: sensors the mission (or caller) set that simstack keeps but does not model, each once
         self.not_modelled: tuple[str, ...] = tuple(sorted(n for n in self.kept_settings
                                                           if n not in SIMULATOR_SETTINGS))
-        #: the state array the dead reckoning, autopilot and servo are views of (and the compiled cycle flies)
-        self.F = np.zeros(F_SIZE)
+        #: the state array (fs_layout): this object's numbers and those of its dead reckoning, autopilot and
+        #: servo are views of it, and the compiled cycle flies it
+        attach(self, np.zeros(F_SIZE))
+        self._R = np.zeros(R_SIZE)  #: this cycle's readings (drivers.protocol.READINGS order)
+        self._C = np.zeros(C_SIZE)  #: the commands (drivers.protocol.COMMANDS order)
+        for j, b in enumerate(self.cycle_list):
+            b.owner_code = float(j)  # a control's owner in F: its position in the cycle list
         self._init_controllers(self.u)
         self._init_origin(initial_fix)
         self._init_readings()
@@ -150,7 +160,6 @@ class FlightSoftware(BehaviorInterface):
         self.pitch_value = 0.0
         self.bpump_value = 0.0
         self.surface_kit = False
-        self._servo_key = (0, 0.0)
 
     def _init_outputs(self) -> None:
         """Commands, mission status and the event list; the command dict is built once and reused."""
@@ -216,69 +225,27 @@ class FlightSoftware(BehaviorInterface):
     def cycle(self, s: Mapping[str, float]) -> dict[str, float]:
         """One flight-software cycle on the sensor readings ``s``; returns the actuator commands.
 
-        Steps: the clock and sensor readings, the GPS (:meth:`_gps`, only when the receiver reports a
-        fix with the GPS on), dead reckoning over the last cycle, the behaviours
-        (:meth:`_behaviors_step`), control and the commands (:meth:`_control`).
-        The readings and dead reckoning are written out here rather than as methods of their own
-        because this runs every glider cycle (the hot path) and each Python call costs. On the first
-        cycle the last readings are this cycle's (no motion yet) and the commands start where the
-        actuators are.
+        Steps (each the compiled cycle's own function, :mod:`simstack.control.kernel.cycle_k`): the
+        clock and readings, the GPS (:meth:`_gps`, only when the receiver reports a fix with the GPS
+        on), the dive, dead reckoning over the last cycle, the behaviours (:meth:`_behaviors_step`),
+        control and the commands (:meth:`_control`); the events around them are made here.
         """
-        t_abs = s["m_present_time"]
-        first = self.cycle_index == 0
-        if first:
-            self.t0_abs = t_abs
-            dt = 0.0
-        else:
-            dt = t_abs - self.m_present_time
-        self.dt = dt
-        self.m_present_time = t_abs
-        self.t = t_abs - self.t0_abs
-        depth_prev, pitch_prev, hd_prev = self.m_depth, self.m_pitch, self.m_heading
-        depth = s["m_depth"]
-        pitch = s["m_pitch"]
-        hd = s["m_heading"]
-        if first:
-            depth_prev, pitch_prev, hd_prev = depth, pitch, hd
-        self.m_depth = depth
-        self._pitch_prev = pitch_prev
-        self.m_pitch = pitch
-        self.m_heading = hd
-        self.m_roll = s["m_roll"]
-        self.m_altitude = s["m_altitude"]
-        self.m_battpos = s["m_battpos"]
-        self.m_oil = s["m_de_oil_vol"]
-        self.m_fin = s["m_fin"]
-        self.m_battery = s["m_battery"]
-        self.m_lithium_battery_relative_charge = s["m_lithium_battery_relative_charge"]
-        if dt > 0.0:
-            d = hd - hd_prev
-            if d > math.pi:
-                d -= 2.0 * math.pi
-            elif d < -math.pi:
-                d += 2.0 * math.pi
-            self.m_hdg_rate = d / dt
-        if first:
-            if self.c_battpos != self.c_battpos:
-                self.c_battpos = self.m_battpos
-            if self.c_de_oil_vol != self.c_de_oil_vol:
-                self.c_de_oil_vol = self.m_oil
-        if s["m_gps_status"] == 0.0 and self.c_gps_on != 0.0:
+        F, R = self.F, self._R
+        R[:] = [s[k] for k in READINGS]
+        depth_prev, pitch_prev, hd_prev = read_sensors(F, R, self.cycle_index == 0)
+        if gps_reports(F, R):
             self._gps(s)
         else:
             self.gps_fix = False
-        # dead reckoning; below u_dive_depth_underwater the glider is under water: normally after
-        # prepare_to_dive / a surface behaviour (awaiting_dive), but a mission without them, or a glider
-        # that sinks while waiting for a fix, is under water too
-        dr = self.dr
-        if dr.state != UNDERWATER and depth > self.u_dive_depth:
+        depth = s["m_depth"]
+        if dives(F, depth):
+            dr = self.dr
             dr.ready_to_dive()
             dr.dived()
             self.event("dive", {"m_depth": depth})
-        dr.step(dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, depth <= self.u_reqd_depth_at_surface,
-                self.use_cc)
+        dr_step(F, self.dt, depth_prev, depth, pitch_prev, s["m_pitch"], hd_prev, s["m_heading"], self.use_cc)
         self._behaviors_step()
-        return self._control(dt)
+        return self._control()
 
     def _gps(self, s: Mapping[str, float]) -> None:
         """The receiver reports a fix and the GPS is on (the cycle checks that): a valid fix while the
@@ -287,10 +254,9 @@ class FlightSoftware(BehaviorInterface):
         glat, glon = s["m_gps_lat"], s["m_gps_lon"]
         if glat == _GPS_INVALID or glon == _GPS_INVALID:
             return
-        lat_d, lon_d = ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon)
         if not self.has_origin:
-            self.set_origin(lat_d, lon_d)
-        x, y = self.deg_to_lmc(lat_d, lon_d)
+            self.set_origin(ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon))
+        x, y = gps_xy(self.F, glat, glon)
         dr = self.dr
         if dr.state != UNDERWATER:
             self.gps_fix = True
@@ -307,12 +273,10 @@ class FlightSoftware(BehaviorInterface):
     def _behaviors_step(self) -> None:
         """The layered behaviours in mission order (or the first-fix wait / the abort sequence); the first
         request for a control wins it. Three idle cycles in a row end the mission."""
-        self.hdg_owner = self.pitch_owner = self.bpump_owner = None
-        self.want_fin_value = None
-        self.surface_kit = False
-        self.x_hit_a_waypoint = False
+        reset_requests(self.F)
         if not self.has_origin:
-            self._hold_for_first_fix()
+            self.c_heading = self.m_heading
+            hold_at_surface(self.F, HOLDER)  # until the first fix
         elif self._abort_phase:
             self._abort_step()
         elif not self.cycle_list:
@@ -329,30 +293,14 @@ class FlightSoftware(BehaviorInterface):
                     b.step(self)
                     if self.status != RUNNING:  # only a step can end or abort the mission
                         break
-            if self.hdg_owner is None and self.pitch_owner is None and self.bpump_owner is None:
-                self._idle_cycles += 1
-                if self._idle_cycles >= 3 and self.status == RUNNING:
-                    self.end_mission(None, "no behaviour left active (stack idle)")
-            else:
-                self._idle_cycles = 0
-
-    def _hold_for_first_fix(self) -> None:
-        self.hdg_owner = self.pitch_owner = self.bpump_owner = None
-        self.c_heading = self.m_heading
-        fake = _Holder
-        self.want_bpump(fake, self.pump_max)
-        self.want_pitch(fake, 1, self.surface_battpos)
-        self.want_fin(fake, 0.0)
-        self.surface_kit = True
+            if count_idle(self.F) and self.status == RUNNING:
+                self.end_mission(None, "no behaviour left active (stack idle)")
 
     def _abort_step(self) -> None:
         """The abort sequence: climb at full buoyancy, then wait at the surface for a fix (<= 300 s)."""
-        h = _Holder
+        F = self.F
         if self._abort_phase == 1:
-            if self.m_depth > self.u_reqd_depth_at_surface:
-                self.want_bpump(h, self.pump_max)
-                self.want_pitch(h, 3, 0.4363)
-                self.want_fin(h, 0.0)
+            if abort_climb(F):
                 return
             self._abort_phase = 2
             self._abort_t_surface = self.t
@@ -360,70 +308,18 @@ class FlightSoftware(BehaviorInterface):
             self.dr.surfaced(self.t)
             self.event("surfacing", {"behavior": "abort", "index": -1, "m_depth": self.m_depth,
                                      "dr_x_lmc": self.dr.x, "dr_y_lmc": self.dr.y, "number": self.surfacings})
-        self.hold_at_surface(h)
-        if self.gps_fix or self.t - self._abort_t_surface >= 300.0:
+        if abort_wait(F):
             self.status = ABORTED
 
-    def _control(self, dt: float) -> dict[str, float]:
-        """Heading on the fin (PID, or the fin a behaviour set), buoyancy on the pump, pitch on the
-        battery (direct or servo), GPS and air pump at the surface; returns the commands in force (the
-        command dict, built once and reused), the cycle closed."""
-        ho = self.hdg_owner
-        ap = self.ap
-        if ho is None or self.want_fin_value is not None:
-            self.c_fin = 0.0 if ho is None else self.want_fin_value
-            ap.owner = None
-            ap.reset()
-        else:
-            if ap.owner is not ho:
-                ap.owner = ho
-                ap.reset()
-            self.c_heading = c_heading = self.want_c_heading
-            # no integration at the surface (the glider cannot turn without way on) or while inflecting
-            freeze = (self.x_inflecting or self.t - self.t_inflection < self.holdoff
-                      or self.m_depth <= self.u_reqd_depth_at_surface)
-            self.c_fin = ap.fin(c_heading, self.m_heading, self.m_hdg_rate, dt, freeze, self.m_pitch > 0.0)
-        # buoyancy on the pump
-        if self.bpump_owner is not None:
-            v = self.bpump_value
-            pm = self.pump_max
-            self.c_de_oil_vol = pm if v > pm else (-pm if v < -pm else v)
-        # the inflection is over once the pump has arrived (and at least 3 cycles have passed)
-        if self.x_inflecting and self.t - self.t_inflection > 3.0 * self.u_cycle_time \
-                and abs(self.m_oil - self.c_de_oil_vol) < 15.0:
-            self.x_inflecting = False
-        # pitch on the battery
-        if self.pitch_owner is not None:
-            mode, val = self.pitch_mode, self.pitch_value
-            if mode == 1:
-                b = val
-                self.c_battpos = self.batt_hi if b > self.batt_hi else (self.batt_lo if b < self.batt_lo else b)
-            else:
-                key = (mode, val)
-                if key != self._servo_key:
-                    self._servo_key = key
-                    self.servo.settled = False
-                self.c_pitch = val
-                idle = (abs(self.m_battpos - self.c_battpos) < 0.05 and abs(self.m_oil - self.c_de_oil_vol) < 15.0
-                        and abs(self.m_pitch - self._pitch_prev) < self.pitch_steady)
-                self.c_battpos = self.servo.battpos(val, self.m_pitch, self.m_battpos, self.c_battpos, idle,
-                                                    mode == 2)
-        on = 1.0 if self.surface_kit else 0.0
-        self.c_gps_on = on
-        self.c_air_pump = on
-        # close the cycle: owners remembered, mission end reported, the reused command dict filled
-        self.prev_hdg_owner, self.prev_pitch_owner, self.prev_bpump_owner = (
-            self.hdg_owner, self.pitch_owner, self.bpump_owner)
-        self.cycle_index += 1
+    def _control(self) -> dict[str, float]:
+        """Control and the cycle closed (:func:`simstack.control.kernel.cycle_k.control`), the mission's
+        end reported; returns the commands in force (the command dict, built once and reused)."""
+        control(self.F, self._C, self.dt)
         if self.status != RUNNING:
             self.event("mission_end", {"reason": self.abort_reason or self.end_reason,
                                        "aborted": self.status == ABORTED})
         c = self.commands
-        c["c_fin"] = self.c_fin
-        c["c_battpos"] = self.c_battpos
-        c["c_de_oil_vol"] = self.c_de_oil_vol
-        c["c_gps_on"] = on
-        c["c_air_pump"] = on
+        c["c_fin"], c["c_battpos"], c["c_de_oil_vol"], c["c_gps_on"], c["c_air_pump"] = self._C.tolist()
         return c
 
     @property
@@ -472,3 +368,44 @@ class _HolderType(Behavior):
 
 
 _Holder = _HolderType({}, index=-1)
+_Holder.owner_code = HOLDER
+
+
+class _OwnerView:
+    """A control's owner (a behaviour of the cycle list, the flight software's holder, None) that is
+    the position code ``F[i]`` (fs_layout: NO_OWNER, HOLDER, the position in ``fs.cycle_list``)."""
+
+    __slots__ = ("i",)
+
+    def __init__(self, i: int) -> None:
+        self.i = i
+
+    def __get__(self, fs: Any, cls: Any = None) -> Any:
+        if fs is None:
+            return self
+        c = fs._Fitem(self.i)
+        if c == NO_OWNER:
+            return None
+        return _Holder if c == HOLDER else fs.cycle_list[int(c)]
+
+    def __set__(self, fs: Any, b: Any) -> None:
+        fs.F[self.i] = NO_OWNER if b is None else b.owner_code
+
+
+class _FinView:
+    """want_fin_value: the fin a behaviour set (rad), None (nan in F) while the autopilot steers."""
+
+    def __get__(self, fs: Any, cls: Any = None) -> Any:
+        if fs is None:
+            return self
+        w = fs._Fitem(WANT_FIN_VALUE)
+        return None if w != w else w
+
+    def __set__(self, fs: Any, w: float | None) -> None:
+        fs.F[WANT_FIN_VALUE] = math.nan if w is None else w
+
+
+bind(FlightSoftware, FS, "fs")
+for _f in FS.of("fs", (OWNER,)):
+    setattr(FlightSoftware, _f.attr, _OwnerView(_f.index))
+FlightSoftware.want_fin_value = _FinView()  # type: ignore[assignment]

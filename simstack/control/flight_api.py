@@ -12,7 +12,11 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, Mapping
 
+import numpy as np
+
 from simstack.control.behaviors.base import WAITING
+from simstack.control.kernel.behavior_api_k import (count_inflection, hold_at_surface, want_bpump, want_fin,
+                                                    want_heading, want_pitch)
 
 if TYPE_CHECKING:
     from simstack.control.behaviors import Behavior
@@ -29,6 +33,7 @@ class BehaviorInterface:
     """The calls behaviours make on the flight software; the state they touch is set up by
     :class:`simstack.control.flight.FlightSoftware`. First request for a control wins it."""
 
+    F: np.ndarray
     cycle_list: list[Behavior]
     hdg_owner: Behavior | None
     pitch_owner: Behavior | None
@@ -61,42 +66,29 @@ class BehaviorInterface:
                 return True
         return False
 
+    # the requests: the compiled behaviours' own functions (behavior_api_k) over F, with the behaviour's
+    # owner code (its position in the cycle list)
     def want_heading(self, b: Behavior, heading_rad: float) -> None:
-        if self.hdg_owner is None or self.hdg_owner is b:
-            self.hdg_owner = b
-            self.want_c_heading = heading_rad
-            self.want_fin_value = None
+        want_heading(self.F, b.owner_code, heading_rad)
 
     def want_fin(self, b: Behavior, fin_rad: float) -> None:
-        if self.hdg_owner is None or self.hdg_owner is b:
-            self.hdg_owner = b
-            self.want_fin_value = fin_rad
+        want_fin(self.F, b.owner_code, fin_rad)
 
     def want_pitch(self, b: Behavior, mode: int, value: float) -> None:
-        if self.pitch_owner is None or self.pitch_owner is b:
-            self.pitch_owner = b
-            self.pitch_mode = mode
-            self.pitch_value = value
+        want_pitch(self.F, b.owner_code, mode, value)
 
     def want_bpump(self, b: Behavior, cc: float) -> None:
-        if self.bpump_owner is None or self.bpump_owner is b:
-            self.bpump_owner = b
-            self.bpump_value = cc
+        want_bpump(self.F, b.owner_code, cc)
 
     def hold_at_surface(self, b: Behavior) -> None:
         """Buoyant, battery forward, fin centred, GPS and air pump on."""
-        self.want_bpump(b, self.pump_max)
-        self.want_pitch(b, 1, self.surface_battpos)
-        self.want_fin(b, 0.0)
-        self.surface_kit = True
+        hold_at_surface(self.F, b.owner_code)
 
     def event(self, kind: str, detail: dict[str, Any]) -> None:
         self.events.append((self.t, kind, detail))
 
     def inflection(self, b: Behavior, depth: float, to: str) -> None:
-        self.m_tot_num_inflections += 1
-        self.x_inflecting = True
-        self.t_inflection = self.t
+        count_inflection(self.F)
         self.event("inflection", {"behavior": b.name, "depth_m": depth, "to": to})
 
     def set_waypoint(self, i: int, x: float, y: float, lat_ddmm: float, lon_ddmm: float) -> None:

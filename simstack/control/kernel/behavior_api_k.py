@@ -19,7 +19,8 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
 
-__all__ = ["reset_requests", "want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to", "inflection"]
+__all__ = ["reset_requests", "want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to",
+           "count_inflection", "count_idle", "inflection"]
 
 
 
@@ -106,6 +107,25 @@ def heading_to(F: np.ndarray, dx: float, dy: float, dist: float) -> float:
 
 
 @njit
+def count_inflection(F: np.ndarray) -> None:
+    """An inflection: counted, x_inflecting set (the autopilot's integral holds) from now."""
+    F[FL.M_TOT_NUM_INFLECTIONS] += 1.0
+    F[FL.X_INFLECTING] = 1.0
+    F[FL.T_INFLECTION] = F[FL.T]
+
+
+@njit
+def count_idle(F: np.ndarray) -> bool:
+    """No control was asked for this cycle: counted; True after 3 such cycles in a row (the stack is
+    idle: the mission ends)."""
+    if F[FL.HDG_OWNER] == FL.NO_OWNER and F[FL.PITCH_OWNER] == FL.NO_OWNER and F[FL.BPUMP_OWNER] == FL.NO_OWNER:
+        F[FL.IDLE_CYCLES] += 1.0
+        return F[FL.IDLE_CYCLES] >= 3.0
+    F[FL.IDLE_CYCLES] = 0.0
+    return False
+
+
+@njit
 def inflection(F: np.ndarray, EV: np.ndarray, me: float, depth: float, to: float) -> bool:
     """BehaviorInterface.inflection: the count, x_inflecting, t_inflection, and the "inflection" event
     (``to``: FL.EV_TO_* code) as a row of ``EV``. False (nothing written) when ``EV`` is full: the
@@ -113,10 +133,8 @@ def inflection(F: np.ndarray, EV: np.ndarray, me: float, depth: float, to: float
     k = int(F[FL.EV_LEN])
     if k >= EV.shape[0]:
         return False
-    F[FL.M_TOT_NUM_INFLECTIONS] += 1.0
-    F[FL.X_INFLECTING] = 1.0
+    count_inflection(F)
     t = F[FL.T]
-    F[FL.T_INFLECTION] = t
     EV[k, FL.EV_T] = t
     EV[k, FL.EV_KIND] = FL.EV_INFLECTION
     EV[k, FL.EV_BEHAVIOR] = me

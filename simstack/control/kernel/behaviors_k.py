@@ -21,7 +21,7 @@ import numpy as np
 from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
-from simstack.control.kernel.behavior_api_k import reset_requests
+from simstack.control.kernel.behavior_api_k import count_idle, reset_requests
 from simstack.control.kernel.behavior_kinds_k import (abend_step, drift_step, goto_list_step, goto_wpt_step,
                                                       heading_list_step, leg_once_step, nop_step,
                                                       prepare_step, set_heading_step, surface_step, yo_step)
@@ -82,10 +82,6 @@ def behaviors_step(F: np.ndarray, BK: np.ndarray, BS: np.ndarray, BD: np.ndarray
                 r = leg_once_step(F, BS, j)
             if r != OK:
                 return WAKE
-    if F[FL.HDG_OWNER] == FL.NO_OWNER and F[FL.PITCH_OWNER] == FL.NO_OWNER and F[FL.BPUMP_OWNER] == FL.NO_OWNER:
-        F[FL.IDLE_CYCLES] += 1.0
-        if F[FL.IDLE_CYCLES] >= 3.0:
-            return WAKE  # the stack-idle mission end
-    else:
-        F[FL.IDLE_CYCLES] = 0.0
+    if count_idle(F):
+        return WAKE  # the stack-idle mission end
     return OK

@@ -1,13 +1,12 @@
-"""The flight software's cycle compiled: :meth:`simstack.control.flight.FlightSoftware.cycle` over arrays.
+"""The flight software's cycle over ``F`` / ``R`` / ``C``: its steps, one definition for both engines.
 
-Why: the Python cycle costs ~9 us, more than a whole cycle's budget at 10,000 mission-h per CPU-minute.
-:func:`fs_cycle` does the same floating-point operations on the same values over ``F`` / ``R`` / ``C``
-(:mod:`simstack.control.kernel.fs_layout`, :mod:`drivers.protocol`) and the behaviours'
-``BK`` / ``BS`` / ``BD``, so numba can compile it. It flies only cycles in which Python reports no
-event (or only the yo's inflections, which it writes into the event buffer ``EV``); on anything
-else (the first cycle, a GPS fix, the dive, no origin yet, the abort sequence, a
-behaviour's WAKE, the mission's end) it returns ``WAKE`` and the caller, which restores the arrays,
-lets the Python flight software fly that cycle.
+Why: :meth:`simstack.control.flight.FlightSoftware.cycle` is these steps (:func:`read_sensors`,
+:func:`gps_xy`, :func:`dives`, dead reckoning, the behaviours, :func:`control`) with the events
+around them in Python; :func:`fs_cycle` is the same steps for a cycle in which Python reports no
+event (or only the yo's inflections, which it writes into the event buffer ``EV``). On anything else
+(the first cycle, a GPS fix that is an event, the dive, no origin yet, the abort sequence's
+surfacing and end, a behaviour's WAKE, the mission's end) it returns ``WAKE`` and the caller, which
+restores the arrays, lets the Python flight software fly that cycle.
 """
 
 from __future__ import annotations
@@ -20,13 +19,15 @@ from simstack.control.flight_api import RUNNING
 from simstack.control.kernel import fs_layout as L
 from drivers import protocol as IO
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos
-from simstack.control.kernel.behavior_api_k import reset_requests
+from simstack.control.kernel.behavior_api_k import (hold_at_surface, reset_requests, want_bpump, want_fin,
+                                                    want_pitch)
 from simstack.control.kernel.behaviors_k import behaviors_step
 from simstack.control.kernel.dr_k import dr_fix, dr_step
 from simstack.control.kernel.fs_layout import AWAITING_FIX, MISSION_START, UNDERWATER
 from simstack.jit import njit
 
-__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "fs_gps", "fs_readings", "abort_step", "fs_control"]
+__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "gps_xy", "gps_reports", "dives", "fs_gps", "read_sensors",
+           "fs_readings", "abort_climb", "abort_wait", "abort_step", "control"]
 
 OK = 0  #: the cycle was flown
 WAKE = 1  #: the Python flight software must fly this cycle (the caller restores the arrays first)
@@ -43,18 +44,38 @@ def ddmm_to_deg(v: float) -> float:
 
 
 @njit
+def gps_xy(F: np.ndarray, glat: float, glon: float) -> tuple[float, float]:
+    """The fix (DDMM) in LMC metres (east, north) from the origin."""
+    lat_d, lon_d = ddmm_to_deg(glat), ddmm_to_deg(glon)
+    return (lon_d - F[L.LON0]) * F[L.M_PER_LON], (lat_d - F[L.LAT0]) * F[L.M_PER_LAT]
+
+
+@njit
+def gps_reports(F: np.ndarray, R: np.ndarray) -> bool:
+    """The receiver reports a fix and the GPS is on: the cycle looks at the fix."""
+    return R[IO.R_GPS_STATUS] == 0.0 and F[L.C_GPS_ON] != 0.0
+
+
+@njit
+def dives(F: np.ndarray, depth: float) -> bool:
+    """Below u_dive_depth_underwater (m) and not yet under water: the dive (an event). Normally after
+    prepare_to_dive / a surface behaviour (awaiting_dive), but a mission without them, or a glider
+    that sinks while waiting for a fix, is under water too."""
+    return F[L.DR_STATE] != UNDERWATER and depth > F[L.U_DIVE_DEPTH]
+
+
+@njit
 def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
-    """FlightSoftware._gps (the receiver reports a fix and the GPS is on) for the fixes that are no
-    event: at the surface after the first fix, :func:`dr_fix` puts the position on the fix. WAKE
-    for the first fix after a dive or of the mission (events) and without an origin (it sets one)."""
+    """FlightSoftware._gps for the fixes that are no event: at the surface after the first fix,
+    :func:`dr_fix` puts the position on the fix. WAKE for the first fix after a dive or of the
+    mission (events) and without an origin (it sets one)."""
     F[L.GPS_FIX] = 0.0
     glat, glon = R[IO.R_GPS_LAT], R[IO.R_GPS_LON]
     if glat == GPS_INVALID or glon == GPS_INVALID:
         return OK
     if F[L.HAS_ORIGIN] == 0.0:
         return WAKE
-    lat_d, lon_d = ddmm_to_deg(glat), ddmm_to_deg(glon)
-    x, y = (lon_d - F[L.LON0]) * F[L.M_PER_LON], (lat_d - F[L.LAT0]) * F[L.M_PER_LAT]
+    x, y = gps_xy(F, glat, glon)
     st = F[L.DR_STATE]
     if st != UNDERWATER:
         if st == AWAITING_FIX or st == MISSION_START:
@@ -66,25 +87,26 @@ def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
 
 
 @njit
-def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
-    """The first part of FlightSoftware.cycle: the clock and readings ``R``, the heading rate (rad/s),
-    the GPS (:func:`fs_gps`), the dive check (WAKE: an event) and the dead reckoning over the last
-    cycle. WAKE on the first cycle (it sets the clock's zero and the commands from the actuators) and
-    where Python's behaviours step would not run the behaviours (no origin yet: the first-fix wait;
-    a mission already over)."""
-    if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.STATUS] != RUNNING:
-        return WAKE
-    depth = R[IO.R_DEPTH]
-    if F[L.DR_STATE] != UNDERWATER and depth > F[L.U_DIVE_DEPTH]:
-        return WAKE
+def read_sensors(F: np.ndarray, R: np.ndarray, first: bool) -> tuple[float, float, float]:
+    """The clock and the readings ``R`` into ``F``, the heading rate (rad/s); returns the last cycle's
+    depth (m), pitch and heading (rad) for the dead reckoning. On the first cycle the clock's zero
+    is set, the last readings are this cycle's (no motion yet) and the commands start where the
+    actuators are."""
     t_abs = R[IO.R_PRESENT_TIME]
-    dt = t_abs - F[L.M_PRESENT_TIME]
+    if first:
+        F[L.T0_ABS] = t_abs
+        dt = 0.0
+    else:
+        dt = t_abs - F[L.M_PRESENT_TIME]
     F[L.DT] = dt
     F[L.M_PRESENT_TIME] = t_abs
     F[L.T] = t_abs - F[L.T0_ABS]
     depth_prev, pitch_prev, hd_prev = F[L.M_DEPTH], F[L.M_PITCH], F[L.M_HEADING]
+    depth = R[IO.R_DEPTH]
     pitch = R[IO.R_PITCH]
     hd = R[IO.R_HEADING]
+    if first:
+        depth_prev, pitch_prev, hd_prev = depth, pitch, hd
     F[L.M_DEPTH] = depth
     F[L.PITCH_PREV] = pitch_prev
     F[L.M_PITCH] = pitch
@@ -103,44 +125,72 @@ def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
         elif d < -math.pi:
             d += 2.0 * math.pi
         F[L.M_HDG_RATE] = d / dt
-    if R[IO.R_GPS_STATUS] == 0.0 and F[L.C_GPS_ON] != 0.0:
+    if first:
+        if F[L.C_BATTPOS] != F[L.C_BATTPOS]:
+            F[L.C_BATTPOS] = F[L.M_BATTPOS]
+        if F[L.C_DE_OIL_VOL] != F[L.C_DE_OIL_VOL]:
+            F[L.C_DE_OIL_VOL] = F[L.M_OIL]
+    return depth_prev, pitch_prev, hd_prev
+
+
+@njit
+def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
+    """The first part of the cycle: the readings, the GPS (:func:`fs_gps`), the dive check (WAKE: an
+    event) and the dead reckoning over the last cycle. WAKE on the first cycle and where the
+    behaviours step would not run the behaviours (no origin yet: the first-fix wait; a mission
+    already over)."""
+    if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.STATUS] != RUNNING:
+        return WAKE
+    if dives(F, R[IO.R_DEPTH]):
+        return WAKE
+    depth_prev, pitch_prev, hd_prev = read_sensors(F, R, False)
+    if gps_reports(F, R):
         if fs_gps(F, R) == WAKE:
             return WAKE
     else:
         F[L.GPS_FIX] = 0.0
-    dr_step(F, dt, depth_prev, depth, pitch_prev, pitch, hd_prev, hd, F[L.USE_CC] != 0.0)
+    dr_step(F, F[L.DT], depth_prev, R[IO.R_DEPTH], pitch_prev, R[IO.R_PITCH], hd_prev, R[IO.R_HEADING],
+            F[L.USE_CC] != 0.0)
     return OK
+
+
+ABORT_PITCH = 0.4363  #: rad: the abort's climb, nose up on the servo
+
+
+@njit
+def abort_climb(F: np.ndarray) -> bool:
+    """The abort sequence's climb (phase 1): full buoyancy, nose up on the servo, fin centred; False
+    (nothing asked) once at the surface."""
+    if F[L.M_DEPTH] <= F[L.U_REQD_DEPTH_AT_SURFACE]:
+        return False
+    want_bpump(F, L.HOLDER, F[L.PUMP_MAX])
+    want_pitch(F, L.HOLDER, 3.0, ABORT_PITCH)
+    want_fin(F, L.HOLDER, 0.0)
+    return True
+
+
+@njit
+def abort_wait(F: np.ndarray) -> bool:
+    """The abort sequence at the surface (phase 2): held there; True when it is over (a fix, or 300 s)."""
+    hold_at_surface(F, L.HOLDER)
+    return F[L.GPS_FIX] != 0.0 or F[L.T] - F[L.ABORT_T_SURFACE] >= 300.0
 
 
 @njit
 def abort_step(F: np.ndarray) -> int:
-    """FlightSoftware._behaviors_step in the abort sequence (_abort_step) while it reports nothing:
-    the climb at full buoyancy, nose up on the servo, fin centred (phase 1), then the wait at the
-    surface (phase 2). WAKE where Python reports: reaching the surface, the end (a fix or 300 s)."""
+    """The behaviours step in the abort sequence while it reports nothing; WAKE where Python reports:
+    reaching the surface, the end."""
     reset_requests(F)
     if F[L.ABORT_PHASE] == 1.0:
-        if F[L.M_DEPTH] <= F[L.U_REQD_DEPTH_AT_SURFACE]:
-            return WAKE  # the surfacing (an event)
-        mode, value = 3.0, 0.4363  # want_pitch(holder, 3, 0.4363)
-    else:
-        mode, value = 1.0, F[L.SURFACE_BATTPOS]  # hold_at_surface
-        F[L.SURFACE_KIT] = 1.0
-        if F[L.GPS_FIX] != 0.0 or F[L.T] - F[L.ABORT_T_SURFACE] >= 300.0:
-            return WAKE  # aborted: the mission's end
-    F[L.BPUMP_OWNER] = L.HOLDER
-    F[L.BPUMP_VALUE] = F[L.PUMP_MAX]
-    F[L.PITCH_OWNER] = L.HOLDER
-    F[L.PITCH_MODE] = mode
-    F[L.PITCH_VALUE] = value
-    F[L.HDG_OWNER] = L.HOLDER
-    F[L.WANT_FIN_VALUE] = 0.0
-    return OK
+        return OK if abort_climb(F) else WAKE
+    return WAKE if abort_wait(F) else OK
 
 
 @njit
 def _heading(F: np.ndarray, dt: float) -> None:
-    """_control's heading: the fin a behaviour set (or 0 with no owner), else the autopilot's PID
-    (integrals cleared when the owner changes, held at the surface and while inflecting)."""
+    """The heading: the fin a behaviour set (or 0 with no owner), else the autopilot's PID (integrals
+    cleared when the owner changes; held at the surface, where the glider cannot turn without way on,
+    and while inflecting)."""
     ho = F[L.HDG_OWNER]
     w = F[L.WANT_FIN_VALUE]
     if ho == L.NO_OWNER or w == w:
@@ -161,7 +211,7 @@ def _heading(F: np.ndarray, dt: float) -> None:
 
 @njit
 def _pitch(F: np.ndarray) -> None:
-    """_control's pitch on the battery: the position itself (mode 1, clipped) or the servo (2 / 3),
+    """The pitch on the battery: the position itself (mode 1, clipped) or the servo (2 / 3),
     which is told it is unsettled whenever the (mode, value) asked for changes."""
     mode, val = F[L.PITCH_MODE], F[L.PITCH_VALUE]
     if mode == 1.0:
@@ -182,10 +232,11 @@ def _pitch(F: np.ndarray) -> None:
 
 
 @njit
-def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
-    """FlightSoftware._control: heading, buoyancy, the end of an inflection, pitch, the surface kit,
-    the cycle closed (owners remembered, cycle counted) and the commands into ``C``. WAKE when the
-    mission is no longer running (Python reports its end)."""
+def control(F: np.ndarray, C: np.ndarray, dt: float) -> None:
+    """Dynamic control and the cycle closed: heading on the fin (the PID, or the fin a behaviour set),
+    buoyancy on the pump, the end of an inflection (the pump arrived, 3 cycles passed), pitch on the
+    battery, GPS and air pump at the surface; owners remembered, the cycle counted, the commands
+    into ``C``."""
     _heading(F, dt)
     if F[L.BPUMP_OWNER] != L.NO_OWNER:
         v = F[L.BPUMP_VALUE]
@@ -203,14 +254,11 @@ def fs_control(F: np.ndarray, C: np.ndarray, dt: float) -> int:
     F[L.PREV_PITCH_OWNER] = F[L.PITCH_OWNER]
     F[L.PREV_BPUMP_OWNER] = F[L.BPUMP_OWNER]
     F[L.CYCLE_INDEX] += 1.0
-    if F[L.STATUS] != RUNNING:
-        return WAKE
     C[IO.C_FIN] = F[L.C_FIN]
     C[IO.C_BATTPOS] = F[L.C_BATTPOS]
     C[IO.C_DE_OIL_VOL] = F[L.C_DE_OIL_VOL]
     C[IO.C_GPS_ON] = on
     C[IO.C_AIR_PUMP] = on
-    return OK
 
 
 @njit
@@ -219,8 +267,7 @@ def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np
     """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event but the
     yo's inflections (rows appended to the event buffer ``EV``, ``F[EV_LEN]`` counts them): the
     readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``; in the abort
-    sequence :func:`abort_step`), control
-    and the commands into ``C`` (:func:`fs_control`). OK, or WAKE: the caller restores ``F``, ``BS``
+    sequence :func:`abort_step`), control and the commands into ``C`` (:func:`control`). OK, or WAKE: the caller restores ``F``, ``BS``
     (they may be half written; ``C`` is written only on OK; rows of ``EV`` past the restored
     ``F[EV_LEN]`` are garbage) and lets Python fly the cycle."""
     if fs_readings(F, R) == WAKE:
@@ -230,4 +277,5 @@ def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np
             return WAKE
     elif behaviors_step(F, BK, BS, BD, EV) == WAKE:
         return WAKE
-    return fs_control(F, C, F[L.DT])
+    control(F, C, F[L.DT])
+    return OK if F[L.STATUS] == RUNNING else WAKE  # the mission's end: Python reports it

@@ -3,18 +3,19 @@
 Why: the flight software's state lives in flat float64 arrays (numba compiles functions over
 arrays, not objects). A layout module declares each field once with :meth:`Table.add`, which
 returns the field's index as a plain int (a module-level constant: numba folds it); from the same
-table come the Python views (:func:`bind`: ``dr.x`` reads ``F[DR_X]``) and the copying of the
-attributes that still live on Python objects (:class:`AttrCopy`).
+table come the Python views (:func:`bind`: ``dr.x`` reads ``F[DR_X]``), so the arrays are the state
+and the objects read and write them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import methodcaller
 from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["FLOAT", "INT", "BOOL", "OWNER", "OTHER", "Field", "Table", "bind", "AttrCopy"]
+__all__ = ["FLOAT", "INT", "BOOL", "OWNER", "OTHER", "Field", "Table", "bind", "attach"]
 
 FLOAT = "float"  #: a float attribute
 INT = "int"  #: an int attribute (held as a float)
@@ -54,36 +55,33 @@ class Table:
         return tuple(f for f in self.fields if f.obj == obj and f.kind in ks)
 
 
-class _Float:
-    """A float attribute that is ``F[i]`` of the object's state array ``F``."""
-
-    __slots__ = ("i",)
-
-    def __init__(self, i: int) -> None:
-        self.i = i
-
-    def __get__(self, obj: Any, cls: Any = None) -> Any:
-        return self if obj is None else obj.F.item(self.i)
-
-    def __set__(self, obj: Any, v: float) -> None:
-        obj.F[self.i] = v
+def _setter(i: int) -> Any:
+    def put(obj: Any, v: float) -> None:
+        obj.F[i] = v
+    return put
 
 
-class _Int(_Float):
-    __slots__ = ()
-
-    def __get__(self, obj: Any, cls: Any = None) -> Any:
-        return self if obj is None else int(obj.F.item(self.i))
-
-
-class _Bool(_Float):
-    __slots__ = ()
-
-    def __get__(self, obj: Any, cls: Any = None) -> Any:
-        return self if obj is None else obj.F.item(self.i) != 0.0
+def _float_view(i: int) -> property:
+    """``F[i]`` as a float; read through the object's bound ``F.item`` with no Python frame (the views are
+    read ~50 times a cycle by the Python engine)."""
+    return property(methodcaller("_Fitem", i), _setter(i))
 
 
-_VIEWS = {FLOAT: _Float, INT: _Int, BOOL: _Bool}
+def _int_view(i: int) -> property:
+    return property(lambda obj: int(obj._Fitem(i)), _setter(i))
+
+
+def _bool_view(i: int) -> property:
+    return property(lambda obj: obj._Fitem(i) != 0.0, _setter(i))
+
+
+_VIEWS = {FLOAT: _float_view, INT: _int_view, BOOL: _bool_view}
+
+
+def attach(obj: Any, F: np.ndarray) -> None:
+    """Make ``obj``'s views read and write ``F`` (its ``F`` and the bound ``F.item`` they read through)."""
+    obj.F = F
+    obj._Fitem = F.item
 
 
 def bind(cls: type, table: Table, obj: str) -> type:
@@ -91,32 +89,3 @@ def bind(cls: type, table: Table, obj: str) -> type:
     for f in table.of(obj):
         setattr(cls, f.attr, _VIEWS[f.kind](f.index))
     return cls
-
-
-def _groups(fields: tuple[Field, ...]) -> tuple[tuple[np.ndarray, tuple[str, ...], Any], ...]:
-    return tuple((np.array([f.index for f in fields if f.kind == k], dtype=np.int64),
-                  tuple(f.attr for f in fields if f.kind == k), conv)
-                 for k, conv in ((FLOAT, None), (INT, int), (BOOL, bool)))
-
-
-class AttrCopy:
-    """The plain-number attributes of one object copied to their slots and back (one numpy
-    assignment each way, per type: a compiled run packs at every hand-back)."""
-
-    def __init__(self, fields: tuple[Field, ...]) -> None:
-        self.index = np.array([f.index for f in fields], dtype=np.int64)
-        self.names = tuple(f.attr for f in fields)
-        self.groups = _groups(fields)
-
-    def pack(self, obj: Any, F: np.ndarray) -> None:
-        d = obj.__dict__
-        F[self.index] = [d[a] for a in self.names]
-
-    def unpack(self, F: np.ndarray, obj: Any) -> None:
-        d = obj.__dict__
-        for index, names, conv in self.groups:
-            values = F[index].tolist()
-            if conv is not None:
-                values = map(conv, values)
-            d.update(zip(names, values))
-
