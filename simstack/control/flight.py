@@ -36,8 +36,7 @@ from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.flight_api import ABORTED, COMPLETED, RUNNING, BehaviorInterface
 from simstack.control.dead_reckoning import MISSION_START, UNDERWATER, DeadReckoning
 from simstack.control.kernel.behavior_api_k import count_idle, hold_at_surface, reset_requests
-from simstack.control.kernel.cycle_k import (abort_climb, abort_wait, control, dives, gps_reports, gps_xy,
-                                             read_sensors)
+from simstack.control.kernel.cycle_k import DIVING, GPS_SEEN, abort_climb, abort_wait, begin_cycle, control, gps_xy
 from simstack.control.kernel.dr_k import dr_step
 from simstack.control.kernel.fs_layout import FS, F_SIZE, HOLDER, NO_OWNER, WANT_FIN_VALUE
 from simstack.control.kernel.state_table import OWNER, attach, bind
@@ -81,6 +80,8 @@ class FlightSoftware(BehaviorInterface):
         self._C = np.zeros(C_SIZE)  #: the commands (drivers.protocol.COMMANDS order)
         for j, b in enumerate(self.cycle_list):
             b.owner_code = float(j)  # a control's owner in F: its position in the cycle list
+        #: the owner of each code + 2 (HOLDER, NO_OWNER, then the cycle list)
+        self._by_code: tuple[Any, ...] = (_Holder, None, *self.cycle_list)
         self._init_controllers(self.u)
         self._init_origin(initial_fix)
         self._init_readings()
@@ -226,24 +227,24 @@ class FlightSoftware(BehaviorInterface):
         """One flight-software cycle on the sensor readings ``s``; returns the actuator commands.
 
         Steps (each the compiled cycle's own function, :mod:`simstack.control.kernel.cycle_k`): the
-        clock and readings, the GPS (:meth:`_gps`, only when the receiver reports a fix with the GPS
-        on), the dive, dead reckoning over the last cycle, the behaviours (:meth:`_behaviors_step`),
-        control and the commands (:meth:`_control`); the events around them are made here.
+        clock and readings (:func:`begin_cycle`), the GPS (:meth:`_gps`, only when the receiver reports a
+        fix with the GPS on), the dive, dead reckoning over the last cycle, the behaviours
+        (:meth:`_behaviors_step`), control and the commands (:meth:`_control`); the events around them
+        are made here.
         """
         F, R = self.F, self._R
         R[:] = [s[k] for k in READINGS]
-        depth_prev, pitch_prev, hd_prev = read_sensors(F, R, self.cycle_index == 0)
-        if gps_reports(F, R):
-            self._gps(s)
-        else:
-            self.gps_fix = False
-        depth = s["m_depth"]
-        if dives(F, depth):
-            dr = self.dr
-            dr.ready_to_dive()
-            dr.dived()
-            self.event("dive", {"m_depth": depth})
-        dr_step(F, self.dt, depth_prev, depth, pitch_prev, s["m_pitch"], hd_prev, s["m_heading"], self.use_cc)
+        flags, depth_prev, pitch_prev, hd_prev = begin_cycle(F, R, self.cycle_index == 0)
+        if flags:  # (else the dead reckoning is flown)
+            if flags & GPS_SEEN:
+                self._gps(s)
+            depth = s["m_depth"]
+            if flags & DIVING:
+                dr = self.dr
+                dr.ready_to_dive()
+                dr.dived()
+                self.event("dive", {"m_depth": depth})
+            dr_step(F, self.dt, depth_prev, depth, pitch_prev, s["m_pitch"], hd_prev, s["m_heading"], self.use_cc)
         self._behaviors_step()
         return self._control()
 
@@ -381,12 +382,7 @@ class _OwnerView:
         self.i = i
 
     def __get__(self, fs: Any, cls: Any = None) -> Any:
-        if fs is None:
-            return self
-        c = fs._Fitem(self.i)
-        if c == NO_OWNER:
-            return None
-        return _Holder if c == HOLDER else fs.cycle_list[int(c)]
+        return self if fs is None else fs._by_code[int(fs._Fitem(self.i)) + 2]
 
     def __set__(self, fs: Any, b: Any) -> None:
         fs.F[self.i] = NO_OWNER if b is None else b.owner_code

@@ -27,6 +27,7 @@ from simstack.control.kernel.fs_layout import AWAITING_FIX, MISSION_START, UNDER
 from simstack.jit import njit
 
 __all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "gps_xy", "gps_reports", "dives", "fs_gps", "read_sensors",
+           "begin_cycle", "GPS_SEEN", "DIVING",
            "fs_readings", "abort_climb", "abort_wait", "abort_step", "control"]
 
 OK = 0  #: the cycle was flown
@@ -133,24 +134,46 @@ def read_sensors(F: np.ndarray, R: np.ndarray, first: bool) -> tuple[float, floa
     return depth_prev, pitch_prev, hd_prev
 
 
+GPS_SEEN = 1  #: begin_cycle's flag: the receiver reports a fix with the GPS on (FlightSoftware._gps looks at it)
+DIVING = 2  #: begin_cycle's flag: the glider dives (an event)
+
+
+@njit
+def begin_cycle(F: np.ndarray, R: np.ndarray, first: bool) -> tuple[int, float, float, float]:
+    """The cycle up to the behaviours: the readings (:func:`read_sensors`), then whether the GPS has a
+    fix to look at (``GPS_SEEN``; else gps_fix is cleared) and whether the glider dives (``DIVING``:
+    a fix never makes it under water, so this may be asked before the fix is taken). With neither flag
+    the dead reckoning is flown too; with one, the caller takes the fix or makes the dive and then
+    flies it (:func:`dr_step`, with the last cycle's depth, pitch and heading returned here)."""
+    depth_prev, pitch_prev, hd_prev = read_sensors(F, R, first)
+    flags = 0
+    if gps_reports(F, R):
+        flags |= GPS_SEEN
+    else:
+        F[L.GPS_FIX] = 0.0
+    if dives(F, R[IO.R_DEPTH]):
+        flags |= DIVING
+    if flags == 0:
+        dr_step(F, F[L.DT], depth_prev, R[IO.R_DEPTH], pitch_prev, R[IO.R_PITCH], hd_prev, R[IO.R_HEADING],
+                F[L.USE_CC] != 0.0)
+    return flags, depth_prev, pitch_prev, hd_prev
+
+
 @njit
 def fs_readings(F: np.ndarray, R: np.ndarray) -> int:
-    """The first part of the cycle: the readings, the GPS (:func:`fs_gps`), the dive check (WAKE: an
-    event) and the dead reckoning over the last cycle. WAKE on the first cycle and where the
-    behaviours step would not run the behaviours (no origin yet: the first-fix wait; a mission
-    already over)."""
+    """The first part of the cycle (:func:`begin_cycle`; a fix that is no event, :func:`fs_gps`). WAKE on
+    the first cycle, the dive (an event) and where the behaviours step would not run the behaviours
+    (no origin yet: the first-fix wait; a mission already over)."""
     if F[L.CYCLE_INDEX] == 0.0 or F[L.HAS_ORIGIN] == 0.0 or F[L.STATUS] != RUNNING:
         return WAKE
     if dives(F, R[IO.R_DEPTH]):
         return WAKE
-    depth_prev, pitch_prev, hd_prev = read_sensors(F, R, False)
-    if gps_reports(F, R):
+    flags, depth_prev, pitch_prev, hd_prev = begin_cycle(F, R, False)
+    if flags != 0:
         if fs_gps(F, R) == WAKE:
             return WAKE
-    else:
-        F[L.GPS_FIX] = 0.0
-    dr_step(F, F[L.DT], depth_prev, R[IO.R_DEPTH], pitch_prev, R[IO.R_PITCH], hd_prev, R[IO.R_HEADING],
-            F[L.USE_CC] != 0.0)
+        dr_step(F, F[L.DT], depth_prev, R[IO.R_DEPTH], pitch_prev, R[IO.R_PITCH], hd_prev, R[IO.R_HEADING],
+                F[L.USE_CC] != 0.0)
     return OK
 
 
