@@ -19,11 +19,11 @@ once, N > 0 that many legs), ``end_action`` (0 done: heading goes idle,
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel.behavior_api_k import heading_to
 
-__all__ = ["GotoList", "heading_to"]
+__all__ = ["GotoList", "heading_to"]  # heading_to: behavior_api_k's, re-exported
 
 
 class GotoList(Behavior):
@@ -119,36 +119,7 @@ class GotoList(Behavior):
             dx = wx - dr.x
             dy = wy - dr.y
             dist = math.sqrt(dx * dx + dy * dy)
-        hd = heading_to(dx, dy, dist, dr, fs.use_cc)
+        hd = heading_to(fs.F, dx, dy, dist)
         if hd < 0.0:
             hd += 2.0 * math.pi
         fs.want_heading(self, hd)
-
-
-def heading_to(dx: float, dy: float, dist: float, dr: Any, use_cc: bool) -> float:
-    """The heading (rad, atan2 range) toward a point ``dx`` east, ``dy`` north (m; ``dist`` its length).
-
-    Straight at it; with current correction (``use_cc``) and a speed estimate, crabbed into the
-    estimated current (``dr``: water_vx, water_vy, avg_speed m/s) so that the track over ground points
-    at it: the cross-track current is cancelled, v sin(beta) = -(current across); if the current
-    across is stronger than v, head straight across (the paper's rule for a negative discriminant).
-    One function for both because it runs every cycle of a waypoint behaviour.
-    """
-    if not (use_cc and dist > 0.0):
-        return math.atan2(dx, dy)
-    v = dr.avg_speed
-    if v <= 0.0:
-        return math.atan2(dx, dy)
-    ex, ey = dx / dist, dy / dist
-    # n = e rotated 90 deg to the right (compass frame: x east, y north)
-    nx, ny = ey, -ex
-    w_across = dr.water_vx * nx + dr.water_vy * ny
-    s = -w_across / v
-    if s > 1.0:
-        s = 1.0
-    elif s < -1.0:
-        s = -1.0
-    c = math.sqrt(1.0 - s * s)
-    hx = c * ex + s * nx
-    hy = c * ey + s * ny
-    return math.atan2(hx, hy)

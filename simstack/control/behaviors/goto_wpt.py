@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from simstack.control.behaviors.base import Behavior
-from simstack.control.behaviors.goto_list import heading_to
+from simstack.control.kernel.behavior_api_k import heading_to
 
 __all__ = ["GotoWpt"]
 
@@ -59,5 +59,5 @@ class GotoWpt(Behavior):
             fs.clear_waypoint()
             self.complete(fs, cycle=self.end_action == 2)
             return
-        hd = heading_to(dx, dy, dist, dr, fs.use_cc)
+        hd = heading_to(fs.F, dx, dy, dist)
         fs.want_heading(self, hd % (2.0 * math.pi))

@@ -34,6 +34,7 @@ class FlightInterface(Protocol):
     f_max_working_depth: float  #: m, the depth rating (< 0: none)
     use_cc: bool              #: u_use_current_correction
     dr: Any                   #: dead reckoning (x, y LMC m; water_vx/vy, speed, avg_speed m/s; state)
+    F: Any                    #: the state array all of the above are views of (fs_layout), for the kernel steps
     # --- shared mission state ----------------------------------------------
     m_dist_to_wpt: float      #: m to the active waypoint, -1 if none
     x_hit_a_waypoint: bool    #: set for the cycle a waypoint is reached

@@ -85,15 +85,20 @@ def hold_at_surface(F: np.ndarray, me: float) -> None:
 
 @njit
 def heading_to(F: np.ndarray, dx: float, dy: float, dist: float) -> float:
-    """goto_list.heading_to (rad, atan2 range) toward a point ``dx`` east, ``dy`` north (m), crabbed
-    into the estimated current when u_use_current_correction is on and a mean speed is known."""
+    """The heading (rad, atan2 range) toward a point ``dx`` east, ``dy`` north (m; ``dist`` its length).
+
+    Straight at it; with current correction (u_use_current_correction) and a speed estimate, crabbed
+    into the estimated current (the dead reckoning's water_vx, water_vy, avg_speed m/s) so that the
+    track over ground points at it: the cross-track current is cancelled, v sin(beta) = -(current
+    across); if the current across is stronger than v, head straight across (the paper's rule for a
+    negative discriminant). goto_list and goto_wpt steer with it, in both engines."""
     if not (F[FL.USE_CC] != 0.0 and dist > 0.0):
         return math.atan2(dx, dy)
     v = F[FL.DR_AVG_SPEED]
     if v <= 0.0:
         return math.atan2(dx, dy)
     ex, ey = dx / dist, dy / dist
-    nx, ny = ey, -ex
+    nx, ny = ey, -ex  # e rotated 90 deg to the right (compass frame: x east, y north)
     w_across = F[FL.DR_WATER_VX] * nx + F[FL.DR_WATER_VY] * ny
     s = -w_across / v
     if s > 1.0:

@@ -8,9 +8,17 @@ columns share one region starting at :data:`K0`: each kind uses them its own way
 kind: one id per behaviour class, :data:`KIND_UNKNOWN` for a class the kernel does not fly (the
 kernel then wakes the Python flight software whenever that behaviour is not done).
 Booleans are 0.0 / 1.0; times in s into the mission, depths in m, angles in rad, pump in cc.
+
+Each block of columns is declared once as a table (object, attribute, unit, meaning, kind:
+:mod:`simstack.control.kernel.state_table`); the index constants follow from it, and so does the
+copying of each kind's plain-number attributes (:mod:`simstack.control.kernel.pack_behaviors`).
+An attribute "" (kind OTHER) is packed by hand there (a tuple, a list's length, a has-attribute flag).
 """
 
 from __future__ import annotations
+
+from simstack.control.kernel.state_table import BOOL, INT, OTHER, Table
+
 
 # -- kinds (BK): one per behaviour class
 KIND_UNKNOWN = -1
@@ -27,151 +35,183 @@ KIND_NOP_CMDS = 9
 KIND_DIVE_TO = 10
 KIND_CLIMB_TO = 11
 
+
 # -- behaviour states (simstack.control.behaviors.base)
 WAITING = 1
 ACTIVE = 2
 DONE = 3
 
+
 # -- common columns (Behavior.__init__)
-STATE = 0  #: WAITING / ACTIVE / DONE
-INDEX = 1  #: position in the mission (Behavior.index)
-START_WHEN = 2  #: start_when code (goto_list's end_action 2 sets it to 0)
-WHEN_SECS = 3  #: s
-WHEN_WPT_DIST = 4  #: m
-T_STARTED = 5  #: s (-inf before the first activation)
-T_ENDED = 6  #: s
-T_PRIOR_START = 7  #: s
-ACTIVATIONS = 8
-UTC_MATCHED = 9  #: 0/1: start_when 13's time matched in the last check (it fires on the first match)
-N_ROWS = 10  #: rows of BD in use
-UTC_MIN = 11  #: start_when 13: int(when_utc_min), -1 any
-UTC_HOUR = 12  #: int(when_utc_hour), -1 any
-UTC_DAY = 13  #: int(when_utc_day) (day of the month), -1 any
-UTC_MONTH = 14  #: int(when_utc_month) (1-12), -1 any
-K0 = 16  #: the first per-kind column
+COMMON = Table()
+STATE = COMMON.add("behavior", "state", "", "WAITING / ACTIVE / DONE", INT)
+INDEX = COMMON.add("behavior", "index", "", "position in the mission (Behavior.index)", INT)
+START_WHEN = COMMON.add("behavior", "start_when", "", "start_when code (goto_list's end_action 2 sets it to 0)", INT)
+WHEN_SECS = COMMON.add("behavior", "when_secs", "s", "")
+WHEN_WPT_DIST = COMMON.add("behavior", "when_wpt_dist", "m", "")
+T_STARTED = COMMON.add("behavior", "t_started", "s", "(-inf before the first activation)")
+T_ENDED = COMMON.add("behavior", "t_ended", "s", "")
+T_PRIOR_START = COMMON.add("behavior", "t_prior_start", "s", "")
+ACTIVATIONS = COMMON.add("behavior", "activations", "", "", INT)
+UTC_MATCHED = COMMON.add("behavior", "_utc_matched", "", "start_when 13's time matched in the last check (it "
+                         "fires on the first match)", BOOL)
+N_ROWS = COMMON.add("behavior", "", "", "rows of BD in use", OTHER)
+UTC_MIN = COMMON.add("behavior", "", "", "start_when 13: int(when_utc_min), -1 any", OTHER)
+UTC_HOUR = COMMON.add("behavior", "", "", "int(when_utc_hour), -1 any", OTHER)
+UTC_DAY = COMMON.add("behavior", "", "", "int(when_utc_day) (day of the month), -1 any", OTHER)
+UTC_MONTH = COMMON.add("behavior", "", "", "int(when_utc_month) (1-12), -1 any", OTHER)
+K0 = 16  #: the first per-kind column (each kind's table starts here)
+
 
 # -- abend
-AB_OVERTIME = K0 + 0  #: s
-AB_OVERDEPTH = K0 + 1  #: m
-AB_OVERDEPTH_DT = K0 + 2  #: s
-AB_SAMEDEPTH = K0 + 3  #: s
-AB_SAMEDEPTH_DT = K0 + 4  #: s
-AB_MAX_WPT = K0 + 5  #: m
-AB_STALLED = K0 + 6  #: s
-AB_STALLED_DT = K0 + 7  #: s
-AB_T_NEXT_DEPTH = K0 + 8  #: s
-AB_T_NEXT_SAME = K0 + 9  #: s
-AB_Z_REF = K0 + 10  #: m
-AB_T_REF = K0 + 11  #: s
-AB_T_NEXT_STALL = K0 + 12  #: s
-AB_T_MOVING = K0 + 13  #: s
-AB_UNDERVOLTS = K0 + 14  #: V
-AB_UNDERVOLTS_DT = K0 + 15  #: s
-AB_CHARGE_MIN = K0 + 16  #: %
-AB_CHARGE_DT = K0 + 17  #: s
-AB_T_NEXT_VOLTS = K0 + 18  #: s
-AB_T_NEXT_CHARGE = K0 + 19  #: s
+AB_T = Table(K0)
+AB_OVERTIME = AB_T.add("abend", "overtime", "s", "")
+AB_OVERDEPTH = AB_T.add("abend", "overdepth", "m", "")
+AB_OVERDEPTH_DT = AB_T.add("abend", "overdepth_dt", "s", "")
+AB_SAMEDEPTH = AB_T.add("abend", "samedepth", "s", "")
+AB_SAMEDEPTH_DT = AB_T.add("abend", "samedepth_dt", "s", "")
+AB_MAX_WPT = AB_T.add("abend", "max_wpt", "m", "")
+AB_STALLED = AB_T.add("abend", "stalled", "s", "")
+AB_STALLED_DT = AB_T.add("abend", "stalled_dt", "s", "")
+AB_T_NEXT_DEPTH = AB_T.add("abend", "t_next_depth", "s", "")
+AB_T_NEXT_SAME = AB_T.add("abend", "t_next_same", "s", "")
+AB_Z_REF = AB_T.add("abend", "z_ref", "m", "")
+AB_T_REF = AB_T.add("abend", "t_ref", "s", "")
+AB_T_NEXT_STALL = AB_T.add("abend", "t_next_stall", "s", "")
+AB_T_MOVING = AB_T.add("abend", "t_moving", "s", "")
+AB_UNDERVOLTS = AB_T.add("abend", "undervolts", "V", "")
+AB_UNDERVOLTS_DT = AB_T.add("abend", "undervolts_dt", "s", "")
+AB_CHARGE_MIN = AB_T.add("abend", "charge_min", "%", "")
+AB_CHARGE_DT = AB_T.add("abend", "charge_dt", "s", "")
+AB_T_NEXT_VOLTS = AB_T.add("abend", "t_next_volts", "s", "")
+AB_T_NEXT_CHARGE = AB_T.add("abend", "t_next_charge", "s", "")
+
 
 # -- surface
-SU_END_ACTION = K0 + 0
-SU_GPS_WAIT = K0 + 1  #: s
-SU_KEY_WAIT = K0 + 2  #: s
-SU_USE_BPUMP = K0 + 3
-SU_BPUMP = K0 + 4  #: cc
-SU_USE_PITCH = K0 + 5
-SU_PITCH = K0 + 6  #: in or rad (by c_use_pitch)
-SU_END_WPT_DIST = K0 + 7  #: m
-SU_PHASE = K0 + 8  #: 0 climb, 1 at the surface
-SU_T_SURFACE = K0 + 9  #: s
-SU_T_FIX = K0 + 10  #: s (-1 none yet)
+SU_T = Table(K0)
+SU_END_ACTION = SU_T.add("surface", "end_action", "", "", INT)
+SU_GPS_WAIT = SU_T.add("surface", "gps_wait", "s", "")
+SU_KEY_WAIT = SU_T.add("surface", "key_wait", "s", "")
+SU_USE_BPUMP = SU_T.add("surface", "use_bpump", "", "", INT)
+SU_BPUMP = SU_T.add("surface", "bpump", "cc", "")
+SU_USE_PITCH = SU_T.add("surface", "use_pitch", "", "", INT)
+SU_PITCH = SU_T.add("surface", "pitch", "in or rad", "by c_use_pitch")
+SU_END_WPT_DIST = SU_T.add("surface", "end_wpt_dist", "m", "")
+SU_PHASE = SU_T.add("surface", "phase", "", "0 climb, 1 at the surface", INT)
+SU_T_SURFACE = SU_T.add("surface", "t_surface", "s", "")
+SU_T_FIX = SU_T.add("surface", "t_fix", "s", "(-1 none yet)")
+
 
 # -- goto_list (BD rows: the waypoints; columns GL_COL_*)
-GL_I = K0 + 0  #: the active waypoint (-1 none)
-GL_LAST_ACHIEVED = K0 + 1
-GL_LEGS = K0 + 2
-GL_LEG_FROM_X = K0 + 3  #: m LMC
-GL_LEG_FROM_Y = K0 + 4  #: m LMC
-GL_PASSING = K0 + 5  #: 0/1
-GL_RADIUS = K0 + 6  #: m
-GL_NUM_LEGS = K0 + 7
-GL_INITIAL = K0 + 8
-GL_END_ACTION = K0 + 9
-GL_N_XY = K0 + 10  #: len(xy): 0 until the first activation computes them
+GL_T = Table(K0)
+GL_I = GL_T.add("goto_list", "i", "", "the active waypoint (-1 none)", INT)
+GL_LAST_ACHIEVED = GL_T.add("goto_list", "last_achieved", "", "", INT)
+GL_LEGS = GL_T.add("goto_list", "legs", "", "", INT)
+GL_LEG_FROM_X = GL_T.add("goto_list", "", "m", "leg_from[0]: where the leg started, LMC east", OTHER)
+GL_LEG_FROM_Y = GL_T.add("goto_list", "", "m", "leg_from[1]: LMC north", OTHER)
+GL_PASSING = GL_T.add("goto_list", "passing", "", "", BOOL)
+GL_RADIUS = GL_T.add("goto_list", "radius", "m", "")
+GL_NUM_LEGS = GL_T.add("goto_list", "num_legs", "", "", INT)
+GL_INITIAL = GL_T.add("goto_list", "initial", "", "", INT)
+GL_END_ACTION = GL_T.add("goto_list", "end_action", "", "", INT)
+GL_N_XY = GL_T.add("goto_list", "", "", "len(xy): 0 until the first activation computes them", OTHER)
 GL_COL_X = 0  #: m LMC
 GL_COL_Y = 1  #: m LMC
 GL_COL_LON = 2  #: DDMM.mmm
 GL_COL_LAT = 3  #: DDMM.mmm
 
+
 # -- yo, dive_to, climb_to (the current leg, the dive and climb legs: 7 columns each, LEG_*)
-LG_HAS_LEG = K0 + 0  #: 0/1: a leg was started (its attributes exist)
-LG_DIR = K0 + 1  #: 1 diving, -1 climbing
-LG_T_LEG = K0 + 2  #: s
-LG_Z_REF = K0 + 3  #: m
-LG_T_REF = K0 + 4  #: s
-LG_CUR = K0 + 5  #: the current leg (7 columns)
-LG_DIVE = K0 + 12  #: the dive leg (7 columns)
-LG_CLIMB = K0 + 19  #: the climb leg (7 columns)
-LG_N_HALF = K0 + 26
-LG_END_ACTION = K0 + 27
-LG_START_DIVING = K0 + 28  #: 0/1
-LG_HALF_DONE = K0 + 29
-LG_HAS_DIR = K0 + 30  #: 0/1: the dir attribute exists (dive_to/climb_to: after a leg)
-LEG_TARGET = 0  #: m
-LEG_TARGET_ALT = 1  #: m
-LEG_USE_BPUMP = 2
-LEG_BPUMP = 3  #: cc
-LEG_USE_PITCH = 4
-LEG_PITCH = 5  #: in or rad
-LEG_HOVER = 6  #: s (-1 off)
-LEG_N = 7
+LG_T = Table(K0)
+LG_HAS_LEG = LG_T.add("legs", "", "", "a leg was started (its attributes exist)", OTHER)
+LG_DIR = LG_T.add("legs", "", "", "1 diving, -1 climbing", OTHER)
+LG_T_LEG = LG_T.add("legs", "t_leg", "s", "the current leg started", OTHER)
+LG_Z_REF = LG_T.add("legs", "z_ref", "m", "the depth progress is timed from", OTHER)
+LG_T_REF = LG_T.add("legs", "t_ref", "s", "the last depth progress", OTHER)
+LG_CUR = LG_T.add("legs", "", "", "the current leg (LEG_N columns LEG_*)", OTHER, width=7)
+LG_DIVE = LG_T.add("legs", "dive", "", "the dive leg's arguments (LEG_*)", OTHER, width=7)
+LG_CLIMB = LG_T.add("legs", "climb", "", "the climb leg's arguments (LEG_*)", OTHER, width=7)
+LG_N_HALF = LG_T.add("yo", "n_half", "", "", INT)
+LG_END_ACTION = LG_T.add("yo", "end_action", "", "", INT)
+LG_START_DIVING = LG_T.add("yo", "start_diving", "", "", BOOL)
+LG_HALF_DONE = LG_T.add("yo", "half_done", "", "", INT)
+LG_HAS_DIR = LG_T.add("legs", "", "", "the dir attribute exists (dive_to/climb_to: after a leg)", OTHER)
+LEG = Table()  #: the columns of a leg (after LG_CUR, LG_DIVE, LG_CLIMB): _Legs._leg_args' tuple, in order
+LEG_TARGET = LEG.add("leg", "target", "m", "target depth")
+LEG_TARGET_ALT = LEG.add("leg", "target_alt", "m", "target altitude (> 0: on)")
+LEG_USE_BPUMP = LEG.add("leg", "use_bpump", "", "", INT)
+LEG_BPUMP = LEG.add("leg", "bpump", "cc", "")
+LEG_USE_PITCH = LEG.add("leg", "use_pitch", "", "", INT)
+LEG_PITCH = LEG.add("leg", "pitch", "in or rad", "by use_pitch")
+LEG_HOVER = LEG.add("leg", "hover", "s", "the leg ends without depth progress for so long (-1 off)")
+LEG_N = LEG.next
+
 
 # -- prepare_to_dive
-PD_WAIT_TIME = K0 + 0  #: s
+PD_T = Table(K0)
+PD_WAIT_TIME = PD_T.add("prepare_to_dive", "wait_time", "s", "")
+
 
 # -- goto_wpt
-GW_UNITS = K0 + 0
-GW_WX_ARG = K0 + 1
-GW_WY_ARG = K0 + 2
-GW_STOP_WHEN = K0 + 3
-GW_RADIUS = K0 + 4  #: m
-GW_END_ACTION = K0 + 5
-GW_HAS_XY = K0 + 6  #: 0/1 (xy is None until the first activation)
-GW_WX = K0 + 7  #: m LMC
-GW_WY = K0 + 8  #: m LMC
-GW_HAS_START = K0 + 9  #: 0/1
-GW_START_X = K0 + 10  #: m LMC
-GW_START_Y = K0 + 11  #: m LMC
-GW_D0 = K0 + 12
+GW_T = Table(K0)
+GW_UNITS = GW_T.add("goto_wpt", "units", "", "", INT)
+GW_WX_ARG = GW_T.add("goto_wpt", "wx_arg", "", "")
+GW_WY_ARG = GW_T.add("goto_wpt", "wy_arg", "", "")
+GW_STOP_WHEN = GW_T.add("goto_wpt", "stop_when", "", "", INT)
+GW_RADIUS = GW_T.add("goto_wpt", "radius", "m", "")
+GW_END_ACTION = GW_T.add("goto_wpt", "end_action", "", "", INT)
+GW_HAS_XY = GW_T.add("goto_wpt", "", "", "xy was set (it is None until the first activation)", OTHER)
+GW_WX = GW_T.add("goto_wpt", "", "m", "xy[0]: the waypoint, LMC east", OTHER)
+GW_WY = GW_T.add("goto_wpt", "", "m", "xy[1]: LMC north", OTHER)
+GW_HAS_START = GW_T.add("goto_wpt", "", "", "start_xy was set (at the activation)", OTHER)
+GW_START_X = GW_T.add("goto_wpt", "", "m", "start_xy[0]: where the leg started, LMC east", OTHER)
+GW_START_Y = GW_T.add("goto_wpt", "", "m", "start_xy[1]: LMC north", OTHER)
+GW_D0 = GW_T.add("goto_wpt", "d0", "", "")
+
 
 # -- set_heading
-SH_USE = K0 + 0  #: use_heading
-SH_VALUE = K0 + 1  #: rad
-SH_STOP_WHEN = K0 + 2
-SH_END_ACTION = K0 + 3
+SH_T = Table(K0)
+SH_USE = SH_T.add("set_heading", "use", "", "use_heading", INT)
+SH_VALUE = SH_T.add("set_heading", "value", "rad", "")
+SH_STOP_WHEN = SH_T.add("set_heading", "stop_when", "", "", INT)
+SH_END_ACTION = SH_T.add("set_heading", "end_action", "", "", INT)
+
 
 # -- heading_list (BD rows: (t_s, heading_rad))
-HL_TIME_BASE = K0 + 0
-HL_END_SECS = K0 + 1  #: s
-HL_K = K0 + 2  #: the row in force (-1 none yet)
+HL_T = Table(K0)
+HL_TIME_BASE = HL_T.add("heading_list", "time_base", "", "", INT)
+HL_END_SECS = HL_T.add("heading_list", "end_secs", "s", "")
+HL_K = HL_T.add("heading_list", "k", "", "the row in force (-1 none yet)", INT)
 HL_COL_T = 0  #: s
 HL_COL_HEADING = 1  #: rad
 
+
 # -- drift_at_depth
-DD_TARGET = K0 + 0  #: m
-DD_BAND = K0 + 1  #: m
-DD_HOVER_FOR = K0 + 2  #: s
-DD_END_ACTION = K0 + 3
-DD_USE_PITCH = K0 + 4
-DD_PITCH = K0 + 5  #: rad
-DD_NEUTRAL = K0 + 6  #: cc
-DD_Z_PREV = K0 + 7  #: m
-DD_T_IN = K0 + 8  #: s (-1 not yet in the band)
+DD_T = Table(K0)
+DD_TARGET = DD_T.add("drift_at_depth", "target", "m", "")
+DD_BAND = DD_T.add("drift_at_depth", "band", "m", "")
+DD_HOVER_FOR = DD_T.add("drift_at_depth", "hover_for", "s", "")
+DD_END_ACTION = DD_T.add("drift_at_depth", "end_action", "", "", INT)
+DD_USE_PITCH = DD_T.add("drift_at_depth", "use_pitch", "", "", INT)
+DD_PITCH = DD_T.add("drift_at_depth", "pitch", "rad", "")
+DD_NEUTRAL = DD_T.add("drift_at_depth", "neutral", "cc", "")
+DD_Z_PREV = DD_T.add("drift_at_depth", "z_prev", "m", "")
+DD_T_IN = DD_T.add("drift_at_depth", "t_in", "s", "(-1 not yet in the band)")
+
 
 # -- nop_cmds
-NC_HEADING = K0 + 0  #: 0/1
-NC_PITCH = K0 + 1  #: 0/1
-NC_BPUMP = K0 + 2  #: 0/1
-NC_SECS = K0 + 3  #: s (< 0 for ever)
+NC_T = Table(K0)
+NC_HEADING = NC_T.add("nop_cmds", "heading", "", "", BOOL)
+NC_PITCH = NC_T.add("nop_cmds", "pitch", "", "", BOOL)
+NC_BPUMP = NC_T.add("nop_cmds", "bpump", "", "", BOOL)
+NC_SECS = NC_T.add("nop_cmds", "secs", "s", "(< 0 for ever)")
 
-NB = K0 + 32  #: columns of BS
+NB = K0 + 32  #: columns of BS (room for the widest kind, the legs: 31)
 BD_COLS = 4  #: columns of BD
+#: each kind's table of columns (yo's also has the legs' own fields, obj "legs"; dive_to and climb_to only those)
+KIND_TABLES: dict[int, Table] = {KIND_ABEND: AB_T, KIND_SURFACE: SU_T, KIND_GOTO_LIST: GL_T, KIND_YO: LG_T,
+                                 KIND_PREPARE_TO_DIVE: PD_T, KIND_GOTO_WPT: GW_T, KIND_SET_HEADING: SH_T,
+                                 KIND_HEADING_LIST: HL_T, KIND_DRIFT_AT_DEPTH: DD_T, KIND_NOP_CMDS: NC_T,
+                                 KIND_DIVE_TO: LG_T, KIND_CLIMB_TO: LG_T}
+if max(t.next for t in KIND_TABLES.values()) > NB or COMMON.next > K0:  # pragma: no cover - a layout edit
+    raise ImportError("behaviors_layout: a kind's columns run past NB (or the common ones past K0)")

@@ -19,6 +19,7 @@ import numpy as np
 from simstack.control.behaviors import (Abend, ClimbTo, DiveTo, DriftAtDepth, GotoList, GotoWpt, HeadingList,
                                         NopCmds, PrepareToDive, SetHeading, Surface, Yo)
 from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import BOOL, FLOAT, INT
 from simstack.control.kernel import fs_layout as FL
 
 __all__ = ["pack_behaviors", "unpack_behaviors", "kind_of", "supported_behaviors", "owner_code", "owner_from_code"]
@@ -30,53 +31,22 @@ _KINDS: dict[type, int] = {Abend: B.KIND_ABEND, Surface: B.KIND_SURFACE, GotoLis
                            ClimbTo: B.KIND_CLIMB_TO}
 
 _Field = tuple[str, int, Callable[[float], Any]]
-_COMMON: tuple[_Field, ...] = (
-    ("state", B.STATE, int), ("index", B.INDEX, int), ("start_when", B.START_WHEN, int),
-    ("when_secs", B.WHEN_SECS, float), ("when_wpt_dist", B.WHEN_WPT_DIST, float),
-    ("t_started", B.T_STARTED, float), ("t_ended", B.T_ENDED, float), ("t_prior_start", B.T_PRIOR_START, float),
-    ("activations", B.ACTIVATIONS, int), ("_utc_matched", B.UTC_MATCHED, bool))
-_LEG_STATE: tuple[_Field, ...] = (
-    ("t_leg", B.LG_T_LEG, float), ("z_ref", B.LG_Z_REF, float), ("t_ref", B.LG_T_REF, float),
-    ("target", B.LG_CUR + B.LEG_TARGET, float), ("target_alt", B.LG_CUR + B.LEG_TARGET_ALT, float),
-    ("use_bpump", B.LG_CUR + B.LEG_USE_BPUMP, int), ("bpump", B.LG_CUR + B.LEG_BPUMP, float),
-    ("use_pitch", B.LG_CUR + B.LEG_USE_PITCH, int), ("pitch", B.LG_CUR + B.LEG_PITCH, float),
-    ("hover", B.LG_CUR + B.LEG_HOVER, float))
-_YO_ONLY: tuple[_Field, ...] = (
-    ("n_half", B.LG_N_HALF, int), ("end_action", B.LG_END_ACTION, int), ("start_diving", B.LG_START_DIVING, bool),
-    ("half_done", B.LG_HALF_DONE, int))
-#: per kind, the attributes that are plain numbers (the legs, waypoints and lists are handled apart)
-_FIELDS: dict[int, tuple[_Field, ...]] = {
-    B.KIND_ABEND: tuple((a, B.AB_OVERTIME + k, float) for k, a in enumerate((
-        "overtime", "overdepth", "overdepth_dt", "samedepth", "samedepth_dt", "max_wpt", "stalled", "stalled_dt",
-        "t_next_depth", "t_next_same", "z_ref", "t_ref", "t_next_stall", "t_moving", "undervolts",
-        "undervolts_dt", "charge_min", "charge_dt", "t_next_volts", "t_next_charge"))),
-    B.KIND_SURFACE: (("end_action", B.SU_END_ACTION, int), ("gps_wait", B.SU_GPS_WAIT, float),
-                     ("key_wait", B.SU_KEY_WAIT, float), ("use_bpump", B.SU_USE_BPUMP, int),
-                     ("bpump", B.SU_BPUMP, float), ("use_pitch", B.SU_USE_PITCH, int), ("pitch", B.SU_PITCH, float),
-                     ("end_wpt_dist", B.SU_END_WPT_DIST, float), ("phase", B.SU_PHASE, int),
-                     ("t_surface", B.SU_T_SURFACE, float), ("t_fix", B.SU_T_FIX, float)),
-    B.KIND_GOTO_LIST: (("i", B.GL_I, int), ("last_achieved", B.GL_LAST_ACHIEVED, int), ("legs", B.GL_LEGS, int),
-                       ("passing", B.GL_PASSING, bool), ("radius", B.GL_RADIUS, float),
-                       ("num_legs", B.GL_NUM_LEGS, int), ("initial", B.GL_INITIAL, int),
-                       ("end_action", B.GL_END_ACTION, int)),
-    B.KIND_YO: _YO_ONLY,
-    B.KIND_PREPARE_TO_DIVE: (("wait_time", B.PD_WAIT_TIME, float),),
-    B.KIND_GOTO_WPT: (("units", B.GW_UNITS, int), ("wx_arg", B.GW_WX_ARG, float), ("wy_arg", B.GW_WY_ARG, float),
-                      ("stop_when", B.GW_STOP_WHEN, int), ("radius", B.GW_RADIUS, float),
-                      ("end_action", B.GW_END_ACTION, int), ("d0", B.GW_D0, float)),
-    B.KIND_SET_HEADING: (("use", B.SH_USE, int), ("value", B.SH_VALUE, float), ("stop_when", B.SH_STOP_WHEN, int),
-                         ("end_action", B.SH_END_ACTION, int)),
-    B.KIND_HEADING_LIST: (("time_base", B.HL_TIME_BASE, int), ("end_secs", B.HL_END_SECS, float),
-                          ("k", B.HL_K, int)),
-    B.KIND_DRIFT_AT_DEPTH: (("target", B.DD_TARGET, float), ("band", B.DD_BAND, float),
-                            ("hover_for", B.DD_HOVER_FOR, float), ("end_action", B.DD_END_ACTION, int),
-                            ("use_pitch", B.DD_USE_PITCH, int), ("pitch", B.DD_PITCH, float),
-                            ("neutral", B.DD_NEUTRAL, float), ("z_prev", B.DD_Z_PREV, float),
-                            ("t_in", B.DD_T_IN, float)),
-    B.KIND_NOP_CMDS: (("heading", B.NC_HEADING, bool), ("pitch", B.NC_PITCH, bool), ("bpump", B.NC_BPUMP, bool),
-                      ("secs", B.NC_SECS, float)),
-    B.KIND_DIVE_TO: (), B.KIND_CLIMB_TO: (),
-}
+_CONV: dict[str, Callable[[float], Any]] = {FLOAT: float, INT: int, BOOL: bool}
+
+
+def _plain(table: B.Table, obj: str) -> tuple[_Field, ...]:
+    """The plain-number attributes of ``obj`` in ``table`` (those of kind OTHER are packed by hand)."""
+    return tuple((f.attr, f.index, _CONV[f.kind]) for f in table.fields if f.obj == obj and f.kind in _CONV)
+
+
+_COMMON = _plain(B.COMMON, "behavior")
+#: the current leg's attributes, once a leg was started (yo, dive_to, climb_to)
+_LEG_STATE: tuple[_Field, ...] = tuple((a, c, float) for a, c in (("t_leg", B.LG_T_LEG), ("z_ref", B.LG_Z_REF),
+                                                                  ("t_ref", B.LG_T_REF))) + \
+    tuple((f.attr, B.LG_CUR + f.index, _CONV[f.kind]) for f in B.LEG.fields)
+_FIELDS: dict[int, tuple[_Field, ...]] = {k: _plain(t, t.fields[0].obj if k != B.KIND_YO else "yo")
+                                          for k, t in B.KIND_TABLES.items()}
+_FIELDS[B.KIND_DIVE_TO] = _FIELDS[B.KIND_CLIMB_TO] = ()
 _LEG_KINDS = (B.KIND_YO, B.KIND_DIVE_TO, B.KIND_CLIMB_TO)
 
 

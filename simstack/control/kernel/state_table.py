@@ -43,10 +43,11 @@ class Table:
         self.fields: list[Field] = []
         self.next = start
 
-    def add(self, obj: str, attr: str, unit: str, meaning: str, kind: str = FLOAT) -> int:
+    def add(self, obj: str, attr: str, unit: str, meaning: str, kind: str = FLOAT, width: int = 1) -> int:
+        """The next field (``width`` slots: a block of columns); its index."""
         i = self.next
         self.fields.append(Field(i, obj, attr, unit, meaning, kind))
-        self.next += 1
+        self.next += width
         return i
 
     def of(self, obj: str, kinds: Iterable[str] = (FLOAT, INT, BOOL)) -> tuple[Field, ...]:
