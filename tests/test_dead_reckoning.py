@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -193,3 +194,20 @@ def test_uniform_current_cc_off_shifts_truth_by_current_times_time():
         err_m = s_m["end_true"][k] - s_m["end_dr"][k]
         err_s = s_s["end_true"][k] - s_s["end_dr"][k]
         assert err_m - err_s == pytest.approx(ck * t, rel=0.01)
+
+
+def test_a_copy_of_the_flight_software_flies_its_own_state():
+    """The attributes are views of ``F``: a deep copy (and its dead reckoning) must read and write its own
+    copy of ``F``, not the original's."""
+    import copy
+
+    from simstack.control.flight import FlightSoftware
+    from simstack.control.mission_file import load_mission
+
+    nsb3 = Path(__file__).resolve().parents[1] / "missions" / "comet" / "missions" / "nsb3.mi"
+    fs = FlightSoftware.from_mission(load_mission(str(nsb3)), initial_fix=(54.3, 7.4))
+    fs.dr.x, fs.m_depth = 5.0, 2.0
+    twin = copy.deepcopy(fs)
+    twin.dr.x, twin.m_depth = 7.0, 3.0
+    assert (fs.dr.x, fs.m_depth, twin.dr.x, twin.m_depth) == (5.0, 2.0, 7.0, 3.0)
+    assert twin.dr.F is twin.F and twin.F is not fs.F

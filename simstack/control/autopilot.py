@@ -35,12 +35,12 @@ import numpy as np
 
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.autopilot_k import ap_fin, ap_reset, servo_battpos, wrap_pi
-from simstack.control.kernel.state_table import attach, bind
+from simstack.control.kernel.state_table import Viewed, attach, bind
 
 __all__ = ["HeadingAutopilot", "PitchServo", "wrap_pi"]
 
 
-class HeadingAutopilot:
+class HeadingAutopilot(Viewed):
     """PID from heading error to fin angle (rad), with one integral for dives and one for climbs:
     a view of ``F`` (a new one if None; ``F[AP_OWNER]``: the heading owner the integrals belong to)."""
 
@@ -70,7 +70,7 @@ class HeadingAutopilot:
         return ap_fin(self.F, c_heading, m_heading, hdg_rate, dt, freeze, climbing)
 
 
-class PitchServo:
+class PitchServo(Viewed):
     """The battery position that gives a commanded pitch (use_pitch 2 and 3): a view of ``F``."""
 
     __slots__ = ("F", "_Fitem")

@@ -44,13 +44,13 @@ import numpy as np
 from simstack.control.kernel import fs_layout as L
 from simstack.control.kernel.dr_k import dr_fix, dr_step
 from simstack.control.kernel.fs_layout import AWAITING_DIVE, AWAITING_FIX, AWAITING_POSTFIX, MISSION_START, UNDERWATER
-from simstack.control.kernel.state_table import attach, bind
+from simstack.control.kernel.state_table import Viewed, attach, bind
 
 __all__ = ["DeadReckoning", "MISSION_START", "UNDERWATER", "AWAITING_FIX", "AWAITING_POSTFIX",
            "AWAITING_DIVE"]
 
 
-class DeadReckoning:
+class DeadReckoning(Viewed):
     """The glider's own position estimate (LMC metres) and water-velocity estimate: a view of ``F``.
 
     ``min_pitch_rad``: below this |pitch| the depth-rate speed would blow up;

@@ -36,7 +36,8 @@ from simstack.control.behaviors.base import ACTIVE, WAITING
 from simstack.control.flight_api import ABORTED, COMPLETED, RUNNING, BehaviorInterface
 from simstack.control.dead_reckoning import MISSION_START, UNDERWATER, DeadReckoning
 from simstack.control.kernel.behavior_api_k import count_idle, hold_at_surface, reset_requests
-from simstack.control.kernel.cycle_k import DIVING, GPS_SEEN, abort_climb, abort_wait, begin_cycle, control, gps_xy
+from simstack.control.kernel.cycle_k import (DIVING, GPS_SEEN, READS, abort_climb, abort_wait, begin_cycle, control,
+                                             gps_xy)
 from simstack.control.kernel.dr_k import dr_step
 from simstack.control.kernel.fs_layout import FS, F_SIZE, HOLDER, NO_OWNER, WANT_FIN_VALUE
 from simstack.control.kernel.state_table import OWNER, attach, bind
@@ -50,6 +51,8 @@ __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to
            "RUNNING", "COMPLETED", "ABORTED"]
 
 _GPS_INVALID = 69696969.0
+_READS = np.array(READS, dtype=np.int64)  #: the readings the cycle reads (the others of R stay 0)
+_READ_NAMES = tuple(READINGS[i] for i in READS)
 
 
 class FlightSoftware(BehaviorInterface):
@@ -233,7 +236,7 @@ class FlightSoftware(BehaviorInterface):
         are made here.
         """
         F, R = self.F, self._R
-        R[:] = [s[k] for k in READINGS]
+        R[_READS] = [s[k] for k in _READ_NAMES]
         flags, depth_prev, pitch_prev, hd_prev = begin_cycle(F, R, self.cycle_index == 0)
         if flags:  # (else the dead reckoning is flown)
             if flags & GPS_SEEN:

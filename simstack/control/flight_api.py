@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 
 from simstack.control.behaviors.base import WAITING
+from simstack.control.kernel.state_table import Viewed
 from simstack.control.kernel.behavior_api_k import (count_inflection, hold_at_surface, want_bpump, want_fin,
                                                     want_heading, want_pitch)
 
@@ -29,7 +30,7 @@ COMPLETED = 1
 ABORTED = 2
 
 
-class BehaviorInterface:
+class BehaviorInterface(Viewed):
     """The calls behaviours make on the flight software; the state they touch is set up by
     :class:`simstack.control.flight.FlightSoftware`. First request for a control wins it."""
 

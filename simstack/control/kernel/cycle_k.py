@@ -27,7 +27,7 @@ from simstack.control.kernel.fs_layout import AWAITING_FIX, MISSION_START, UNDER
 from simstack.jit import njit
 
 __all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "gps_xy", "gps_reports", "dives", "fs_gps", "read_sensors",
-           "begin_cycle", "GPS_SEEN", "DIVING",
+           "begin_cycle", "GPS_SEEN", "DIVING", "READS",
            "fs_readings", "abort_climb", "abort_wait", "abort_step", "control"]
 
 OK = 0  #: the cycle was flown
@@ -85,6 +85,12 @@ def fs_gps(F: np.ndarray, R: np.ndarray) -> int:
         F[L.M_GPS_LAT], F[L.M_GPS_LON] = glat, glon
         dr_fix(F, F[L.T], x, y, F[L.USE_CC] != 0.0)
     return OK
+
+
+#: the readings (drivers.protocol R_* indices) the cycle reads; a driver need report no others
+READS: tuple[int, ...] = (IO.R_PRESENT_TIME, IO.R_DEPTH, IO.R_PITCH, IO.R_ROLL, IO.R_HEADING, IO.R_FIN,
+                          IO.R_BATTPOS, IO.R_DE_OIL_VOL, IO.R_ALTITUDE, IO.R_GPS_LAT, IO.R_GPS_LON, IO.R_GPS_STATUS,
+                          IO.R_BATTERY, IO.R_LITHIUM_BATTERY_RELATIVE_CHARGE)
 
 
 @njit
@@ -290,9 +296,9 @@ def fs_cycle(F: np.ndarray, R: np.ndarray, C: np.ndarray, BK: np.ndarray, BS: np
     """FlightSoftware.cycle on the readings ``R`` for a cycle in which Python reports no event but the
     yo's inflections (rows appended to the event buffer ``EV``, ``F[EV_LEN]`` counts them): the
     readings and dead reckoning (:func:`fs_readings`), the behaviours (``behaviors_step``; in the abort
-    sequence :func:`abort_step`), control and the commands into ``C`` (:func:`control`). OK, or WAKE: the caller restores ``F``, ``BS``
-    (they may be half written; ``C`` is written only on OK; rows of ``EV`` past the restored
-    ``F[EV_LEN]`` are garbage) and lets Python fly the cycle."""
+    sequence :func:`abort_step`), control and the commands into ``C`` (:func:`control`). OK, or WAKE:
+    the caller restores ``F``, ``BS`` (they may be half written, and ``C``; rows of ``EV`` past the
+    restored ``F[EV_LEN]`` are garbage) and lets Python fly the cycle."""
     if fs_readings(F, R) == WAKE:
         return WAKE
     if F[L.ABORT_PHASE] != 0.0:

@@ -77,7 +77,8 @@ PREV_HDG_OWNER = FS.add("fs", "prev_hdg_owner", "", "last cycle's heading owner"
 PREV_PITCH_OWNER = FS.add("fs", "prev_pitch_owner", "", "last cycle's pitch owner", OWNER)
 PREV_BPUMP_OWNER = FS.add("fs", "prev_bpump_owner", "", "last cycle's pump owner", OWNER)
 WANT_C_HEADING = FS.add("fs", "want_c_heading", "rad", "")
-WANT_FIN_VALUE = FS.add("fs", "want_fin_value", "rad", "the fin a behaviour set (nan: None, the autopilot steers)", OTHER)
+WANT_FIN_VALUE = FS.add("fs", "want_fin_value", "rad", "the fin a behaviour set (nan: None, the autopilot steers)",
+                        OTHER)
 PITCH_MODE = FS.add("fs", "pitch_mode", "", "1 battery position, 2/3 servo on a pitch")
 PITCH_VALUE = FS.add("fs", "pitch_value", "", "")
 BPUMP_VALUE = FS.add("fs", "bpump_value", "cc", "")

@@ -15,7 +15,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["FLOAT", "INT", "BOOL", "OWNER", "OTHER", "Field", "Table", "bind", "attach"]
+__all__ = ["FLOAT", "INT", "BOOL", "OWNER", "OTHER", "Field", "Table", "bind", "attach", "Viewed"]
 
 FLOAT = "float"  #: a float attribute
 INT = "int"  #: an int attribute (held as a float)
@@ -83,6 +83,20 @@ def attach(obj: Any, F: np.ndarray) -> None:
     """Make ``obj``'s views read and write ``F`` (its ``F`` and the bound ``F.item`` they read through)."""
     obj.F = F
     obj._Fitem = F.item
+
+
+class Viewed:
+    """A class whose attributes are views of its ``F``: a copy (``copy.deepcopy``, pickle) reads its
+    own copy of ``F`` (a bound ``F.item`` is copied as is, so it is bound again)."""
+
+    __slots__ = ()
+
+    def __setstate__(self, state: Any) -> None:
+        d, slots = state if isinstance(state, tuple) else (state, None)
+        for part in (d, slots):
+            for k, v in (part or {}).items():
+                object.__setattr__(self, k, v)
+        attach(self, self.F)
 
 
 def bind(cls: type, table: Table, obj: str) -> type:
