@@ -8,14 +8,17 @@ from __future__ import annotations
 
 
 def main() -> int:
-    """Fly 600 s of the straight mission with the compiled engine (compiling into the cache)."""
+    """Fly 600 s of the straight mission with each engine (compiling into the cache): the compiled loop
+    calls the kernels from inside ``fly_cycles``, the Python loop calls them one by one (each its own
+    entry point), so both are flown."""
     from drivers.vehicle import paper_glider
     from simstack.glidersim.runner import fly
     from simstack.glidersim.tactical import straight_mission
 
-    res = fly(straight_mission(), vehicle=paper_glider(), record=False, max_mission_s=600.0, engine="compiled")
-    if res.meta["engine"] != "compiled":
-        raise SystemExit(f"kernel_cache: the compiled engine did not fly: {res.meta['engine_why']}")
+    for engine in ("compiled", "python"):
+        res = fly(straight_mission(), vehicle=paper_glider(), record=True, max_mission_s=600.0, engine=engine)
+        if res.meta["engine"] != engine:
+            raise SystemExit(f"kernel_cache: the {engine} engine did not fly: {res.meta['engine_why']}")
     return 0
 
 

@@ -118,14 +118,13 @@ def record_sources() -> tuple[np.ndarray, tuple[str, ...]]:
 class CompiledLoop:
     """Flies a :class:`simstack.glidersim.runner._Flight` with the compiled loop and Python on WAKE."""
 
-    def __init__(self, flight: Any) -> None:
-        from simstack.glidersim import kernel_loop as K  # numba: loaded only for a compiled run
-        from simstack.glidersim.kernel_cache import ensure_compiled
+    def __init__(self, flight: Any, machine_code: str) -> None:
+        from simstack.glidersim import kernel_loop as K
 
         self.flight = flight
         self.K = K
-        #: how the machine code came (cached, or compiled now in a child process: kernel_cache)
-        self.machine_code = ensure_compiled(K) if not _LOADED else "loaded"
+        #: how the machine code came (cached, or compiled in a child process: the runner's _machine_code)
+        self.machine_code = machine_code if not _LOADED else "loaded"
         self.RN = np.zeros(K.RN_SIZE)
         self.SENT = np.full(len(COMMANDS), np.nan)
         self.wakes = 0

@@ -389,14 +389,29 @@ class _Flight:
             self.obs.cycle(self.t, CycleState(row, fs.x_behavior))
 
 
-def _compiled_loop(flight: _Flight, engine: str, meta: dict[str, Any]) -> Any:
+def _machine_code() -> str:
+    """The kernels' machine code ready before the first kernel call (both engines call the kernels):
+    from the cache, or compiled once in a child process (``kernel_cache``), so a cold cache does not
+    compile inside this process and leave LLVM's memory in it; what was done (for ``meta``)."""
+    from simstack.jit import numba_enabled
+
+    if not numba_enabled():
+        return "uncompiled (SIMSTACK_NO_NUMBA)"
+    from simstack.glidersim import kernel_loop
+    from simstack.glidersim.kernel_cache import ensure_compiled
+
+    return ensure_compiled(kernel_loop)
+
+
+def _compiled_loop(flight: _Flight, engine: str, meta: dict[str, Any], machine_code: str) -> Any:
     """The compiled loop for ``flight`` if ``engine`` allows and it can fly it, else None; ``meta`` told which."""
     from simstack.glidersim.compiled import CompiledLoop, why_not
 
     why = why_not(flight, engine)
     meta["engine"] = "python" if why else "compiled"
     meta["engine_why"] = why
-    return None if why else CompiledLoop(flight)
+    meta["kernel_machine_code"] = machine_code
+    return None if why else CompiledLoop(flight, machine_code)
 
 
 def _summary(flight: _Flight, meta: Mapping[str, Any], wall: float) -> dict[str, Any]:
@@ -466,6 +481,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     if engine not in ("auto", "python", "compiled"):
         raise RunnerError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     mission = _load(mission)
+    machine_code = _machine_code()
     drv = driver if driver is not None else make_driver(vehicle, environment, start)
     latency_s, overrun_s = _latency_and_overrun(drv, cycle_overrun_s, command_latency_s)
     fs = _start_flight_software(mission, settings, drv)
@@ -473,7 +489,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     obs = _Observers(observers)
     obs.notify("on_start", meta)
     flight = _Flight(fs, drv, obs, every, overrun_s, speed, max_mission_s, cancel)
-    loop = _compiled_loop(flight, engine, meta)
+    loop = _compiled_loop(flight, engine, meta, machine_code)
     wall0 = time.perf_counter()
     interrupted = False
     try:
