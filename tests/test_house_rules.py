@@ -21,11 +21,7 @@ MAX_FUNCTION_LINES = 80
 #: Long files (``path``) and functions (``path::name``) in code other work is rewriting at the same
 #: time (issue 24's engine, issue 25's ocean readers), left for whoever merges it. The test fails once
 #: an entry keeps the rules, so this list only shrinks; the integrator empties it.
-NOT_YET: dict[str, str] = {
-    "simstack/ocean/gridded.py::open_currents": "issue 25 rewrites the ocean readers",
-    "simstack/ocean/reader.py::_read_checked": "issue 25 rewrites the ocean readers",
-    "simstack/planner/astar.py::astar_tve": "issue 25 changes the search (a corridor graph, the goal itself)",
-}
+NOT_YET: dict[str, str] = {}
 
 
 def _sources() -> list[Path]:

@@ -105,7 +105,7 @@ def test_the_resampling_is_scipys_linear_interpolation(tmp_path):
     from scipy.interpolate import LinearNDInterpolator
     from scipy.spatial import Delaunay
 
-    from simstack.ocean.gridded import _resample_curvilinear
+    from simstack.ocean.resample import resample_curvilinear
 
     path, lon2, lat2 = _sheared(tmp_path)
     ds = xr.open_dataset(path, decode_times=False)
@@ -113,7 +113,7 @@ def test_the_resampling_is_scipys_linear_interpolation(tmp_path):
     u, v = ds["water_u"].values[b].astype(float), ds["water_v"].values[b].astype(float)
     lon2, lat2 = lon2[b[2:]], lat2[b[2:]]
     valid = np.isfinite(u[0]) & np.isfinite(v[0])
-    lon1, lat1, uu, vv, valid1, _ = _resample_curvilinear(lon2, lat2, u, v, valid)
+    lon1, lat1, uu, vv, valid1, _ = resample_curvilinear(lon2, lat2, u, v, valid)
     tri = Delaunay(np.column_stack([lon2.ravel(), lat2.ravel()]))
     Lo, La = np.meshgrid(lon1, lat1)
     ref = LinearNDInterpolator(tri, np.nan_to_num(u).reshape(8, -1).T)(Lo, La)

@@ -170,7 +170,7 @@ def separable(lon2: np.ndarray, lat2: np.ndarray) -> bool:
 
 def resampled_shape(lon: np.ndarray, lat: np.ndarray, lon_name: str, lat_name: str, where: str) -> tuple[int, int]:
     """(ny, nx) of the regular grid a 2-D lon/lat grid is resampled onto (its median spacing, as
-    ``gridded._resample_curvilinear`` does); CurrentsError if a spacing is 0 (a constant or degenerate grid)."""
+    ``resample.resample_curvilinear`` does); CurrentsError if a spacing is 0 (a constant or degenerate grid)."""
     dlon = float(np.median(np.abs(np.diff(lon, axis=1))))
     dlat = float(np.median(np.abs(np.diff(lat, axis=0))))
     for step, n, what, along in ((dlon, lon_name, "longitude", "its last dimension"),

@@ -174,26 +174,78 @@ def astar_tve(
     the heuristic's bound follows it. Raises ``NoPathError`` if the goal cannot be reached.
     """
     V = float(v_mps)
-    if depth_profile is None:
-        depth_profile = getattr(edge_cost, "depth_profile", DEFAULT_DEPTH_PROFILE)
-    elif edge_cost is not None and getattr(edge_cost, "depth_profile", depth_profile) != depth_profile:
-        raise ValueError(f"depth_profile {depth_profile!r} differs from the edge cost's "
-                         f"{edge_cost.depth_profile!r}")
+    depth_profile = _depth_profile(edge_cost, depth_profile)
     # the heuristic's bound is a property of the field, computed (and cached) before the clock starts
-    if heuristic and c_max_mps is not None:
-        kappa = 1.0 / (V + float(c_max_mps))
-    elif heuristic:
-        try:
-            kappa = min_time_per_metre(field, V, climb_to_m, dive_to_m, depth_profile=depth_profile)
-        except ValueError as e:
-            raise ValueError(f"{e}; pass c_max_mps or heuristic=False") from None
-    else:
-        kappa = 0.0
+    kappa = _kappa(field, V, climb_to_m, dive_to_m, heuristic, c_max_mps, depth_profile)
     cost = edge_cost or make_edge_cost(field, V, climb_to_m, dive_to_m, n_segments, accuracy,
                                        depth_profile=depth_profile)
     t_wall = time.perf_counter()
     calls0 = field.calls
     cost_calls0 = cost.cost_function_calls
+    src, dst = _end_vertices(graph, start_xy, goal_xy)
+    search = _search_lazy if lazy else _search_eager
+    g, parent, closed, expanded = search(graph, cost, src, dst, float(t_start_s), kappa if heuristic else 0.0,
+                                         kappa)
+    wall = time.perf_counter() - t_wall
+    if not closed[dst]:
+        raise NoPathError(
+            f"no path to the goal {tuple(goal_xy)}: every route is blocked by currents the vehicle "
+            f"cannot beat (explored {expanded} vertices, {cost.cost_function_calls - cost_calls0} edges)"
+        )
+    verts = _vertex_path(parent, src, dst)
+    xy, t_s, goal_end = _to_exact_goal(graph, cost, graph.xy(verts).astype(float), g[verts].copy(),
+                                       np.asarray(goal_xy, dtype=float), n_segments)
+    return PlanResult(
+        success=True,
+        message="ok" if goal_end.get("goal_reached", True) else goal_end["goal_note"],
+        xy_m=xy,
+        t_s=t_s,
+        leg_times_s=np.diff(t_s),
+        vertices=verts,
+        cost_function_calls=cost.cost_function_calls - cost_calls0,
+        current_model_calls=field.calls - calls0,
+        n_expanded=expanded,
+        computing_time_s=wall,
+        climb_to_m=float(climb_to_m),
+        dive_to_m=float(dive_to_m),
+        extra={
+            "kappa_s_per_m": kappa,
+            "lazy": lazy,
+            "depth_profile": depth_profile,
+            # start and goal are taken at their nearest vertices: how far they moved
+            "start_snap": float(np.hypot(*(graph.xy(src) - np.asarray(start_xy, dtype=float)))),
+            "goal_snap": float(np.hypot(*(graph.xy(dst) - np.asarray(goal_xy, dtype=float)))),
+            **goal_end,
+        },
+    )
+
+
+def _depth_profile(edge_cost, depth_profile: str | None) -> str:
+    """The depth profile the search uses: the one given, else the edge cost's, else the default."""
+    if depth_profile is None:
+        return getattr(edge_cost, "depth_profile", DEFAULT_DEPTH_PROFILE)
+    if edge_cost is not None and getattr(edge_cost, "depth_profile", depth_profile) != depth_profile:
+        raise ValueError(f"depth_profile {depth_profile!r} differs from the edge cost's "
+                         f"{edge_cost.depth_profile!r}")
+    return depth_profile
+
+
+def _kappa(field: CurrentField, V: float, climb_to_m: float, dive_to_m: float, heuristic: bool,
+           c_max_mps: float | None, depth_profile: str) -> float:
+    """The heuristic's lower bound of the travel time per metre (s/m; 0 without a heuristic)."""
+    if not heuristic:
+        return 0.0
+    if c_max_mps is not None:
+        return 1.0 / (V + float(c_max_mps))
+    try:
+        return min_time_per_metre(field, V, climb_to_m, dive_to_m, depth_profile=depth_profile)
+    except ValueError as e:
+        raise ValueError(f"{e}; pass c_max_mps or heuristic=False") from None
+
+
+def _end_vertices(graph: GridGraph, start_xy, goal_xy) -> tuple[int, int]:
+    """(start, goal) vertices, the nearest to the points; NoPathError if either is blocked, they
+    coincide, or obstacles enclose the goal."""
     src = graph.nearest_vertex(*start_xy)
     dst = graph.nearest_vertex(*goal_xy)
     bl = graph.blocked.reshape(-1)
@@ -210,48 +262,15 @@ def astar_tve(
         raise NoPathError(
             f"goal {tuple(goal_xy)} is not connected to the start by any edge (enclosed by obstacles)"
         )
-    search = _search_lazy if lazy else _search_eager
-    g, parent, closed, expanded = search(graph, cost, src, dst, float(t_start_s), kappa if heuristic else 0.0,
-                                         kappa)
-    calls = field.calls - calls0
-    cost_calls = cost.cost_function_calls - cost_calls0
-    wall = time.perf_counter() - t_wall
-    if not closed[dst]:
-        raise NoPathError(
-            f"no path to the goal {tuple(goal_xy)}: every route is blocked by currents the vehicle "
-            f"cannot beat (explored {expanded} vertices, {cost_calls} edges)"
-        )
+    return src, dst
+
+
+def _vertex_path(parent: np.ndarray, src: int, dst: int) -> np.ndarray:
+    """The vertices from ``src`` to ``dst`` along the search's parents."""
     verts = [dst]
     while verts[-1] != src:
         verts.append(int(parent[verts[-1]]))
-    verts = np.array(verts[::-1])
-    xy, t_s, goal_end = _to_exact_goal(graph, cost, graph.xy(verts).astype(float), g[verts].copy(),
-                                       np.asarray(goal_xy, dtype=float), n_segments)
-    calls = field.calls - calls0
-    cost_calls = cost.cost_function_calls - cost_calls0
-    return PlanResult(
-        success=True,
-        message="ok" if goal_end.get("goal_reached", True) else goal_end["goal_note"],
-        xy_m=xy,
-        t_s=t_s,
-        leg_times_s=np.diff(t_s),
-        vertices=verts,
-        cost_function_calls=cost_calls,
-        current_model_calls=calls,
-        n_expanded=expanded,
-        computing_time_s=wall,
-        climb_to_m=float(climb_to_m),
-        dive_to_m=float(dive_to_m),
-        extra={
-            "kappa_s_per_m": kappa,
-            "lazy": lazy,
-            "depth_profile": depth_profile,
-            # start and goal are taken at their nearest vertices: how far they moved
-            "start_snap": float(np.hypot(*(graph.xy(src) - np.asarray(start_xy, dtype=float)))),
-            "goal_snap": float(np.hypot(*(graph.xy(dst) - np.asarray(goal_xy, dtype=float)))),
-            **goal_end,
-        },
-    )
+    return np.array(verts[::-1])
 
 
 #: How many vertices before the last the path's final leg to the exact goal may start from.
