@@ -21,7 +21,7 @@ import numpy as np
 from drivers import protocol as IO
 from drivers.kernel import sense_k
 from drivers.protocol import READINGS
-from simstack.geo import deg_to_ddmm_scalar
+from simstack.ddmm_k import deg_to_ddmm_scalar
 
 TWO_PI = 2.0 * math.pi
 GPS_INVALID = 69696969.0  #: the Slocum's "no value yet" for m_gps_lat / m_gps_lon

@@ -19,20 +19,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def deg_to_ddmm_scalar(deg: float) -> float:
-    """Decimal degrees -> signed DDMM.mmm (plain float; the per-cycle path: ~10x faster than numpy)."""
-    a = -deg if deg < 0 else deg
-    w = math.floor(a)
-    v = w * 100.0 + (a - w) * 60.0
-    return -v if deg < 0 else v
+#: One definition, compiled for the kernels (:mod:`simstack.ddmm_k`), imported on first use so that
+#: importing geo does not load numba (``simstack --help``, the telemetry tools).
+_LAZY = {"deg_to_ddmm_scalar": "simstack.ddmm_k", "ddmm_to_deg_scalar": "simstack.ddmm_k"}
 
 
-def ddmm_to_deg_scalar(v: float) -> float:
-    """Signed DDMM.mmm -> decimal degrees (plain float; the per-cycle path)."""
-    a = -v if v < 0 else v
-    d = math.floor(a / 100.0)
-    deg = d + (a - 100.0 * d) / 60.0
-    return -deg if v < 0 else deg
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def deg_to_ddmm(deg: ArrayLike) -> np.ndarray | float:

@@ -33,7 +33,8 @@ _ROOT = Path(__file__).resolve().parents[1]
 #: the sources the kernels are built from, the cycle's, the planner's and the grids' (a change in any of them
 #: must recompile every kernel: they call across files)
 KERNEL_SOURCES = ("drivers", "simstack/control", "simstack/glidersim/kernel_loop.py", "simstack/jit.py",
-                  "simstack/pymath_k.py", "simstack/ocean/grid_kernel.py", "simstack/planner/fastcost.py")
+                  "simstack/pymath_k.py", "simstack/ddmm_k.py",
+                  "simstack/ocean/grid_kernel.py", "simstack/planner/fastcost.py")
 _cache_dir: str | None = None
 
 

@@ -21,7 +21,8 @@ from drivers.protocol import GliderDriver
 from drivers.sensing import TRUTH_ROW_FIELDS
 from drivers.simdrvr import SimDriver
 from drivers.vehicle import comet
-from simstack.geo import LocalFrame, deg_to_ddmm_scalar
+from simstack.ddmm_k import deg_to_ddmm_scalar
+from simstack.geo import LocalFrame
 from simstack.glidersim.runner import fly
 from simstack.ocean import UniformCurrent
 

@@ -102,14 +102,23 @@ def test_steady_glide_balances_the_forces(up: bool) -> None:
     assert stalled == 1.0 and uh == 0.0 and abs(w + sign * math.sqrt(2.0 / (rho * P[L.SV]))) < 1e-15
 
 
-def test_ddmm_is_the_geo_modules() -> None:
-    """sense_k's DDMM.mmm is simstack.geo's (an independent definition) on random and edge degrees."""
-    from drivers.kernel.sense_k import ddmm
-    from simstack.geo import deg_to_ddmm_scalar
+def test_ddmm_compiled_is_the_python_and_the_array_form() -> None:
+    """simstack.ddmm_k's DDMM.mmm, compiled (what the kernels call), is its Python form and simstack.geo's
+    array form (an independent definition) bit for bit, and back to degrees within an ulp or two."""
+    from simstack.ddmm_k import ddmm_to_deg_scalar, deg_to_ddmm_scalar
+    from simstack.geo import ddmm_to_deg, deg_to_ddmm
 
     rng = np.random.default_rng(3)
-    for deg in [*rng.uniform(-90.0, 90.0, 500).tolist(), 0.0, 54.5, -7.25, 89.999999]:
-        assert ddmm(deg).hex() == deg_to_ddmm_scalar(deg).hex()
+    for deg in [*rng.uniform(-180.0, 180.0, 500).tolist(), 0.0, 54.5, -7.25, 89.999999, -0.5]:
+        v = deg_to_ddmm_scalar(deg)
+        assert v.hex() == getattr(deg_to_ddmm_scalar, "py_func", deg_to_ddmm_scalar)(deg).hex()
+        assert v.hex() == float(deg_to_ddmm(deg)).hex()
+        back = ddmm_to_deg_scalar(v)
+        assert back.hex() == getattr(ddmm_to_deg_scalar, "py_func", ddmm_to_deg_scalar)(v).hex()
+        assert back.hex() == float(ddmm_to_deg(v)).hex()
+        assert abs(back - deg) <= 4e-16 * max(abs(deg), 1.0) * 100
+    assert deg_to_ddmm_scalar(54.5) == 5430.0 and deg_to_ddmm_scalar(-7.25) == -715.0
+    assert ddmm_to_deg_scalar(-7012.3) == pytest.approx(-70.205, abs=1e-12)
 
 
 def test_sensors_read_the_truth() -> None:

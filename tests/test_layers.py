@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Lowest first. A module belongs to the longest prefix listed; modules of one entry may import each other.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("simstack.errors", "simstack.jit", "simstack.textio", "simstack.heap", "simstack.resources"),
-    ("simstack.pymath_k", "simstack.geo"),
+    ("simstack.pymath_k", "simstack.ddmm_k", "simstack.geo"),
     ("simstack.limits", "simstack.tactics", "simstack.path"),
     ("simstack.ocean",),
     ("drivers.protocol",),               # the interface: the flight software and the hardware both import it

@@ -3,14 +3,12 @@
 Why one function: the flight software reads the sensors every cycle, in either engine; over the
 arrays of :mod:`drivers.kernel.layout` the readings go into ``R`` (the order of
 :mod:`drivers.protocol`, i.e. ``drivers.sensing.SENSED``): the altimeter, the GPS fix (DDMM.mmm as
-:func:`simstack.geo.deg_to_ddmm_scalar` computes it) and the battery
+:func:`simstack.ddmm_k.deg_to_ddmm_scalar`) and the battery
 (:func:`drivers.kernel.energy_k.battery_step`). Sensor noise is added by
 :meth:`drivers.sensing.Sensing.sense` on top.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -20,15 +18,8 @@ from drivers.kernel.layout import (AIR_PUMP, ALT_MIN_DEPTH, ALT_RANGE, BATT_POS,
                                    M_LAT, M_LON, PITCH, PSI, PUMP_POS, RHO_G, ROLL0, ROLL_FIN, T, VACUUM,
                                    WATER_DEPTH, X, Y, Z)
 from drivers import protocol as IO
+from simstack.ddmm_k import deg_to_ddmm_scalar
 from simstack.jit import njit
-
-@njit
-def ddmm(deg: float) -> float:
-    """Decimal degrees -> signed DDMM.mmm: :func:`simstack.geo.deg_to_ddmm_scalar`'s arithmetic."""
-    a = -deg if deg < 0 else deg
-    w = math.floor(a)
-    v = w * 100.0 + (a - w) * 60.0
-    return -v if deg < 0 else v
 
 
 @njit
@@ -44,8 +35,8 @@ def sense(D: np.ndarray, P: np.ndarray, R: np.ndarray) -> None:
         alt = -1.0
     gps_on = D[GPS_ON] != 0.0
     if gps_on and z < P[GPS_MAX_DEPTH] and D[GPS_UP_S] >= P[GPS_ACQUIRE_S]:
-        D[GPS_LAT] = ddmm(P[LAT0] + D[Y] / P[M_LAT])
-        D[GPS_LON] = ddmm(P[LON0] + D[X] / P[M_LON])
+        D[GPS_LAT] = deg_to_ddmm_scalar(P[LAT0] + D[Y] / P[M_LAT])
+        D[GPS_LON] = deg_to_ddmm_scalar(P[LON0] + D[X] / P[M_LON])
         status = 0.0  # GPS_STATUS_VALID
     else:
         status = 1.0  # GPS_STATUS_NO_FIX

@@ -45,7 +45,8 @@ from drivers.protocol import C_SIZE, R_SIZE, READINGS
 from simstack.control.flight_settings import (MissionConfigError, behaviors_from_mission, mission_settings,
                                               settings_from_overrides)
 from simstack.control.vocabulary import SIMULATOR_SETTINGS, sensor_vocabulary
-from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree  # noqa: F401 (re-exported)
+from simstack.ddmm_k import ddmm_to_deg_scalar, deg_to_ddmm_scalar  # noqa: F401 (re-exported)
+from simstack.geo import metres_per_degree
 
 __all__ = ["FlightSoftware", "MissionConfigError", "ddmm_to_deg_scalar", "deg_to_ddmm_scalar",
            "RUNNING", "COMPLETED", "ABORTED"]

@@ -28,9 +28,10 @@ import numpy as np
 
 from drivers.kernel import layout as L
 from drivers.kernel.advance_k import advance, send
-from drivers.kernel.sense_k import ddmm, sense
+from drivers.kernel.sense_k import sense
 from simstack.control.kernel import fs_layout as FL
-from simstack.control.kernel.cycle_k import ddmm_to_deg, fs_cycle
+from simstack.control.kernel.cycle_k import fs_cycle
+from simstack.ddmm_k import ddmm_to_deg_scalar, deg_to_ddmm_scalar
 from drivers.protocol import C_SIZE, R_SIZE
 from simstack.pymath_k import py_hypot  # CPython's math.hypot: numba's (libm's) differs in the last bit
 from simstack.jit import njit
@@ -94,8 +95,8 @@ def _sample_truth(D: np.ndarray, P: np.ndarray, F: np.ndarray, RN: np.ndarray) -
     if RN[RN_SAME_FRAME] == 0.0:
         lat = P[L.LAT0] + ty / P[L.M_LAT]
         lon = P[L.LON0] + tx / P[L.M_LON]
-        tx = (ddmm_to_deg(ddmm(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
-        ty = (ddmm_to_deg(ddmm(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
+        tx = (ddmm_to_deg_scalar(deg_to_ddmm_scalar(lon)) - RN[RN_FS_LON0]) * RN[RN_FS_MLON]
+        ty = (ddmm_to_deg_scalar(deg_to_ddmm_scalar(lat)) - RN[RN_FS_LAT0]) * RN[RN_FS_MLAT]
     if RN[RN_HAVE_PREV_T] != 0.0:
         RN[RN_DIST_TRUE] += py_hypot(tx - RN[RN_PREV_TX], ty - RN[RN_PREV_TY])
     RN[RN_PREV_TX] = tx
@@ -130,12 +131,12 @@ def _write_row(D: np.ndarray, P: np.ndarray, R: np.ndarray, F: np.ndarray, RN: n
     """The cycle's record row (RowBuilder.row of the runner's _observe, after :func:`_sample_truth`)
     into ``ROWS[RN_ROWS]``, each field from ``RMAP``'s (source, index); its x_behavior code to ``BEH``."""
     V[V_T_S] = F[FL.T]
-    V[V_M_LAT] = ddmm(F[FL.LAT0] + F[FL.DR_Y] / F[FL.M_PER_LAT])
-    V[V_M_LON] = ddmm(F[FL.LON0] + F[FL.DR_X] / F[FL.M_PER_LON])
+    V[V_M_LAT] = deg_to_ddmm_scalar(F[FL.LAT0] + F[FL.DR_Y] / F[FL.M_PER_LAT])
+    V[V_M_LON] = deg_to_ddmm_scalar(F[FL.LON0] + F[FL.DR_X] / F[FL.M_PER_LON])
     V[V_CYCLE_TIME] = RN[RN_STEP_S]
     V[V_DR_ERR] = RN[RN_DR_ERR]
-    V[V_XS_LAT] = ddmm(P[L.LAT0] + D[L.Y] / P[L.M_LAT])
-    V[V_XS_LON] = ddmm(P[L.LON0] + D[L.X] / P[L.M_LON])
+    V[V_XS_LAT] = deg_to_ddmm_scalar(P[L.LAT0] + D[L.Y] / P[L.M_LAT])
+    V[V_XS_LON] = deg_to_ddmm_scalar(P[L.LON0] + D[L.X] / P[L.M_LON])
     V[V_XS_X] = RN[RN_PREV_TX]
     V[V_XS_Y] = RN[RN_PREV_TY]
     i = int(RN[RN_ROWS])

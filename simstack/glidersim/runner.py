@@ -44,7 +44,8 @@ from drivers.protocol import GliderDriver
 from simstack.control.dead_reckoning import AWAITING_FIX, AWAITING_POSTFIX
 from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
 from simstack.cycle_schema import RECORD_FIELDS
-from simstack.geo import ddmm_to_deg_scalar, deg_to_ddmm_scalar, metres_per_degree
+from simstack.ddmm_k import ddmm_to_deg_scalar, deg_to_ddmm_scalar
+from simstack.geo import metres_per_degree
 from simstack.glidersim.record import CHUNK, TRUTH_EVERY, CycleState, Recorder, RowBuilder, RunValues
 from simstack.ocean.base import EnvironmentLimit
 

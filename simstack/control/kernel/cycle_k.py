@@ -24,9 +24,10 @@ from simstack.control.kernel.behavior_api_k import (hold_at_surface, reset_reque
 from simstack.control.kernel.behaviors_k import behaviors_step
 from simstack.control.kernel.dr_k import dr_fix, dr_step
 from simstack.control.kernel.fs_layout import AWAITING_FIX, MISSION_START, UNDERWATER
+from simstack.ddmm_k import ddmm_to_deg_scalar
 from simstack.jit import njit
 
-__all__ = ["OK", "WAKE", "fs_cycle", "ddmm_to_deg", "gps_xy", "gps_reports", "dives", "fs_gps", "read_sensors",
+__all__ = ["OK", "WAKE", "fs_cycle", "gps_xy", "gps_reports", "dives", "fs_gps", "read_sensors",
            "begin_cycle", "GPS_SEEN", "DIVING", "READS",
            "fs_readings", "abort_climb", "abort_wait", "abort_step", "control"]
 
@@ -36,18 +37,9 @@ GPS_INVALID = 69696969.0  #: DDMM: what the receiver reports without a fix (flig
 
 
 @njit
-def ddmm_to_deg(v: float) -> float:
-    """simstack.geo.ddmm_to_deg_scalar: signed DDMM.mmm -> decimal degrees."""
-    a = -v if v < 0 else v
-    d = math.floor(a / 100.0)
-    deg = d + (a - 100.0 * d) / 60.0
-    return -deg if v < 0 else deg
-
-
-@njit
 def gps_xy(F: np.ndarray, glat: float, glon: float) -> tuple[float, float]:
     """The fix (DDMM) in LMC metres (east, north) from the origin."""
-    lat_d, lon_d = ddmm_to_deg(glat), ddmm_to_deg(glon)
+    lat_d, lon_d = ddmm_to_deg_scalar(glat), ddmm_to_deg_scalar(glon)
     return (lon_d - F[L.LON0]) * F[L.M_PER_LON], (lat_d - F[L.LAT0]) * F[L.M_PER_LAT]
 
 
