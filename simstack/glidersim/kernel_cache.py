@@ -19,7 +19,7 @@ import subprocess
 import sys
 from typing import Any
 
-__all__ = ["ensure_compiled", "is_cached"]
+__all__ = ["ensure_compiled", "is_cached", "machine_code_ready"]
 
 CHILD_ENV = "SIMSTACK_KERNEL_COMPILE_CHILD"  #: set in the compile child (it compiles, it does not spawn another)
 
@@ -48,6 +48,19 @@ def ensure_compiled(kernel_loop: Any) -> str:
     if r.returncode != 0:  # the run then compiles in-process: slower to start, the same numbers
         return f"the compile child failed ({r.stderr.strip().splitlines()[-1:] or r.returncode})"
     return "compiled in a child process"
+
+
+def machine_code_ready() -> str:
+    """Make the kernels' machine code ready before a run's first kernel call (both engines call the
+    kernels): from the cache, or compiled once in the child, so a cold cache does not compile inside
+    the run and leave LLVM's memory in it; says what was done (the run's ``meta``)."""
+    from simstack.jit import numba_enabled
+
+    if not numba_enabled():
+        return "uncompiled (SIMSTACK_NO_NUMBA)"
+    from simstack.glidersim import kernel_loop
+
+    return ensure_compiled(kernel_loop)
 
 
 def main() -> int:

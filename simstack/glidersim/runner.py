@@ -11,19 +11,16 @@ readings) to a driver satisfying :class:`drivers.protocol.GliderDriver`
     driver.actuate(changed commands)    # only what changed; they act command_latency_s later
     driver.advance(x_cycle_time)        # u_cycle_time (+ the computer's overrun)
 
-``fly`` is a pipeline of named steps: :func:`_check_options`,
-:func:`_latency_and_overrun`, :func:`_start_flight_software` (the initial
-fix through the driver's GPS model), :func:`_run_meta`, :class:`_Flight`
-(the cycle loop, its observers, record and track), :func:`_summary`.
+``fly`` is a pipeline of named steps: :func:`_check_options`, :func:`_latency_and_overrun`,
+:func:`_start_flight_software` (the initial fix through the driver's GPS model), :func:`_run_meta`,
+:class:`_Flight` (the cycle loop, its observers, record and track), :func:`_summary`.
 
 Without records or observers the truth is read only every :data:`TRUTH_EVERY` cycles, at events and
 at the end (distance, end position), which is what makes ``record=False`` the fastest mode.
 
-The observers (telemetry, logs, progress) get ``on_cycle(t_s, state)`` with
-the state *at the time of the sensor reading* (believed and true position of
-the same instant, so their difference is the DR error), as a
-:class:`CycleState`: a read-only mapping over the record row, whose fields
-are those of the one cycle schema (:mod:`simstack.cycle_schema`).
+The observers (telemetry, logs, progress) get ``on_cycle(t_s, state)`` with the state *at the time
+of the sensor reading* (believed and true position of the same instant: their difference is the DR
+error), a :class:`CycleState` (a read-only mapping over the record row, :mod:`simstack.cycle_schema`).
 
 Clock: simulated time only. ``speed=None`` runs as fast as possible; a number paces the loop at that
 many times real time against the wall clock. Records: see :mod:`simstack.glidersim.record`.
@@ -46,6 +43,7 @@ from simstack.control.flight import ABORTED, RUNNING, FlightSoftware
 from simstack.cycle_schema import RECORD_FIELDS
 from simstack.ddmm_k import ddmm_to_deg_scalar, deg_to_ddmm_scalar
 from simstack.geo import metres_per_degree
+from simstack.glidersim.kernel_cache import machine_code_ready
 from simstack.glidersim.record import CHUNK, TRUTH_EVERY, CycleState, Recorder, RowBuilder, RunValues
 from simstack.ocean.base import EnvironmentLimit
 
@@ -390,20 +388,6 @@ class _Flight:
             self.obs.cycle(self.t, CycleState(row, fs.x_behavior))
 
 
-def _machine_code() -> str:
-    """The kernels' machine code ready before the first kernel call (both engines call the kernels):
-    from the cache, or compiled once in a child process (``kernel_cache``), so a cold cache does not
-    compile inside this process and leave LLVM's memory in it; what was done (for ``meta``)."""
-    from simstack.jit import numba_enabled
-
-    if not numba_enabled():
-        return "uncompiled (SIMSTACK_NO_NUMBA)"
-    from simstack.glidersim import kernel_loop
-    from simstack.glidersim.kernel_cache import ensure_compiled
-
-    return ensure_compiled(kernel_loop)
-
-
 def _compiled_loop(flight: _Flight, engine: str, meta: dict[str, Any], machine_code: str) -> Any:
     """The compiled loop for ``flight`` if ``engine`` allows and it can fly it, else None; ``meta`` told which."""
     from simstack.glidersim.compiled import CompiledLoop, why_not
@@ -482,7 +466,7 @@ def fly(mission: Any, *, vehicle: Any = None, environment: Any = None, start: An
     if engine not in ("auto", "python", "compiled"):
         raise RunnerError(f"engine must be 'auto', 'python' or 'compiled', got {engine!r}")
     mission = _load(mission)
-    machine_code = _machine_code()
+    machine_code = machine_code_ready()
     drv = driver if driver is not None else make_driver(vehicle, environment, start)
     latency_s, overrun_s = _latency_and_overrun(drv, cycle_overrun_s, command_latency_s)
     fs = _start_flight_software(mission, settings, drv)
