@@ -10,6 +10,8 @@ both are compared.
 
 from __future__ import annotations
 
+import copy
+
 import time
 from pathlib import Path
 from typing import Any
@@ -49,8 +51,8 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        a = pack_fs(fs)  # fs.F itself: the kernel flies a copy (every field: a stray write of the kernel shows)
-        F, BK, BS, BD = a.F.copy(), a.BK, a.BS, a.BD
+        a = pack_fs(fs)  # fs.F and fs.BS themselves: the kernel flies copies (a stray write of the kernel shows)
+        F, BK, BS, BD = a.F.copy(), a.BK, a.BS.copy(), a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD, a.EV)
         n_ev = len(fs.events)
@@ -122,13 +124,14 @@ def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: An
 
     def kernel_step(fs: FlightSoftware) -> None:
         arrays = pack_fs(fs)
-        F0 = arrays.F.copy()
+        F0, BS0 = arrays.F.copy(), arrays.BS.copy()
         if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD, arrays.EV) == OK:
             fs.events.extend(kernel_events(arrays.EV, arrays.F, fs))
             unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
             flown[0] += 1
         else:
-            fs.F[:] = F0  # (the caller's roll back: the kernel may have half written fs.F)
+            fs.F[:] = F0  # (the caller's roll back: the kernel may have half written fs.F and fs.BS)
+            fs.BS[:] = BS0
             python_step(fs)
             flown[1] += 1
 
@@ -243,13 +246,15 @@ def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
             b.state = int(rng.choice([B.WAITING, B.WAITING, B.ACTIVE, B.DONE]))
             b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
         a = pack_fs(fs)
+        BS = a.BS.copy()  # (a.BS is fs.BS: the kernel asks a copy, its side effects beside Python's)
         for j, b in enumerate(behs):
-            r = ready(a.F, a.BS, n, j)
+            r = ready(a.F, BS, n, j)
             assert r == int(b.ready(fs))
-            assert a.BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
+            assert BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
             fired += r == 1 and b.start_when == 13
             for code in range(16):
-                assert stop_condition(a.F, a.BS, n, j, code) == b.stop_condition(fs, code), (code, j)
+                BS[j, B.UTC_MATCHED] = a.BS[j, B.UTC_MATCHED]
+                assert stop_condition(a.F, BS, n, j, code) == b.stop_condition(fs, code), (code, j)
     assert fired > 50  # start_when 13 fired (and did not) often enough to be tested
 
 
@@ -295,19 +300,26 @@ def test_missions_flown_by_the_compiled_behaviours_are_the_python_flights(monkey
     assert k > 0
 
 
-def test_pack_unpack_pack_is_identity() -> None:
-    """The arrays survive a round trip through the objects, for every kind nsb3 and spiral fly."""
+def test_behaviours_are_views_of_the_flight_softwares_rows() -> None:
+    """The behaviours' numbers are their rows of fs.BS (for every kind nsb3 and spiral fly): a write to
+    either side shows on the other; a deep copy views its own copy; owner codes map back."""
     for mission in ("missions/comet/missions/nsb3.mi", "missions/comet/spiral/missions/spiral_simstack.mi"):
         fs = FlightSoftware.from_mission(load_mission(str(ROOT / mission)), initial_fix=(54.3, 7.4))
         for b in fs.cycle_list:  # activate each as the flight software would, so every leg field exists
             b.activate(fs)
         BK, BS, BD = pack_behaviors(fs)
-        assert B.KIND_UNKNOWN not in BK.tolist()
-        BS[:, B.T_ENDED] = 12.5  # state the objects must take back
-        unpack_behaviors(BK, BS, BD, fs)
-        BK2, BS2, BD2 = pack_behaviors(fs)
-        assert np.array_equal(BK, BK2) and np.array_equal(_bits(BS), _bits(BS2)) and np.array_equal(BD, BD2)
+        assert BS is fs.BS and B.KIND_UNKNOWN not in BK.tolist()
+        BS[:, B.T_ENDED] = 12.5
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
+        for j, b in enumerate(fs.cycle_list):
+            b.activations = 7 + j
+        assert BS[:, B.ACTIVATIONS].tolist() == [7.0 + j for j in range(len(BK))]
+        fs2 = copy.deepcopy(fs)
+        fs2.BS[:, B.T_ENDED] = 1.0
+        assert all(b.t_ended == 1.0 for b in fs2.cycle_list) and all(b.t_ended == 12.5 for b in fs.cycle_list)
+        unpack_behaviors(BK, BS, BD, fs)  # nothing to copy back: the arrays are fs's own
+        with pytest.raises(ValueError):
+            unpack_behaviors(fs2.BK, fs2.BS, BD, fs)
         assert supported_behaviors(fs) is None
         assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()
         for b in [None, *fs.cycle_list]:

@@ -17,7 +17,6 @@ import pytest
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.behaviors_k import OK, behaviors_step
-from simstack.control.kernel.pack_behaviors import pack_behaviors, unpack_behaviors
 from simstack.control.kernel.events_k import kernel_events
 from simstack.control.kernel.pack_fs import pack_fs
 from simstack.control.mission_file import parse_mission_text
@@ -135,10 +134,8 @@ def test_random_states_step_like_python(kind: str) -> None:
         fs.events.clear()
         _randomise(b, fs, rng)
         a = pack_fs(fs)
-        F = a.F.copy()  # (a.F is fs.F: the kernel flies a copy)
-        unpack_behaviors(a.BK, a.BS, a.BD, fs)  # the round trip leaves the objects as they were
-        assert np.array_equal(_bits(pack_behaviors(fs)[1]), _bits(a.BS))
-        rc = behaviors_step(F, a.BK, a.BS, a.BD, a.EV)
+        F, BS = a.F.copy(), a.BS.copy()  # (a.F, a.BS are fs.F, fs.BS: the kernel flies copies)
+        rc = behaviors_step(F, a.BK, BS, a.BD, a.EV)
         state = b.state
         fs._behaviors_step()
         changed = bool(fs.events) or b.state != state or fs.status != 0 or fs._abort_phase != 0
@@ -155,8 +152,8 @@ def test_random_states_step_like_python(kind: str) -> None:
         a2 = pack_fs(fs)
         bad = np.nonzero(_bits(F) != _bits(a2.F))[0]
         assert bad.size == 0, f"{kind}: F {bad.tolist()}: {F[bad]} vs {a2.F[bad]}"
-        bad = np.nonzero(_bits(a.BS) != _bits(a2.BS))[1]
-        assert bad.size == 0, f"{kind}: BS columns {bad.tolist()}: {a.BS[0, bad]} vs {a2.BS[0, bad]}"
+        bad = np.nonzero(_bits(BS) != _bits(a2.BS))[1]
+        assert bad.size == 0, f"{kind}: BS columns {bad.tolist()}: {BS[0, bad]} vs {a2.BS[0, bad]}"
     print(f"{kind}: {flown} steps flown by the kernel ({inflections} inflections), {wakes} woken "
           f"({quiet} of them with nothing reported)")
     assert flown >= 40 and wakes >= 10 and quiet == 0

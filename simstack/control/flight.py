@@ -39,6 +39,7 @@ from simstack.control.kernel.behavior_api_k import count_idle, hold_at_surface, 
 from simstack.control.kernel.cycle_k import (DIVING, GPS_SEEN, READS, abort_climb, abort_wait, begin_cycle, control,
                                              gps_xy)
 from simstack.control.kernel.dr_k import dr_step
+from simstack.control.kernel.behavior_rows import behavior_rows
 from simstack.control.kernel.fs_layout import FS, F_SIZE, HOLDER, NO_OWNER, WANT_FIN_VALUE
 from simstack.control.kernel.state_table import OWNER, attach, bind
 from drivers.protocol import C_SIZE, R_SIZE, READINGS
@@ -81,6 +82,8 @@ class FlightSoftware(BehaviorInterface):
         attach(self, np.zeros(F_SIZE))
         self._R = np.zeros(R_SIZE)  #: this cycle's readings (drivers.protocol.READINGS order)
         self._C = np.zeros(C_SIZE)  #: the commands (drivers.protocol.COMMANDS order)
+        #: the behaviours' kinds and state rows (behaviors_layout): each behaviour's numbers are views of its row
+        self.BK, self.BS = behavior_rows(self.cycle_list)
         for j, b in enumerate(self.cycle_list):
             b.owner_code = float(j)  # a control's owner in F: its position in the cycle list
         #: the owner of each code + 2 (HOLDER, NO_OWNER, then the cycle list)

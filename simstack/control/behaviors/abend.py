@@ -28,6 +28,8 @@ checked, and :data:`NOT_MODELLED` names them.
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["Abend", "NOT_MODELLED"]
 
@@ -111,3 +113,6 @@ class Abend(Behavior):
             if charge < self.charge_min:
                 fs.abort(self, "MS_ABORT_CHARGE_MIN", {"m_lithium_battery_relative_charge": charge,
                                                        "remaining_charge_min_pct": self.charge_min})
+
+
+bind(Abend, B.AB_T, "abend")

@@ -20,6 +20,11 @@ from __future__ import annotations
 import time as _time
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
+import numpy as np
+
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import attach, bind
+
 if TYPE_CHECKING:  # pragma: no cover
     from simstack.control.behaviors.interface import FlightInterface as FlightSoftware
 
@@ -42,6 +47,10 @@ class Behavior:
     ``args`` maps every b_arg of the schema (defaults filled in) to its value;
     ``blocks`` the data blocks (``waypoints``, ``headings``); ``where`` is
     ``file:line`` of its ``behavior:`` line, for messages.
+
+    Its numbers are views of its row of the behaviour state (``F``: a row of ``BS``, the columns of
+    :mod:`simstack.control.kernel.behaviors_layout`): a row of its own until the flight software
+    gives it one of its ``BS`` (:meth:`own_row`), which the compiled cycle then flies as it is.
     """
 
     name: ClassVar[str] = ""
@@ -55,6 +64,7 @@ class Behavior:
 
     def __init__(self, args: Mapping[str, float], blocks: Mapping[str, list[tuple[float, ...]]] | None = None,
                  *, index: int = 0, where: str = "", arg_where: Mapping[str, str] | None = None) -> None:
+        self.own_row(np.zeros((1, B.NB)), 0)
         self.args = dict(args)
         self.blocks = dict(blocks or {})
         self.index = index
@@ -72,6 +82,21 @@ class Behavior:
         self.when_secs = float(self.args.get("when_secs", 0.0))
         self.when_wpt_dist = float(self.args.get("when_wpt_dist", 0.0))
         self._utc_matched = False
+        for col, arg in ((B.UTC_MIN, "when_utc_min"), (B.UTC_HOUR, "when_utc_hour"), (B.UTC_DAY, "when_utc_day"),
+                         (B.UTC_MONTH, "when_utc_month")):  # start_when 13's fields (-1 any), as ints
+            self.F[col] = float(int(self.args.get(arg, -1)))
+
+    def own_row(self, BS: np.ndarray, j: int) -> None:
+        """Make row ``j`` of ``BS`` this behaviour's state (the numbers it has so far copied in)."""
+        if "F" in self.__dict__:
+            BS[j] = self.F
+        self._BS, self._j = BS, j
+        attach(self, BS[j])
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """A copy (deepcopy, pickle) views its own copy of ``BS`` (a copied row would stand alone)."""
+        self.__dict__.update(state)
+        attach(self, self._BS[self._j])
 
     # ------------------------------------------------------------ helpers
     def arg(self, name: str) -> float:
@@ -182,6 +207,9 @@ class Behavior:
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "index": self.index, "where": self.where}
+
+
+bind(Behavior, B.COMMON, "behavior")
 
 
 def _idle(b: Behavior, fs: "FlightSoftware", code: int) -> bool:

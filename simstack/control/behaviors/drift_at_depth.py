@@ -14,6 +14,8 @@ are accepted: simstack's controller is its own, tuned to hold +-2 m.
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["DriftAtDepth"]
 
@@ -60,3 +62,6 @@ class DriftAtDepth(Behavior):
         fs.want_bpump(self, self.neutral + _KP * err + _KD * w)
         fs.want_pitch(self, self.use_pitch if self.use_pitch in (1, 2, 3) else 3, self.pitch)
         fs.want_fin(self, 0.0)
+
+
+bind(DriftAtDepth, B.DD_T, "drift_at_depth")

@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 from simstack.control.kernel.behavior_api_k import heading_to
 
 __all__ = ["GotoList", "heading_to"]  # heading_to: behavior_api_k's, re-exported
@@ -59,6 +61,16 @@ class GotoList(Behavior):
         self.i = -1
         self.last_achieved = -1
         self.legs = 0
+        self.F[B.N_ROWS] = float(len(self.wpt_ddmm))
+
+    @property
+    def leg_from(self) -> tuple[float, float]:
+        """(x, y) m LMC where the leg to the active waypoint started."""
+        return self._Fitem(B.GL_LEG_FROM_X), self._Fitem(B.GL_LEG_FROM_Y)
+
+    @leg_from.setter
+    def leg_from(self, xy: tuple[float, float]) -> None:
+        self.F[B.GL_LEG_FROM_X], self.F[B.GL_LEG_FROM_Y] = xy
 
     def on_activate(self, fs) -> None:
         if not self.xy and self.inline:
@@ -69,6 +81,7 @@ class GotoList(Behavior):
         if not self.xy:
             self.xy = [fs.ddmm_to_lmc(lat, lon) for lon, lat in self.wpt_ddmm]
         n = len(self.xy)
+        self.F[B.GL_N_XY] = float(n)
         if self.initial >= 0:
             self.i = self.initial
         elif self.initial == -1:
@@ -123,3 +136,6 @@ class GotoList(Behavior):
         if hd < 0.0:
             hd += 2.0 * math.pi
         fs.want_heading(self, hd)
+
+
+bind(GotoList, B.GL_T, "goto_list")

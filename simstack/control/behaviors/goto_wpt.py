@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 from simstack.control.kernel.behavior_api_k import heading_to
 
 __all__ = ["GotoWpt"]
@@ -30,8 +32,29 @@ class GotoWpt(Behavior):
         self.stop_when = int(g("stop_when", 7))
         self.radius = float(g("when_wpt_dist", 10.0))
         self.end_action = int(g("end_action", 2))
-        self.xy: tuple[float, float] | None = None
         self.d0 = 0.0
+
+    @property
+    def xy(self) -> tuple[float, float] | None:
+        """The waypoint (x, y) m LMC; None until the first activation."""
+        return (self._Fitem(B.GW_WX), self._Fitem(B.GW_WY)) if self._Fitem(B.GW_HAS_XY) else None
+
+    @xy.setter
+    def xy(self, xy: tuple[float, float] | None) -> None:
+        self.F[B.GW_HAS_XY] = 0.0 if xy is None else 1.0
+        self.F[B.GW_WX], self.F[B.GW_WY] = (0.0, 0.0) if xy is None else xy
+
+    @property
+    def start_xy(self) -> tuple[float, float]:
+        """(x, y) m LMC where the leg started (at the activation)."""
+        if not self._Fitem(B.GW_HAS_START):
+            raise AttributeError("start_xy: goto_wpt was not activated yet")
+        return self._Fitem(B.GW_START_X), self._Fitem(B.GW_START_Y)
+
+    @start_xy.setter
+    def start_xy(self, xy: tuple[float, float]) -> None:
+        self.F[B.GW_HAS_START] = 1.0
+        self.F[B.GW_START_X], self.F[B.GW_START_Y] = xy
 
     def on_activate(self, fs) -> None:
         if self.xy is None:
@@ -61,3 +84,6 @@ class GotoWpt(Behavior):
             return
         hd = heading_to(fs.F, dx, dy, dist)
         fs.want_heading(self, hd % (2.0 * math.pi))
+
+
+bind(GotoWpt, B.GW_T, "goto_wpt")

@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["SetHeading", "HeadingList"]
 
@@ -62,6 +64,7 @@ class HeadingList(Behavior):
         self.time_base = int(self.args.get("time_base", 0))
         self.end_secs = float(self.args.get("end_secs", -1.0))
         self.k = -1
+        self.F[B.N_ROWS] = float(len(self.times))
 
     def on_activate(self, fs) -> None:
         self.k = -1
@@ -82,3 +85,7 @@ class HeadingList(Behavior):
                                   "row": k, "t_s": times[k], "heading_deg": math.degrees(self.headings[k])})
         # before the first row's time the first heading is held: an active list never leaves heading idle
         fs.want_heading(self, self.headings[k if k >= 0 else 0])
+
+
+bind(SetHeading, B.SH_T, "set_heading")
+bind(HeadingList, B.HL_T, "heading_list")

@@ -10,6 +10,8 @@ air-pump model to hold).
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["NopCmds"]
 
@@ -33,3 +35,6 @@ class NopCmds(Behavior):
             fs.want_pitch(self, 1, fs.c_battpos)
         if self.bpump:
             fs.want_bpump(self, fs.c_de_oil_vol)
+
+
+bind(NopCmds, B.NC_T, "nop_cmds")

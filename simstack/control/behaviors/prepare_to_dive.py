@@ -11,6 +11,8 @@ take over.
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["PrepareToDive"]
 
@@ -29,3 +31,6 @@ class PrepareToDive(Behavior):
                 fs.event("gps_fix", {"valid": False, "waited_s": self.wait_time})
             fs.surface_done(self)
             self.complete(fs)
+
+
+bind(PrepareToDive, B.PD_T, "prepare_to_dive")

@@ -22,6 +22,8 @@ start_when 12.
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["Surface"]
 
@@ -91,3 +93,6 @@ class Surface(Behavior):
     def _resume(self, fs) -> None:
         fs.surface_done(self)
         self.complete(fs, cycle=True)
+
+
+bind(Surface, B.SU_T, "surface")

@@ -17,6 +17,8 @@ targets is not added anywhere: it is the pump's travel time in the driver.
 from __future__ import annotations
 
 from simstack.control.behaviors.base import Behavior
+from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel.state_table import bind
 
 __all__ = ["Yo", "DiveTo", "ClimbTo"]
 
@@ -40,11 +42,34 @@ class _Legs(Behavior):
     def _check_thruster(self, p: str) -> None:
         """A thruster setting is accepted (hybrid gliders use it); simstack's gliders fly on the pump alone."""
 
+    def _leg_cols(self, base: int) -> tuple[float, float, int, float, int, float, float]:
+        t, ta, ub, bp, up, p, h = self.F[base:base + B.LEG_N].tolist()
+        return t, ta, int(ub), bp, int(up), p, h
+
+    @property
+    def dive(self) -> tuple[float, float, int, float, int, float, float]:
+        """The dive leg's arguments (:meth:`_leg_args`' tuple), held in its row."""
+        return self._leg_cols(B.LG_DIVE)
+
+    @dive.setter
+    def dive(self, leg: tuple[float, ...]) -> None:
+        self.F[B.LG_DIVE:B.LG_DIVE + B.LEG_N] = leg
+
+    @property
+    def climb(self) -> tuple[float, float, int, float, int, float, float]:
+        """The climb leg's arguments."""
+        return self._leg_cols(B.LG_CLIMB)
+
+    @climb.setter
+    def climb(self, leg: tuple[float, ...]) -> None:
+        self.F[B.LG_CLIMB:B.LG_CLIMB + B.LEG_N] = leg
+
     def _start_leg(self, fs, direction: int) -> None:
         self.dir = direction
         self.t_leg = fs.t
         self.z_ref = fs.m_depth
         self.t_ref = fs.t
+        self.F[B.LG_HAS_LEG] = 1.0
         leg = self.dive if direction == DIVING else self.climb
         self.target, self.target_alt, self.use_bpump, self.bpump, self.use_pitch, self.pitch, self.hover = leg
 
@@ -137,3 +162,7 @@ class DiveTo(_Legs):
 class ClimbTo(DiveTo):
     name = "climb_to"
     direction = CLIMBING
+
+
+bind(_Legs, B.LG_T, "legs")
+bind(Yo, B.LG_T, "yo")

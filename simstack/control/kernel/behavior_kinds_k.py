@@ -141,7 +141,6 @@ def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int
 def _start_leg(F: np.ndarray, BS: np.ndarray, j: int, direction: float) -> None:
     """_Legs._start_leg: the leg's arguments become the current ones; depth progress timed from now."""
     BS[j, B.LG_DIR] = direction
-    BS[j, B.LG_HAS_DIR] = 1.0
     BS[j, B.LG_HAS_LEG] = 1.0
     BS[j, B.LG_T_LEG] = F[FL.T]
     BS[j, B.LG_Z_REF] = F[FL.M_DEPTH]

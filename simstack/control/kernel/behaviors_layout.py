@@ -123,19 +123,25 @@ GL_COL_LAT = 3  #: DDMM.mmm
 
 # -- yo, dive_to, climb_to (the current leg, the dive and climb legs: 7 columns each, LEG_*)
 LG_T = Table(K0)
-LG_HAS_LEG = LG_T.add("legs", "", "", "a leg was started (its attributes exist)", OTHER)
-LG_DIR = LG_T.add("legs", "", "", "1 diving, -1 climbing", OTHER)
-LG_T_LEG = LG_T.add("legs", "t_leg", "s", "the current leg started", OTHER)
-LG_Z_REF = LG_T.add("legs", "z_ref", "m", "the depth progress is timed from", OTHER)
-LG_T_REF = LG_T.add("legs", "t_ref", "s", "the last depth progress", OTHER)
-LG_CUR = LG_T.add("legs", "", "", "the current leg (LEG_N columns LEG_*)", OTHER, width=7)
-LG_DIVE = LG_T.add("legs", "dive", "", "the dive leg's arguments (LEG_*)", OTHER, width=7)
-LG_CLIMB = LG_T.add("legs", "climb", "", "the climb leg's arguments (LEG_*)", OTHER, width=7)
+LG_HAS_LEG = LG_T.add("legs", "", "", "a leg was started (set by the first start, kept)", OTHER)
+LG_DIR = LG_T.add("legs", "dir", "", "1 diving, -1 climbing (0 before a dive_to/climb_to's first leg)", INT)
+LG_T_LEG = LG_T.add("legs", "t_leg", "s", "the current leg started")
+LG_Z_REF = LG_T.add("legs", "z_ref", "m", "the depth progress is timed from")
+LG_T_REF = LG_T.add("legs", "t_ref", "s", "the last depth progress")
+#: the current leg (LEG_N columns in LEG's order, from LG_CUR): the leg's arguments made current by _start_leg
+LG_CUR = LG_T.add("legs", "target", "m", "target depth")
+LG_T.add("legs", "target_alt", "m", "target altitude (> 0: on)")
+LG_T.add("legs", "use_bpump", "", "", INT)
+LG_T.add("legs", "bpump", "cc", "")
+LG_T.add("legs", "use_pitch", "", "", INT)
+LG_T.add("legs", "pitch", "in or rad", "by use_pitch")
+LG_T.add("legs", "hover", "s", "the leg ends without depth progress for so long (-1 off)")
+LG_DIVE = LG_T.add("legs", "", "", "the dive leg's arguments (LEG_*; Python's tuple dive)", OTHER, width=7)
+LG_CLIMB = LG_T.add("legs", "", "", "the climb leg's arguments (LEG_*; Python's tuple climb)", OTHER, width=7)
 LG_N_HALF = LG_T.add("yo", "n_half", "", "", INT)
 LG_END_ACTION = LG_T.add("yo", "end_action", "", "", INT)
 LG_START_DIVING = LG_T.add("yo", "start_diving", "", "", BOOL)
 LG_HALF_DONE = LG_T.add("yo", "half_done", "", "", INT)
-LG_HAS_DIR = LG_T.add("legs", "", "", "the dir attribute exists (dive_to/climb_to: after a leg)", OTHER)
 LEG = Table()  #: the columns of a leg (after LG_CUR, LG_DIVE, LG_CLIMB): _Legs._leg_args' tuple, in order
 LEG_TARGET = LEG.add("leg", "target", "m", "target depth")
 LEG_TARGET_ALT = LEG.add("leg", "target_alt", "m", "target altitude (> 0: on)")
@@ -145,6 +151,8 @@ LEG_USE_PITCH = LEG.add("leg", "use_pitch", "", "", INT)
 LEG_PITCH = LEG.add("leg", "pitch", "in or rad", "by use_pitch")
 LEG_HOVER = LEG.add("leg", "hover", "s", "the leg ends without depth progress for so long (-1 off)")
 LEG_N = LEG.next
+if [f.attr for f in LG_T.fields if LG_CUR <= f.index < LG_CUR + LEG_N] != [f.attr for f in LEG.fields]:
+    raise ImportError("behaviors_layout: the current leg's columns are not LEG's")  # pragma: no cover
 
 
 # -- prepare_to_dive
