@@ -83,7 +83,7 @@ class FlightSoftware(BehaviorInterface):
         self._R = np.zeros(R_SIZE)  #: this cycle's readings (drivers.protocol.READINGS order)
         self._C = np.zeros(C_SIZE)  #: the commands (drivers.protocol.COMMANDS order)
         #: the behaviours' kinds and state rows (behaviors_layout): each behaviour's numbers are views of its row
-        self.BK, self.BS = behavior_rows(self.cycle_list)
+        self.BK, self.BS, self.BD = behavior_rows(self.cycle_list)
         for j, b in enumerate(self.cycle_list):
             b.owner_code = float(j)  # a control's owner in F: its position in the cycle list
         #: the owner of each code + 2 (HOLDER, NO_OWNER, then the cycle list)

@@ -64,7 +64,7 @@ class Behavior:
 
     def __init__(self, args: Mapping[str, float], blocks: Mapping[str, list[tuple[float, ...]]] | None = None,
                  *, index: int = 0, where: str = "", arg_where: Mapping[str, str] | None = None) -> None:
-        self.own_row(np.zeros((1, B.NB)), 0)
+        attach(self, np.zeros(B.NB))  # its own row until own_row (the subclass's lists are not made yet)
         self.args = dict(args)
         self.blocks = dict(blocks or {})
         self.index = index
@@ -85,13 +85,26 @@ class Behavior:
         for col, arg in ((B.UTC_MIN, "when_utc_min"), (B.UTC_HOUR, "when_utc_hour"), (B.UTC_DAY, "when_utc_day"),
                          (B.UTC_MONTH, "when_utc_month")):  # start_when 13's fields (-1 any), as ints
             self.F[col] = float(int(self.args.get(arg, -1)))
+        self.own_row(np.zeros((1, B.NB)), 0)
 
-    def own_row(self, BS: np.ndarray, j: int) -> None:
-        """Make row ``j`` of ``BS`` this behaviour's state (the numbers it has so far copied in)."""
+    def own_row(self, BS: np.ndarray, j: int, BD: np.ndarray | None = None) -> None:
+        """Make row ``j`` of ``BS`` this behaviour's state (the numbers it has so far copied in) and
+        ``BD[j]`` its list (:meth:`data_rows`; ``BD`` None: an array of its own)."""
         if "F" in self.__dict__:
             BS[j] = self.F
-        self._BS, self._j = BS, j
+        rows = self.data_rows()
+        if BD is None:
+            BD = np.zeros((BS.shape[0], max(1, len(rows)), B.BD_COLS))
+        BD[j] = 0.0
+        for i, r in enumerate(rows):
+            BD[j, i, :len(r)] = r
+        self._BS, self._j, self._BD = BS, j, BD
         attach(self, BS[j])
+
+    def data_rows(self) -> list[tuple[float, ...]]:
+        """The list the kernel reads from ``BD`` (rows of up to BD_COLS numbers): none but goto_list's
+        waypoints and heading_list's rows."""
+        return []
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """A copy (deepcopy, pickle) views its own copy of ``BS`` (a copied row would stand alone)."""

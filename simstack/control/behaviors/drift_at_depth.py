@@ -16,12 +16,10 @@ from __future__ import annotations
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.behavior_kinds_k import END, EVENT, drift_step
 
 __all__ = ["DriftAtDepth"]
 
-_KP = 40.0    # cc per m of depth error
-_KD = 1500.0  # cc per m/s of depth rate
-_KI = 0.2     # cc per m s (the neutral volume is learnt)
 
 
 class DriftAtDepth(Behavior):
@@ -46,22 +44,12 @@ class DriftAtDepth(Behavior):
         self.t_in = -1.0
 
     def step(self, fs) -> None:
-        z = fs.m_depth
-        dt = fs.dt
-        w = (z - self.z_prev) / dt if dt > 0.0 else 0.0
-        self.z_prev = z
-        err = z - self.target
-        if abs(err) <= self.band:
-            if self.t_in < 0.0:
-                self.t_in = fs.t
-                fs.event("behavior", {"name": self.name, "index": self.index, "state": "at_depth", "m_depth": z})
-            self.neutral += _KI * err * dt
-            if 0.0 <= self.hover_for <= fs.t - self.t_in:
-                self.complete(fs, cycle=self.end_action == 2)
-                return
-        fs.want_bpump(self, self.neutral + _KP * err + _KD * w)
-        fs.want_pitch(self, self.use_pitch if self.use_pitch in (1, 2, 3) else 3, self.pitch)
-        fs.want_fin(self, 0.0)
+        """The pump PID (:func:`~simstack.control.kernel.behavior_kinds_k.drift_step`); arrival and end reported."""
+        r = drift_step(fs.F, self._BS, self._j)
+        if r & EVENT:
+            fs.event("behavior", {"name": self.name, "index": self.index, "state": "at_depth", "m_depth": fs.m_depth})
+        if r & END:
+            self.complete(fs, cycle=self.end_action == 2)
 
 
 bind(DriftAtDepth, B.DD_T, "drift_at_depth")

@@ -62,6 +62,13 @@ class GotoList(Behavior):
         self.last_achieved = -1
         self.legs = 0
         self.F[B.N_ROWS] = float(len(self.wpt_ddmm))
+        self.own_row(self._BS, 0)  # its waypoints into a BD of its own
+
+    def data_rows(self) -> list[tuple[float, ...]]:
+        """The waypoints (x, y m LMC: 0 until the first activation; lon, lat DDMM.mmm)."""
+        wpt = self.__dict__.get("wpt_ddmm", [])  # (none while Behavior.__init__ runs)
+        xy = self.__dict__.get("xy") or [(0.0, 0.0)] * len(wpt)
+        return [(x, y, lon, lat) for (x, y), (lon, lat) in zip(xy, wpt)]
 
     @property
     def leg_from(self) -> tuple[float, float]:
@@ -82,6 +89,7 @@ class GotoList(Behavior):
             self.xy = [fs.ddmm_to_lmc(lat, lon) for lon, lat in self.wpt_ddmm]
         n = len(self.xy)
         self.F[B.GL_N_XY] = float(n)
+        self._BD[self._j, :n] = self.data_rows()
         if self.initial >= 0:
             self.i = self.initial
         elif self.initial == -1:

@@ -25,6 +25,7 @@ import math
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.behavior_kinds_k import END, EVENT, heading_list_step, set_heading_step
 
 __all__ = ["SetHeading", "HeadingList"]
 
@@ -42,13 +43,9 @@ class SetHeading(Behavior):
         self.end_action = int(self.args.get("end_action", 0))
 
     def step(self, fs) -> None:
-        if self.stop_condition(fs, self.stop_when):
+        """The heading or fin (:func:`~simstack.control.kernel.behavior_kinds_k.set_heading_step`) until its stop_when."""
+        if set_heading_step(fs.F, self._BS, self._BS.shape[0], self._j):
             self.complete(fs, cycle=self.end_action == 2)
-            return
-        if self.use == 1:
-            fs.want_heading(self, self.value)
-        else:  # 4 C_FIN (rad); 2 C_ROLL and 3 C_BATTROLL (rad) flown as the fin that would roll it that far
-            fs.want_fin(self, self.value)
 
 
 class HeadingList(Behavior):
@@ -65,26 +62,23 @@ class HeadingList(Behavior):
         self.end_secs = float(self.args.get("end_secs", -1.0))
         self.k = -1
         self.F[B.N_ROWS] = float(len(self.times))
+        self.own_row(self._BS, 0)  # its rows (t_s, heading_rad) into a BD of its own
+
+    def data_rows(self) -> list[tuple[float, ...]]:
+        return list(zip(self.__dict__.get("times", []), self.__dict__.get("headings", [])))
 
     def on_activate(self, fs) -> None:
         self.k = -1
 
     def step(self, fs) -> None:
-        tb = fs.t if self.time_base == 0 else fs.t - self.t_started
-        if 0.0 <= self.end_secs <= tb:
+        """The row in force (:func:`~simstack.control.kernel.behavior_kinds_k.heading_list_step`); a new row reported."""
+        r = heading_list_step(fs.F, self._BS, self._BD, self._j)
+        if r & END:
             self.complete(fs)
-            return
-        times = self.times
-        k = self.k
-        n = len(times)
-        while k + 1 < n and times[k + 1] <= tb:
-            k += 1
-        if k != self.k:
-            self.k = k
+        elif r & EVENT:
+            k = self.k
             fs.event("behavior", {"name": self.name, "index": self.index, "state": "heading",
-                                  "row": k, "t_s": times[k], "heading_deg": math.degrees(self.headings[k])})
-        # before the first row's time the first heading is held: an active list never leaves heading idle
-        fs.want_heading(self, self.headings[k if k >= 0 else 0])
+                                  "row": k, "t_s": self.times[k], "heading_deg": math.degrees(self.headings[k])})
 
 
 bind(SetHeading, B.SH_T, "set_heading")

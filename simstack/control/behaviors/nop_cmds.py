@@ -12,6 +12,7 @@ from __future__ import annotations
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.behavior_kinds_k import nop_step
 
 __all__ = ["NopCmds"]
 
@@ -26,15 +27,9 @@ class NopCmds(Behavior):
         self.secs = float(g("secs_to_run", -1.0))
 
     def step(self, fs) -> None:
-        if 0.0 <= self.secs <= fs.t - self.t_started:
+        """The holds (:func:`~simstack.control.kernel.behavior_kinds_k.nop_step`); its time up: done."""
+        if nop_step(fs.F, self._BS, self._j):
             self.complete(fs)
-            return
-        if self.heading:
-            fs.want_fin(self, 0.0)
-        if self.pitch:
-            fs.want_pitch(self, 1, fs.c_battpos)
-        if self.bpump:
-            fs.want_bpump(self, fs.c_de_oil_vol)
 
 
 bind(NopCmds, B.NC_T, "nop_cmds")

@@ -13,6 +13,7 @@ from __future__ import annotations
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel.behavior_kinds_k import prepare_step
 
 __all__ = ["PrepareToDive"]
 
@@ -25,8 +26,8 @@ class PrepareToDive(Behavior):
         self.wait_time = float(self.args.get("wait_time", 720.0))
 
     def step(self, fs) -> None:
-        fs.hold_at_surface(self)
-        if fs.gps_fix or fs.t - self.t_started >= self.wait_time:
+        """The hold (:func:`~simstack.control.kernel.behavior_kinds_k.prepare_step`); its end reported."""
+        if prepare_step(fs.F, self._BS, self._j):
             if not fs.gps_fix:
                 fs.event("gps_fix", {"valid": False, "waited_s": self.wait_time})
             fs.surface_done(self)

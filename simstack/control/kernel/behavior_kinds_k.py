@@ -1,9 +1,12 @@
-"""Each behaviour's step compiled, over its row ``BS[j]`` of the behaviour state (and ``BD[j]``).
+"""Each behaviour's per-cycle step, written once, over its row ``BS[j]`` of the behaviour state (and ``BD[j]``).
 
-Why: these are the ``step`` methods of :mod:`simstack.control.behaviors` for a cycle without an event,
-operation for operation. Each returns OK (0), or WAKE (1) at the point where the Python step would
-report an event (but the yo's inflection, a row of the event buffer ``EV``), complete, set or clear a waypoint, abort or end the mission: the caller then
-discards the cycle and the Python flight software flies it. ``j`` is the behaviour's position in
+Why: the Python behaviours of :mod:`simstack.control.behaviors` call these for their ``step`` (their
+numbers are views of the same row) and do only the event part in Python; the compiled loop
+(:mod:`simstack.control.kernel.behaviors_k`) calls them for every active behaviour. Each returns OK (0)
+or a code (non-zero) that says what the Python step must report or do: an event (but the yo's
+inflection, a row of the event buffer ``EV``), a completion, a waypoint cleared or set, an abort or
+the mission's end. The compiled loop hands any non-zero back (WAKE): it discards the cycle and the
+Python flight software flies it, calling the same step. ``j`` is the behaviour's position in
 ``fs.cycle_list``, its owner code ``float(j)``.
 """
 
@@ -22,10 +25,19 @@ from simstack.pymath_k import py_hypot
 from simstack.jit import njit
 
 __all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_step", "goto_wpt_step",
-           "set_heading_step", "heading_list_step", "drift_step", "nop_step", "leg_once_step"]
+           "set_heading_step", "heading_list_step", "drift_step", "nop_step", "leg_once_step", "start_leg"]
 
 _OK = 0
 _WAKE = 1
+END = 1  #: the behaviour completes (its end_action decides how); bit 0 of the flag codes
+EVENT = 2  #: heading_list's new row, drift_at_depth's arrival in the band: an event to report (bit 1)
+#: abend's failed check (the abort's reason), by code
+AB_OVERTIME, AB_OVERDEPTH, AB_WPT_TOOFAR, AB_SAMEDEPTH, AB_STALLED, AB_UNDERVOLTS, AB_CHARGE_MIN = range(1, 8)
+SU_RESUME = 1  #: surface: resume (surface_done, back to waiting)
+SU_QUIT = 2  #: surface: end the mission (end_action 0 or 5)
+SU_SURFACED = 4  #: surface: the surface reached this cycle (surface_reached)
+SU_NO_FIX = 8  #: surface: gave up waiting for a fix
+YO_EV_FULL = 2  #: yo: the event buffer is full (the caller's EV: only the compiled loop's can fill)
 _TWO_PI = 2.0 * math.pi
 _UNDERWATER = 1.0  # DeadReckoning UNDERWATER
 _DIVING = 1.0
@@ -44,16 +56,16 @@ def _next_sample(t: float, dt: float) -> float:
 
 @njit
 def abend_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """Abend.step: the sampling clocks move; any check that fails would abort (WAKE)."""
+    """Abend.step: the sampling clocks move; the first check that fails: its code (AB_*: the abort)."""
     t = F[FL.T]
     if BS[j, B.AB_OVERTIME] > 0.0 and t > BS[j, B.AB_OVERTIME]:
-        return _WAKE
+        return AB_OVERTIME
     if BS[j, B.AB_OVERDEPTH] > 0.0 and t >= BS[j, B.AB_T_NEXT_DEPTH]:
         BS[j, B.AB_T_NEXT_DEPTH] = t + BS[j, B.AB_OVERDEPTH_DT]
         if F[FL.M_DEPTH] > BS[j, B.AB_OVERDEPTH]:
-            return _WAKE
+            return AB_OVERDEPTH
     if BS[j, B.AB_MAX_WPT] > 0.0 and F[FL.M_DIST_TO_WPT] > BS[j, B.AB_MAX_WPT]:
-        return _WAKE
+        return AB_WPT_TOOFAR
     under = F[FL.DR_STATE] == _UNDERWATER
     if BS[j, B.AB_SAMEDEPTH] > 0.0 and t >= BS[j, B.AB_T_NEXT_SAME]:
         BS[j, B.AB_T_NEXT_SAME] = t + BS[j, B.AB_SAMEDEPTH_DT]
@@ -62,57 +74,66 @@ def abend_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
             BS[j, B.AB_Z_REF] = z
             BS[j, B.AB_T_REF] = t
         elif t - BS[j, B.AB_T_REF] >= BS[j, B.AB_SAMEDEPTH]:
-            return _WAKE
+            return AB_SAMEDEPTH
     if BS[j, B.AB_STALLED] > 0.0 and t >= BS[j, B.AB_T_NEXT_STALL]:
         BS[j, B.AB_T_NEXT_STALL] = t + BS[j, B.AB_STALLED_DT]
         if not under or F[FL.DR_SPEED] >= 0.05:
             BS[j, B.AB_T_MOVING] = t
         elif t - BS[j, B.AB_T_MOVING] >= BS[j, B.AB_STALLED]:
-            return _WAKE
+            return AB_STALLED
     if BS[j, B.AB_UNDERVOLTS] > 0.0 and t >= BS[j, B.AB_T_NEXT_VOLTS]:
         BS[j, B.AB_T_NEXT_VOLTS] = _next_sample(t, BS[j, B.AB_UNDERVOLTS_DT])
         if F[FL.M_BATTERY] < BS[j, B.AB_UNDERVOLTS]:
-            return _WAKE
+            return AB_UNDERVOLTS
     if BS[j, B.AB_CHARGE_MIN] > 0.0 and t >= BS[j, B.AB_T_NEXT_CHARGE]:
         BS[j, B.AB_T_NEXT_CHARGE] = _next_sample(t, BS[j, B.AB_CHARGE_DT])
         if F[FL.M_CHARGE] < BS[j, B.AB_CHARGE_MIN]:
-            return _WAKE
+            return AB_CHARGE_MIN
     return _OK
 
 
 @njit
 def surface_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """Surface.step: the climb's requests, the hold at the surface and its timers."""
+    """Surface.step: the climb's requests, the hold at the surface and its timers; flags SU_* of what
+    happened (the surface reached, no fix, resume or quit)."""
     me = float(j)
     t = F[FL.T]
+    r = _OK
     if BS[j, B.SU_PHASE] == 0.0:
         if F[FL.M_DEPTH] > F[FL.U_REQD_DEPTH_AT_SURFACE]:
-            if BS[j, B.SU_USE_BPUMP] != 0.0:
+            if BS[j, B.SU_USE_BPUMP] != 0.0:  # 1, 3 flown as 2 (absolute cc); a thruster is not modelled
                 want_bpump(F, me, BS[j, B.SU_BPUMP])
             want_pitch(F, me, BS[j, B.SU_USE_PITCH], BS[j, B.SU_PITCH])
             return _OK
-        return _WAKE  # surface_reached: an event
+        BS[j, B.SU_PHASE] = 1.0
+        BS[j, B.SU_T_SURFACE] = t
+        r = SU_SURFACED
     hold_at_surface(F, me)
     if BS[j, B.SU_T_FIX] < 0.0:
         if F[FL.GPS_FIX] != 0.0:
             BS[j, B.SU_T_FIX] = t
         elif t - BS[j, B.SU_T_SURFACE] < BS[j, B.SU_GPS_WAIT]:
-            return _OK
+            return r
         else:
-            return _WAKE  # gave up waiting: an event
+            BS[j, B.SU_T_FIX] = t  # gave up waiting: carry on without a fix
+            r |= SU_NO_FIX
     ea = BS[j, B.SU_END_ACTION]
-    waited = t - BS[j, B.SU_T_FIX] - F[FL.U_IRIDIUM_CALL_SECS]
+    waited = t - BS[j, B.SU_T_FIX] - F[FL.U_IRIDIUM_CALL_SECS]  # the Iridium session comes first
     if waited < 0.0:
-        return _OK
-    if ea == 0.0 or ea == 2.0:
-        return _WAKE  # quit, or resume
-    if ea == 1.0 or ea == 4.0 or ea == 5.0:
-        return _WAKE if waited >= BS[j, B.SU_KEY_WAIT] else _OK
+        return r
+    if ea == 0.0:
+        return r | SU_QUIT
+    if ea == 2.0:
+        return r | SU_RESUME
+    if ea == 1.0 or ea == 4.0:
+        return r | SU_RESUME if waited >= BS[j, B.SU_KEY_WAIT] else r
+    if ea == 5.0:
+        return r | SU_QUIT if waited >= BS[j, B.SU_KEY_WAIT] else r
     if ea == 3.0:
         d = F[FL.M_DIST_TO_WPT]
         if 0.0 <= d < BS[j, B.SU_END_WPT_DIST] or d < 0.0:
-            return _WAKE
-    return _OK
+            return r | SU_RESUME
+    return r
 
 
 @njit
@@ -126,10 +147,10 @@ def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int
     dist = math.sqrt(dx * dx + dy * dy)
     F[FL.M_DIST_TO_WPT] = dist
     if dist < BS[j, B.GL_RADIUS]:
-        return _WAKE
+        return END
     if BS[j, B.GL_PASSING] != 0.0 and \
             (wx - BS[j, B.GL_LEG_FROM_X]) * dx + (wy - BS[j, B.GL_LEG_FROM_Y]) * dy < 0.0:
-        return _WAKE
+        return END
     hd = heading_to(F, dx, dy, dist)
     if hd < 0.0:
         hd += _TWO_PI
@@ -138,7 +159,7 @@ def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int
 
 
 @njit
-def _start_leg(F: np.ndarray, BS: np.ndarray, j: int, direction: float) -> None:
+def start_leg(F: np.ndarray, BS: np.ndarray, j: int, direction: float) -> None:
     """_Legs._start_leg: the leg's arguments become the current ones; depth progress timed from now."""
     BS[j, B.LG_DIR] = direction
     BS[j, B.LG_HAS_LEG] = 1.0
@@ -185,7 +206,7 @@ def _leg_step(F: np.ndarray, BS: np.ndarray, j: int) -> bool:
 @njit
 def yo_step(F: np.ndarray, BS: np.ndarray, EV: np.ndarray, j: int) -> int:
     """Yo.step: the leg's requests and hover timing, and the inflection to the next leg (its event a
-    row of ``EV``); the yo's end (it completes) or a full ``EV``: WAKE.
+    row of ``EV``); END: the yo completes, YO_EV_FULL: ``EV`` is full.
 
     A leg that ends while another behaviour held the pump is neither counted nor reported: the
     next leg starts in this cycle without an event, as in Python.
@@ -200,36 +221,36 @@ def yo_step(F: np.ndarray, BS: np.ndarray, EV: np.ndarray, j: int) -> int:
             BS[j, B.LG_HALF_DONE] += 1.0
             # "to": "climb" / "dive" -- FL.EV_TO_CLIMB / EV_TO_DIVE are the directions' own codes
             if not inflection(F, EV, float(j), F[FL.M_DEPTH], new):
-                return _WAKE  # the event buffer is full: Python reports this one
+                return YO_EV_FULL  # the compiled loop's buffer is full: Python reports this one
         n_half = BS[j, B.LG_N_HALF]
         if 0.0 < n_half <= BS[j, B.LG_HALF_DONE]:
             if BS[j, B.LG_END_ACTION] == 2.0:
                 BS[j, B.LG_HALF_DONE] = 0.0
             else:
-                return _WAKE  # complete
-        _start_leg(F, BS, j, new)
+                return END  # complete
+        start_leg(F, BS, j, new)
         _leg_step(F, BS, j)
     return _OK
 
 
 @njit
 def leg_once_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """DiveTo.step / ClimbTo.step: the leg's requests; its end (an inflection, complete): WAKE."""
-    return _WAKE if _leg_step(F, BS, j) else _OK
+    """DiveTo.step / ClimbTo.step: the leg's requests; END: its end (an inflection, complete)."""
+    return END if _leg_step(F, BS, j) else _OK
 
 
 @njit
 def prepare_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """PrepareToDive.step: hold at the surface; the fix or the wait's end completes it (WAKE)."""
+    """PrepareToDive.step: hold at the surface; END: the fix or the wait's end completes it."""
     hold_at_surface(F, float(j))
     if F[FL.GPS_FIX] != 0.0 or F[FL.T] - BS[j, B.T_STARTED] >= BS[j, B.PD_WAIT_TIME]:
-        return _WAKE
+        return END
     return _OK
 
 
 @njit
 def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """GotoWpt.step: the distance and heading to the waypoint (reaching or passing it: WAKE)."""
+    """GotoWpt.step: the distance and heading to the waypoint; END: reached or passed (x_hit_a_waypoint set)."""
     wx = BS[j, B.GW_WX]
     wy = BS[j, B.GW_WY]
     dx = wx - F[FL.DR_X]
@@ -243,7 +264,8 @@ def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
         ly = wy - BS[j, B.GW_START_Y]
         passed = lx * dx + ly * dy < 0.0
     if (sw == 7.0 or sw == 8.0 or sw == 12.0 or sw == 15.0) and (dist < BS[j, B.GW_RADIUS] or passed):
-        return _WAKE
+        F[FL.X_HIT_A_WAYPOINT] = 1.0
+        return END
     hd = heading_to(F, dx, dy, dist)
     want_heading(F, float(j), hd % _TWO_PI)
     return _OK
@@ -251,61 +273,67 @@ def goto_wpt_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
 
 @njit
 def set_heading_step(F: np.ndarray, BS: np.ndarray, n: int, j: int) -> int:
-    """SetHeading.step: its stop condition met (WAKE: it completes), else the heading or the fin."""
+    """SetHeading.step: END: its stop condition met (it completes), else the heading or the fin."""
     if stop_condition(F, BS, n, j, int(BS[j, B.SH_STOP_WHEN])):
-        return _WAKE
+        return END
     if BS[j, B.SH_USE] == 1.0:
         want_heading(F, float(j), BS[j, B.SH_VALUE])
-    else:
+    else:  # 4 C_FIN (rad); 2 C_ROLL and 3 C_BATTROLL (rad) flown as the fin that would roll it that far
         want_fin(F, float(j), BS[j, B.SH_VALUE])
     return _OK
 
 
 @njit
 def heading_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int:
-    """HeadingList.step: the heading of the row in force (the end, or a new row -- an event: WAKE)."""
+    """HeadingList.step: the heading of the row in force; END: the end; EVENT: a new row (its event).
+    Before the first row's time the first heading is held: an active list never leaves heading idle."""
     tb = F[FL.T] if BS[j, B.HL_TIME_BASE] == 0.0 else F[FL.T] - BS[j, B.T_STARTED]
     end = BS[j, B.HL_END_SECS]
     if 0.0 <= end <= tb:
-        return _WAKE
+        return END
     k = int(BS[j, B.HL_K])
     n = int(BS[j, B.N_ROWS])
     while k + 1 < n and BD[j, k + 1, B.HL_COL_T] <= tb:
         k += 1
+    r = _OK
     if k != int(BS[j, B.HL_K]):
-        return _WAKE
+        BS[j, B.HL_K] = k
+        r = EVENT
     want_heading(F, float(j), BD[j, k if k >= 0 else 0, B.HL_COL_HEADING])
-    return _OK
+    return r
 
 
 @njit
 def drift_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """DriftAtDepth.step: the pump PID on the depth (reaching the band, or its end: WAKE)."""
+    """DriftAtDepth.step: the pump PID on the depth (the neutral volume learnt in the band); EVENT: the
+    band reached (its event), END: the hover's end (it completes)."""
     z = F[FL.M_DEPTH]
     dt = F[FL.DT]
     w = (z - BS[j, B.DD_Z_PREV]) / dt if dt > 0.0 else 0.0
     BS[j, B.DD_Z_PREV] = z
     err = z - BS[j, B.DD_TARGET]
+    r = _OK
     if abs(err) <= BS[j, B.DD_BAND]:
         if BS[j, B.DD_T_IN] < 0.0:
-            return _WAKE  # the at_depth event
+            BS[j, B.DD_T_IN] = F[FL.T]
+            r = EVENT
         BS[j, B.DD_NEUTRAL] += _KI * err * dt
         if 0.0 <= BS[j, B.DD_HOVER_FOR] <= F[FL.T] - BS[j, B.DD_T_IN]:
-            return _WAKE
+            return r | END
     me = float(j)
     want_bpump(F, me, BS[j, B.DD_NEUTRAL] + _KP * err + _KD * w)
     up = BS[j, B.DD_USE_PITCH]
     want_pitch(F, me, up if (up == 1.0 or up == 2.0 or up == 3.0) else 3.0, BS[j, B.DD_PITCH])
     want_fin(F, me, 0.0)
-    return _OK
+    return r
 
 
 @njit
 def nop_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
-    """NopCmds.step: hold the controls at their commands in force (its end: WAKE)."""
+    """NopCmds.step: hold the controls at their commands in force; END: its time is up (it completes)."""
     secs = BS[j, B.NC_SECS]
     if 0.0 <= secs <= F[FL.T] - BS[j, B.T_STARTED]:
-        return _WAKE
+        return END
     me = float(j)
     if BS[j, B.NC_HEADING] != 0.0:
         want_fin(F, me, 0.0)

@@ -1,4 +1,4 @@
-"""The flight software's behaviour arrays, built once when the mission is loaded: kinds ``BK``, rows ``BS``.
+"""The flight software's behaviour arrays, built once when the mission is loaded: ``BK``, ``BS``, ``BD``.
 
 Why a module of its own: :class:`simstack.control.flight.FlightSoftware` builds them, and the compiled
 cycle flies them as they are (:mod:`simstack.control.kernel.pack_behaviors`): each behaviour's numbers
@@ -29,11 +29,13 @@ def kind_of(b: Any) -> int:
     return _KINDS.get(type(b), B.KIND_UNKNOWN)
 
 
-def behavior_rows(cycle_list: Sequence[Any]) -> tuple[np.ndarray, np.ndarray]:
-    """(BK int64 [n], BS float64 [n, NB]) of ``cycle_list``: row ``j`` of ``BS`` becomes behaviour ``j``'s
-    state (the numbers it has so far copied in), so the compiled cycle flies the rows as they are."""
+def behavior_rows(cycle_list: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(BK int64 [n], BS float64 [n, NB], BD float64 [n, rows, BD_COLS]) of ``cycle_list``: row ``j`` of
+    ``BS`` becomes behaviour ``j``'s state (the numbers it has so far copied in), ``BD[j]`` its list, so
+    the compiled cycle flies the rows as they are."""
     BK = np.array([kind_of(b) for b in cycle_list], dtype=np.int64)
     BS = np.zeros((len(cycle_list), B.NB))
+    BD = np.zeros((len(cycle_list), max([1] + [len(b.data_rows()) for b in cycle_list]), B.BD_COLS))
     for j, b in enumerate(cycle_list):
-        b.own_row(BS, j)
-    return BK, BS
+        b.own_row(BS, j, BD)
+    return BK, BS, BD

@@ -1,11 +1,12 @@
 """The behaviours of a flight software as the arrays BK, BS, BD.
 
 Why: :func:`simstack.control.kernel.behaviors_k.behaviors_step` flies the behaviours over arrays. The
-flight software owns ``BK`` (kinds) and ``BS`` (one row per entry of ``fs.cycle_list``, the columns of
-:mod:`simstack.control.kernel.behaviors_layout`), built once by
+flight software owns ``BK`` (kinds), ``BS`` (one row per entry of ``fs.cycle_list``, the columns of
+:mod:`simstack.control.kernel.behaviors_layout`) and ``BD`` (the lists: goto_list's waypoints,
+heading_list's rows), built once by
 :func:`simstack.control.kernel.behavior_rows.behavior_rows`; each
 behaviour's numbers are views of its row, so nothing is copied either way. :func:`pack_behaviors`
-builds only ``BD``, the lists the kernel reads (goto_list's waypoints, heading_list's rows).
+checks that every behaviour holds its rows and hands the arrays over.
 :func:`owner_code` / :func:`owner_from_code` map a control's owner to the position code the arrays
 use (-1 None, -2 the flight software's own holder).
 """
@@ -57,32 +58,16 @@ def supported_behaviors(fs: Any) -> str | None:
     return None
 
 
-def _rows(b: Any, kind: int) -> list[tuple[float, ...]]:
-    """The list a behaviour keeps in BD: goto_list's waypoints (x, y, lon, lat), heading_list's rows."""
-    if kind == B.KIND_GOTO_LIST:
-        xy = b.xy or [(0.0, 0.0)] * len(b.wpt_ddmm)
-        return [(x, y, lon, lat) for (x, y), (lon, lat) in zip(xy, b.wpt_ddmm)]
-    if kind == B.KIND_HEADING_LIST:
-        return list(zip(b.times, b.headings))
-    return []
-
-
 def pack_behaviors(fs: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(BK, BS, BD) of ``fs.cycle_list``: the flight software's own ``BK`` and ``BS`` (the behaviours'
-    state: not copies) and ``BD`` (float64 [n, rows, BD_COLS]), the lists the kernel reads."""
-    beh = fs.cycle_list
-    for j, b in enumerate(beh):
-        if b._BS is not fs.BS or b._j != j:
-            raise ValueError(f"behaviour {j} ({b.name}) does not hold row {j} of the flight software's BS")
-    rows = [_rows(b, k) for b, k in zip(beh, fs.BK.tolist())]
-    BD = np.zeros((len(beh), max([1] + [len(r) for r in rows]), B.BD_COLS))
-    for j, lst in enumerate(rows):
-        if lst:
-            BD[j, :len(lst), :len(lst[0])] = lst
-    return fs.BK, fs.BS, BD
+    """(BK, BS, BD) of ``fs.cycle_list``: the flight software's own arrays (the behaviours' state and
+    lists: not copies)."""
+    for j, b in enumerate(fs.cycle_list):
+        if b._BS is not fs.BS or b._BD is not fs.BD or b._j != j:
+            raise ValueError(f"behaviour {j} ({b.name}) does not hold row {j} of the flight software's BS and BD")
+    return fs.BK, fs.BS, fs.BD
 
 
 def unpack_behaviors(BK: np.ndarray, BS: np.ndarray, BD: np.ndarray, fs: Any) -> None:
     """Nothing to copy: ``BS`` is the behaviours' own state. Refused if these are not ``fs``'s arrays."""
-    if BS is not fs.BS or BK is not fs.BK:
+    if BS is not fs.BS or BK is not fs.BK or BD is not fs.BD:
         raise ValueError("unpack_behaviors: the arrays are not this flight software's (pack_behaviors(fs) gives fs.BS)")
