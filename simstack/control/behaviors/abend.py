@@ -30,6 +30,7 @@ from __future__ import annotations
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel import behavior_kinds_k as K
 
 __all__ = ["Abend", "NOT_MODELLED"]
 
@@ -73,46 +74,28 @@ class Abend(Behavior):
             self.overdepth = min(self.overdepth, fs.f_max_working_depth)
 
     def step(self, fs) -> None:
-        t = fs.t
-        if self.overtime > 0.0 and t > self.overtime:
-            fs.abort(self, "MS_ABORT_OVERTIME", {"overtime_s": self.overtime})
-            return
-        if self.overdepth > 0.0 and t >= self.t_next_depth:
-            self.t_next_depth = t + self.overdepth_dt
-            if fs.m_depth > self.overdepth:
-                fs.abort(self, "MS_ABORT_OVERDEPTH", {"m_depth": fs.m_depth, "overdepth_m": self.overdepth})
-                return
-        if self.max_wpt > 0.0 and fs.m_dist_to_wpt > self.max_wpt:
-            fs.abort(self, "MS_ABORT_WPT_TOOFAR", {"m_dist_to_wpt": fs.m_dist_to_wpt,
-                                                   "max_wpt_distance_m": self.max_wpt})
-            return
-        under = fs.dr.state == 1
-        if self.samedepth > 0.0 and t >= self.t_next_same:
-            self.t_next_same = t + self.samedepth_dt
-            z = fs.m_depth
-            if not under or abs(z - self.z_ref) > 0.5:
-                self.z_ref, self.t_ref = z, t
-            elif t - self.t_ref >= self.samedepth:
-                fs.abort(self, "MS_ABORT_SAMEDEPTH", {"m_depth": z, "samedepth_for_s": self.samedepth})
-                return
-        if self.stalled > 0.0 and t >= self.t_next_stall:
-            self.t_next_stall = t + self.stalled_dt
-            if not under or fs.dr.speed >= 0.05:
-                self.t_moving = t
-            elif t - self.t_moving >= self.stalled:
-                fs.abort(self, "MS_ABORT_STALLED", {"stalled_for_s": self.stalled})
-                return
-        if self.undervolts > 0.0 and t >= self.t_next_volts:
-            self.t_next_volts = t + max(self.undervolts_dt, 0.0)
-            if fs.m_battery < self.undervolts:
-                fs.abort(self, "MS_ABORT_UNDERVOLTS", {"m_battery": fs.m_battery, "undervolts_v": self.undervolts})
-                return
-        if self.charge_min > 0.0 and t >= self.t_next_charge:
-            self.t_next_charge = t + max(self.charge_dt, 0.0)
-            charge = fs.m_lithium_battery_relative_charge
-            if charge < self.charge_min:
-                fs.abort(self, "MS_ABORT_CHARGE_MIN", {"m_lithium_battery_relative_charge": charge,
-                                                       "remaining_charge_min_pct": self.charge_min})
+        """The checks (:func:`~simstack.control.kernel.behavior_kinds_k.abend_step`); the first that fails aborts."""
+        code = K.abend_step(fs.F, self._BS, self._j)
+        if code:
+            reason, detail = self._why(fs, code)
+            fs.abort(self, reason, detail)
+
+    def _why(self, fs, code: int) -> tuple[str, dict[str, float]]:
+        """The abort's reason and detail of a failed check (its code, K.AB_*)."""
+        if code == K.AB_OVERTIME:
+            return "MS_ABORT_OVERTIME", {"overtime_s": self.overtime}
+        if code == K.AB_OVERDEPTH:
+            return "MS_ABORT_OVERDEPTH", {"m_depth": fs.m_depth, "overdepth_m": self.overdepth}
+        if code == K.AB_WPT_TOOFAR:
+            return "MS_ABORT_WPT_TOOFAR", {"m_dist_to_wpt": fs.m_dist_to_wpt, "max_wpt_distance_m": self.max_wpt}
+        if code == K.AB_SAMEDEPTH:
+            return "MS_ABORT_SAMEDEPTH", {"m_depth": fs.m_depth, "samedepth_for_s": self.samedepth}
+        if code == K.AB_STALLED:
+            return "MS_ABORT_STALLED", {"stalled_for_s": self.stalled}
+        if code == K.AB_UNDERVOLTS:
+            return "MS_ABORT_UNDERVOLTS", {"m_battery": fs.m_battery, "undervolts_v": self.undervolts}
+        return "MS_ABORT_CHARGE_MIN", {"m_lithium_battery_relative_charge": fs.m_lithium_battery_relative_charge,
+                                       "remaining_charge_min_pct": self.charge_min}
 
 
 bind(Abend, B.AB_T, "abend")

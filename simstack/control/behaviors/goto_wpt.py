@@ -11,12 +11,10 @@ current as in goto_list.
 
 from __future__ import annotations
 
-import math
-
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
-from simstack.control.kernel.behavior_api_k import heading_to
+from simstack.control.kernel.behavior_kinds_k import goto_wpt_step
 
 __all__ = ["GotoWpt"]
 
@@ -67,23 +65,12 @@ class GotoWpt(Behavior):
         self.start_xy = (fs.dr.x, fs.dr.y)
 
     def step(self, fs) -> None:
-        wx, wy = self.xy
-        dr = fs.dr
-        dx, dy = wx - dr.x, wy - dr.y
-        dist = math.hypot(dx, dy)
-        fs.m_dist_to_wpt = dist
-        passed = False
-        if self.stop_when in (8, 12, 15):  # past the line through the waypoint across the leg
-            lx, ly = wx - self.start_xy[0], wy - self.start_xy[1]
-            passed = lx * dx + ly * dy < 0.0
-        if self.stop_when in (7, 8, 12, 15) and (dist < self.radius or passed):
-            fs.x_hit_a_waypoint = True
-            fs.event("waypoint", {"index": 0, "x_lmc": wx, "y_lmc": wy, "dist_m": dist})
+        """Steer to it (:func:`~simstack.control.kernel.behavior_kinds_k.goto_wpt_step`); reaching it reported."""
+        if goto_wpt_step(fs.F, self._BS, self._j):
+            wx, wy = self.xy
+            fs.event("waypoint", {"index": 0, "x_lmc": wx, "y_lmc": wy, "dist_m": fs.m_dist_to_wpt})
             fs.clear_waypoint()
             self.complete(fs, cycle=self.end_action == 2)
-            return
-        hd = heading_to(fs.F, dx, dy, dist)
-        fs.want_heading(self, hd % (2.0 * math.pi))
 
 
 bind(GotoWpt, B.GW_T, "goto_wpt")

@@ -24,6 +24,7 @@ from __future__ import annotations
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel import behavior_kinds_k as K
 
 __all__ = ["Surface"]
 
@@ -54,42 +55,18 @@ class Surface(Behavior):
         self.t_fix = -1.0
 
     def step(self, fs) -> None:
-        if self.phase == CLIMB:
-            if fs.m_depth > fs.u_reqd_depth_at_surface:
-                if self.use_bpump != 0:  # 1, 3 flown as 2 (absolute cc); a thruster is not modelled
-                    fs.want_bpump(self, self.bpump)
-                fs.want_pitch(self, self.use_pitch, self.pitch)
-                return
-            self.phase = AT_SURFACE
-            self.t_surface = fs.t
+        """Climb, hold and wait (:func:`~simstack.control.kernel.behavior_kinds_k.surface_step`); what
+        happened reported: the surface reached, no fix, the end by end_action."""
+        r = K.surface_step(fs.F, self._BS, self._j)
+        if r & K.SU_SURFACED:
             fs.surface_reached(self)
-        fs.hold_at_surface(self)
-        if self.t_fix < 0.0:
-            if fs.gps_fix:
-                self.t_fix = fs.t
-            elif fs.t - self.t_surface < self.gps_wait:
-                return
-            else:
-                self.t_fix = fs.t  # gave up waiting: carry on without a fix
-                fs.event("gps_fix", {"valid": False, "waited_s": self.gps_wait})
-        ea = self.end_action
-        waited = fs.t - self.t_fix - fs.u_iridium_call_secs  # the Iridium session comes first
-        if waited < 0.0:
-            return
-        if ea == 0:
-            fs.end_mission(self, "surface end_action 0: quit at the surface")
-        elif ea == 2:
+        if r & K.SU_NO_FIX:
+            fs.event("gps_fix", {"valid": False, "waited_s": self.gps_wait})
+        if r & K.SU_QUIT:
+            fs.end_mission(self, "surface end_action 0: quit at the surface" if self.end_action == 0
+                           else "surface end_action 5: no ^C within keystroke_wait_time, quit")
+        elif r & K.SU_RESUME:
             self._resume(fs)
-        elif ea in (1, 4):
-            if waited >= self.key_wait:
-                self._resume(fs)
-        elif ea == 5:
-            if waited >= self.key_wait:
-                fs.end_mission(self, "surface end_action 5: no ^C within keystroke_wait_time, quit")
-        elif ea == 3:
-            if 0.0 <= fs.m_dist_to_wpt < self.end_wpt_dist or fs.m_dist_to_wpt < 0.0:
-                self._resume(fs)
-
     def _resume(self, fs) -> None:
         fs.surface_done(self)
         self.complete(fs, cycle=True)

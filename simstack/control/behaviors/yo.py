@@ -16,15 +16,20 @@ targets is not added anywhere: it is the pump's travel time in the driver.
 
 from __future__ import annotations
 
+import numpy as np
+
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
+from simstack.control.kernel import fs_layout as FL
+from simstack.control.kernel.behavior_kinds_k import leg_once_step, start_leg, yo_step
+from simstack.control.kernel.events_k import kernel_events
 
 __all__ = ["Yo", "DiveTo", "ClimbTo"]
 
 DIVING = 1
 CLIMBING = -1
-_PROGRESS_M = 0.5  # depth progress that counts as "not hovering"
+_EV = np.zeros((FL.EV_CAP, FL.EV_COLS))  #: the yo's inflections, as the kernel writes them (drained at once)
 
 
 class _Legs(Behavior):
@@ -65,36 +70,8 @@ class _Legs(Behavior):
         self.F[B.LG_CLIMB:B.LG_CLIMB + B.LEG_N] = leg
 
     def _start_leg(self, fs, direction: int) -> None:
-        self.dir = direction
-        self.t_leg = fs.t
-        self.z_ref = fs.m_depth
-        self.t_ref = fs.t
-        self.F[B.LG_HAS_LEG] = 1.0
-        leg = self.dive if direction == DIVING else self.climb
-        self.target, self.target_alt, self.use_bpump, self.bpump, self.use_pitch, self.pitch, self.hover = leg
-
-    def _leg_step(self, fs) -> bool:
-        """Requests for the leg; True when the leg's end is reached this cycle."""
-        if self.use_bpump != 0:  # 1 and 3 are flown as 2 (absolute cc)
-            fs.want_bpump(self, self.bpump)
-        fs.want_pitch(self, self.use_pitch, self.pitch)
-        z = fs.m_depth
-        if self.dir == DIVING:
-            if z >= self.target:
-                return True
-            alt = fs.m_altitude
-            if self.target_alt > 0.0 and 0.0 <= alt <= self.target_alt:
-                return True
-            if z - self.z_ref >= _PROGRESS_M:
-                self.z_ref, self.t_ref = z, fs.t
-        else:
-            if z <= self.target:
-                return True
-            if self.z_ref - z >= _PROGRESS_M:
-                self.z_ref, self.t_ref = z, fs.t
-        if self.hover > 0.0 and fs.t - self.t_ref >= self.hover:
-            return True
-        return False
+        """The leg's arguments become the current ones (:func:`~simstack.control.kernel.behavior_kinds_k.start_leg`)."""
+        start_leg(fs.F, self._BS, self._j, float(direction))
 
 
 class Yo(_Legs):
@@ -120,22 +97,13 @@ class Yo(_Legs):
         self._start_leg(fs, DIVING if self.start_diving else CLIMBING)
 
     def step(self, fs) -> None:
-        owned = fs.prev_bpump_owner is self or fs.cycle_index == 0
-        if not owned:  # overridden (e.g. by a surfacing): no hover timing, no counting
-            self.z_ref, self.t_ref = fs.m_depth, fs.t
-        if self._leg_step(fs):
-            new = CLIMBING if self.dir == DIVING else DIVING
-            if owned:
-                self.half_done += 1
-                fs.inflection(self, fs.m_depth, "climb" if new == CLIMBING else "dive")
-            if 0 < self.n_half <= self.half_done:
-                if self.end_action == 2:
-                    self.half_done = 0
-                else:
-                    self.complete(fs)
-                    return
-            self._start_leg(fs, new)
-            self._leg_step(fs)
+        """The legs (:func:`~simstack.control.kernel.behavior_kinds_k.yo_step`): its inflections are the
+        kernel's events, reported; the end reported."""
+        done = yo_step(fs.F, self._BS, _EV, self._j)
+        for _, kind, detail in kernel_events(_EV, fs.F, fs):  # (at fs.t: the kernel's t is F[T])
+            fs.event(kind, detail)
+        if done:
+            self.complete(fs)
 
 
 class DiveTo(_Legs):
@@ -154,7 +122,8 @@ class DiveTo(_Legs):
         self._start_leg(fs, self.direction)
 
     def step(self, fs) -> None:
-        if self._leg_step(fs):
+        """The leg (:func:`~simstack.control.kernel.behavior_kinds_k.leg_once_step`); its end reported."""
+        if leg_once_step(fs.F, self._BS, self._j):
             fs.inflection(self, fs.m_depth, "end")
             self.complete(fs)
 
