@@ -9,15 +9,14 @@ constants live here because ending and aborting set them.
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from simstack.control.behaviors.base import WAITING
 from simstack.control.kernel.state_table import Viewed
-from simstack.control.kernel.behavior_api_k import (count_inflection, hold_at_surface, want_bpump, want_fin,
-                                                    want_heading, want_pitch)
+from simstack.control.kernel.behavior_api_k import (count_inflection, hold_at_surface, set_waypoint, want_bpump,
+                                                    want_fin, want_heading, want_pitch)
 
 if TYPE_CHECKING:
     from simstack.control.behaviors import Behavior
@@ -93,10 +92,7 @@ class BehaviorInterface(Viewed):
         self.event("inflection", {"behavior": b.name, "depth_m": depth, "to": to})
 
     def set_waypoint(self, i: int, x: float, y: float, lat_ddmm: float, lon_ddmm: float) -> None:
-        self.x_wpt_index = i
-        self.c_wpt_x, self.c_wpt_y = x, y
-        self.c_wpt_lat, self.c_wpt_lon = lat_ddmm, lon_ddmm
-        self.m_dist_to_wpt = math.hypot(x - self.dr.x, y - self.dr.y)
+        set_waypoint(self.F, float(i), x, y, lat_ddmm, lon_ddmm)
 
     def clear_waypoint(self) -> None:
         self.x_wpt_index = -1

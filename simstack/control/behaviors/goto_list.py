@@ -18,12 +18,12 @@ once, N > 0 that many legs), ``end_action`` (0 done: heading goes idle,
 
 from __future__ import annotations
 
-import math
 
 from simstack.control.behaviors.base import Behavior
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel.state_table import bind
 from simstack.control.kernel.behavior_api_k import heading_to
+from simstack.control.kernel.behavior_kinds_k import END, goto_list_step
 
 __all__ = ["GotoList", "heading_to"]  # heading_to: behavior_api_k's, re-exported
 
@@ -100,11 +100,6 @@ class GotoList(Behavior):
         self.legs = 0
         self._announce(fs)
 
-    def _passed(self, dx: float, dy: float) -> bool:
-        """Past the line through the waypoint across the leg (the leg from where the glider was sent)."""
-        wx, wy = self.xy[self.i]
-        return (wx - self.leg_from[0]) * dx + (wy - self.leg_from[1]) * dy < 0.0
-
     def _announce(self, fs) -> None:
         self.leg_from = (fs.dr.x, fs.dr.y)
         wx, wy = self.xy[self.i]
@@ -112,38 +107,22 @@ class GotoList(Behavior):
         fs.set_waypoint(self.i, wx, wy, lat, lon)
 
     def step(self, fs) -> None:
-        wx, wy = self.xy[self.i]
-        dr = fs.dr
-        dx = wx - dr.x
-        dy = wy - dr.y
-        dist = math.sqrt(dx * dx + dy * dy)
-        fs.m_dist_to_wpt = dist
-        if dist < self.radius or (self.passing and self._passed(dx, dy)):
-            fs.x_hit_a_waypoint = True
-            fs.event("waypoint", {"index": self.i, "x_lmc": wx, "y_lmc": wy, "dist_m": dist,
-                                  "lat": self.wpt_ddmm[self.i][1], "lon": self.wpt_ddmm[self.i][0]})
-            self.last_achieved = self.i
-            self.legs += 1
-            n = len(self.xy)
-            last = self.i == n - 1
-            if (self.num_legs > 0 and self.legs >= self.num_legs) or (self.num_legs == -2 and last):
-                fs.clear_waypoint()
-                if self.end_action == 2:
-                    self.complete(fs, cycle=True)
-                    self.start_when = 0
-                else:
-                    self.complete(fs)
-                return
-            self.i = (self.i + 1) % n
-            self._announce(fs)
-            wx, wy = self.xy[self.i]
-            dx = wx - dr.x
-            dy = wy - dr.y
-            dist = math.sqrt(dx * dx + dy * dy)
-        hd = heading_to(fs.F, dx, dy, dist)
-        if hd < 0.0:
-            hd += 2.0 * math.pi
-        fs.want_heading(self, hd)
+        """Steer to the active waypoint (:func:`~simstack.control.kernel.behavior_kinds_k.goto_list_step`,
+        which also announces the next one); a waypoint reached reported, the list's end done."""
+        r = goto_list_step(fs.F, self._BS, self._BD, self._j)
+        if not r:
+            return
+        k = self.last_achieved
+        wx, wy = self.xy[k]
+        fs.event("waypoint", {"index": k, "x_lmc": wx, "y_lmc": wy, "dist_m": self.dist_hit,
+                              "lat": self.wpt_ddmm[k][1], "lon": self.wpt_ddmm[k][0]})
+        if r & END:
+            fs.clear_waypoint()
+            if self.end_action == 2:
+                self.complete(fs, cycle=True)
+                self.start_when = 0
+            else:
+                self.complete(fs)
 
 
 bind(GotoList, B.GL_T, "goto_list")

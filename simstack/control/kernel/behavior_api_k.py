@@ -18,8 +18,9 @@ import numpy as np
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
+from simstack.pymath_k import py_hypot
 
-__all__ = ["reset_requests", "want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to",
+__all__ = ["reset_requests", "set_waypoint", "want_heading", "want_fin", "want_pitch", "want_bpump", "hold_at_surface", "heading_to",
            "count_inflection", "count_idle", "inflection"]
 
 
@@ -34,6 +35,18 @@ def reset_requests(F: np.ndarray) -> None:
     F[FL.WANT_FIN_VALUE] = math.nan
     F[FL.SURFACE_KIT] = 0.0
     F[FL.X_HIT_A_WAYPOINT] = 0.0
+
+
+@njit
+def set_waypoint(F: np.ndarray, i: float, x: float, y: float, lat_ddmm: float, lon_ddmm: float) -> None:
+    """BehaviorInterface.set_waypoint: waypoint ``i`` at (x, y) m LMC (lat, lon DDMM.mmm) is the active
+    one; m_dist_to_wpt from the dead-reckoned position."""
+    F[FL.X_WPT_INDEX] = i
+    F[FL.C_WPT_X] = x
+    F[FL.C_WPT_Y] = y
+    F[FL.C_WPT_LAT] = lat_ddmm
+    F[FL.C_WPT_LON] = lon_ddmm
+    F[FL.M_DIST_TO_WPT] = py_hypot(x - F[FL.DR_X], y - F[FL.DR_Y])  # CPython's math.hypot, not libm's
 
 
 @njit

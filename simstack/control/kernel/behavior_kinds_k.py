@@ -18,8 +18,8 @@ import numpy as np
 
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
-from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, inflection, want_bpump,
-                                                    want_fin, want_heading, want_pitch)
+from simstack.control.kernel.behavior_api_k import (heading_to, hold_at_surface, inflection, set_waypoint,
+                                                    want_bpump, want_fin, want_heading, want_pitch)
 from simstack.control.kernel.behavior_start_k import stop_condition
 from simstack.pymath_k import py_hypot
 from simstack.jit import njit
@@ -30,7 +30,7 @@ __all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_s
 _OK = 0
 _WAKE = 1
 END = 1  #: the behaviour completes (its end_action decides how); bit 0 of the flag codes
-EVENT = 2  #: heading_list's new row, drift_at_depth's arrival in the band: an event to report (bit 1)
+EVENT = 2  #: heading_list's new row, drift_at_depth's arrival, goto_list's waypoint: an event to report (bit 1)
 #: abend's failed check (the abort's reason), by code
 AB_OVERTIME, AB_OVERDEPTH, AB_WPT_TOOFAR, AB_SAMEDEPTH, AB_STALLED, AB_UNDERVOLTS, AB_CHARGE_MIN = range(1, 8)
 SU_RESUME = 1  #: surface: resume (surface_done, back to waiting)
@@ -137,25 +137,47 @@ def surface_step(F: np.ndarray, BS: np.ndarray, j: int) -> int:
 
 
 @njit
+def _wpt_dist(F: np.ndarray, BD: np.ndarray, j: int, i: int) -> tuple[float, float, float]:
+    """(dx, dy, dist) m from the dead-reckoned position to goto_list ``j``'s waypoint ``i``."""
+    dx = BD[j, i, B.GL_COL_X] - F[FL.DR_X]
+    dy = BD[j, i, B.GL_COL_Y] - F[FL.DR_Y]
+    return dx, dy, math.sqrt(dx * dx + dy * dy)
+
+
+@njit
 def goto_list_step(F: np.ndarray, BS: np.ndarray, BD: np.ndarray, j: int) -> int:
-    """GotoList.step: the distance to the active waypoint and the heading to it (reaching it: WAKE)."""
+    """GotoList.step: the distance to the active waypoint and the heading to it. A waypoint reached
+    (x_hit_a_waypoint set; last_achieved, dist_hit): EVENT, the next one announced and steered to, or
+    END: the list is done (nothing steered)."""
     i = int(BS[j, B.GL_I])
+    dx, dy, dist = _wpt_dist(F, BD, j, i)
+    F[FL.M_DIST_TO_WPT] = dist
     wx = BD[j, i, B.GL_COL_X]
     wy = BD[j, i, B.GL_COL_Y]
-    dx = wx - F[FL.DR_X]
-    dy = wy - F[FL.DR_Y]
-    dist = math.sqrt(dx * dx + dy * dy)
-    F[FL.M_DIST_TO_WPT] = dist
-    if dist < BS[j, B.GL_RADIUS]:
-        return END
-    if BS[j, B.GL_PASSING] != 0.0 and \
-            (wx - BS[j, B.GL_LEG_FROM_X]) * dx + (wy - BS[j, B.GL_LEG_FROM_Y]) * dy < 0.0:
-        return END
+    r = _OK
+    if dist < BS[j, B.GL_RADIUS] or (BS[j, B.GL_PASSING] != 0.0 and  # or past the line across the leg
+                                     (wx - BS[j, B.GL_LEG_FROM_X]) * dx + (wy - BS[j, B.GL_LEG_FROM_Y]) * dy < 0.0):
+        F[FL.X_HIT_A_WAYPOINT] = 1.0
+        BS[j, B.GL_DIST_HIT] = dist
+        BS[j, B.GL_LAST_ACHIEVED] = i
+        BS[j, B.GL_LEGS] += 1.0
+        n = int(BS[j, B.N_ROWS])
+        nl = BS[j, B.GL_NUM_LEGS]
+        if (nl > 0.0 and BS[j, B.GL_LEGS] >= nl) or (nl == -2.0 and i == n - 1):
+            return END
+        i = (i + 1) % n
+        BS[j, B.GL_I] = i
+        BS[j, B.GL_LEG_FROM_X] = F[FL.DR_X]  # the announcement: the leg starts here
+        BS[j, B.GL_LEG_FROM_Y] = F[FL.DR_Y]
+        set_waypoint(F, float(i), BD[j, i, B.GL_COL_X], BD[j, i, B.GL_COL_Y], BD[j, i, B.GL_COL_LAT],
+                     BD[j, i, B.GL_COL_LON])
+        dx, dy, dist = _wpt_dist(F, BD, j, i)
+        r = EVENT
     hd = heading_to(F, dx, dy, dist)
     if hd < 0.0:
         hd += _TWO_PI
     want_heading(F, float(j), hd)
-    return _OK
+    return r
 
 
 @njit

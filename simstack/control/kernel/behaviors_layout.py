@@ -115,6 +115,7 @@ GL_NUM_LEGS = GL_T.add("goto_list", "num_legs", "", "", INT)
 GL_INITIAL = GL_T.add("goto_list", "initial", "", "", INT)
 GL_END_ACTION = GL_T.add("goto_list", "end_action", "", "", INT)
 GL_N_XY = GL_T.add("goto_list", "", "", "len(xy): 0 until the first activation computes them", OTHER)
+GL_DIST_HIT = GL_T.add("goto_list", "dist_hit", "m", "the distance at which the last waypoint was reached")
 GL_COL_X = 0  #: m LMC
 GL_COL_Y = 1  #: m LMC
 GL_COL_LON = 2  #: DDMM.mmm
