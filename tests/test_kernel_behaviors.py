@@ -25,7 +25,8 @@ from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.behaviors import SetHeading
-from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step, ready, stop_condition
+from simstack.control.kernel.behavior_start_k import utc_fields
+from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
                                                     supported_behaviors, unpack_behaviors)
 from simstack.control.kernel.events_k import kernel_events
@@ -218,63 +219,41 @@ def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
            {B.KIND_HEADING_LIST, B.KIND_SURFACE})
 
 
-def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
-    """Behavior.ready and stop_condition of every code on 3000 random stacks of set_headings: random
-    start codes (the idle chains of 1-4 among them), states, previous owners, clocks and distances."""
+def test_utc_fields_are_gmtimes() -> None:
+    """start_when 13's UTC fields (the kernel's civil calendar) are time.gmtime's, on whole minutes of
+    1970-2100 and a second or less off them (every field crossed)."""
     rng = np.random.default_rng(14)
-    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, -1]
-    fired = 0
-    for _ in range(3000):
-        n = int(rng.integers(1, 7))
-        # whole minutes of 1970-2100 and a second or less off them: every field of the UTC time crossed
+    for _ in range(20000):
         t_abs = float(rng.integers(0, 68_000_000)) * 60.0 + float(rng.choice([0.0, -0.5, 0.25, 59.9]))
-        behs = [SetHeading({"start_when": float(rng.choice(codes)), "when_secs": float(rng.choice([0.0, 50.0, 200.0])),
-                            "when_wpt_dist": float(rng.choice([0.0, 30.0])), **_utc_args(rng, t_abs)},
-                           index=2 * k + int(rng.integers(0, 2))) for k in range(n)]
-        for b in behs:
-            b._utc_matched = bool(rng.integers(0, 2))
-        fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
-        fs.m_present_time = t_abs
-        fs.cycle_index = int(rng.choice([0, 1, 7]))
-        fs.t, fs.t_last_comms = float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 300.0))
-        fs.m_dist_to_wpt = float(rng.choice([-1.0, 0.0, 10.0, 29.9, 30.0, 100.0]))
-        fs.x_hit_a_waypoint = bool(rng.integers(0, 2))
-        choices = [None, None, fs_holder(), *behs]
-        for attr in ("prev_hdg_owner", "prev_pitch_owner", "prev_bpump_owner"):
-            setattr(fs, attr, choices[int(rng.integers(0, len(choices)))])
-        for b in behs:
-            b.state = int(rng.choice([B.WAITING, B.WAITING, B.ACTIVE, B.DONE]))
-            b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
-        a = pack_fs(fs)
-        BS = a.BS.copy()  # (a.BS is fs.BS: the kernel asks a copy, its side effects beside Python's)
-        for j, b in enumerate(behs):
-            r = ready(a.F, BS, n, j)
-            assert r == int(b.ready(fs))
-            assert BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
-            fired += r == 1 and b.start_when == 13
-            for code in range(16):
-                BS[j, B.UTC_MATCHED] = a.BS[j, B.UTC_MATCHED]
-                assert stop_condition(a.F, BS, n, j, code) == b.stop_condition(fs, code), (code, j)
-    assert fired > 50  # start_when 13 fired (and did not) often enough to be tested
+        tm = time.gmtime(t_abs)
+        assert utc_fields(t_abs) == (tm.tm_min, tm.tm_hour, tm.tm_mday, tm.tm_mon), t_abs
 
 
-def _utc_args(rng: np.random.Generator, t_abs: float) -> dict[str, float]:
-    """Random when_utc_* arguments: each absent, -1 (any), the UTC time's own field (time.gmtime) or
-    another value, so that start_when 13 both matches and does not."""
+def test_start_conditions_by_the_clock_and_the_waypoint() -> None:
+    """start_when 12 (since the last comms), 9 (since the prior start), 6 (since the end), 7 (within
+    when_wpt_dist), 8 (a waypoint hit), 13 (fires on the first matching check only), as the masterdata
+    says; stop_when 6 times from the activation."""
+    t_abs = 1_700_000_000.0
     tm = time.gmtime(t_abs)
-    out = {}
-    for arg, val in (("when_utc_min", tm.tm_min), ("when_utc_hour", tm.tm_hour), ("when_utc_day", tm.tm_mday),
-                     ("when_utc_month", tm.tm_mon)):
-        k = int(rng.integers(0, 4))
-        if k:
-            out[arg] = (-1.0, float(val), float((val + 1) % 12))[k - 1]
-    return out
-
-
-def fs_holder() -> Any:
-    """The flight software's own holder (an owner that is no behaviour of the list)."""
-    from simstack.control.flight import _Holder
-    return _Holder
+    codes = (12, 9, 6, 7, 8, 13)
+    behs = [SetHeading({"start_when": float(c), "when_secs": 50.0, "when_wpt_dist": 30.0,
+                        **({"when_utc_hour": float(tm.tm_hour)} if c == 13 else {})}, index=k)
+            for k, c in enumerate(codes)]
+    fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
+    fs.m_present_time, fs.t, fs.t_last_comms, fs.m_dist_to_wpt, fs.x_hit_a_waypoint = t_abs, 100.0, 60.0, 40.0, False
+    for b in behs:
+        b.t_prior_start, b.t_ended, b.t_started = 40.0, 49.0, 60.0
+    assert [b.ready(fs) for b in behs] == [False, True, True, False, False, True]
+    assert behs[-1].ready(fs) is False  # matched already: 13 fires once per match
+    fs.t_last_comms, fs.m_dist_to_wpt, fs.x_hit_a_waypoint = 50.0, 29.9, True
+    behs[1].t_prior_start, behs[2].t_ended = 50.1, 50.1
+    fs.m_present_time = t_abs + 3600.0  # the hour no longer matches
+    assert [b.ready(fs) for b in behs] == [True, False, False, True, True, False]
+    fs.m_present_time = t_abs
+    assert behs[-1].ready(fs) is True  # a new match fires again
+    assert behs[0].stop_condition(fs, 6) is False  # 40 s since its activation
+    fs.t = 110.0
+    assert behs[0].stop_condition(fs, 6) is True
 
 
 def _missions() -> dict[str, tuple[Any, float]]:

@@ -17,12 +17,12 @@ true in the first cycle, when no behaviour has had a chance to ask yet.
 
 from __future__ import annotations
 
-import time as _time
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 import numpy as np
 
 from simstack.control.kernel import behaviors_layout as B
+from simstack.control.kernel import behavior_start_k as S
 from simstack.control.kernel.state_table import attach, bind
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -124,77 +124,19 @@ class Behavior:
 
     # ------------------------------------------------------------ life cycle
     def ready(self, fs: "FlightSoftware") -> bool:
-        """Is the start condition met this cycle?
-
-        Asked every cycle of every waiting behaviour: the codes missions use most (0, the timers 12 and
-        9, the idles 1-4) are tested first; 5, 11, 14 and unknown codes never start.
-        """
-        c = self.start_when
-        if c == 0:
-            return True
-        if c == 12:
-            return fs.t - fs.t_last_comms >= self.when_secs
-        if c == 9:
-            return fs.t - self.t_prior_start >= self.when_secs
-        if c <= 4:
-            if fs.cycle_index == 0:
-                return False
-            if c == 1:  # no behaviour active: nothing commanded last cycle and none is starting on an idle now
-                return fs.idle(self, fs.prev_hdg_owner) and fs.idle(self, fs.prev_pitch_owner) \
-                    and fs.idle(self, fs.prev_bpump_owner) and not fs.starting_on_idle(self)
-            if c == 2:
-                idle = fs.idle(self, fs.prev_pitch_owner)
-            elif c == 3:
-                idle = fs.idle(self, fs.prev_hdg_owner)
-            else:
-                idle = fs.idle(self, fs.prev_bpump_owner)
-            # the glider evaluates its stack from the bottom up: of the behaviours waiting for the same
-            # idle control, the lowest starts and takes it (a chain of start_when 3 set_headings flies a box)
-            return idle and not fs.lower_starts_on(self, c)
-        if c == 6:
-            return fs.t - self.t_ended >= self.when_secs
-        if c == 7:
-            return 0.0 <= fs.m_dist_to_wpt < self.when_wpt_dist
-        if c == 8:
-            return fs.x_hit_a_waypoint
-        if c == 10:
-            return fs.t - self.t_prior_start >= self.when_secs and fs.cycle_index > 0 \
-                and fs.idle(self, fs.prev_bpump_owner)
-        if c == 13:
-            return self._utc_ready(fs)
-        return False
+        """Is the start condition met this cycle? (:func:`~simstack.control.kernel.behavior_start_k.ready`
+        over its row: asked once a cycle of a waiting behaviour; start_when 13 remembers its match.)"""
+        return S.ready(fs.F, self._BS, self._BS.shape[0], self._j) == 1
 
     def stop_condition(self, fs: "FlightSoftware", code: int) -> bool:
-        """A ``stop_when`` code met this cycle (same codes as start_when, timed from this activation).
+        """A ``stop_when`` code met this cycle (same codes as start_when, timed from this activation:
+        :func:`~simstack.control.kernel.behavior_start_k.stop_condition`).
 
         0 (complete), 5 (never) and 15 (external control) never stop a hold; 6 and 9 stop
         ``when_secs`` after the start; 7 within ``when_wpt_dist`` of the waypoint; 8 when a
         waypoint was hit; 1-4 when the named control was idle in the last cycle.
         """
-        if code in (6, 9):
-            return fs.t - self.t_started >= self.when_secs
-        if code == 7:
-            return 0.0 <= fs.m_dist_to_wpt < self.when_wpt_dist
-        if code == 8:
-            return fs.x_hit_a_waypoint
-        if 1 <= code <= 4:
-            return self.ready(fs) if code == self.start_when else _idle(self, fs, code)
-        if code == 12:
-            return fs.t - fs.t_last_comms >= self.when_secs
-        return False
-
-    def _utc_ready(self, fs: "FlightSoftware") -> bool:
-        tm = _time.gmtime(fs.m_present_time)
-        ok = True
-        for arg, val in (("when_utc_min", tm.tm_min), ("when_utc_hour", tm.tm_hour),
-                         ("when_utc_day", tm.tm_mday), ("when_utc_month", tm.tm_mon)):
-            want = int(self.args.get(arg, -1))
-            if want >= 0 and want != val:
-                ok = False
-                break
-        fire = ok and not self._utc_matched
-        self._utc_matched = ok
-        return fire
+        return S.stop_condition(fs.F, self._BS, self._BS.shape[0], self._j, code)
 
     def activate(self, fs: "FlightSoftware") -> None:
         self.state = ACTIVE
@@ -224,11 +166,3 @@ class Behavior:
 
 bind(Behavior, B.COMMON, "behavior")
 
-
-def _idle(b: Behavior, fs: "FlightSoftware", code: int) -> bool:
-    """BAW_STK/PITCH/HEADING/UPDWN_IDLE (1-4) in the previous cycle, ignoring ``b``'s own requests."""
-    if fs.cycle_index == 0:
-        return False
-    if code == 1:
-        return fs.idle(b, fs.prev_hdg_owner) and fs.idle(b, fs.prev_pitch_owner) and fs.idle(b, fs.prev_bpump_owner)
-    return fs.idle(b, (fs.prev_pitch_owner, fs.prev_hdg_owner, fs.prev_bpump_owner)[code - 2])

@@ -28,7 +28,6 @@ __all__ = ["abend_step", "surface_step", "goto_list_step", "yo_step", "prepare_s
            "set_heading_step", "heading_list_step", "drift_step", "nop_step", "leg_once_step", "start_leg"]
 
 _OK = 0
-_WAKE = 1
 END = 1  #: the behaviour completes (its end_action decides how); bit 0 of the flag codes
 EVENT = 2  #: heading_list's new row, drift_at_depth's arrival, goto_list's waypoint: an event to report (bit 1)
 #: abend's failed check (the abort's reason), by code

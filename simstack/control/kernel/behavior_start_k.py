@@ -1,10 +1,9 @@
-"""When a behaviour starts and stops, compiled: Behavior.ready and stop_condition over F and BS.
+"""When a behaviour starts and stops, written once: Behavior.ready and stop_condition over F and BS.
 
-Why a module of its own: the loop (:mod:`simstack.control.kernel.behaviors_k`) asks ``ready`` of every
-waiting behaviour, and set_heading (:mod:`simstack.control.kernel.behavior_kinds_k`) asks
-``stop_condition``; both need the layering rules of
-:class:`simstack.control.flight_api.BehaviorInterface` (``idle``, ``lower_starts_on``,
-``starting_on_idle``), written here once. Owners are positions in ``fs.cycle_list`` (float), -1 none.
+Why a module of its own: the loop (:mod:`simstack.control.kernel.behaviors_k`) and
+:meth:`simstack.control.behaviors.Behavior.ready` ask ``ready`` of every waiting behaviour, and
+set_heading and :meth:`~simstack.control.behaviors.Behavior.stop_condition` ask ``stop_condition``;
+both need the layering rules (``idle``, ``lower_starts_on``, ``starting_on_idle``), written here once. Owners are positions in ``fs.cycle_list`` (float), -1 none.
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
 
-__all__ = ["ready", "stop_condition"]
+__all__ = ["ready", "stop_condition", "utc_fields"]
 
 
 
@@ -70,7 +69,7 @@ def _starting_on_idle(F: np.ndarray, BS: np.ndarray, n: int, me: int) -> bool:
 
 
 @njit
-def _utc_fields(t_abs: float) -> tuple[int, int, int, int]:
+def utc_fields(t_abs: float) -> tuple[int, int, int, int]:
     """(tm_min, tm_hour, tm_mday, tm_mon) of time.gmtime(t_abs): ``t_abs`` s since 1970 floored to
     whole seconds, as CPython does; the date by the proleptic Gregorian calendar (days -> civil)."""
     secs = int(math.floor(t_abs))
@@ -91,7 +90,7 @@ def _utc_fields(t_abs: float) -> tuple[int, int, int, int]:
 def _utc_ready(F: np.ndarray, BS: np.ndarray, j: int) -> int:
     """Behavior._utc_ready (start_when 13): 1 on the first check at which every given field of the UTC
     time matches. Its side effect (the match remembered) is BS's UTC_MATCHED, as in Python."""
-    mi, hr, md, mo = _utc_fields(F[FL.M_PRESENT_TIME])
+    mi, hr, md, mo = utc_fields(F[FL.M_PRESENT_TIME])
     ok = True
     for col, val in ((B.UTC_MIN, mi), (B.UTC_HOUR, hr), (B.UTC_DAY, md), (B.UTC_MONTH, mo)):
         want = BS[j, col]
