@@ -1,10 +1,9 @@
 """The layered behaviours compiled: FlightSoftware._behaviors_step over the arrays F, BK, BS, BD.
 
 Why: in a cycle where nothing is reported the behaviours only make requests (heading, fin, pitch,
-pump, the surface kit) and move their own counters; that is all done here, with the same
-floating-point operations in the same order as the Python classes of
-:mod:`simstack.control.behaviors` and the calls of :class:`simstack.control.flight_api.BehaviorInterface`,
-so the requests are equal bit for bit. The yo's inflections (~270 a day on nsb3) are flown here
+pump, the surface kit) and move their own counters; that is all done here, by the very steps the
+Python classes of :mod:`simstack.control.behaviors` call (:mod:`simstack.control.kernel.behavior_kinds_k`),
+so the requests are equal by construction. The yo's inflections (~270 a day on nsb3) are flown here
 too: their events become rows of the event buffer ``EV``
 (:func:`simstack.control.kernel.events_k.kernel_events` hands them to Python). Wherever the Python
 code would report anything else or change a behaviour's WAITING / ACTIVE / DONE state (an activation, a completion, an event, a waypoint set or

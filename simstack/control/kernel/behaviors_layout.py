@@ -10,9 +10,10 @@ kernel then wakes the Python flight software whenever that behaviour is not done
 Booleans are 0.0 / 1.0; times in s into the mission, depths in m, angles in rad, pump in cc.
 
 Each block of columns is declared once as a table (object, attribute, unit, meaning, kind:
-:mod:`simstack.control.kernel.state_table`); the index constants follow from it, and so does the
-copying of each kind's plain-number attributes (:mod:`simstack.control.kernel.pack_behaviors`).
-An attribute "" (kind OTHER) is packed by hand there (a tuple, a list's length, a has-attribute flag).
+:mod:`simstack.control.kernel.state_table`); the index constants follow from it, and so do the
+behaviour classes' attribute views (``state_table.bind``: ``yo.half_done`` reads its row's
+``LG_HALF_DONE``). A column of kind OTHER is the class's own property (a tuple, a list's length, a
+has-been-set flag).
 """
 
 from __future__ import annotations

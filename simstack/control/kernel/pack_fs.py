@@ -1,10 +1,10 @@
 """The compiled cycle's flight-software arrays: the flight software's own ``F``, its behaviours' rows.
 
 Why: the compiled cycle flies ``fs.F`` itself (:mod:`simstack.control.kernel.fs_layout`): the flight
-software, its dead reckoning, heading autopilot and pitch servo are views of it. Only the behaviours
-are still copied, into ``BK`` / ``BS`` / ``BD`` (:mod:`simstack.control.kernel.pack_behaviors`), and
-back by ``unpack_fs``, so the Python flight software can fly the next cycle (an event) as if it had
-flown them all.
+software, its dead reckoning, heading autopilot and pitch servo are views of it, and its behaviours
+are views of its ``BK`` / ``BS`` / ``BD`` (:mod:`simstack.control.kernel.pack_behaviors`): nothing is
+copied either way, so the Python flight software flies the next cycle (an event) as if it had flown
+them all.
 """
 
 from __future__ import annotations
