@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
-from simstack.control.behaviors.base import WAITING
 from simstack.control.kernel.state_table import Viewed
 from simstack.control.kernel.behavior_api_k import (count_inflection, hold_at_surface, set_waypoint, want_bpump,
                                                     want_fin, want_heading, want_pitch)
@@ -42,29 +41,6 @@ class BehaviorInterface(Viewed):
     events: list[tuple[float, str, dict[str, Any]]]
     t: float
     status: int
-
-    @staticmethod
-    def idle(me: Behavior, owner: Behavior | None) -> bool:
-        return owner is None or owner is me
-
-    def starting_on_idle(self, me: Behavior) -> bool:
-        """Another behaviour starts this cycle because a control went idle (start_when 2-4).
-
-        Why: "stack idle" means no behaviour is active. When prepare_to_dive ends, the yo waiting
-        for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take that
-        cycle for an idle stack (it would end missions at their first dive).
-        """
-        for b in self.cycle_list:
-            if b is not me and b.state == WAITING and 2 <= b.start_when <= 4 and b.ready(self):
-                return True
-        return False
-
-    def lower_starts_on(self, me: Behavior, code: int) -> bool:
-        """A behaviour below ``me`` waiting for the same idle control (start_when ``code``) starts now."""
-        for b in self.cycle_list:
-            if b.index > me.index and b.state == WAITING and b.start_when == code and b.ready(self):
-                return True
-        return False
 
     # the requests: the compiled behaviours' own functions (behavior_api_k) over F, with the behaviour's
     # owner code (its position in the cycle list)

@@ -22,7 +22,7 @@ __all__ = ["ready", "stop_condition", "utc_fields"]
 
 @njit
 def _idle(owner: float, me: float) -> bool:
-    """BehaviorInterface.idle: the control had no owner, or ``me`` held it."""
+    """The control had no owner, or ``me`` held it (its own requests do not make it busy)."""
     return owner == FL.NO_OWNER or owner == me
 
 
@@ -39,10 +39,11 @@ def _prev_owner(F: np.ndarray, code: int) -> float:
 
 @njit
 def _lower_starts_on(F: np.ndarray, BS: np.ndarray, n: int, me: int, code: int) -> bool:
-    """BehaviorInterface.lower_starts_on (cycle_index > 0 known): a behaviour below ``me``, waiting on
-    the same idle control, starts now.
+    """A behaviour below ``me``, waiting on the same idle control, starts now (cycle_index > 0 known):
+    the glider evaluates its stack from the bottom up, so of the behaviours waiting for the same idle
+    control the lowest starts and takes it (a chain of start_when 3 set_headings flies a box).
 
-    Python asks each such behaviour's ready(), which is "idle and none below it starts": of those
+    Each such behaviour's ready() is "idle and none below it starts": of those
     whose control was idle, the lowest one always starts, so "one starts" is exactly "one was idle"
     -- the same truth value without the recursion (ready() has no side effects for codes 1-4).
     """
@@ -57,8 +58,11 @@ def _lower_starts_on(F: np.ndarray, BS: np.ndarray, n: int, me: int, code: int) 
 
 @njit
 def _starting_on_idle(F: np.ndarray, BS: np.ndarray, n: int, me: int) -> bool:
-    """BehaviorInterface.starting_on_idle (cycle_index > 0 known): another waiting behaviour with
-    start_when 2-4 starts this cycle."""
+    """Another waiting behaviour with start_when 2-4 starts this cycle (cycle_index > 0 known).
+
+    Why: "stack idle" (start_when 1) means no behaviour is active. When prepare_to_dive ends, the yo
+    waiting for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take
+    that cycle for an idle stack (it would end missions at their first dive)."""
     for j in range(n):
         if j == me or BS[j, B.STATE] != B.WAITING:
             continue
