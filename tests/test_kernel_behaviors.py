@@ -10,6 +10,8 @@ both are compared.
 
 from __future__ import annotations
 
+import copy
+
 import time
 from pathlib import Path
 from typing import Any
@@ -23,7 +25,8 @@ from drivers.vehicle import comet
 from simstack.control.flight import FlightSoftware
 from simstack.control.kernel import behaviors_layout as B
 from simstack.control.behaviors import SetHeading
-from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step, ready, stop_condition
+from simstack.control.kernel.behavior_start_k import utc_fields
+from simstack.control.kernel.behaviors_k import OK, WAKE, behaviors_step
 from simstack.control.kernel.pack_behaviors import (kind_of, owner_code, owner_from_code, pack_behaviors,
                                                     supported_behaviors, unpack_behaviors)
 from simstack.control.kernel.events_k import kernel_events
@@ -49,8 +52,8 @@ class _Compare:
         self.kinds_stepped: set[int] = set()
 
     def step(self, fs: FlightSoftware, python_step: Any) -> None:
-        a = pack_fs(fs)  # fs.F itself: the kernel flies a copy (every field: a stray write of the kernel shows)
-        F, BK, BS, BD = a.F.copy(), a.BK, a.BS, a.BD
+        a = pack_fs(fs)  # fs.F and fs.BS themselves: the kernel flies copies (a stray write of the kernel shows)
+        F, BK, BS, BD = a.F.copy(), a.BK, a.BS.copy(), a.BD
         active = {int(BK[j]) for j in range(len(BK)) if BS[j, B.STATE] == B.ACTIVE}
         rc = behaviors_step(F, BK, BS, BD, a.EV)
         n_ev = len(fs.events)
@@ -122,13 +125,14 @@ def _kernel_flight_is_python_flight(monkeypatch: pytest.MonkeyPatch, mission: An
 
     def kernel_step(fs: FlightSoftware) -> None:
         arrays = pack_fs(fs)
-        F0 = arrays.F.copy()
+        F0, BS0 = arrays.F.copy(), arrays.BS.copy()
         if behaviors_step(arrays.F, arrays.BK, arrays.BS, arrays.BD, arrays.EV) == OK:
             fs.events.extend(kernel_events(arrays.EV, arrays.F, fs))
             unpack_fs(arrays, fs)  # F and, through unpack_behaviors, the behaviours
             flown[0] += 1
         else:
-            fs.F[:] = F0  # (the caller's roll back: the kernel may have half written fs.F)
+            fs.F[:] = F0  # (the caller's roll back: the kernel may have half written fs.F and fs.BS)
+            fs.BS[:] = BS0
             python_step(fs)
             flown[1] += 1
 
@@ -215,61 +219,41 @@ def test_heading_list_matches_python(monkeypatch: pytest.MonkeyPatch) -> None:
            {B.KIND_HEADING_LIST, B.KIND_SURFACE})
 
 
-def test_start_and_stop_conditions_match_python_on_random_stacks() -> None:
-    """Behavior.ready and stop_condition of every code on 3000 random stacks of set_headings: random
-    start codes (the idle chains of 1-4 among them), states, previous owners, clocks and distances."""
+def test_utc_fields_are_gmtimes() -> None:
+    """start_when 13's UTC fields (the kernel's civil calendar) are time.gmtime's, on whole minutes of
+    1970-2100 and a second or less off them (every field crossed)."""
     rng = np.random.default_rng(14)
-    codes = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, -1]
-    fired = 0
-    for _ in range(3000):
-        n = int(rng.integers(1, 7))
-        # whole minutes of 1970-2100 and a second or less off them: every field of the UTC time crossed
+    for _ in range(20000):
         t_abs = float(rng.integers(0, 68_000_000)) * 60.0 + float(rng.choice([0.0, -0.5, 0.25, 59.9]))
-        behs = [SetHeading({"start_when": float(rng.choice(codes)), "when_secs": float(rng.choice([0.0, 50.0, 200.0])),
-                            "when_wpt_dist": float(rng.choice([0.0, 30.0])), **_utc_args(rng, t_abs)},
-                           index=2 * k + int(rng.integers(0, 2))) for k in range(n)]
-        for b in behs:
-            b._utc_matched = bool(rng.integers(0, 2))
-        fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
-        fs.m_present_time = t_abs
-        fs.cycle_index = int(rng.choice([0, 1, 7]))
-        fs.t, fs.t_last_comms = float(rng.uniform(0.0, 400.0)), float(rng.uniform(0.0, 300.0))
-        fs.m_dist_to_wpt = float(rng.choice([-1.0, 0.0, 10.0, 29.9, 30.0, 100.0]))
-        fs.x_hit_a_waypoint = bool(rng.integers(0, 2))
-        choices = [None, None, fs_holder(), *behs]
-        for attr in ("prev_hdg_owner", "prev_pitch_owner", "prev_bpump_owner"):
-            setattr(fs, attr, choices[int(rng.integers(0, len(choices)))])
-        for b in behs:
-            b.state = int(rng.choice([B.WAITING, B.WAITING, B.ACTIVE, B.DONE]))
-            b.t_started, b.t_ended, b.t_prior_start = (float(v) for v in rng.uniform(0.0, 400.0, 3))
-        a = pack_fs(fs)
-        for j, b in enumerate(behs):
-            r = ready(a.F, a.BS, n, j)
-            assert r == int(b.ready(fs))
-            assert a.BS[j, B.UTC_MATCHED] == float(b._utc_matched)  # start_when 13's side effect
-            fired += r == 1 and b.start_when == 13
-            for code in range(16):
-                assert stop_condition(a.F, a.BS, n, j, code) == b.stop_condition(fs, code), (code, j)
-    assert fired > 50  # start_when 13 fired (and did not) often enough to be tested
+        tm = time.gmtime(t_abs)
+        assert utc_fields(t_abs) == (tm.tm_min, tm.tm_hour, tm.tm_mday, tm.tm_mon), t_abs
 
 
-def _utc_args(rng: np.random.Generator, t_abs: float) -> dict[str, float]:
-    """Random when_utc_* arguments: each absent, -1 (any), the UTC time's own field (time.gmtime) or
-    another value, so that start_when 13 both matches and does not."""
+def test_start_conditions_by_the_clock_and_the_waypoint() -> None:
+    """start_when 12 (since the last comms), 9 (since the prior start), 6 (since the end), 7 (within
+    when_wpt_dist), 8 (a waypoint hit), 13 (fires on the first matching check only), as the masterdata
+    says; stop_when 6 times from the activation."""
+    t_abs = 1_700_000_000.0
     tm = time.gmtime(t_abs)
-    out = {}
-    for arg, val in (("when_utc_min", tm.tm_min), ("when_utc_hour", tm.tm_hour), ("when_utc_day", tm.tm_mday),
-                     ("when_utc_month", tm.tm_mon)):
-        k = int(rng.integers(0, 4))
-        if k:
-            out[arg] = (-1.0, float(val), float((val + 1) % 12))[k - 1]
-    return out
-
-
-def fs_holder() -> Any:
-    """The flight software's own holder (an owner that is no behaviour of the list)."""
-    from simstack.control.flight import _Holder
-    return _Holder
+    codes = (12, 9, 6, 7, 8, 13)
+    behs = [SetHeading({"start_when": float(c), "when_secs": 50.0, "when_wpt_dist": 30.0,
+                        **({"when_utc_hour": float(tm.tm_hour)} if c == 13 else {})}, index=k)
+            for k, c in enumerate(codes)]
+    fs = FlightSoftware(behs, initial_fix=(54.3, 7.4))
+    fs.m_present_time, fs.t, fs.t_last_comms, fs.m_dist_to_wpt, fs.x_hit_a_waypoint = t_abs, 100.0, 60.0, 40.0, False
+    for b in behs:
+        b.t_prior_start, b.t_ended, b.t_started = 40.0, 49.0, 60.0
+    assert [b.ready(fs) for b in behs] == [False, True, True, False, False, True]
+    assert behs[-1].ready(fs) is False  # matched already: 13 fires once per match
+    fs.t_last_comms, fs.m_dist_to_wpt, fs.x_hit_a_waypoint = 50.0, 29.9, True
+    behs[1].t_prior_start, behs[2].t_ended = 50.1, 50.1
+    fs.m_present_time = t_abs + 3600.0  # the hour no longer matches
+    assert [b.ready(fs) for b in behs] == [True, False, False, True, True, False]
+    fs.m_present_time = t_abs
+    assert behs[-1].ready(fs) is True  # a new match fires again
+    assert behs[0].stop_condition(fs, 6) is False  # 40 s since its activation
+    fs.t = 110.0
+    assert behs[0].stop_condition(fs, 6) is True
 
 
 def _missions() -> dict[str, tuple[Any, float]]:
@@ -295,19 +279,26 @@ def test_missions_flown_by_the_compiled_behaviours_are_the_python_flights(monkey
     assert k > 0
 
 
-def test_pack_unpack_pack_is_identity() -> None:
-    """The arrays survive a round trip through the objects, for every kind nsb3 and spiral fly."""
+def test_behaviours_are_views_of_the_flight_softwares_rows() -> None:
+    """The behaviours' numbers are their rows of fs.BS (for every kind nsb3 and spiral fly): a write to
+    either side shows on the other; a deep copy views its own copy; owner codes map back."""
     for mission in ("missions/comet/missions/nsb3.mi", "missions/comet/spiral/missions/spiral_simstack.mi"):
         fs = FlightSoftware.from_mission(load_mission(str(ROOT / mission)), initial_fix=(54.3, 7.4))
         for b in fs.cycle_list:  # activate each as the flight software would, so every leg field exists
             b.activate(fs)
         BK, BS, BD = pack_behaviors(fs)
-        assert B.KIND_UNKNOWN not in BK.tolist()
-        BS[:, B.T_ENDED] = 12.5  # state the objects must take back
-        unpack_behaviors(BK, BS, BD, fs)
-        BK2, BS2, BD2 = pack_behaviors(fs)
-        assert np.array_equal(BK, BK2) and np.array_equal(_bits(BS), _bits(BS2)) and np.array_equal(BD, BD2)
+        assert BS is fs.BS and B.KIND_UNKNOWN not in BK.tolist()
+        BS[:, B.T_ENDED] = 12.5
         assert all(b.t_ended == 12.5 for b in fs.cycle_list)
+        for j, b in enumerate(fs.cycle_list):
+            b.activations = 7 + j
+        assert BS[:, B.ACTIVATIONS].tolist() == [7.0 + j for j in range(len(BK))]
+        fs2 = copy.deepcopy(fs)
+        fs2.BS[:, B.T_ENDED] = 1.0
+        assert all(b.t_ended == 1.0 for b in fs2.cycle_list) and all(b.t_ended == 12.5 for b in fs.cycle_list)
+        unpack_behaviors(BK, BS, BD, fs)  # nothing to copy back: the arrays are fs's own
+        with pytest.raises(ValueError):
+            unpack_behaviors(fs2.BK, fs2.BS, BD, fs)
         assert supported_behaviors(fs) is None
         assert [kind_of(b) for b in fs.cycle_list] == BK.tolist()
         for b in [None, *fs.cycle_list]:

@@ -1,10 +1,9 @@
-"""When a behaviour starts and stops, compiled: Behavior.ready and stop_condition over F and BS.
+"""When a behaviour starts and stops, written once: Behavior.ready and stop_condition over F and BS.
 
-Why a module of its own: the loop (:mod:`simstack.control.kernel.behaviors_k`) asks ``ready`` of every
-waiting behaviour, and set_heading (:mod:`simstack.control.kernel.behavior_kinds_k`) asks
-``stop_condition``; both need the layering rules of
-:class:`simstack.control.flight_api.BehaviorInterface` (``idle``, ``lower_starts_on``,
-``starting_on_idle``), written here once. Owners are positions in ``fs.cycle_list`` (float), -1 none.
+Why a module of its own: the loop (:mod:`simstack.control.kernel.behaviors_k`) and
+:meth:`simstack.control.behaviors.Behavior.ready` ask ``ready`` of every waiting behaviour, and
+set_heading and :meth:`~simstack.control.behaviors.Behavior.stop_condition` ask ``stop_condition``;
+both need the layering rules (``idle``, ``lower_starts_on``, ``starting_on_idle``), written here once. Owners are positions in ``fs.cycle_list`` (float), -1 none.
 """
 
 from __future__ import annotations
@@ -17,13 +16,13 @@ from simstack.control.kernel import behaviors_layout as B
 from simstack.control.kernel import fs_layout as FL
 from simstack.jit import njit
 
-__all__ = ["ready", "stop_condition"]
+__all__ = ["ready", "stop_condition", "utc_fields"]
 
 
 
 @njit
 def _idle(owner: float, me: float) -> bool:
-    """BehaviorInterface.idle: the control had no owner, or ``me`` held it."""
+    """The control had no owner, or ``me`` held it (its own requests do not make it busy)."""
     return owner == FL.NO_OWNER or owner == me
 
 
@@ -40,10 +39,11 @@ def _prev_owner(F: np.ndarray, code: int) -> float:
 
 @njit
 def _lower_starts_on(F: np.ndarray, BS: np.ndarray, n: int, me: int, code: int) -> bool:
-    """BehaviorInterface.lower_starts_on (cycle_index > 0 known): a behaviour below ``me``, waiting on
-    the same idle control, starts now.
+    """A behaviour below ``me``, waiting on the same idle control, starts now (cycle_index > 0 known):
+    the glider evaluates its stack from the bottom up, so of the behaviours waiting for the same idle
+    control the lowest starts and takes it (a chain of start_when 3 set_headings flies a box).
 
-    Python asks each such behaviour's ready(), which is "idle and none below it starts": of those
+    Each such behaviour's ready() is "idle and none below it starts": of those
     whose control was idle, the lowest one always starts, so "one starts" is exactly "one was idle"
     -- the same truth value without the recursion (ready() has no side effects for codes 1-4).
     """
@@ -58,8 +58,11 @@ def _lower_starts_on(F: np.ndarray, BS: np.ndarray, n: int, me: int, code: int) 
 
 @njit
 def _starting_on_idle(F: np.ndarray, BS: np.ndarray, n: int, me: int) -> bool:
-    """BehaviorInterface.starting_on_idle (cycle_index > 0 known): another waiting behaviour with
-    start_when 2-4 starts this cycle."""
+    """Another waiting behaviour with start_when 2-4 starts this cycle (cycle_index > 0 known).
+
+    Why: "stack idle" (start_when 1) means no behaviour is active. When prepare_to_dive ends, the yo
+    waiting for the pump to go idle starts in the same cycle; a stack-idle surfacing must not take
+    that cycle for an idle stack (it would end missions at their first dive)."""
     for j in range(n):
         if j == me or BS[j, B.STATE] != B.WAITING:
             continue
@@ -70,7 +73,7 @@ def _starting_on_idle(F: np.ndarray, BS: np.ndarray, n: int, me: int) -> bool:
 
 
 @njit
-def _utc_fields(t_abs: float) -> tuple[int, int, int, int]:
+def utc_fields(t_abs: float) -> tuple[int, int, int, int]:
     """(tm_min, tm_hour, tm_mday, tm_mon) of time.gmtime(t_abs): ``t_abs`` s since 1970 floored to
     whole seconds, as CPython does; the date by the proleptic Gregorian calendar (days -> civil)."""
     secs = int(math.floor(t_abs))
@@ -91,7 +94,7 @@ def _utc_fields(t_abs: float) -> tuple[int, int, int, int]:
 def _utc_ready(F: np.ndarray, BS: np.ndarray, j: int) -> int:
     """Behavior._utc_ready (start_when 13): 1 on the first check at which every given field of the UTC
     time matches. Its side effect (the match remembered) is BS's UTC_MATCHED, as in Python."""
-    mi, hr, md, mo = _utc_fields(F[FL.M_PRESENT_TIME])
+    mi, hr, md, mo = utc_fields(F[FL.M_PRESENT_TIME])
     ok = True
     for col, val in ((B.UTC_MIN, mi), (B.UTC_HOUR, hr), (B.UTC_DAY, md), (B.UTC_MONTH, mo)):
         want = BS[j, col]
