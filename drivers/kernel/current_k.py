@@ -114,16 +114,23 @@ def plan_current(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray) -> int:
 
 
 @njit
+def plan_index(D: np.ndarray, P: np.ndarray, t: float) -> tuple[int, float]:
+    """The plan's interval ``i`` at time ``t`` (s) and the fraction ``f`` into it (the last interval
+    beyond the plan's end): where needs_plan and interpolate read the plan."""
+    n2 = int(P[PLAN_POINTS]) - 2
+    s = (t - D[PLAN_T0]) * P[PLAN_INV_DT]
+    i = int(s)
+    if i > n2:
+        i = n2
+    return i, s - i
+
+
+@njit
 def needs_plan(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_now: float) -> bool:
     """The plan ran out before ``t_mid`` (s) or the truth at ``t_now`` left it by more than the tolerances."""
     if t_mid > D[PLAN_T1]:
         return True
-    n2 = int(P[PLAN_POINTS]) - 2
-    s = (t_now - D[PLAN_T0]) * P[PLAN_INV_DT]
-    i = int(s)
-    if i > n2:
-        i = n2
-    f = s - i
+    i, f = plan_index(D, P, t_now)
     pzi = PLAN[PLAN_Z, i]
     ez, tol = D[Z] - (pzi + f * (PLAN[PLAN_Z, i + 1] - pzi)), P[TOL_Z]
     if ez > tol or ez < -tol:
@@ -138,12 +145,7 @@ def needs_plan(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, t_n
 def interpolate(D: np.ndarray, P: np.ndarray, PLAN: np.ndarray, t_mid: float, z_mid: float) -> None:
     """D[UC], D[VC] at ``t_mid`` (s) and true depth ``z_mid`` (m) from the plan: linear along it, plus the
     depth gradient times the true minus the planned depth."""
-    n2 = int(P[PLAN_POINTS]) - 2
-    s = (t_mid - D[PLAN_T0]) * P[PLAN_INV_DT]
-    i = int(s)
-    if i > n2:
-        i = n2
-    f = s - i
+    i, f = plan_index(D, P, t_mid)
     pzi = PLAN[PLAN_Z, i]
     ez = z_mid - (pzi + f * (PLAN[PLAN_Z, i + 1] - pzi))  # true minus planned depth
     ui, vi, uzi, vzi = PLAN[PLAN_U, i], PLAN[PLAN_V, i], PLAN[PLAN_UZ, i], PLAN[PLAN_VZ, i]
